@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.16)
+project(uav_follow VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+option(UAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(UAV_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_package(fastcdr REQUIRED)
+find_package(fastrtps REQUIRED)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(Simbody REQUIRED)
+find_package(GTest REQUIRED)
+find_program(FASTDDSGEN fastddsgen REQUIRED)
+
+# Warnings for our own code only (generated code is built without them).
+set(UAV_WARNINGS -Wall -Wextra -Wpedantic)
+
+# uav_add_unit_test(NAME SOURCE LIBS...): one GoogleTest executable, its tests registered in ctest.
+include(GoogleTest)
+function(uav_add_unit_test name source)
+  add_executable(${name} ${source})
+  target_compile_options(${name} PRIVATE ${UAV_WARNINGS})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+enable_testing()
+add_subdirectory(idl)
+add_subdirectory(common)
+add_subdirectory(services)
+add_subdirectory(tools)
+
+add_subdirectory(tests)

@@ -1,0 +1,216 @@
+// DDS helpers: a participant built from deploy/qos/profiles.xml, RAII typed writers and readers
+// whose QoS is named by role (control, latched, telemetry, record), a process-wide wait loop that
+// wakes when a sample arrives or a signal asks the process to stop.
+#pragma once
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "uav/topics.hpp"
+
+namespace uav::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// SIGINT/SIGTERM set a flag that every wait loop checks.
+void install_signal_handlers();
+bool stop_requested();
+void request_stop();
+
+// Wakes every waiter: called by reader listeners when a sample arrives.
+void notify();
+// Waits until pred() holds, stop is requested, or the timeout passes. Returns pred().
+bool wait_until(const std::function<bool()>& pred, std::chrono::duration<double> timeout);
+
+class Participant {
+ public:
+  // Loads the XML profiles (once per process) and joins `domain` with profile "uav_participant".
+  Participant(int domain, const std::string& name, const std::string& qos_file);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  template <typename Msg>
+  fdds::Topic* topic() {
+    const std::string name = Topic<Msg>::kName;
+    auto it = topics_.find(name);
+    if (it != topics_.end()) return it->second;
+    fdds::TypeSupport type(new typename Topic<Msg>::PubSub());
+    if (participant_->find_type(type.get_type_name()).empty()) type.register_type(participant_);
+    fdds::Topic* t = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    if (t == nullptr) throw DdsError("cannot create topic " + name);
+    topics_[name] = t;
+    return t;
+  }
+
+  fdds::DomainParticipant* get() { return participant_; }
+  fdds::Publisher* publisher() { return publisher_; }
+  fdds::Subscriber* subscriber() { return subscriber_; }
+  const std::string& name() const { return name_; }
+
+ private:
+  std::string name_;
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, fdds::Topic*> topics_;
+};
+
+// A typed writer with its QoS from the named profile.
+template <typename Msg>
+class Writer {
+ public:
+  Writer(Participant& p, const std::string& profile) : participant_(p) {
+    writer_ = p.publisher()->create_datawriter_with_profile(p.topic<Msg>(), profile);
+    if (writer_ == nullptr) {
+      throw DdsError(p.name() + ": cannot create a writer on " + Topic<Msg>::kName +
+                     " with QoS profile '" + profile + "' (missing profile, or not permitted)");
+    }
+  }
+  ~Writer() {
+    if (writer_ != nullptr) participant_.publisher()->delete_datawriter(writer_);
+  }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  void write(Msg& sample) {
+    if (!writer_->write(&sample)) {
+      throw DdsError(participant_.name() + ": write on " + Topic<Msg>::kName + " failed");
+    }
+  }
+  int matched() const {
+    fdds::PublicationMatchedStatus s;
+    writer_->get_publication_matched_status(s);
+    return s.current_count;
+  }
+  // Blocks until every matched reliable reader acknowledged what was written.
+  bool flush(double timeout_s) {
+    const auto sec = static_cast<std::int32_t>(timeout_s);
+    const auto nsec = static_cast<std::uint32_t>((timeout_s - sec) * 1e9);
+    return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(sec, nsec)) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
+  const char* topic_name() const { return Topic<Msg>::kName; }
+
+ private:
+  Participant& participant_;
+  fdds::DataWriter* writer_ = nullptr;
+};
+
+// A typed reader: its listener takes every sample into an inbox (or hands it to a callback)
+// and wakes the wait loop.
+template <typename Msg>
+class Reader : public fdds::DataReaderListener {
+ public:
+  using Callback = std::function<void(const Msg&)>;
+
+  Reader(Participant& p, const std::string& profile, Callback callback = nullptr,
+         std::size_t inbox_depth = 64)
+      : participant_(p), callback_(std::move(callback)), depth_(inbox_depth) {
+    reader_ = p.subscriber()->create_datareader_with_profile(p.topic<Msg>(), profile, this);
+    if (reader_ == nullptr) {
+      throw DdsError(p.name() + ": cannot create a reader on " + Topic<Msg>::kName +
+                     " with QoS profile '" + profile + "'");
+    }
+  }
+  ~Reader() override {
+    if (reader_ != nullptr) {
+      reader_->set_listener(nullptr);
+      participant_.subscriber()->delete_datareader(reader_);
+    }
+  }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  void on_data_available(fdds::DataReader* reader) override {
+    Msg sample;
+    fdds::SampleInfo info;
+    bool any = false;
+    while (reader->take_next_sample(&sample, &info) == ReturnCode::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      any = true;
+      ++received_;
+      if (callback_) {
+        callback_(sample);
+      } else {
+        std::lock_guard<std::mutex> lock(mutex_);
+        inbox_.push_back(sample);
+        if (inbox_.size() > depth_) inbox_.pop_front();
+      }
+    }
+    if (any) notify();
+  }
+  void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus&) override {
+    notify();
+  }
+
+  int matched() const {
+    fdds::SubscriptionMatchedStatus s;
+    reader_->get_subscription_matched_status(s);
+    return s.current_count;
+  }
+  // The newest sample, if any.
+  std::optional<Msg> latest() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (inbox_.empty()) return std::nullopt;
+    return inbox_.back();
+  }
+  // The sample whose tick is `tick`, dropping every older one.
+  std::optional<Msg> take_tick(std::int64_t tick) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    while (!inbox_.empty() && inbox_.front().tick() < tick) inbox_.pop_front();
+    if (inbox_.empty() || inbox_.front().tick() != tick) return std::nullopt;
+    Msg m = inbox_.front();
+    inbox_.pop_front();
+    return m;
+  }
+  // Every sample received so far, oldest first, emptying the inbox.
+  std::vector<Msg> take_all() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<Msg> out(inbox_.begin(), inbox_.end());
+    inbox_.clear();
+    return out;
+  }
+  std::uint64_t received() const { return received_; }
+  const char* topic_name() const { return Topic<Msg>::kName; }
+
+ private:
+  using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
+  Participant& participant_;
+  Callback callback_;
+  std::size_t depth_;
+  fdds::DataReader* reader_ = nullptr;
+  mutable std::mutex mutex_;
+  std::deque<Msg> inbox_;
+  std::uint64_t received_ = 0;
+};
+
+// Default QoS file: deploy/qos/profiles.xml of the source tree.
+std::string default_qos_file();
+
+}  // namespace uav::dds

@@ -1,0 +1,83 @@
+// The lockstep protocol (DESIGN.md "Time"), the same for every service:
+//  - readiness: a service answers tick -1 on sim/ack once each of its readers has matched the
+//    writer of its topic and each of its writers has matched every reader the run names (the
+//    topology below); dynamics starts tick 0 only when every service answered -1 and its own
+//    endpoints are matched, so no sample of tick 0 can be missed.
+//  - tick k: dynamics publishes sim/clock(k) and vehicle/state(k). Each service reads those of
+//    tick k and the other services' outputs of tick k-1 (one tick of latency, as real sensors
+//    and links have), writes its outputs tagged k, then answers k on sim/ack. Dynamics waits
+//    for every answer and control/motors(k), then integrates to k+1. The critical path is two
+//    hops (dynamics -> controller -> dynamics) and the run is deterministic.
+//  - end: after the last tick dynamics publishes sim/clock with end_of_run; every service
+//    flushes its writers (reliable acknowledgement) and exits 0.
+// In realtime mode only readiness applies; services use the newest sample of each input.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "uav/dds.hpp"
+#include "uav/scenario.hpp"
+
+namespace uav::lockstep {
+
+// Roles that answer every tick (the recorder listens only and is not on the critical path).
+bool answers_ticks(const std::string& role);
+
+// How many readers of `topic` the run's services have (DESIGN.md's topic table). Latched topics
+// are not part of readiness: transient-local durability hands them to late joiners.
+int expected_readers(const std::string& topic, const ServicesConfig& services);
+// Whether the writer role of `topic` is part of the run.
+bool topic_written(const std::string& topic, const ServicesConfig& services);
+
+// Collects the matched-endpoint conditions of one service and waits for all of them.
+class Readiness {
+ public:
+  Readiness(std::string service, const ServicesConfig& services)
+      : service_(std::move(service)), services_(services) {}
+
+  template <typename Msg>
+  void reader(const dds::Reader<Msg>& r) {
+    const std::string topic = r.topic_name();
+    if (!topic_written(topic, services_)) return;
+    add(topic + " reader", 1, [&r] { return r.matched(); });
+  }
+  template <typename Msg>
+  void writer(const dds::Writer<Msg>& w) {
+    const std::string topic = w.topic_name();
+    const int n = expected_readers(topic, services_);
+    if (n == 0) return;
+    add(topic + " writer", n, [&w] { return w.matched(); });
+  }
+  void add(const std::string& what, int expected, std::function<int()> matched);
+
+  // Throws a DdsError naming every unmatched endpoint if the timeout passes.
+  void wait(double timeout_s) const;
+
+ private:
+  struct Condition {
+    std::string what;
+    int expected;
+    std::function<int()> matched;
+  };
+  std::string service_;
+  const ServicesConfig& services_;
+  std::vector<Condition> conditions_;
+};
+
+// A service's side of the barrier.
+class Acknowledger {
+ public:
+  Acknowledger(dds::Participant& p, const std::string& role, std::uint32_t vehicle_id);
+  void send(std::int64_t tick);
+  const dds::Writer<msg::LockstepAck>& writer() const { return writer_; }
+  dds::Writer<msg::LockstepAck>& writer() { return writer_; }
+
+ private:
+  std::string role_;
+  std::uint32_t vehicle_id_;
+  dds::Writer<msg::LockstepAck> writer_;
+};
+
+}  // namespace uav::lockstep

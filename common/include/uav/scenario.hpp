@@ -1,0 +1,169 @@
+// A scenario: everything one run needs, loaded from YAML and validated against the parameter
+// declarations in scenario.cpp (default, range, unit, meaning of every key). Plain structs only:
+// the service libraries take these, never YAML or DDS types.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "uav/params.hpp"
+
+namespace uav {
+
+enum class TimeMode { kLockstep, kRealtime };
+
+struct RunConfig {
+  std::string name;              // scenario name (file stem unless run.name is given)
+  double duration_s = 30.0;      // [s] simulated time of the run
+  double rate_hz = 100.0;        // [Hz] tick rate of dynamics and every service
+  TimeMode mode = TimeMode::kLockstep;
+  double settle_s = 5.0;         // [s] metrics ignore the first settle_s seconds
+  std::uint32_t vehicle_id = 1;  // [-] DDS key of the vehicle
+  std::uint32_t seed = 5678;     // [-] seed for anything random in the run
+  double step_timeout_s = 10.0;  // [s] lockstep: a tick not answered within this fails the run
+  double ready_timeout_s = 30.0; // [s] services must be matched within this
+  double dt() const { return 1.0 / rate_hz; }
+  std::int64_t ticks() const;    // number of integration steps
+};
+
+struct VehicleConfig {
+  double mass_kg = 1.0;
+  std::array<double, 3> inertia_kgm2 = {0.0123, 0.0123, 0.0224};  // Jxx, Jyy, Jzz, body frame
+  double arm_length_m = 0.2;           // [m] centre to each rotor (X configuration)
+  double thrust_coefficient = 1.0e-5;  // k_f [N/(rad/s)^2]: T_i = k_f w_i^2 (section 2.4)
+  double torque_coefficient = 1.6e-7;  // k_tau [N m/(rad/s)^2]: reaction torque = k_tau w_i^2
+  double max_motor_thrust_n = 6.0;     // [N] per rotor
+  double radius_m = 0.35;              // [m] drone radius used for clearance (report table 5.1)
+  std::array<double, 3> initial_position_m = {-2.0, 0.5, 0.2};  // [m] world frame
+  double initial_yaw_rad = 0.0;                                 // [rad]
+  double motor_timeout_s = 0.5;  // [s] realtime: no motor command for this long cuts the motors
+  // Reaction torque per newton of thrust [m]: k_tau / k_f.
+  double torque_per_thrust_m() const { return torque_coefficient / thrust_coefficient; }
+};
+
+enum class TargetKind { kLine, kSine, kPlanner };
+
+struct TargetConfig {
+  TargetKind kind = TargetKind::kSine;
+  std::array<double, 2> start_m = {0.0, 0.0};  // [m] world frame
+  double heading_rad = 0.0;  // [rad] line/sine: direction of travel
+  double speed_mps = 0.8;    // [m/s] walking speed along the path
+  double amplitude_m = 1.0;  // [m] sine: lateral amplitude
+  double wavelength_m = 8.0; // [m] sine: distance travelled per period
+  double start_delay_s = 0.0;  // [s] the target stands still this long before walking
+  // planner
+  std::array<double, 2> goal_m = {10.0, 0.0};
+  std::uint32_t seed = 5678;          // OMPL seed (report section 3.6)
+  double radius_m = 0.3;              // [m] target's bounding radius checked against voxels
+  double plan_time_s = 5.0;           // [s] RRT-Connect time limit
+  double bezier_strength = 0.25;      // [-] quadratic Bezier corner strength (section 3.7)
+  std::array<double, 4> bounds_m = {-5.0, 25.0, -10.0, 10.0};  // [m] xmin xmax ymin ymax
+  double map_timeout_s = 30.0;        // [s] waiting for world/octomap
+};
+
+struct ControllerConfig {
+  double follow_distance_m = 1.2;  // d_f (section 2.6)
+  double height_m = 1.5;           // h: height above the target's ground point
+  double lateral_offset_m = 0.0;
+  // Altitude PID with velocity feedback (section 3.1), output is specific thrust [m/s^2].
+  double altitude_kp = 4.0;        // [1/s^2]
+  double altitude_ki = 0.5;        // [1/s^3]
+  double altitude_kv = 3.0;        // [1/s] damping on vertical velocity
+  double altitude_integral_limit = 2.0;  // [m s]
+  // Horizontal position loop (section 3.3): desired acceleration from the heading-frame error.
+  double position_kp = 1.6;        // [1/s^2]
+  double position_kd = 2.4;        // [1/s]
+  bool velocity_feedforward = true;  // feed the setpoint's velocity forward (PX4/ArduPilot do)
+  double max_tilt_rad = 0.6;       // roll/pitch saturation
+  // Attitude PD inner loop (section 3.4), output is angular acceleration [rad/s^2].
+  double attitude_kp = 120.0;      // [1/s^2]
+  double attitude_kd = 20.0;       // [1/s]
+  // Yaw PD (section 3.2).
+  double yaw_kp = 9.0;             // [1/s^2]
+  double yaw_kd = 6.0;             // [1/s]
+  double max_yaw_accel = 20.0;     // [rad/s^2]
+  // Avoidance coupling (section 4.5): tracking scaled by (1 - k_w w), force added.
+  double tracking_attenuation = 0.5;  // k_w
+  double avoidance_accel_gain = 3.0;  // [m/s^2] per unit of avoidance force
+};
+
+struct SensorsConfig {
+  double range_m = 1.5;           // d0: beam range and field influence radius
+  double self_radius_m = 0.35;    // [m] voxels closer than this to the centre are the vehicle
+  double noise_range_sigma_m = 0.0;
+  double noise_dropout = 0.0;     // [-] probability a beam reports nothing
+  std::uint32_t noise_seed = 1;
+};
+
+struct AvoidanceConfig {
+  bool enabled = true;
+  double repulsive_gain = 0.8;    // k_rep
+  double vortex_gain = 0.4;       // k_vor
+  double influence_m = 1.5;       // d0
+  double drone_radius_m = 0.35;
+  double min_distance_m = 0.25;   // d_min, distance shaping lower bound
+  bool smoothing = true;
+  double smoothing_factor = 0.2;  // alpha
+  bool saturation = true;
+  double max_force = 1.0;
+  bool damping = true;
+  double damping_gain = 0.7;
+  bool blending = true;
+  double d_on = 0.6;              // [m]
+  double d_off = 1.2;             // [m]
+  double d_soft = 0.4;            // [m]
+  bool hysteresis = true;
+};
+
+struct Obstacle {
+  enum class Kind { kBox, kCylinder, kWall } kind = Kind::kBox;
+  std::array<double, 3> center_m = {0, 0, 0};  // box: centre, world frame
+  std::array<double, 2> base_m = {0, 0};       // cylinder: base centre x, y on the ground
+  std::array<double, 3> size_m = {1, 1, 1};    // box: edge lengths
+  double radius_m = 0.3;                       // cylinder
+  double height_m = 3.0;                       // cylinder / wall
+  double yaw_rad = 0.0;                        // box / wall
+  std::array<double, 2> from_m = {0, 0};       // wall: segment start
+  std::array<double, 2> to_m = {1, 0};         // wall: segment end
+  double thickness_m = 0.2;                    // wall
+};
+
+struct WorldConfig {
+  double resolution_m = 0.05;
+  std::vector<Obstacle> obstacles;
+  std::string map_file;  // an existing .bt/.ot file instead of primitives (empty: none)
+  bool empty() const { return obstacles.empty() && map_file.empty(); }
+};
+
+// Role -> executable (a name under build/bin, or a path).
+struct ServicesConfig {
+  std::map<std::string, std::string> executables;
+  bool has(const std::string& role) const { return executables.count(role) != 0; }
+};
+
+struct Scenario {
+  std::string file;
+  RunConfig run;
+  VehicleConfig vehicle;
+  TargetConfig target;
+  ControllerConfig controller;
+  SensorsConfig sensors;
+  AvoidanceConfig avoidance;
+  WorldConfig world;
+  ServicesConfig services;
+
+  // Loads and validates; throws ParamError naming the file, key, value and allowed range.
+  static Scenario load(const std::string& path);
+  static Scenario parse(const std::string& yaml_text, const std::string& file_label);
+};
+
+// Every role a run may name, in start order.
+const std::vector<std::string>& known_roles();
+
+// Prints every declared parameter (key, default, range, unit, meaning) for --help output.
+std::string describe_parameters();
+
+}  // namespace uav

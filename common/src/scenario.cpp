@@ -1,0 +1,339 @@
+// The declaration of every scenario parameter: key, range, unit and meaning. Defaults are the
+// initial values of the config structs in scenario.hpp. Names follow the report's tables
+// (section 5); the report's symbol is given where it helps.
+#include "uav/scenario.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "uav/math.hpp"
+
+namespace uav {
+namespace {
+
+Schema run_schema(RunConfig& c) {
+  Schema s("run");
+  s.text("name", &c.name, "scenario name written to metrics.json (default: the file's stem)")
+      .number("duration_s", &c.duration_s, 0.1, 3600.0, "s", "simulated time of the run")
+      .number("rate_hz", &c.rate_hz, 10.0, 1000.0, "Hz", "tick rate of dynamics and services")
+      .choice("mode", &c.mode, {{"lockstep", TimeMode::kLockstep}, {"realtime", TimeMode::kRealtime}},
+              "lockstep: deterministic, as fast as possible; realtime: wall-clock paced")
+      .number("settle_s", &c.settle_s, 0.0, 3600.0, "s", "metrics ignore the first settle_s")
+      .integer("vehicle_id", &c.vehicle_id, 0, 1e9, "DDS key of the vehicle")
+      .integer("seed", &c.seed, 0, 4294967295.0, "seed of the run's random parts")
+      .number("step_timeout_s", &c.step_timeout_s, 0.1, 600.0, "s",
+              "lockstep: a tick not answered within this fails the run, naming the service")
+      .number("ready_timeout_s", &c.ready_timeout_s, 1.0, 600.0, "s",
+              "every service must be matched on its topics within this");
+  return s;
+}
+
+Schema vehicle_schema(VehicleConfig& c) {
+  Schema s("vehicle");
+  s.number("mass_kg", &c.mass_kg, 0.05, 50.0, "kg", "total mass m")
+      .vector("inertia_kgm2", &c.inertia_kgm2, 1e-5, 10.0, "kg m^2",
+              "principal inertia Jxx, Jyy, Jzz about the centre of mass, body frame")
+      .number("arm_length_m", &c.arm_length_m, 0.02, 2.0, "m", "centre to each rotor (X frame)")
+      .number("thrust_coefficient", &c.thrust_coefficient, 1e-9, 1.0, "N/(rad/s)^2",
+              "k_f: T_i = k_f w_i^2 (section 2.4)")
+      .number("torque_coefficient", &c.torque_coefficient, 1e-12, 1.0, "N m/(rad/s)^2",
+              "k_tau: reaction torque k_tau w_i^2 about the rotor axis (section 2.4)")
+      .number("max_motor_thrust_n", &c.max_motor_thrust_n, 0.1, 500.0, "N", "per-rotor limit")
+      .number("radius_m", &c.radius_m, 0.01, 5.0, "m", "drone radius: clearance is from here")
+      .vector("initial_position_m", &c.initial_position_m, -1e4, 1e4, "m",
+              "start position, world frame")
+      .number("initial_yaw_rad", &c.initial_yaw_rad, -math::kPi, math::kPi, "rad", "start yaw")
+      .number("motor_timeout_s", &c.motor_timeout_s, 0.01, 60.0, "s",
+              "realtime: no control/motors for this long cuts the motors");
+  return s;
+}
+
+Schema target_schema(TargetConfig& c) {
+  Schema s("target");
+  s.choice("type", &c.kind,
+           {{"line", TargetKind::kLine}, {"sine", TargetKind::kSine},
+            {"planner", TargetKind::kPlanner}},
+           "scripted line or sine, or the OMPL RRT-Connect planner")
+      .vector("start", &c.start_m, -1e4, 1e4, "m", "start point, world frame")
+      .number("heading", &c.heading_rad, -math::kPi, math::kPi, "rad",
+              "line/sine: direction of travel")
+      .number("speed", &c.speed_mps, 0.0, 5.0, "m/s", "walking speed along the path")
+      .number("amplitude", &c.amplitude_m, 0.0, 20.0, "m", "sine: lateral amplitude")
+      .number("wavelength", &c.wavelength_m, 0.5, 1000.0, "m", "sine: length of one period")
+      .number("start_delay", &c.start_delay_s, 0.0, 600.0, "s", "stands still this long first")
+      .vector("goal", &c.goal_m, -1e4, 1e4, "m", "planner: goal point, world frame")
+      .integer("seed", &c.seed, 0, 4294967295.0, "planner: OMPL seed (report: 5678)")
+      .number("radius", &c.radius_m, 0.01, 5.0, "m", "planner: target's radius vs voxels")
+      .number("plan_time", &c.plan_time_s, 0.01, 600.0, "s", "planner: RRT-Connect time limit")
+      .number("bezier_strength", &c.bezier_strength, 0.0, 0.5, "",
+              "planner: quadratic Bezier corner strength (section 3.7)")
+      .vector("bounds", &c.bounds_m, -1e4, 1e4, "m", "planner: xmin, xmax, ymin, ymax")
+      .number("map_timeout", &c.map_timeout_s, 0.1, 600.0, "s",
+              "planner: waiting for world/octomap");
+  return s;
+}
+
+Schema controller_schema(ControllerConfig& c) {
+  Schema s("controller");
+  s.number("follow_distance", &c.follow_distance_m, 0.0, 20.0, "m",
+           "d_f: desired distance behind the target (section 2.6)")
+      .number("height", &c.height_m, 0.2, 50.0, "m", "h: height above the target's ground point")
+      .number("lateral_offset", &c.lateral_offset_m, -20.0, 20.0, "m", "offset to the left")
+      .number("altitude_kp", &c.altitude_kp, 0.0, 1000.0, "1/s^2", "altitude proportional gain")
+      .number("altitude_ki", &c.altitude_ki, 0.0, 1000.0, "1/s^3", "altitude integral gain")
+      .number("altitude_kv", &c.altitude_kv, 0.0, 1000.0, "1/s", "vertical velocity feedback")
+      .number("altitude_integral_limit", &c.altitude_integral_limit, 0.0, 100.0, "m s",
+              "clamp of the altitude integral")
+      .number("position_kp", &c.position_kp, 0.0, 1000.0, "1/s^2", "horizontal position gain")
+      .number("position_kd", &c.position_kd, 0.0, 1000.0, "1/s", "horizontal velocity gain")
+      .flag("velocity_feedforward", &c.velocity_feedforward,
+            "feed the setpoint's velocity forward (the report's law has none)")
+      .number("max_tilt", &c.max_tilt_rad, 0.01, 1.2, "rad", "roll/pitch command saturation")
+      .number("attitude_kp", &c.attitude_kp, 0.0, 1e5, "1/s^2", "roll/pitch proportional gain")
+      .number("attitude_kd", &c.attitude_kd, 0.0, 1e4, "1/s", "roll/pitch rate damping")
+      .number("yaw_kp", &c.yaw_kp, 0.0, 1e4, "1/s^2", "heading proportional gain")
+      .number("yaw_kd", &c.yaw_kd, 0.0, 1e4, "1/s", "yaw rate damping")
+      .number("max_yaw_accel", &c.max_yaw_accel, 0.1, 1e4, "rad/s^2", "yaw command clamp")
+      .number("tracking_attenuation", &c.tracking_attenuation, 0.0, 1.0, "",
+              "k_w: tracking scaled by (1 - k_w w) (section 4.5)")
+      .number("avoidance_accel_gain", &c.avoidance_accel_gain, 0.0, 100.0, "m/s^2",
+              "acceleration per unit of avoidance force");
+  return s;
+}
+
+Schema sensors_schema(SensorsConfig& c) {
+  Schema s("sensors");
+  s.number("range", &c.range_m, 0.05, 50.0, "m", "d0: beam range")
+      .number("self_radius", &c.self_radius_m, 0.0, 5.0, "m",
+              "voxels closer than this to the centre are the vehicle itself (self-filter)")
+      .number("noise_range_sigma", &c.noise_range_sigma_m, 0.0, 5.0, "m", "range noise sigma")
+      .number("noise_dropout", &c.noise_dropout, 0.0, 1.0, "", "probability a beam drops out")
+      .integer("noise_seed", &c.noise_seed, 0, 4294967295.0, "seed of the sensor noise");
+  return s;
+}
+
+Schema avoidance_schema(AvoidanceConfig& c) {
+  Schema s("avoidance");
+  s.flag("enabled", &c.enabled, "false: the field outputs zero")
+      .number("repulsive_gain", &c.repulsive_gain, 0.0, 100.0, "", "k_rep (section 4.3)")
+      .number("vortex_gain", &c.vortex_gain, 0.0, 100.0, "", "k_vor (section 4.4)")
+      .number("influence", &c.influence_m, 0.05, 50.0, "m", "d0: field influence radius")
+      .number("drone_radius", &c.drone_radius_m, 0.0, 5.0, "m", "clearance adjustment")
+      .number("min_distance", &c.min_distance_m, 0.0, 5.0, "m", "d_min: shaping lower bound")
+      .flag("smoothing", &c.smoothing, "exponential smoothing on (section 4.6)")
+      .number("smoothing_factor", &c.smoothing_factor, 0.0, 1.0, "", "alpha of the smoothing")
+      .flag("saturation", &c.saturation, "force saturation on")
+      .number("max_force", &c.max_force, 0.0, 100.0, "", "clamp on each force component")
+      .flag("damping", &c.damping, "velocity-projection damping on")
+      .number("damping_gain", &c.damping_gain, 0.0, 100.0, "", "damping along the obstacle")
+      .flag("blending", &c.blending, "continuous blending weight w on (section 4.5)")
+      .number("d_on", &c.d_on, 0.0, 50.0, "m", "activation distance")
+      .number("d_off", &c.d_off, 0.0, 50.0, "m", "deactivation distance (> d_on)")
+      .number("d_soft", &c.d_soft, 0.0, 50.0, "m", "soft entry band")
+      .flag("hysteresis", &c.hysteresis, "avoid-mode hysteresis on (section 4.6)");
+  return s;
+}
+
+Schema world_schema(WorldConfig& c) {
+  Schema s("world");
+  s.number("resolution", &c.resolution_m, 0.005, 2.0, "m", "OcTree voxel size")
+      .text("map_file", &c.map_file, "an existing .bt or .ot map instead of primitives");
+  return s;
+}
+
+Schema obstacle_schema(Obstacle& o, const std::string& where) {
+  Schema s(where);
+  s.choice("type", &o.kind,
+           {{"box", Obstacle::Kind::kBox}, {"cylinder", Obstacle::Kind::kCylinder},
+            {"wall", Obstacle::Kind::kWall}},
+           "primitive kind");
+  switch (o.kind) {
+    case Obstacle::Kind::kBox:
+      s.vector("center", &o.center_m, -1e4, 1e4, "m", "box centre, world frame")
+          .vector("size", &o.size_m, 0.01, 1e3, "m", "box edges x, y, z")
+          .number("yaw", &o.yaw_rad, -math::kPi, math::kPi, "rad", "box rotation about z");
+      break;
+    case Obstacle::Kind::kCylinder: {
+      s.vector("center", &o.base_m, -1e4, 1e4, "m", "base centre x, y (on the ground)")
+          .number("radius", &o.radius_m, 0.01, 1e3, "m", "cylinder radius")
+          .number("height", &o.height_m, 0.01, 1e3, "m", "cylinder height from the ground");
+      break;
+    }
+    case Obstacle::Kind::kWall:
+      s.vector("from", &o.from_m, -1e4, 1e4, "m", "segment start x, y")
+          .vector("to", &o.to_m, -1e4, 1e4, "m", "segment end x, y")
+          .number("thickness", &o.thickness_m, 0.01, 100.0, "m", "wall thickness")
+          .number("height", &o.height_m, 0.01, 1e3, "m", "wall height from the ground");
+      break;
+  }
+  return s;
+}
+
+std::string stem_of(const std::string& path) {
+  std::string base = path.substr(path.find_last_of('/') + 1);
+  const auto dot = base.find_last_of('.');
+  return dot == std::string::npos ? base : base.substr(0, dot);
+}
+
+void load_world(const YAML::Node& node, const std::string& file, WorldConfig& world) {
+  if (!node || node.IsNull()) return;
+  YAML::Node scalars = YAML::Clone(node);
+  YAML::Node obstacles;
+  if (node.IsMap() && node["obstacles"]) {
+    obstacles = node["obstacles"];
+    scalars.remove("obstacles");
+  }
+  world_schema(world).apply(scalars, file);
+  if (!obstacles) return;
+  if (!obstacles.IsSequence()) {
+    throw ParamError(file + ": world.obstacles: expected a list of obstacles");
+  }
+  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+    const std::string where = "world.obstacles[" + std::to_string(i) + "]";
+    const YAML::Node o = obstacles[i];
+    if (!o.IsMap() || !o["type"]) {
+      throw ParamError(file + ": " + where + ": expected a map with a type (box, cylinder, wall)");
+    }
+    Obstacle obstacle;
+    // The type decides which keys exist: read it first, then validate the whole entry.
+    Schema just_type(where);
+    just_type.choice("type", &obstacle.kind,
+                     {{"box", Obstacle::Kind::kBox}, {"cylinder", Obstacle::Kind::kCylinder},
+                      {"wall", Obstacle::Kind::kWall}},
+                     "primitive kind");
+    YAML::Node type_only;
+    type_only["type"] = o["type"];
+    just_type.apply(type_only, file);
+    obstacle_schema(obstacle, where).apply(o, file);
+    world.obstacles.push_back(obstacle);
+  }
+}
+
+void load_services(const YAML::Node& node, const std::string& file, ServicesConfig& services) {
+  if (!node || !node.IsMap()) {
+    throw ParamError(file + ": services: expected a map of role: executable (roles: dynamics, "
+                            "sensors, target, avoidance, controller, recorder)");
+  }
+  for (const auto& kv : node) {
+    const std::string role = kv.first.as<std::string>();
+    bool known = false;
+    for (const auto& r : known_roles()) known = known || r == role;
+    if (!known) {
+      throw ParamError(file + ":" + std::to_string(kv.first.Mark().line + 1) + ": services." +
+                       role + ": unknown role (roles: dynamics, sensors, target, avoidance, "
+                              "controller, recorder)");
+    }
+    if (!kv.second.IsScalar() || kv.second.Scalar().empty()) {
+      throw ParamError(file + ": services." + role + ": expected an executable name or path");
+    }
+    services.executables[role] = kv.second.Scalar();
+  }
+  for (const char* required : {"dynamics", "controller"}) {
+    if (!services.has(required)) {
+      throw ParamError(file + ": services." + required + ": missing (a run needs dynamics and "
+                              "controller)");
+    }
+  }
+}
+
+void check_consistency(const Scenario& s) {
+  const std::string& f = s.file;
+  if (s.avoidance.d_off <= s.avoidance.d_on) {
+    throw ParamError(f + ": avoidance.d_off = " + format_number(s.avoidance.d_off) +
+                     " must be greater than avoidance.d_on = " + format_number(s.avoidance.d_on));
+  }
+  if (s.avoidance.min_distance_m >= s.avoidance.influence_m) {
+    throw ParamError(f + ": avoidance.min_distance = " + format_number(s.avoidance.min_distance_m) +
+                     " must be less than avoidance.influence = " +
+                     format_number(s.avoidance.influence_m));
+  }
+  const auto& b = s.target.bounds_m;
+  if (b[0] >= b[1] || b[2] >= b[3]) {
+    throw ParamError(f + ": target.bounds = [" + format_number(b[0]) + ", " + format_number(b[1]) +
+                     ", " + format_number(b[2]) + ", " + format_number(b[3]) +
+                     "] must be xmin < xmax, ymin < ymax");
+  }
+  const double hover_n = s.vehicle.mass_kg * math::kGravity;
+  if (4.0 * s.vehicle.max_motor_thrust_n < 1.2 * hover_n) {
+    throw ParamError(f + ": vehicle.max_motor_thrust_n = " +
+                     format_number(s.vehicle.max_motor_thrust_n) +
+                     " cannot lift vehicle.mass_kg = " + format_number(s.vehicle.mass_kg) +
+                     " (4 rotors need at least 1.2 m g = " + format_number(1.2 * hover_n) + " N)");
+  }
+  if (s.services.has("sensors") && s.world.empty()) {
+    throw ParamError(f + ": services.sensors is named but the world has no obstacles or map_file");
+  }
+  if (s.target.kind == TargetKind::kPlanner && !s.services.has("sensors")) {
+    throw ParamError(f + ": target.type = planner needs the map: add services.sensors");
+  }
+}
+
+}  // namespace
+
+std::int64_t RunConfig::ticks() const { return std::llround(duration_s * rate_hz); }
+
+const std::vector<std::string>& known_roles() {
+  static const std::vector<std::string> roles = {"recorder", "sensors",    "target",
+                                                 "avoidance", "controller", "dynamics"};
+  return roles;
+}
+
+Scenario Scenario::parse(const std::string& text, const std::string& file) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ParamError(file + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+  }
+  if (!root.IsMap()) throw ParamError(file + ": expected a map of sections at the top level");
+  Scenario s;
+  s.file = file;
+  s.run.name = stem_of(file);
+  const std::set<std::string> sections = {"run",      "vehicle",   "target", "controller",
+                                          "sensors",  "avoidance", "world",  "services"};
+  for (const auto& kv : root) {
+    const std::string key = kv.first.as<std::string>();
+    if (!sections.count(key)) {
+      throw ParamError(file + ":" + std::to_string(kv.first.Mark().line + 1) + ": " + key +
+                       ": unknown section (sections: run, vehicle, target, controller, sensors, "
+                       "avoidance, world, services)");
+    }
+  }
+  run_schema(s.run).apply(root["run"], file);
+  vehicle_schema(s.vehicle).apply(root["vehicle"], file);
+  target_schema(s.target).apply(root["target"], file);
+  controller_schema(s.controller).apply(root["controller"], file);
+  sensors_schema(s.sensors).apply(root["sensors"], file);
+  avoidance_schema(s.avoidance).apply(root["avoidance"], file);
+  load_world(root["world"], file, s.world);
+  load_services(root["services"], file, s.services);
+  check_consistency(s);
+  return s;
+}
+
+Scenario Scenario::load(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ParamError(path + ": cannot open the scenario file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parse(buffer.str(), path);
+}
+
+std::string describe_parameters() {
+  Scenario s;
+  std::string out;
+  out += run_schema(s.run).describe();
+  out += vehicle_schema(s.vehicle).describe();
+  out += target_schema(s.target).describe();
+  out += controller_schema(s.controller).describe();
+  out += sensors_schema(s.sensors).describe();
+  out += avoidance_schema(s.avoidance).describe();
+  out += world_schema(s.world).describe();
+  return out;
+}
+
+}  // namespace uav

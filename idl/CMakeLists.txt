@@ -1,0 +1,22 @@
+# One rule per .idl: fastddsgen regenerates the type support when the file or the tool changes.
+set(UAV_IDL_FILES ${CMAKE_CURRENT_SOURCE_DIR}/uav_msgs.idl)
+set(GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated/uav_msgs)
+set(GEN_SOURCES)
+foreach(idl ${UAV_IDL_FILES})
+  get_filename_component(name ${idl} NAME_WE)
+  set(outputs ${GEN_DIR}/${name}.cxx ${GEN_DIR}/${name}.h
+              ${GEN_DIR}/${name}PubSubTypes.cxx ${GEN_DIR}/${name}PubSubTypes.h)
+  add_custom_command(
+    OUTPUT ${outputs}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${GEN_DIR}
+    COMMAND ${FASTDDSGEN} -replace -d ${GEN_DIR} ${idl}
+    DEPENDS ${idl} ${FASTDDSGEN}
+    COMMENT "fastddsgen ${name}.idl"
+    VERBATIM)
+  list(APPEND GEN_SOURCES ${GEN_DIR}/${name}.cxx ${GEN_DIR}/${name}PubSubTypes.cxx)
+endforeach()
+
+add_library(uav_msgs STATIC ${GEN_SOURCES})
+target_include_directories(uav_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(uav_msgs PUBLIC fastrtps fastcdr)
+set_target_properties(uav_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -1,0 +1,5 @@
+foreach(service dynamics sensors target avoidance controller recorder)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${service}/CMakeLists.txt)
+    add_subdirectory(${service})
+  endif()
+endforeach()

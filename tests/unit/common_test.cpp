@@ -1,0 +1,160 @@
+// Unit tests of libuav_common: ZYX Euler angles and W(eta), parameter validation, the shipped
+// scenario files.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+
+#include "uav/lockstep.hpp"
+#include "uav/math.hpp"
+#include "uav/scenario.hpp"
+
+namespace uav {
+namespace {
+
+using math::Vec3;
+
+TEST(Math, EulerRoundTripAwayFromGimbalLock) {
+  // GIVEN random ZYX angles with |pitch| < pi/2 WHEN turned into R and back THEN the same angles.
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> a(-3.1, 3.1), p(-1.5, 1.5);
+  for (int i = 0; i < 1000; ++i) {
+    const Vec3 e(a(rng), p(rng), a(rng));
+    const Vec3 back = math::euler_from_rotation(math::rotation_from_euler(e));
+    EXPECT_NEAR((back - e).norm(), 0.0, 1e-9) << e.transpose();
+  }
+}
+
+TEST(Math, RotationIsYawThenPitchThenRoll) {
+  // GIVEN a pure yaw of 90 degrees WHEN the body x axis is mapped to the world THEN it points +y.
+  const Vec3 x_world = math::body_to_world(Vec3(0, 0, math::kPi / 2), Vec3::UnitX());
+  EXPECT_NEAR((x_world - Vec3::UnitY()).norm(), 0.0, 1e-12);
+  // A positive pitch tilts the thrust axis (body z) toward +x: that is how pitch accelerates.
+  const Vec3 z_pitch = math::body_to_world(Vec3(0, 0.3, 0), Vec3::UnitZ());
+  EXPECT_GT(z_pitch.x(), 0.29);
+  // A positive roll tilts body z toward -y.
+  const Vec3 z_roll = math::body_to_world(Vec3(0.3, 0, 0), Vec3::UnitZ());
+  EXPECT_LT(z_roll.y(), -0.29);
+}
+
+TEST(Math, EulerRatesMatrixInverse) {
+  // GIVEN angles away from the singularity THEN W * W^-1 = I.
+  const Vec3 e(0.4, -0.7, 2.0);
+  const math::Mat3 product = math::euler_rates_matrix(e) * math::euler_rates_matrix_inverse(e);
+  EXPECT_NEAR((product - math::Mat3::Identity()).norm(), 0.0, 1e-12);
+}
+
+TEST(Math, EulerRatesMatchFiniteDifferenceOfRotation) {
+  // GIVEN a body rotating with constant body rate w WHEN R advances by exp(w dt) THEN the change
+  // of the ZYX angles over dt matches W(eta) w (the kinematics the dynamics publishes).
+  const Vec3 e(0.3, 0.5, -1.0), w(0.8, -0.4, 1.1);
+  const double dt = 1e-6;
+  const math::Mat3 r = math::rotation_from_euler(e);
+  const math::Mat3 step = Eigen::AngleAxisd(w.norm() * dt, w.normalized()).toRotationMatrix();
+  const Vec3 e_next = math::euler_from_rotation(r * step);
+  const Vec3 fd = (e_next - e) / dt;
+  EXPECT_NEAR((fd - math::euler_rates_matrix(e) * w).norm(), 0.0, 1e-5);
+}
+
+TEST(Math, WrapAngle) {
+  EXPECT_NEAR(math::wrap_angle(3 * math::kPi / 2), -math::kPi / 2, 1e-12);
+  EXPECT_NEAR(math::wrap_angle(-3 * math::kPi / 2), math::kPi / 2, 1e-12);
+  EXPECT_NEAR(math::wrap_angle(math::kPi), math::kPi, 1e-12);
+  EXPECT_NEAR(math::wrap_angle(0.25), 0.25, 1e-15);
+}
+
+const char* kMinimal = R"(
+services: {dynamics: uav_dynamics, controller: uav_controller}
+)";
+
+std::string expect_refused(const std::string& yaml) {
+  try {
+    Scenario::parse(yaml, "bad.yaml");
+  } catch (const ParamError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "accepted: " << yaml;
+  return "";
+}
+
+TEST(Params, DefaultsLoad) {
+  const Scenario s = Scenario::parse(kMinimal, "dir/minimal.yaml");
+  EXPECT_EQ(s.run.name, "minimal");
+  EXPECT_DOUBLE_EQ(s.controller.follow_distance_m, 1.2);
+  EXPECT_DOUBLE_EQ(s.controller.height_m, 1.5);
+}
+
+TEST(Params, OutOfRangeNamesFileKeyValueAndRange) {
+  const std::string e =
+      expect_refused(std::string(kMinimal) + "controller: {max_tilt: 2.5}\n");
+  EXPECT_NE(e.find("bad.yaml"), std::string::npos) << e;
+  EXPECT_NE(e.find("controller.max_tilt"), std::string::npos) << e;
+  EXPECT_NE(e.find("2.5"), std::string::npos) << e;
+  EXPECT_NE(e.find("[0.01, 1.2] rad"), std::string::npos) << e;
+}
+
+TEST(Params, EachKindOfBadValueIsRefusedWithItsKey) {
+  struct Case {
+    std::string yaml, key;
+  };
+  const std::vector<Case> cases = {
+      {"run: {duration_s: abc}", "run.duration_s"},                 // not a number
+      {"run: {duration_s: .nan}", "run.duration_s"},                // not finite
+      {"run: {rate_hz: 5}", "run.rate_hz"},                         // below min
+      {"run: {mode: fast}", "run.mode"},                            // not a choice
+      {"run: {vehicle_id: 1.5}", "run.vehicle_id"},                 // not an integer
+      {"run: {durration_s: 3}", "run.durration_s"},                 // unknown key (typo)
+      {"vehicle: {inertia_kgm2: [1, 2]}", "vehicle.inertia_kgm2"},  // wrong length
+      {"vehicle: {inertia_kgm2: [0.01, -1, 0.01]}", "vehicle.inertia_kgm2[1]"},
+      {"controller: {velocity_feedforward: maybe}", "controller.velocity_feedforward"},
+      {"avoidance: {d_on: 2.0, d_off: 1.0}", "avoidance.d_off"},    // inconsistent pair
+      {"world: {obstacles: [{type: cone}]}", "world.obstacles[0].type"},
+      {"world: {obstacles: [{type: box, radius: 1}]}", "world.obstacles[0].radius"},
+      {"vehicle: {mass_kg: 10}", "vehicle.max_motor_thrust_n"},     // cannot lift
+      {"targett: {}", "targett"},                                   // unknown section
+  };
+  for (const auto& c : cases) {
+    const std::string e = expect_refused(std::string(kMinimal) + c.yaml + "\n");
+    EXPECT_NE(e.find(c.key), std::string::npos) << c.yaml << " -> " << e;
+  }
+  const std::string e1 = expect_refused("services: {dynamics: uav_dynamics, pilot: x}\n");
+  EXPECT_NE(e1.find("services.pilot"), std::string::npos) << e1;
+  const std::string e2 = expect_refused("services: {dynamics: uav_dynamics}\n");
+  EXPECT_NE(e2.find("services.controller"), std::string::npos) << e2;
+  const std::string e3 = expect_refused("run: [1, 2\n");
+  EXPECT_NE(e3.find("not valid YAML"), std::string::npos) << e3;
+}
+
+TEST(Params, MissingFileIsNamed) {
+  try {
+    Scenario::load("no/such/file.yaml");
+    FAIL();
+  } catch (const ParamError& e) {
+    EXPECT_NE(std::string(e.what()).find("no/such/file.yaml"), std::string::npos);
+  }
+}
+
+TEST(Params, ShippedScenariosLoad) {
+  // Every file under deploy/scenarios must pass validation.
+  int n = 0;
+  for (const auto& f :
+       std::filesystem::directory_iterator(std::string(UAV_SOURCE_DIR) + "/deploy/scenarios")) {
+    if (f.path().extension() != ".yaml") continue;
+    EXPECT_NO_THROW(Scenario::load(f.path().string())) << f.path();
+    ++n;
+  }
+  EXPECT_GE(n, 2);
+}
+
+TEST(Lockstep, TopologyCountsOnlyServicesOfTheRun) {
+  ServicesConfig s;
+  s.executables = {{"dynamics", "a"}, {"controller", "b"}, {"recorder", "c"}, {"target", "d"}};
+  EXPECT_EQ(lockstep::expected_readers("vehicle/state", s), 2);  // controller, recorder
+  EXPECT_EQ(lockstep::expected_readers("control/motors", s), 2); // dynamics, recorder
+  EXPECT_FALSE(lockstep::topic_written("avoidance/command", s));
+  EXPECT_TRUE(lockstep::topic_written("target/state", s));
+}
+
+}  // namespace
+}  // namespace uav

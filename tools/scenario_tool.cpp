@@ -1,0 +1,56 @@
+// uav_scenario: validates a scenario file and prints what deploy/run.sh needs from it.
+//   uav_scenario check FILE      exit 0 if valid; else the error (file, key, value, range), exit 2
+//   uav_scenario services FILE   "role executable" per line, in start order
+//   uav_scenario info FILE       name, duration_s, mode, vehicle_id as key=value lines
+//   uav_scenario params          every declared parameter with default, range, unit, meaning
+#include <iostream>
+#include <string>
+
+#include "uav/scenario.hpp"
+
+namespace {
+
+const char* kUsage =
+    "usage: uav_scenario check|services|info FILE\n"
+    "       uav_scenario params\n"
+    "Validates a uav-follow scenario file and prints what deploy/run.sh needs from it.\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
+    std::cout << kUsage;
+    return 0;
+  }
+  if (argc == 2 && std::string(argv[1]) == "params") {
+    std::cout << uav::describe_parameters();
+    return 0;
+  }
+  if (argc != 3) {
+    std::cerr << kUsage;
+    return 2;
+  }
+  const std::string command = argv[1];
+  uav::Scenario s;
+  try {
+    s = uav::Scenario::load(argv[2]);
+  } catch (const uav::ParamError& e) {
+    std::cerr << "invalid scenario: " << e.what() << "\n";
+    return 2;
+  }
+  if (command == "check") {
+    return 0;
+  } else if (command == "services") {
+    for (const auto& role : uav::known_roles()) {
+      if (s.services.has(role)) std::cout << role << " " << s.services.executables.at(role) << "\n";
+    }
+  } else if (command == "info") {
+    std::cout << "name=" << s.run.name << "\nduration_s=" << s.run.duration_s
+              << "\nmode=" << (s.run.mode == uav::TimeMode::kLockstep ? "lockstep" : "realtime")
+              << "\nvehicle_id=" << s.run.vehicle_id << "\n";
+  } else {
+    std::cerr << kUsage;
+    return 2;
+  }
+  return 0;
+}
