@@ -71,7 +71,7 @@ void Readiness::wait(double timeout_s) const {
 }
 
 Acknowledger::Acknowledger(dds::Participant& p, const std::string& role, std::uint32_t vehicle_id)
-    : role_(role), vehicle_id_(vehicle_id), writer_(p, "control") {}
+    : role_(role), vehicle_id_(vehicle_id), writer_(p, "handshake") {}
 
 void Acknowledger::send(std::int64_t tick) {
   msg::LockstepAck ack;

@@ -6,6 +6,9 @@
                    joiner (a restarted service, the recorder) still gets the map and the path.
        telemetry : debug topics. Same as control; kept separate so it can be relaxed alone.
        record    : the recorder's readers. Reliable, keep-all: nothing lost.
+       handshake : sim/ack, the lockstep answers. Transient-local: a volatile reader that matches
+                   a writer after it wrote skips what was written before, and the readiness answer
+                   is written exactly then; keep-last 1000 per service so the recorder gets all.
      Heartbeats every 50 ms let writers drop acknowledged samples promptly. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -24,18 +27,18 @@
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>20000</max_samples>
-          <max_instances>16</max_instances>
+          <max_samples>160000</max_samples>
+          <max_instances>8</max_instances>
           <max_samples_per_instance>20000</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
         <reliability>
-          <kind>RELIABLE_RELIABILITY_QOS</kind>
+          <kind>RELIABLE</kind>
           <max_blocking_time><sec>5</sec></max_blocking_time>
         </reliability>
-        <durability><kind>VOLATILE_DURABILITY_QOS</kind></durability>
+        <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
@@ -48,8 +51,8 @@
         <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE_RELIABILITY_QOS</kind></reliability>
-        <durability><kind>VOLATILE_DURABILITY_QOS</kind></durability>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
@@ -58,18 +61,18 @@
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>20000</max_samples>
-          <max_instances>16</max_instances>
+          <max_samples>160000</max_samples>
+          <max_instances>8</max_instances>
           <max_samples_per_instance>20000</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
         <reliability>
-          <kind>RELIABLE_RELIABILITY_QOS</kind>
+          <kind>RELIABLE</kind>
           <max_blocking_time><sec>5</sec></max_blocking_time>
         </reliability>
-        <durability><kind>VOLATILE_DURABILITY_QOS</kind></durability>
+        <durability><kind>VOLATILE</kind></durability>
       </qos>
       <times>
         <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
@@ -81,7 +84,7 @@
         <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE_RELIABILITY_QOS</kind></reliability>
+        <reliability><kind>RELIABLE</kind></reliability>
       </qos>
     </data_reader>
 
@@ -90,8 +93,8 @@
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE_RELIABILITY_QOS</kind></reliability>
-        <durability><kind>TRANSIENT_LOCAL_DURABILITY_QOS</kind></durability>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
       </qos>
       <times>
@@ -104,25 +107,48 @@
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE_RELIABILITY_QOS</kind></reliability>
-        <durability><kind>TRANSIENT_LOCAL_DURABILITY_QOS</kind></durability>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
       <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
+    </data_reader>
+
+    <data_writer profile_name="handshake">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
+    <data_reader profile_name="handshake">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
     </data_reader>
 
     <data_reader profile_name="record">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>20000</max_samples>
-          <max_instances>16</max_instances>
+          <max_samples>160000</max_samples>
+          <max_instances>8</max_instances>
           <max_samples_per_instance>20000</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
         </resourceLimitsQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE_RELIABILITY_QOS</kind></reliability>
-        <durability><kind>VOLATILE_DURABILITY_QOS</kind></durability>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
       </qos>
       <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
     </data_reader>
@@ -131,8 +157,8 @@
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE_RELIABILITY_QOS</kind></reliability>
-        <durability><kind>TRANSIENT_LOCAL_DURABILITY_QOS</kind></durability>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
       <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
     </data_reader>

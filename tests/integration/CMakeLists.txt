@@ -1,1 +1,16 @@
-# integration tests (added below)
+# Integration tests: real processes over DDS started by deploy/run.sh, each on its own domain.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+set(UAV_INTEGRATION_DOMAIN 10)
+function(uav_add_integration_test name script)
+  math(EXPR domain "${UAV_INTEGRATION_DOMAIN} + 1")
+  set(UAV_INTEGRATION_DOMAIN ${domain} PARENT_SCOPE)
+  add_test(NAME ${name} COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${script} ${ARGN})
+  set_tests_properties(${name} PROPERTIES
+    ENVIRONMENT "UAV_TEST_DOMAIN=${domain}"
+    LABELS integration
+    TIMEOUT 600)
+endfunction()
+
+uav_add_integration_test(integration_scenario1 test_scenario1.py)
+uav_add_integration_test(integration_lockstep test_lockstep.py)
+uav_add_integration_test(integration_process test_process.py)

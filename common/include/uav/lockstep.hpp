@@ -81,3 +81,23 @@ class Acknowledger {
 };
 
 }  // namespace uav::lockstep
+
+namespace uav::lockstep {
+
+// Waits until every matched reader acknowledged what each writer wrote (the end of a run), so
+// the recorder has every sample before this process exits.
+template <typename... W>
+void flush_all(double timeout_s, W&... writers) {
+  (writers.flush(timeout_s), ...);
+}
+
+// True once a sim/clock sample in `samples` marks the end of the run.
+template <typename Clock>
+bool has_end_marker(const std::vector<Clock>& samples) {
+  for (const auto& c : samples) {
+    if (c.end_of_run()) return true;
+  }
+  return false;
+}
+
+}  // namespace uav::lockstep

@@ -65,29 +65,44 @@ struct TargetConfig {
 };
 
 struct ControllerConfig {
-  double follow_distance_m = 1.2;  // d_f (section 2.6)
-  double height_m = 1.5;           // h: height above the target's ground point
-  double lateral_offset_m = 0.0;
+  // Gains are SI at the control rate; "report" is the value of the report's tables (section 5),
+  // which acts per 50 ms simulation step, and its SI equivalent on our vehicle (mapping in
+  // services/controller/include/controller/follow_controller.hpp).
+  double follow_distance_m = 1.2;  // d_f (section 2.6); report 1.2 m
+  double height_m = 1.5;           // h: height above the target's ground point; report 1.5 m
+  double lateral_offset_m = 0.0;   // [m] to the target's left; report 0.0 m
   // Altitude PID with velocity feedback (section 3.1), output is specific thrust [m/s^2].
-  double altitude_kp = 4.0;        // [1/s^2]
-  double altitude_ki = 0.5;        // [1/s^3]
-  double altitude_kv = 3.0;        // [1/s] damping on vertical velocity
-  double altitude_integral_limit = 2.0;  // [m s]
+  // Closed-loop poles -3.75 +- 1.5j (damping 0.93) and -0.49; the last is cancelled by the
+  // integral's zero (see the integrand in follow_controller.cpp), so a step leaves no slow tail,
+  // while a thrust or mass error is integrated out with a 2 s time constant (kp / ki).
+  double altitude_kp = 16.0;  // [1/s^2]; report 10.0 (already SI)
+  double altitude_ki = 8.0;   // [1/s^3]; report 0.2 per step on a sum of e = 4 1/s^3
+  double altitude_kv = 8.0;   // [1/s] damping on vertical velocity; report -1.5 (1.5 1/s)
+  // [m s] clamp of the integral: ki times it is 3.2 m/s^2, a third of the hover thrust, enough
+  // for any plausible mass error and small enough that a wound-up integral cannot fling the
+  // vehicle.
+  double altitude_integral_limit = 0.4;
   // Horizontal position loop (section 3.3): desired acceleration from the heading-frame error.
-  double position_kp = 1.6;        // [1/s^2]
-  double position_kd = 2.4;        // [1/s]
+  // Critically damped at 2.5 rad/s, a sixth of the attitude loop's bandwidth; a 1 m error asks
+  // for 0.57 rad of tilt, just inside max_tilt_rad.
+  double position_kp = 6.25;         // [1/s^2]; report 0.01 (0.001 in scenario 2) = 0.39 1/s^2
+  double position_kd = 5.0;          // [1/s]; report 0.5 per step (0.3, 2.0) = 0.98 1/s (0.59, 3.9)
   bool velocity_feedforward = true;  // feed the setpoint's velocity forward (PX4/ArduPilot do)
-  double max_tilt_rad = 0.6;       // roll/pitch saturation
-  // Attitude PD inner loop (section 3.4), output is angular acceleration [rad/s^2].
-  double attitude_kp = 120.0;      // [1/s^2]
-  double attitude_kd = 20.0;       // [1/s]
-  // Yaw PD (section 3.2).
-  double yaw_kp = 9.0;             // [1/s^2]
-  double yaw_kd = 6.0;             // [1/s]
-  double max_yaw_accel = 20.0;     // [rad/s^2]
+  double max_tilt_rad = 0.6;         // roll/pitch saturation; report 0.6 rad
+  // Attitude PD inner loop (section 3.4), output is angular acceleration [rad/s^2]. Natural
+  // frequency 14 rad/s, damping 0.85; with one tick of latency at 100 Hz the loop keeps 50
+  // degrees of phase margin and 12 dB of gain margin.
+  double attitude_kp = 200.0;  // [1/s^2]; report 0.25 per rad = 28 1/s^2
+  double attitude_kd = 24.0;   // [1/s]; report 1.5 per step (2.5, 2.0) = 8.5 1/s (14, 11)
+  // Yaw PD (section 3.2), critically damped at 3 rad/s.
+  double yaw_kp = 9.0;  // [1/s^2]; report 0.1 (0.01 in scenario 1) = 0.70 1/s^2
+  double yaw_kd = 6.0;  // [1/s]; report 2.0 per step (1.0) = 0.70 1/s (0.35)
+  // [rad/s^2] at 4 rad/s^2 the yaw torque takes 1.4 N of each rotor's 2.45 N hover thrust,
+  // leaving room for roll and pitch (the mixer gives up yaw first anyway).
+  double max_yaw_accel = 4.0;
   // Avoidance coupling (section 4.5): tracking scaled by (1 - k_w w), force added.
-  double tracking_attenuation = 0.5;  // k_w
-  double avoidance_accel_gain = 3.0;  // [m/s^2] per unit of avoidance force
+  double tracking_attenuation = 0.5;  // k_w; report 0.5
+  double avoidance_accel_gain = 3.0;  // [m/s^2] per unit of avoidance force (|F| <= 1: 17 deg)
 };
 
 struct SensorsConfig {

@@ -1,0 +1,100 @@
+// Conversions between the plain samples of the libraries and the DDS messages (nodes only).
+#pragma once
+
+#include <array>
+
+#include <uav_msgs/uav_msgs.h>
+
+#include "uav/types.hpp"
+
+namespace uav {
+
+inline std::array<double, 3> to_array(const math::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+inline math::Vec3 to_vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+inline std::array<double, 2> to_array(const math::Vec2& v) { return {v.x(), v.y()}; }
+inline math::Vec2 to_vec(const std::array<double, 2>& a) { return {a[0], a[1]}; }
+
+inline msg::VehicleState to_msg(const VehicleSample& s, std::uint32_t vehicle_id) {
+  msg::VehicleState m;
+  m.vehicle_id(vehicle_id);
+  m.tick(s.tick);
+  m.time_s(s.time_s);
+  m.position_m(to_array(s.position_m));
+  m.velocity_mps(to_array(s.velocity_mps));
+  m.euler_rad(to_array(s.euler_rad));
+  m.body_rates_radps(to_array(s.body_rates_radps));
+  m.euler_rates_radps(to_array(s.euler_rates_radps));
+  m.motors_cut(s.motors_cut);
+  return m;
+}
+
+inline VehicleSample from_msg(const msg::VehicleState& m) {
+  VehicleSample s;
+  s.tick = m.tick();
+  s.time_s = m.time_s();
+  s.position_m = to_vec(m.position_m());
+  s.velocity_mps = to_vec(m.velocity_mps());
+  s.euler_rad = to_vec(m.euler_rad());
+  s.body_rates_radps = to_vec(m.body_rates_radps());
+  s.euler_rates_radps = to_vec(m.euler_rates_radps());
+  s.motors_cut = m.motors_cut();
+  return s;
+}
+
+inline msg::TargetState to_msg(const TargetSample& t, std::uint32_t vehicle_id) {
+  msg::TargetState m;
+  m.vehicle_id(vehicle_id);
+  m.tick(t.tick);
+  m.time_s(t.time_s);
+  m.position_m(to_array(t.position_m));
+  m.velocity_mps(to_array(t.velocity_mps));
+  m.yaw_rad(t.yaw_rad);
+  m.yaw_rate_radps(t.yaw_rate_radps);
+  m.path_length_m(t.path_length_m);
+  m.finished(t.finished);
+  return m;
+}
+
+inline TargetSample from_msg(const msg::TargetState& m) {
+  TargetSample t;
+  t.tick = m.tick();
+  t.time_s = m.time_s();
+  t.position_m = to_vec(m.position_m());
+  t.velocity_mps = to_vec(m.velocity_mps());
+  t.yaw_rad = m.yaw_rad();
+  t.yaw_rate_radps = m.yaw_rate_radps();
+  t.path_length_m = m.path_length_m();
+  t.finished = m.finished();
+  return t;
+}
+
+inline msg::AvoidanceCommand to_msg(const AvoidanceSample& a, std::uint32_t vehicle_id) {
+  msg::AvoidanceCommand m;
+  m.vehicle_id(vehicle_id);
+  m.tick(a.tick);
+  m.time_s(a.time_s);
+  m.force(to_array(a.force));
+  m.repulsive(to_array(a.repulsive));
+  m.vortex(to_array(a.vortex));
+  m.blend_weight(a.blend_weight);
+  m.avoid_mode(a.avoid_mode);
+  m.obstacle_found(a.obstacle_found);
+  m.closest_distance_m(a.closest_distance_m);
+  return m;
+}
+
+inline AvoidanceSample from_msg(const msg::AvoidanceCommand& m) {
+  AvoidanceSample a;
+  a.tick = m.tick();
+  a.time_s = m.time_s();
+  a.force = to_vec(m.force());
+  a.repulsive = to_vec(m.repulsive());
+  a.vortex = to_vec(m.vortex());
+  a.blend_weight = m.blend_weight();
+  a.avoid_mode = m.avoid_mode();
+  a.obstacle_found = m.obstacle_found();
+  a.closest_distance_m = m.closest_distance_m();
+  return a;
+}
+
+}  // namespace uav

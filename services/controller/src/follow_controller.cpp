@@ -1,0 +1,178 @@
+#include "controller/follow_controller.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace uav::controller {
+namespace {
+
+// Largest s in [0, 1] with lower <= base + s * slope <= upper for every rotor, or nullopt when
+// even s = 0 does not fit (tolerance covers the rounding of A^-1).
+std::optional<double> largest_fitting_scale(const Eigen::Vector4d& base,
+                                            const Eigen::Vector4d& slope, double lower,
+                                            double upper) {
+  constexpr double kTolerance = 1e-12;
+  double scale = 1.0;
+  for (int i = 0; i < 4; ++i) {
+    if (base[i] < lower - kTolerance || base[i] > upper + kTolerance) return std::nullopt;
+    const double full = base[i] + slope[i];
+    if (full > upper) scale = std::min(scale, (upper - base[i]) / slope[i]);
+    if (full < lower) scale = std::min(scale, (lower - base[i]) / slope[i]);
+  }
+  return std::max(scale, 0.0);
+}
+
+}  // namespace
+
+Mixer::Mixer(const VehicleConfig& vehicle)
+    : allocation_(RotorGeometry::x_configuration(vehicle.arm_length_m)
+                      .allocation(vehicle.torque_per_thrust_m())),
+      inverse_(allocation_.inverse()),
+      max_motor_thrust_n_(vehicle.max_motor_thrust_n) {}
+
+MotorThrusts Mixer::mix(double collective_n, const math::Vec3& torque_nm) const {
+  const double max_thrust = max_motor_thrust_n_;
+  const double collective = std::clamp(collective_n, 0.0, 4.0 * max_thrust);
+  // Thrusts are affine in each wrench component: split them so each can be scaled alone.
+  const Eigen::Vector4d from_collective = inverse_.col(0) * collective;
+  const Eigen::Vector4d from_roll_pitch =
+      inverse_.col(1) * torque_nm.x() + inverse_.col(2) * torque_nm.y();
+  const Eigen::Vector4d from_yaw = inverse_.col(3) * torque_nm.z();
+
+  Eigen::Vector4d thrust;
+  const auto yaw_scale =
+      largest_fitting_scale(from_collective + from_roll_pitch, from_yaw, 0.0, max_thrust);
+  if (yaw_scale) {
+    thrust = from_collective + from_roll_pitch + *yaw_scale * from_yaw;
+  } else {
+    // Yaw dropped entirely. Roll/pitch thrusts sum to zero, so their spread must fit in the rotor
+    // range; then shift the (uniform) collective share just enough to bring them inside it.
+    const double spread = from_roll_pitch.maxCoeff() - from_roll_pitch.minCoeff();
+    const double roll_pitch_scale = spread > max_thrust ? max_thrust / spread : 1.0;
+    const Eigen::Vector4d differential = roll_pitch_scale * from_roll_pitch;
+    const double share = std::clamp(collective / 4.0, -differential.minCoeff(),
+                                    max_thrust - differential.maxCoeff());
+    thrust = Eigen::Vector4d::Constant(share) + differential;
+  }
+  MotorThrusts out;
+  for (int i = 0; i < 4; ++i) out[i] = std::clamp(thrust[i], 0.0, max_thrust);
+  return out;
+}
+
+Eigen::Vector4d Mixer::wrench(const MotorThrusts& thrust_n) const {
+  return allocation_ * Eigen::Vector4d(thrust_n[0], thrust_n[1], thrust_n[2], thrust_n[3]);
+}
+
+FollowController::FollowController(const ControllerConfig& config, const VehicleConfig& vehicle)
+    : config_(config), vehicle_(vehicle), mixer_(vehicle) {}
+
+void FollowController::reset() {
+  altitude_integral_ = 0.0;
+  hold_.reset();
+}
+
+Output FollowController::step(const Input& in, double dt_s) {
+  const VehicleSample& v = in.vehicle;
+  const double g = math::kGravity;
+  const double roll = v.euler_rad.x();
+  const double pitch = v.euler_rad.y();
+  const double yaw = v.euler_rad.z();
+  Output out;
+
+  // --- Setpoint (section 2.6) and its velocity -------------------------------------------------
+  math::Vec3 setpoint;
+  math::Vec3 setpoint_velocity = math::Vec3::Zero();
+  double yaw_setpoint;
+  double yaw_rate_setpoint = 0.0;
+  if (in.has_target) {
+    hold_.reset();
+    const TargetSample& t = in.target;
+    const double c = std::cos(t.yaw_rad);
+    const double s = std::sin(t.yaw_rad);
+    const double d = config_.follow_distance_m;
+    const double l = config_.lateral_offset_m;
+    setpoint = t.position_m + math::Vec3(-d * c - l * s, -d * s + l * c, config_.height_m);
+    yaw_setpoint = t.yaw_rad;
+    if (config_.velocity_feedforward) {
+      const double w = t.yaw_rate_radps;
+      setpoint_velocity =
+          t.velocity_mps + math::Vec3(d * w * s - l * w * c, -d * w * c - l * w * s, 0.0);
+      yaw_rate_setpoint = w;
+    }
+  } else {
+    if (!hold_) {
+      math::Vec3 p = v.position_m;
+      p.z() = std::max(p.z(), kMinHoldAltitude);
+      hold_ = Hold{p, yaw};
+    }
+    setpoint = hold_->position_m;
+    yaw_setpoint = hold_->yaw_rad;
+  }
+  out.setpoint_m = setpoint;
+  out.yaw_cmd_rad = yaw_setpoint;
+
+  // --- Altitude (section 3.1) -----------------------------------------------------------------
+  const double error_z = setpoint.z() - v.position_m.z();
+  const double velocity_error_z = setpoint_velocity.z() - v.velocity_mps.z();
+  if (!v.motors_cut && dt_s > 0.0) {
+    // Integrand e_z + (kv / kp) e_z_dot, not e_z alone: the integral then stores nothing while
+    // the PD part settles a step (no overshoot, no slow tail); at rest it is the report's int(e).
+    const double lead_s =
+        config_.altitude_kp > 0.0 ? config_.altitude_kv / config_.altitude_kp : 0.0;
+    altitude_integral_ =
+        std::clamp(altitude_integral_ + (error_z + lead_s * velocity_error_z) * dt_s,
+                   -config_.altitude_integral_limit, config_.altitude_integral_limit);
+  }
+  const double specific_thrust = g + config_.altitude_kp * error_z +
+                                 config_.altitude_ki * altitude_integral_ +
+                                 config_.altitude_kv * velocity_error_z;
+  const double tilt_cosine = std::max(std::cos(roll) * std::cos(pitch), kMinTiltCosine);
+  out.collective_thrust_n = std::clamp(vehicle_.mass_kg * specific_thrust / tilt_cosine, 0.0,
+                                       4.0 * vehicle_.max_motor_thrust_n);
+
+  // --- Horizontal (sections 3.3, 4.5) ---------------------------------------------------------
+  const math::Vec2 error = math::world_to_heading(
+      yaw, math::Vec2(setpoint.x() - v.position_m.x(), setpoint.y() - v.position_m.y()));
+  const math::Vec2 velocity_error =
+      math::world_to_heading(yaw, setpoint_velocity.head<2>() - v.velocity_mps.head<2>());
+  math::Vec2 accel = config_.position_kp * error + config_.position_kd * velocity_error;
+  if (in.has_avoidance) {
+    const double w = std::clamp(in.avoidance.blend_weight, 0.0, 1.0);
+    accel *= 1.0 - config_.tracking_attenuation * w;
+    accel += config_.avoidance_accel_gain * math::world_to_heading(yaw, in.avoidance.force);
+    out.avoidance_weight = w;
+  }
+  out.error_heading_m = error;
+  out.accel_heading_mps2 = accel;
+
+  const double max_tilt = config_.max_tilt_rad;
+  const double pitch_cmd = std::clamp(std::atan(accel.x() / g), -max_tilt, max_tilt);
+  const double roll_cmd =
+      std::clamp(-std::atan(accel.y() * std::cos(pitch_cmd) / g), -max_tilt, max_tilt);
+  out.pitch_cmd_rad = pitch_cmd;
+  out.roll_cmd_rad = roll_cmd;
+  out.tilt_saturated = std::abs(pitch_cmd) >= max_tilt || std::abs(roll_cmd) >= max_tilt;
+
+  // --- Attitude (section 3.4) and yaw (section 3.2) -------------------------------------------
+  const math::Vec3& rates = v.body_rates_radps;
+  const double roll_accel =
+      config_.attitude_kp * (roll_cmd - roll) - config_.attitude_kd * rates.x();
+  const double pitch_accel =
+      config_.attitude_kp * (pitch_cmd - pitch) - config_.attitude_kd * rates.y();
+  const double yaw_accel = std::clamp(config_.yaw_kp * math::wrap_angle(yaw_setpoint - yaw) +
+                                          config_.yaw_kd * (yaw_rate_setpoint - rates.z()),
+                                      -config_.max_yaw_accel, config_.max_yaw_accel);
+  // Euler's equation J w_dot + w x J w = tau: adding w x J w makes the PD set w_dot itself.
+  const math::Vec3 inertia(vehicle_.inertia_kgm2[0], vehicle_.inertia_kgm2[1],
+                           vehicle_.inertia_kgm2[2]);
+  const math::Vec3 angular_accel(roll_accel, pitch_accel, yaw_accel);
+  out.torque_nm = inertia.cwiseProduct(angular_accel) + rates.cross(inertia.cwiseProduct(rates));
+
+  // --- Mixer (section 2.4) --------------------------------------------------------------------
+  out.thrust_n = mixer_.mix(out.collective_thrust_n, out.torque_nm);
+  return out;
+}
+
+}  // namespace uav::controller

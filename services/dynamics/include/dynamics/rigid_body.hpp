@@ -1,0 +1,70 @@
+// Rigid-body dynamics of the quadrotor: one free body (mass, principal inertia at the centre of
+// mass) under gravity and the four rotor thrusts, integrated by a multibody engine that stays
+// hidden behind a pimpl so that this header can be included by the DDS node without pulling in
+// the engine's headers.
+//
+// Frames follow uav/math.hpp: world z up, body FLU, attitude published as ZYX Euler angles.
+// Rotor positions and spin directions come from uav/rotors.hpp. Each rotor pushes T_i along body
+// +z at its position and reacts on the body with -spin_i * (k_tau / k_f) * T_i about body z.
+// Inputs (thrusts, test wrench) are held constant over a step(), like a zero-order hold.
+#pragma once
+
+#include <memory>
+
+#include "uav/math.hpp"
+#include "uav/scenario.hpp"
+#include "uav/types.hpp"
+
+namespace uav::dynamics {
+
+class RigidBody {
+ public:
+  // Body at config.initial_position_m with yaw config.initial_yaw_rad, level, at rest, t = 0.
+  // Throws std::invalid_argument for a non-positive mass, an inertia that no rigid body can have
+  // (non-positive or violating the triangle inequality), a negative maximum thrust or a
+  // non-finite initial pose.
+  explicit RigidBody(const VehicleConfig& config);
+  ~RigidBody();
+  // A moved-from body may only be destroyed or assigned to.
+  RigidBody(RigidBody&&) noexcept;
+  RigidBody& operator=(RigidBody&&) noexcept;
+  RigidBody(const RigidBody&) = delete;
+  RigidBody& operator=(const RigidBody&) = delete;
+
+  // Thrust per rotor [N], each clamped to [0, max_motor_thrust_n] (a rotor cannot pull, and a
+  // NaN or infinite command is treated as 0 so that a broken controller cannot poison the state).
+  // Held until changed. Ignored after cut_motors().
+  void set_motor_thrusts(const MotorThrusts& thrust_n);
+
+  // An extra constant wrench on top of gravity and the rotors, for unit tests: a force in the
+  // world frame applied at the centre of mass, and a torque in the body frame. Held until changed.
+  void set_external_wrench_for_test(const math::Vec3& force_world_n,
+                                    const math::Vec3& torque_body_nm);
+
+  // Overwrites position, world velocity, attitude (ZYX Euler) and body rates. The sample's time,
+  // tick, Euler rates (derived from the body rates) and motors_cut flag are ignored. Throws
+  // std::invalid_argument if any used value is not finite.
+  void set_state(const VehicleSample& s);
+
+  // Forces every thrust to zero from now on; state().motors_cut becomes true. Irreversible.
+  void cut_motors();
+
+  // Integrates from t to t + dt with the held inputs. Throws std::invalid_argument unless dt is
+  // positive and finite, std::runtime_error if the integrator fails (the state is then unchanged).
+  void step(double dt_s);
+
+  // time_s, position, world velocity, ZYX Euler angles from the rotation matrix, body-frame
+  // angular velocity and Euler rates W(eta) * body rates. tick is left at 0 for the caller.
+  VehicleSample state() const;
+
+  // Angular momentum about the centre of mass, expressed in the world frame [kg m^2/s].
+  math::Vec3 angular_momentum_world() const;
+
+  double time_s() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace uav::dynamics

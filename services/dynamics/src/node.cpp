@@ -1,0 +1,230 @@
+#include "node.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <thread>
+
+#include "dynamics/rigid_body.hpp"
+#include "uav/convert.hpp"
+#include "uav/dds.hpp"
+#include "uav/lockstep.hpp"
+
+namespace uav::dynamics {
+
+const char* kHelp =
+    "uav_dynamics: Simbody integrates the quadrotor's rigid body; the lockstep master.\n"
+    "  reads   control/motors (rotor thrusts [N]), sim/ack (lockstep answers)\n"
+    "  writes  sim/clock, vehicle/state (each tick), sim/events\n"
+    "  lockstep: waits for every service's answer to tick k before integrating to k+1; a\n"
+    "  service silent for run.step_timeout_s fails the run, naming it.\n"
+    "  realtime: steps on the wall clock with the latest command; motors cut after\n"
+    "  vehicle.motor_timeout_s without one.\n";
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+class Node {
+ public:
+  explicit Node(const ServiceOptions& o)
+      : o_(o),
+        s_(o.scenario),
+        body_(s_.vehicle),
+        participant_(o.domain, "dynamics", o.qos_file),
+        clock_(participant_, "control"),
+        state_(participant_, "control"),
+        events_(participant_, "control"),
+        motors_(participant_, "control"),
+        acks_(participant_, "handshake", [this](const msg::LockstepAck& a) { on_ack(a); }) {
+    for (const auto& [role, exe] : s_.services.executables) {
+      (void)exe;
+      if (role != "dynamics") ready_roles_.push_back(role);
+      if (lockstep::answers_ticks(role)) tick_roles_.push_back(role);
+    }
+  }
+
+  int run() {
+    lockstep::Readiness ready("dynamics", s_.services);
+    ready.writer(clock_);
+    ready.writer(state_);
+    ready.writer(events_);
+    ready.reader(motors_);
+    ready.add("sim/ack reader", static_cast<int>(ready_roles_.size()),
+              [this] { return acks_.matched(); });
+    ready.wait(s_.run.ready_timeout_s);
+    if (!wait_answers(-1, s_.run.ready_timeout_s, ready_roles_)) {
+      return fail(-1, "services not ready: " + missing(-1, ready_roles_));
+    }
+
+    const bool lockstep = s_.run.mode == TimeMode::kLockstep;
+    const double dt = s_.run.dt();
+    const std::int64_t ticks = s_.run.ticks();
+    event(0, "start", std::string(lockstep ? "lockstep" : "realtime") + " run of " +
+                          std::to_string(ticks) + " ticks");
+    wall_start_ = Clock::now();
+    auto last_command = Clock::now();
+    bool have_command = false;
+    for (std::int64_t k = 0; k < ticks; ++k) {
+      if (dds::stop_requested()) {
+        event(k, "end", "stopped by signal");
+        publish_end(k);
+        return 130;
+      }
+      publish(k, false);
+      if (lockstep) {
+        std::optional<msg::MotorCommand> command;
+        const bool answered = dds::wait_until(
+            [&] {
+              if (!command) command = motors_.take_tick(k);
+              return command.has_value() && all_answered(k, tick_roles_);
+            },
+            std::chrono::duration<double>(s_.run.step_timeout_s));
+        if (!answered) {
+          if (dds::stop_requested()) continue;  // handled at the top of the loop
+          std::string who = missing(k, tick_roles_);
+          if (!command) who += (who.empty() ? "" : ", ") + std::string("controller (control/motors)");
+          return fail(k, "tick " + std::to_string(k) + " not answered within " +
+                             std::to_string(s_.run.step_timeout_s) + " s by: " + who);
+        }
+        apply(*command);
+      } else {
+        if (auto command = motors_.latest()) {
+          if (command->tick() != last_applied_tick_) {
+            last_applied_tick_ = command->tick();
+            last_command = Clock::now();
+            have_command = true;
+          }
+          apply(*command);
+        }
+        const double silent_s = std::chrono::duration<double>(Clock::now() - last_command).count();
+        if (have_command && !body_.state().motors_cut && silent_s > s_.vehicle.motor_timeout_s) {
+          body_.cut_motors();
+          event(k, "motors_cut", "no control/motors for " + std::to_string(silent_s) + " s");
+        }
+      }
+      body_.step(dt);
+      if (!lockstep) {
+        std::this_thread::sleep_until(wall_start_ + std::chrono::duration_cast<Clock::duration>(
+                                                        std::chrono::duration<double>((k + 1) * dt)));
+      }
+      progress(k + 1, ticks, false);
+    }
+    event(ticks, "end", "completed " + std::to_string(ticks) + " ticks");
+    publish_end(ticks);
+    progress(ticks, ticks, true);
+    return 0;
+  }
+
+ private:
+  void on_ack(const msg::LockstepAck& a) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const std::string role = a.service().to_string();
+    auto it = answered_.find(role);
+    if (it == answered_.end() || it->second < a.tick()) answered_[role] = a.tick();
+  }
+  bool all_answered(std::int64_t k, const std::vector<std::string>& roles) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& r : roles) {
+      auto it = answered_.find(r);
+      if (it == answered_.end() || it->second < k) return false;
+    }
+    return true;
+  }
+  std::string missing(std::int64_t k, const std::vector<std::string>& roles) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::string out;
+    for (const auto& r : roles) {
+      auto it = answered_.find(r);
+      if (it == answered_.end() || it->second < k) {
+        out += (out.empty() ? "" : ", ") + r + " (" + s_.services.executables.at(r) + ")";
+      }
+    }
+    return out;
+  }
+  bool wait_answers(std::int64_t k, double timeout_s, const std::vector<std::string>& roles) {
+    return dds::wait_until([&] { return all_answered(k, roles); },
+                           std::chrono::duration<double>(timeout_s));
+  }
+
+  void apply(const msg::MotorCommand& m) { body_.set_motor_thrusts(m.thrust_n()); }
+
+  void publish(std::int64_t k, bool end) {
+    msg::SimClock c;
+    c.vehicle_id(s_.run.vehicle_id);
+    c.tick(k);
+    c.time_s(static_cast<double>(k) * s_.run.dt());
+    c.dt_s(s_.run.dt());
+    c.lockstep(s_.run.mode == TimeMode::kLockstep);
+    c.end_of_run(end);
+    VehicleSample v = body_.state();
+    v.tick = k;
+    v.time_s = c.time_s();
+    msg::VehicleState m = to_msg(v, s_.run.vehicle_id);
+    // The state first: a service that sees the end marker has already got the last state.
+    state_.write(m);
+    clock_.write(c);
+  }
+
+  void publish_end(std::int64_t k) {
+    publish(k, true);
+    lockstep::flush_all(3.0, clock_, state_, events_);
+  }
+
+  void event(std::int64_t k, const std::string& kind, const std::string& text) {
+    msg::SimEvent e;
+    e.vehicle_id(s_.run.vehicle_id);
+    e.tick(k);
+    e.time_s(static_cast<double>(k) * s_.run.dt());
+    e.kind(kind);
+    e.text(text.substr(0, 255));
+    events_.write(e);
+  }
+
+  int fail(std::int64_t k, const std::string& why) {
+    std::cerr << "uav_dynamics: error: " << why << std::endl;
+    event(std::max<std::int64_t>(k, 0), "fault", why);
+    publish_end(std::max<std::int64_t>(k, 0));
+    return 1;
+  }
+
+  // A one-line progress file in the run directory, read by deploy/run.sh.
+  void progress(std::int64_t k, std::int64_t ticks, bool force) {
+    const auto now = Clock::now();
+    if (!force && now - last_progress_ < std::chrono::milliseconds(250)) return;
+    last_progress_ = now;
+    const double sim = static_cast<double>(k) * s_.run.dt();
+    const double wall = std::chrono::duration<double>(now - wall_start_).count();
+    const std::string path = o_.out_dir + "/progress";
+    std::ofstream f(path + ".tmp");
+    f << "sim " << sim << " s of " << s_.run.duration_s << " s, tick " << k << "/" << ticks
+      << ", real-time factor " << (wall > 0 ? sim / wall : 0.0) << "\n";
+    f.close();
+    std::rename((path + ".tmp").c_str(), path.c_str());
+  }
+
+  const ServiceOptions& o_;
+  const Scenario& s_;
+  // Before the DDS entities: the ack listener may run as soon as its reader exists.
+  std::mutex mutex_;
+  std::map<std::string, std::int64_t> answered_;
+  RigidBody body_;
+  dds::Participant participant_;
+  dds::Writer<msg::SimClock> clock_;
+  dds::Writer<msg::VehicleState> state_;
+  dds::Writer<msg::SimEvent> events_;
+  dds::Reader<msg::MotorCommand> motors_;
+  dds::Reader<msg::LockstepAck> acks_;
+  std::vector<std::string> ready_roles_, tick_roles_;
+  std::int64_t last_applied_tick_ = -2;
+  Clock::time_point wall_start_ = Clock::now();
+  Clock::time_point last_progress_{};
+};
+
+}  // namespace
+
+int run_node(const ServiceOptions& options) { return Node(options).run(); }
+
+}  // namespace uav::dynamics

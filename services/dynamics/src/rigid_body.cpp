@@ -1,0 +1,299 @@
+#include "dynamics/rigid_body.hpp"
+
+// Compiled with NDEBUG set as the installed Simbody was (see the CMakeLists): its State classes
+// change layout with NDEBUG.
+#include <Simbody.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "uav/rotors.hpp"
+
+namespace uav::dynamics {
+namespace {
+
+bool finite(const math::Vec3& v) { return v.allFinite(); }
+
+SimTK::Vec3 to_simtk(const math::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+math::Vec3 to_eigen(const SimTK::Vec3& v) { return {v[0], v[1], v[2]}; }
+
+SimTK::Rotation rotation_to_simtk(const math::Mat3& r) {
+  // Through a quaternion, which the Rotation normalises: the result is exactly orthonormal even
+  // if the matrix carries rounding errors.
+  const Eigen::Quaterniond q(r);
+  return SimTK::Rotation(SimTK::Quaternion(q.w(), q.x(), q.y(), q.z()));
+}
+
+math::Mat3 rotation_to_eigen(const SimTK::Rotation& r) {
+  const SimTK::Mat33& a = r.asMat33();
+  math::Mat3 m;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) m(i, j) = a(i, j);
+  }
+  return m;
+}
+
+// The rotors and the test wrench. The inputs live in discrete state variables rather than in
+// this object: changing one through the State invalidates the cached forces (so the integrator can
+// never reuse forces computed with an old command), and a copy of the State is then a complete
+// description of the simulation, which keeps two identically driven bodies bit-identical.
+class RotorForces : public SimTK::Force::Custom::Implementation {
+ public:
+  RotorForces(const SimTK::GeneralForceSubsystem& forces, const SimTK::MobilizedBody& body,
+              const RotorGeometry& geometry, double torque_per_thrust_m)
+      : forces_(forces), body_(body), torque_per_thrust_m_(torque_per_thrust_m) {
+    for (int i = 0; i < 4; ++i) {
+      station_b_[i] = to_simtk(geometry.position_m[i]);
+      spin_[i] = geometry.spin[i];
+    }
+  }
+
+  void realizeTopology(SimTK::State& s) const override {
+    // Stage Dynamics: a change of input invalidates forces and accelerations, not the kinematics.
+    thrust_index_ = forces_.allocateDiscreteVariable(s, SimTK::Stage::Dynamics,
+                                                     new SimTK::Value<SimTK::Vec4>(SimTK::Vec4(0)));
+    force_world_index_ = forces_.allocateDiscreteVariable(
+        s, SimTK::Stage::Dynamics, new SimTK::Value<SimTK::Vec3>(SimTK::Vec3(0)));
+    torque_body_index_ = forces_.allocateDiscreteVariable(
+        s, SimTK::Stage::Dynamics, new SimTK::Value<SimTK::Vec3>(SimTK::Vec3(0)));
+  }
+
+  void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>& body_forces,
+                 SimTK::Vector_<SimTK::Vec3>& /*particle_forces*/,
+                 SimTK::Vector& /*mobility_forces*/) const override {
+    const SimTK::Vec4& thrust = thrust_n(s);
+    const SimTK::Rotation& r_gb = body_.getBodyRotation(s);
+    const SimTK::Vec3 axis_g = r_gb.z();  // body +z in the world frame: every rotor pushes along it
+    double torque_z_b = 0.0;
+    for (int i = 0; i < 4; ++i) {
+      // Applied at the rotor, so the moment arm produces the roll and pitch torques physically
+      // instead of through a hand-written allocation matrix.
+      body_.applyForceToBodyPoint(s, station_b_[i], thrust[i] * axis_g, body_forces);
+      torque_z_b += -spin_[i] * torque_per_thrust_m_ * thrust[i];
+    }
+    const SimTK::Vec3 torque_b = SimTK::Vec3(0, 0, torque_z_b) + torque_body_nm(s);
+    body_.applyBodyTorque(s, r_gb * torque_b, body_forces);
+    // The body origin is the centre of mass, so this force adds no torque.
+    body_.applyForceToBodyPoint(s, SimTK::Vec3(0), force_world_n(s), body_forces);
+  }
+
+  // Thrust and wrench do no work that a potential could describe.
+  SimTK::Real calcPotentialEnergy(const SimTK::State& /*s*/) const override { return 0.0; }
+
+  const SimTK::Vec4& thrust_n(const SimTK::State& s) const {
+    return forces_.getDiscreteVariable(s, thrust_index_).getValue<SimTK::Vec4>();
+  }
+  const SimTK::Vec3& force_world_n(const SimTK::State& s) const {
+    return forces_.getDiscreteVariable(s, force_world_index_).getValue<SimTK::Vec3>();
+  }
+  const SimTK::Vec3& torque_body_nm(const SimTK::State& s) const {
+    return forces_.getDiscreteVariable(s, torque_body_index_).getValue<SimTK::Vec3>();
+  }
+  void set_thrust_n(SimTK::State& s, const SimTK::Vec4& thrust) const {
+    forces_.updDiscreteVariable(s, thrust_index_).updValue<SimTK::Vec4>() = thrust;
+  }
+  void set_wrench(SimTK::State& s, const SimTK::Vec3& force_g, const SimTK::Vec3& torque_b) const {
+    forces_.updDiscreteVariable(s, force_world_index_).updValue<SimTK::Vec3>() = force_g;
+    forces_.updDiscreteVariable(s, torque_body_index_).updValue<SimTK::Vec3>() = torque_b;
+  }
+
+ private:
+  const SimTK::GeneralForceSubsystem& forces_;
+  SimTK::MobilizedBody body_;
+  double torque_per_thrust_m_;
+  SimTK::Vec3 station_b_[4];
+  int spin_[4] = {0, 0, 0, 0};
+  // Set once when the system's topology is realised (hence mutable: realizeTopology is const).
+  mutable SimTK::DiscreteVariableIndex thrust_index_;
+  mutable SimTK::DiscreteVariableIndex force_world_index_;
+  mutable SimTK::DiscreteVariableIndex torque_body_index_;
+};
+
+void validate(const VehicleConfig& c) {
+  const auto& j = c.inertia_kgm2;
+  if (!(c.mass_kg > 0.0) || !std::isfinite(c.mass_kg)) {
+    throw std::invalid_argument("RigidBody: mass must be positive, got " +
+                                std::to_string(c.mass_kg));
+  }
+  for (double v : j) {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument("RigidBody: principal inertias must be positive");
+    }
+  }
+  // Any real mass distribution satisfies the triangle inequality on its principal moments.
+  if (j[0] > j[1] + j[2] || j[1] > j[0] + j[2] || j[2] > j[0] + j[1]) {
+    throw std::invalid_argument("RigidBody: principal inertias violate the triangle inequality");
+  }
+  if (!(c.max_motor_thrust_n >= 0.0) || !std::isfinite(c.max_motor_thrust_n)) {
+    throw std::invalid_argument("RigidBody: max_motor_thrust_n must be >= 0");
+  }
+  for (double v : c.initial_position_m) {
+    if (!std::isfinite(v)) throw std::invalid_argument("RigidBody: initial position not finite");
+  }
+  if (!std::isfinite(c.initial_yaw_rad)) {
+    throw std::invalid_argument("RigidBody: initial yaw not finite");
+  }
+  if (!std::isfinite(c.torque_per_thrust_m())) {
+    throw std::invalid_argument("RigidBody: k_tau / k_f must be finite");
+  }
+}
+
+}  // namespace
+
+struct RigidBody::Impl {
+  explicit Impl(const VehicleConfig& c) : config(c), matter(system), forces(system) {
+    validate(c);
+    const SimTK::Force::Gravity gravity(forces, matter, SimTK::UnitVec3(0, 0, -1), math::kGravity);
+
+    const SimTK::Body::Rigid body_info(SimTK::MassProperties(
+        c.mass_kg, SimTK::Vec3(0),
+        SimTK::Inertia(c.inertia_kgm2[0], c.inertia_kgm2[1], c.inertia_kgm2[2])));
+    // Free mobilizer with its default quaternion coordinates: no singular attitude anywhere.
+    body = SimTK::MobilizedBody::Free(matter.updGround(), SimTK::Transform(), body_info,
+                                      SimTK::Transform());
+
+    auto* rotor_impl = new RotorForces(forces, body, RotorGeometry::x_configuration(c.arm_length_m),
+                                       c.torque_per_thrust_m());
+    const SimTK::Force::Custom rotor_force(forces, rotor_impl);  // takes ownership
+    rotors = rotor_impl;
+
+    state = system.realizeTopology();
+
+    // Runge-Kutta-Merson (4th order, embedded error estimate) with error control rather than a
+    // fixed step: the accuracy of the trajectory then does not depend on the tick rate a
+    // scenario chooses, and fast attitude manoeuvres get smaller internal steps automatically.
+    // It is deterministic: the internal step sizes are a pure function of the state and the
+    // inputs, and it uses no threads or random numbers. Interpolation is disabled so that every
+    // step() lands exactly on t + dt with a fully integrated (not interpolated) state.
+    integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(system);
+    integrator->setAccuracy(1e-8);
+    integrator->setAllowInterpolation(false);
+
+    const double yaw = c.initial_yaw_rad;
+    body.setQToFitRotation(state, SimTK::Rotation(yaw, SimTK::ZAxis));
+    body.setQToFitTranslation(state, SimTK::Vec3(c.initial_position_m[0], c.initial_position_m[1],
+                                                 c.initial_position_m[2]));
+    system.realize(state, SimTK::Stage::Velocity);
+  }
+
+  VehicleConfig config;
+  SimTK::MultibodySystem system;
+  SimTK::SimbodyMatterSubsystem matter;
+  SimTK::GeneralForceSubsystem forces;
+  SimTK::MobilizedBody::Free body;
+  const RotorForces* rotors = nullptr;  // owned by the force subsystem
+  std::unique_ptr<SimTK::Integrator> integrator;
+  // The authoritative state between steps. The integrator is restarted from it on every step():
+  // the inputs held in it may have changed, and a step then depends on nothing but this state
+  // and dt (not on the integrator's step-size history), at the price of ~0.1 ms per step.
+  SimTK::State state;
+  bool motors_cut = false;
+};
+
+RigidBody::RigidBody(const VehicleConfig& config) : impl_(std::make_unique<Impl>(config)) {}
+RigidBody::~RigidBody() = default;
+RigidBody::RigidBody(RigidBody&&) noexcept = default;
+RigidBody& RigidBody::operator=(RigidBody&&) noexcept = default;
+
+void RigidBody::set_motor_thrusts(const MotorThrusts& thrust_n) {
+  Impl& m = *impl_;
+  if (m.motors_cut) return;
+  SimTK::Vec4 t;
+  for (int i = 0; i < 4; ++i) {
+    const double v = thrust_n[i];
+    t[i] = std::isfinite(v) ? std::clamp(v, 0.0, m.config.max_motor_thrust_n) : 0.0;
+  }
+  m.rotors->set_thrust_n(m.state, t);
+}
+
+void RigidBody::set_external_wrench_for_test(const math::Vec3& force_world_n,
+                                             const math::Vec3& torque_body_nm) {
+  if (!finite(force_world_n) || !finite(torque_body_nm)) {
+    throw std::invalid_argument("RigidBody: external wrench must be finite");
+  }
+  impl_->rotors->set_wrench(impl_->state, to_simtk(force_world_n), to_simtk(torque_body_nm));
+}
+
+void RigidBody::set_state(const VehicleSample& s) {
+  if (!finite(s.position_m) || !finite(s.velocity_mps) || !finite(s.euler_rad) ||
+      !finite(s.body_rates_radps)) {
+    throw std::invalid_argument("RigidBody: set_state needs a finite pose, velocity and rates");
+  }
+  Impl& m = *impl_;
+  const math::Mat3 r_wb = math::rotation_from_euler(s.euler_rad);
+  // The Free mobilizer's inboard frame is the world and its outboard frame is the body, so its
+  // generalised speeds are the angular and linear velocity in the world frame.
+  m.body.setQToFitRotation(m.state, rotation_to_simtk(r_wb));
+  m.body.setQToFitTranslation(m.state, to_simtk(s.position_m));
+  m.body.setUToFitAngularVelocity(m.state, to_simtk(r_wb * s.body_rates_radps));
+  m.body.setUToFitLinearVelocity(m.state, to_simtk(s.velocity_mps));
+  m.system.realize(m.state, SimTK::Stage::Velocity);
+}
+
+void RigidBody::cut_motors() {
+  Impl& m = *impl_;
+  m.rotors->set_thrust_n(m.state, SimTK::Vec4(0));
+  m.motors_cut = true;
+}
+
+void RigidBody::step(double dt_s) {
+  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) {
+    throw std::invalid_argument("RigidBody::step: dt must be positive and finite, got " +
+                                std::to_string(dt_s));
+  }
+  Impl& m = *impl_;
+  const double t_end = m.state.getTime() + dt_s;
+  try {
+    m.integrator->initialize(m.state);
+    // The first call after initialize() may only report the start of a continuous interval;
+    // there are no events, so any other status than reaching t_end or the end is transient.
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      const auto status = m.integrator->stepTo(t_end);
+      if (status == SimTK::Integrator::ReachedReportTime) break;
+      if (status == SimTK::Integrator::EndOfSimulation) {
+        throw std::runtime_error(
+            std::string("integrator ended: ") +
+            SimTK::Integrator::getTerminationReasonString(m.integrator->getTerminationReason()));
+      }
+    }
+    if (m.integrator->getTime() != t_end) {
+      throw std::runtime_error("integrator did not reach the end of the step");
+    }
+    m.state = m.integrator->getState();
+  } catch (const std::exception& e) {
+    throw std::runtime_error(std::string("RigidBody::step failed at t = ") +
+                             std::to_string(m.state.getTime()) + ": " + e.what());
+  }
+  m.system.realize(m.state, SimTK::Stage::Velocity);
+}
+
+VehicleSample RigidBody::state() const {
+  const Impl& m = *impl_;
+  m.system.realize(m.state, SimTK::Stage::Velocity);  // no-op unless an input was just changed
+  const math::Mat3 r_wb = rotation_to_eigen(m.body.getBodyRotation(m.state));
+  const math::Vec3 omega_world = to_eigen(m.body.getBodyAngularVelocity(m.state));
+
+  VehicleSample s;
+  s.time_s = m.state.getTime();
+  s.position_m = to_eigen(m.body.getBodyOriginLocation(m.state));
+  s.velocity_mps = to_eigen(m.body.getBodyOriginVelocity(m.state));
+  s.euler_rad = math::euler_from_rotation(r_wb);
+  s.body_rates_radps = r_wb.transpose() * omega_world;
+  s.euler_rates_radps = math::euler_rates_matrix(s.euler_rad) * s.body_rates_radps;
+  s.motors_cut = m.motors_cut;
+  return s;
+}
+
+math::Vec3 RigidBody::angular_momentum_world() const {
+  const Impl& m = *impl_;
+  m.system.realize(m.state, SimTK::Stage::Velocity);
+  // Central momentum: about the system's centre of mass, which is the body's.
+  return to_eigen(m.matter.calcSystemCentralMomentum(m.state)[0]);
+}
+
+double RigidBody::time_s() const { return impl_->state.getTime(); }
+
+}  // namespace uav::dynamics

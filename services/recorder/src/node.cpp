@@ -1,0 +1,311 @@
+#include "node.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <sstream>
+
+#include "recorder/metrics.hpp"
+#include "uav/convert.hpp"
+#include "uav/dds.hpp"
+#include "uav/lockstep.hpp"
+
+namespace uav::recorder {
+
+const char* kHelp =
+    "uav_recorder: records every topic of a run and computes metrics.json.\n"
+    "  reads   every topic (reliable, keep-all: nothing lost)\n"
+    "  writes  RUN_DIR/<topic>.csv, world_octomap.bt, target_path.csv, metrics.json\n"
+    "  Exits after the end-of-run marker once every other service has flushed and left.\n";
+
+namespace {
+
+// One CSV file per topic; rows at full double precision so two runs compare byte for byte.
+class Csv {
+ public:
+  Csv(const std::string& path, const std::string& header) : out_(path) {
+    if (!out_) throw std::runtime_error(path + ": cannot write");
+    out_ << header << "\n";
+  }
+  template <typename... T>
+  void row(const T&... values) {
+    bool first = true;
+    ((out_ << (first ? "" : ",") << format(values), first = false), ...);
+    out_ << "\n";
+  }
+  void flush() { out_.flush(); }
+
+ private:
+  static std::string format(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return buf;
+  }
+  static std::string format(bool v) { return v ? "1" : "0"; }
+  template <typename I, typename = std::enable_if_t<std::is_integral_v<I>>>
+  static std::string format(I v) {
+    return std::to_string(v);
+  }
+  static std::string format(const std::string& v) {
+    std::string s = "\"";
+    for (char c : v) s += (c == '"') ? std::string("\"\"") : std::string(1, c);
+    return s + "\"";
+  }
+  template <std::size_t N>
+  static std::string format(const std::array<double, N>& a) {
+    std::string s;
+    for (std::size_t i = 0; i < N; ++i) s += (i ? "," : "") + format(a[i]);
+    return s;
+  }
+  std::ofstream out_;
+};
+
+class Recorder {
+ public:
+  explicit Recorder(const ServiceOptions& o)
+      : o_(o),
+        s_(o.scenario),
+        dir_(o.out_dir),
+        clock_csv_(dir_ + "/sim_clock.csv", "tick,time_s,dt_s,lockstep,end_of_run"),
+        state_csv_(dir_ + "/vehicle_state.csv",
+                   "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,"
+                   "p_radps,q_radps,r_radps,roll_rate_radps,pitch_rate_radps,yaw_rate_radps,"
+                   "motors_cut"),
+        events_csv_(dir_ + "/sim_events.csv", "tick,time_s,kind,text"),
+        ack_csv_(dir_ + "/sim_ack.csv", "service,tick"),
+        target_csv_(dir_ + "/target_state.csv",
+                    "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,yaw_rad,yaw_rate_radps,"
+                    "path_length_m,finished"),
+        proximity_csv_(dir_ + "/sensors_proximity.csv", proximity_header()),
+        avoidance_csv_(dir_ + "/avoidance_command.csv",
+                       "tick,time_s,force_x,force_y,repulsive_x,repulsive_y,vortex_x,vortex_y,"
+                       "blend_weight,avoid_mode,obstacle_found,closest_distance_m"),
+        motors_csv_(dir_ + "/control_motors.csv", "tick,time_s,thrust0_n,thrust1_n,thrust2_n,thrust3_n"),
+        debug_csv_(dir_ + "/control_debug.csv",
+                   "tick,time_s,setpoint_x_m,setpoint_y_m,setpoint_z_m,error_x_m,error_y_m,"
+                   "collective_thrust_n,roll_cmd_rad,pitch_cmd_rad,yaw_cmd_rad,torque_x_nm,"
+                   "torque_y_nm,torque_z_nm,max_tilt_rad,tilt_saturated,avoidance_weight"),
+        status_csv_(dir_ + "/control_status.csv", "tick,time_s,stage,reason"),
+        participant_(o.domain, "recorder", o.qos_file),
+        clock_(participant_, "record", [this](const msg::SimClock& m) { on(m); }),
+        state_(participant_, "record", [this](const msg::VehicleState& m) { on(m); }),
+        events_(participant_, "record", [this](const msg::SimEvent& m) { on(m); }),
+        acks_(participant_, "record", [this](const msg::LockstepAck& m) { on(m); }),
+        octomap_(participant_, "record_latched", [this](const msg::OctomapMsg& m) { on(m); }),
+        proximity_(participant_, "record", [this](const msg::Proximity& m) { on(m); }),
+        path_(participant_, "record_latched", [this](const msg::TargetPath& m) { on(m); }),
+        target_(participant_, "record", [this](const msg::TargetState& m) { on(m); }),
+        avoidance_(participant_, "record", [this](const msg::AvoidanceCommand& m) { on(m); }),
+        motors_(participant_, "record", [this](const msg::MotorCommand& m) { on(m); }),
+        debug_(participant_, "record", [this](const msg::ControlDebug& m) { on(m); }),
+        status_(participant_, "record", [this](const msg::ControlStatus& m) { on(m); }) {}
+
+  void run() {
+    lockstep::Readiness ready("recorder", s_.services);
+    ready.reader(clock_);
+    ready.reader(state_);
+    ready.reader(events_);
+    ready.reader(proximity_);
+    ready.reader(target_);
+    ready.reader(avoidance_);
+    ready.reader(motors_);
+    ready.reader(debug_);
+    lockstep::Acknowledger ack(participant_, "recorder", s_.run.vehicle_id);
+    ready.writer(ack.writer());
+    ready.wait(s_.run.ready_timeout_s);
+    ack.send(-1);
+
+    // Until the end marker, then until every other service has flushed and left.
+    while (!dds::stop_requested() && !ended()) {
+      dds::wait_until([this] { return ended(); }, std::chrono::milliseconds(500));
+      flush();
+    }
+    const auto others_gone = [&] {
+      return clock_.matched() + state_.matched() + target_.matched() + motors_.matched() +
+                 debug_.matched() + proximity_.matched() + avoidance_.matched() ==
+             0;
+    };
+    if (!dds::stop_requested()) dds::wait_until(others_gone, std::chrono::seconds(10));
+    write_metrics();
+  }
+
+ private:
+  static std::string proximity_header() {
+    std::string h = "tick,time_s,range_max_m";
+    for (const char* b : {"n", "s", "e", "w", "ne", "nw", "se", "sw"}) {
+      h += std::string(",") + b + "_hit," + b + "_range_m," + b + "_x_m," + b + "_y_m," + b + "_z_m";
+    }
+    return h;
+  }
+
+  bool ended() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return end_tick_.has_value();
+  }
+  void flush() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (Csv* c : {&clock_csv_, &state_csv_, &events_csv_, &ack_csv_, &target_csv_,
+                   &proximity_csv_, &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_}) {
+      c->flush();
+    }
+  }
+  void count(const char* topic) { ++received_[topic]; }
+
+  void on(const msg::SimClock& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count("sim/clock");
+    clock_csv_.row(m.tick(), m.time_s(), m.dt_s(), m.lockstep(), m.end_of_run());
+    if (m.tick() == 0 && !wall_start_) wall_start_ = std::chrono::steady_clock::now();
+    last_time_s_ = m.time_s();
+    if (m.end_of_run()) {
+      end_tick_ = m.tick();
+      wall_end_ = std::chrono::steady_clock::now();
+    }
+    dds::notify();
+  }
+  void on(const msg::VehicleState& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count("vehicle/state");
+    state_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.euler_rad(),
+                   m.body_rates_radps(), m.euler_rates_radps(), m.motors_cut());
+    TickRecord& r = ticks_[m.tick()];
+    r.tick = m.tick();
+    r.time_s = m.time_s();
+    r.vehicle = from_msg(m);
+  }
+  void on(const msg::SimEvent& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count("sim/events");
+    events_csv_.row(m.tick(), m.time_s(), m.kind().to_string(), m.text().to_string());
+  }
+  void on(const msg::LockstepAck& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count("sim/ack");
+    ack_csv_.row(m.service().to_string(), m.tick());
+  }
+  void on(const msg::OctomapMsg& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count("world/octomap");
+    std::ofstream f(dir_ + "/world_octomap." + (m.format().to_string() == "ot" ? "ot" : "bt"),
+                    std::ios::binary);
+    f.write(reinterpret_cast<const char*>(m.data().data()),
+            static_cast<std::streamsize>(m.data().size()));
+  }
+  void on(const msg::Proximity& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count("sensors/proximity");
+    proximity_csv_.row(m.tick(), m.time_s(), m.range_max_m(), m.beams()[0].hit(),
+                       m.beams()[0].range_m(), m.beams()[0].hit_point_m(), m.beams()[1].hit(),
+                       m.beams()[1].range_m(), m.beams()[1].hit_point_m(), m.beams()[2].hit(),
+                       m.beams()[2].range_m(), m.beams()[2].hit_point_m(), m.beams()[3].hit(),
+                       m.beams()[3].range_m(), m.beams()[3].hit_point_m(), m.beams()[4].hit(),
+                       m.beams()[4].range_m(), m.beams()[4].hit_point_m(), m.beams()[5].hit(),
+                       m.beams()[5].range_m(), m.beams()[5].hit_point_m(), m.beams()[6].hit(),
+                       m.beams()[6].range_m(), m.beams()[6].hit_point_m(), m.beams()[7].hit(),
+                       m.beams()[7].range_m(), m.beams()[7].hit_point_m());
+  }
+  void on(const msg::TargetPath& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count("target/path");
+    Csv path(dir_ + "/target_path.csv", "x_m,y_m");
+    for (std::size_t i = 0; i < m.x_m().size() && i < m.y_m().size(); ++i) {
+      path.row(m.x_m()[i], m.y_m()[i]);
+    }
+  }
+  void on(const msg::TargetState& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count("target/state");
+    target_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.yaw_rad(),
+                    m.yaw_rate_radps(), m.path_length_m(), m.finished());
+    TickRecord& r = ticks_[m.tick()];
+    r.tick = m.tick();
+    r.time_s = m.time_s();
+    r.target = from_msg(m);
+  }
+  void on(const msg::AvoidanceCommand& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count("avoidance/command");
+    avoidance_csv_.row(m.tick(), m.time_s(), m.force(), m.repulsive(), m.vortex(),
+                       m.blend_weight(), m.avoid_mode(), m.obstacle_found(),
+                       m.closest_distance_m());
+  }
+  void on(const msg::MotorCommand& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count("control/motors");
+    motors_csv_.row(m.tick(), m.time_s(), m.thrust_n());
+  }
+  void on(const msg::ControlDebug& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count("control/debug");
+    debug_csv_.row(m.tick(), m.time_s(), m.setpoint_m(), m.error_body_m(),
+                   m.collective_thrust_n(), m.roll_cmd_rad(), m.pitch_cmd_rad(), m.yaw_cmd_rad(),
+                   m.torque_nm(), m.max_tilt_rad(), m.tilt_saturated(), m.avoidance_weight());
+    TickRecord& r = ticks_[m.tick()];
+    r.tick = m.tick();
+    r.time_s = m.time_s();
+    r.tilt_saturated = m.tilt_saturated();
+  }
+  void on(const msg::ControlStatus& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    count("control/status");
+    status_csv_.row(m.tick(), m.time_s(), m.stage().to_string(), m.reason().to_string());
+  }
+
+  void write_metrics() {
+    flush();
+    std::lock_guard<std::mutex> lock(mutex_);
+    MetricsConfig c;
+    c.scenario = s_.run.name;
+    c.seed = s_.target.kind == TargetKind::kPlanner ? s_.target.seed : s_.run.seed;
+    c.follow_distance_m = s_.controller.follow_distance_m;
+    c.height_m = s_.controller.height_m;
+    c.settle_s = s_.run.settle_s;
+    c.world_has_obstacles = !s_.world.empty();
+    const auto now = std::chrono::steady_clock::now();
+    const double wall =
+        wall_start_ ? std::chrono::duration<double>(wall_end_.value_or(now) - *wall_start_).count()
+                    : 0.0;
+    const std::int64_t steps = end_tick_.value_or(ticks_.empty() ? 0 : ticks_.rbegin()->first);
+    Metrics m = compute_metrics(ticks_, c, steps, last_time_s_, wall);
+    m.samples_received = received_;
+    std::ofstream f(dir_ + "/metrics.json.tmp");
+    f << to_json(m);
+    f.close();
+    std::rename((dir_ + "/metrics.json.tmp").c_str(), (dir_ + "/metrics.json").c_str());
+    if (!end_tick_) std::cerr << "uav_recorder: the run did not reach its end marker\n";
+  }
+
+  const ServiceOptions& o_;
+  const Scenario& s_;
+  std::string dir_;
+  std::mutex mutex_;
+  std::map<std::int64_t, TickRecord> ticks_;
+  std::map<std::string, std::uint64_t> received_;
+  std::optional<std::int64_t> end_tick_;
+  double last_time_s_ = 0.0;
+  std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
+  Csv clock_csv_, state_csv_, events_csv_, ack_csv_, target_csv_, proximity_csv_, avoidance_csv_,
+      motors_csv_, debug_csv_, status_csv_;
+  dds::Participant participant_;
+  dds::Reader<msg::SimClock> clock_;
+  dds::Reader<msg::VehicleState> state_;
+  dds::Reader<msg::SimEvent> events_;
+  dds::Reader<msg::LockstepAck> acks_;
+  dds::Reader<msg::OctomapMsg> octomap_;
+  dds::Reader<msg::Proximity> proximity_;
+  dds::Reader<msg::TargetPath> path_;
+  dds::Reader<msg::TargetState> target_;
+  dds::Reader<msg::AvoidanceCommand> avoidance_;
+  dds::Reader<msg::MotorCommand> motors_;
+  dds::Reader<msg::ControlDebug> debug_;
+  dds::Reader<msg::ControlStatus> status_;
+};
+
+}  // namespace
+
+void run_node(const ServiceOptions& options) { Recorder(options).run(); }
+
+}  // namespace uav::recorder

@@ -1,0 +1,58 @@
+"""Helpers for the integration tests: run deploy/run.sh as a user would, read a run directory."""
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+RUN_SH = os.path.join(ROOT, "deploy", "run.sh")
+SCENARIOS = os.path.join(ROOT, "deploy", "scenarios")
+
+
+def domain():
+    """The DDS domain of this test (ctest sets UAV_TEST_DOMAIN, one per test)."""
+    return int(os.environ.get("UAV_TEST_DOMAIN", "42"))
+
+
+def scratch(prefix):
+    return tempfile.mkdtemp(prefix="uav-" + prefix + "-")
+
+
+def derived_scenario(base, path, replace):
+    """Writes a copy of deploy/scenarios/BASE.yaml with `replace` = [(old, new), ...] applied."""
+    with open(os.path.join(SCENARIOS, base + ".yaml")) as f:
+        text = f.read()
+    for old, new in replace:
+        if old not in text:
+            raise AssertionError("%s.yaml has no '%s' to replace" % (base, old))
+        text = text.replace(old, new)
+    with open(path, "w") as f:
+        f.write(text)
+    return path
+
+
+def run(scenario, out, *extra, timeout=600, check=True):
+    """deploy/run.sh SCENARIO --out OUT --domain D --no-build EXTRA...; returns CompletedProcess."""
+    cmd = [RUN_SH, scenario, "--out", out, "--domain", str(domain()), "--no-build", *extra]
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                       timeout=timeout)
+    if check and p.returncode != 0:
+        sys.stderr.write(p.stdout + p.stderr)
+        for log in sorted(os.listdir(os.path.join(out, "logs"))) if os.path.isdir(
+                os.path.join(out, "logs")) else []:
+            with open(os.path.join(out, "logs", log)) as f:
+                sys.stderr.write("--- %s\n%s\n" % (log, f.read()[-3000:]))
+        raise AssertionError("run.sh %s exited %d" % (scenario, p.returncode))
+    return p
+
+
+def metrics(out):
+    with open(os.path.join(out, "metrics.json")) as f:
+        return json.load(f)
+
+
+def rows(out, name):
+    with open(os.path.join(out, name)) as f:
+        return list(csv.DictReader(f))

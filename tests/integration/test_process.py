@@ -1,0 +1,88 @@
+"""deploy/run.sh as a process manager: Ctrl-C leaves no process behind and readable files; a
+bad scenario is refused naming the key, before any service starts; a service that fails makes
+the run fail."""
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+import unittest
+
+import harness
+
+
+def alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # A zombie is gone for our purpose only once reaped; check its state.
+    try:
+        with open("/proc/%d/stat" % pid) as f:
+            return f.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+class Process(unittest.TestCase):
+    def test_sigint_leaves_no_process_behind(self):
+        work = harness.scratch("sigint")
+        # Realtime: 60 s of wall clock, so the run is surely in flight when interrupted.
+        scenario = harness.derived_scenario(
+            "scenario1_sine", os.path.join(work, "s.yaml"),
+            [("duration_s: 30.0", "duration_s: 60.0"), ("mode: lockstep", "mode: realtime")])
+        out = os.path.join(work, "run")
+        p = subprocess.Popen([harness.RUN_SH, scenario, "--out", out, "--domain",
+                              str(harness.domain()), "--no-build"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.time() + 60
+        while time.time() < deadline and not os.path.exists(os.path.join(out, "progress")):
+            time.sleep(0.2)
+        self.assertTrue(os.path.exists(os.path.join(out, "progress")), "the run never started")
+        time.sleep(2.0)
+        p.send_signal(signal.SIGINT)
+        stdout, stderr = p.communicate(timeout=30)
+        self.assertNotEqual(p.returncode, 0)
+        pids = [int(x) for x in re.findall(r"\(pid (\d+)\)", stdout)]
+        self.assertGreaterEqual(len(pids), 4, stdout)
+        for pid in pids:
+            self.assertFalse(alive(pid), "service pid %d survived Ctrl-C" % pid)
+        # What was recorded until then is complete and readable: every row has every column.
+        states = harness.rows(out, "vehicle_state.csv")
+        self.assertGreater(len(states), 50)
+        self.assertTrue(all(None not in r.values() for r in states))
+        self.assertTrue(os.path.exists(os.path.join(out, "metrics.json")))
+        harness.metrics(out)
+
+    def test_bad_scenario_is_refused_before_anything_starts(self):
+        work = harness.scratch("bad")
+        scenario = harness.derived_scenario("scenario1_sine", os.path.join(work, "bad.yaml"),
+                                            [("max_tilt: 0.6", "max_tilt: 3.0")])
+        out = os.path.join(work, "run")
+        p = harness.run(scenario, out, check=False)
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("controller.max_tilt", p.stderr)
+        self.assertIn("3", p.stderr)
+        self.assertIn("bad.yaml", p.stderr)
+        self.assertFalse(os.path.exists(out), "a service started for a refused scenario")
+
+    def test_failing_service_fails_the_run(self):
+        work = harness.scratch("failing")
+        scenario = harness.derived_scenario("scenario1_sine", os.path.join(work, "s.yaml"),
+                                            [("duration_s: 30.0", "duration_s: 5.0")])
+        failing = os.path.join(work, "dies")
+        with open(failing, "w") as f:
+            f.write("#!/bin/sh\necho 'simulated failure' >&2\nexit 3\n")
+        os.chmod(failing, 0o755)
+        out = os.path.join(work, "run")
+        start = time.time()
+        p = harness.run(scenario, out, "--swap", "target=" + failing, check=False)
+        self.assertEqual(p.returncode, 1)
+        self.assertIn("target", p.stderr)
+        self.assertIn("exit status 3", p.stderr)
+        self.assertLess(time.time() - start, 60)
+
+
+if __name__ == "__main__":
+    unittest.main(argv=sys.argv[:1], verbosity=2)

@@ -1,0 +1,450 @@
+// Unit tests of the quadrotor rigid-body dynamics (uav::dynamics::RigidBody): kinematic
+// conventions (ZYX Euler, W(eta), body rates), equilibrium and free fall, the conservation laws of
+// a torque-free body, the rotor geometry's signs, clamping of commands, and determinism.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+
+#include "dynamics/rigid_body.hpp"
+#include "uav/math.hpp"
+#include "uav/rotors.hpp"
+#include "uav/scenario.hpp"
+#include "uav/types.hpp"
+
+namespace uav::dynamics {
+namespace {
+
+using math::kGravity;
+using math::Vec3;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+VehicleConfig asymmetric_vehicle() {
+  VehicleConfig c;
+  c.inertia_kgm2 = {0.01, 0.02, 0.03};
+  return c;
+}
+
+double hover_thrust(const VehicleConfig& c) { return c.mass_kg * kGravity / 4.0; }
+
+void run(RigidBody& body, int steps, double dt) {
+  for (int k = 0; k < steps; ++k) body.step(dt);
+}
+
+double rotational_energy(const VehicleConfig& c, const Vec3& w_body) {
+  const Vec3 j(c.inertia_kgm2[0], c.inertia_kgm2[1], c.inertia_kgm2[2]);
+  return 0.5 * w_body.dot(j.cwiseProduct(w_body));
+}
+
+bool bit_identical(const Vec3& a, const Vec3& b) {
+  return std::memcmp(a.data(), b.data(), 3 * sizeof(double)) == 0;
+}
+
+bool bit_identical(const VehicleSample& a, const VehicleSample& b) {
+  return std::memcmp(&a.time_s, &b.time_s, sizeof(double)) == 0 &&
+         bit_identical(a.position_m, b.position_m) &&
+         bit_identical(a.velocity_mps, b.velocity_mps) && bit_identical(a.euler_rad, b.euler_rad) &&
+         bit_identical(a.body_rates_radps, b.body_rates_radps) &&
+         bit_identical(a.euler_rates_radps, b.euler_rates_radps) && a.motors_cut == b.motors_cut;
+}
+
+TEST(RigidBodyTest, StartsAtConfiguredPoseAtRest) {
+  // GIVEN a vehicle configured at a position with a yaw
+  VehicleConfig c;
+  c.initial_position_m = {-2.0, 0.5, 0.2};
+  c.initial_yaw_rad = 0.8;
+  // WHEN the body is created
+  const RigidBody body(c);
+  const VehicleSample s = body.state();
+  // THEN it is there, level, yawed and at rest at t = 0 (exact up to the rounding of the
+  // quaternion round trip, a few ulps)
+  EXPECT_EQ(s.time_s, 0.0);
+  EXPECT_NEAR((s.position_m - Vec3(-2.0, 0.5, 0.2)).norm(), 0.0, 1e-15);
+  EXPECT_NEAR((s.euler_rad - Vec3(0.0, 0.0, 0.8)).norm(), 0.0, 1e-14);
+  EXPECT_EQ(s.velocity_mps.norm(), 0.0);
+  EXPECT_EQ(s.body_rates_radps.norm(), 0.0);
+  EXPECT_FALSE(s.motors_cut);
+}
+
+TEST(RigidBodyTest, SetStateRoundTripsThroughState) {
+  // GIVEN a general attitude (all three Euler angles non-zero, pitch away from +-pi/2) and
+  // general rates and velocity
+  RigidBody body(asymmetric_vehicle());
+  VehicleSample in;
+  in.position_m = Vec3(1.0, -2.0, 3.0);
+  in.velocity_mps = Vec3(0.3, -0.4, 0.5);
+  in.euler_rad = Vec3(0.4, -0.9, 2.5);
+  in.body_rates_radps = Vec3(1.0, -0.7, 0.4);
+  // WHEN it is set and read back
+  body.set_state(in);
+  const VehicleSample out = body.state();
+  // THEN every quantity comes back: the conversions ZYX -> rotation -> quaternion -> rotation ->
+  // ZYX and body -> world -> body rates are exact inverses up to rounding (1e-12 allows for the
+  // amplification 1/cos(pitch) ~ 1.6 of the Euler extraction)
+  EXPECT_NEAR((out.position_m - in.position_m).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((out.velocity_mps - in.velocity_mps).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((out.euler_rad - in.euler_rad).norm(), 0.0, 1e-12);
+  EXPECT_NEAR((out.body_rates_radps - in.body_rates_radps).norm(), 0.0, 1e-12);
+  const Vec3 expected_euler_rates = math::euler_rates_matrix(in.euler_rad) * in.body_rates_radps;
+  EXPECT_NEAR((out.euler_rates_radps - expected_euler_rates).norm(), 0.0, 1e-12);
+}
+
+TEST(RigidBodyTest, EulerRatesMatchFiniteDifferenceOfEulerAngles) {
+  // GIVEN an asymmetric body tumbling with body rates (1.0, -0.7, 0.4) rad/s and no thrust.
+  // Gravity acts at the centre of mass, so it accelerates the body but leaves the attitude
+  // torque-free. The initial roll atan2(0.012, 0.014) makes the angular momentum horizontal: the
+  // body spins mostly about its x axis (the stable minor axis), which then stays near that
+  // horizontal direction; over these 10 s the pitch stays below 1.2 rad.
+  const VehicleConfig c = asymmetric_vehicle();
+  RigidBody body(c);
+  VehicleSample init;
+  init.position_m = Vec3(0.0, 0.0, 100.0);
+  init.euler_rad = Vec3(std::atan2(0.012, 0.014), 0.0, 0.0);
+  init.body_rates_radps = Vec3(1.0, -0.7, 0.4);
+  body.set_state(init);
+
+  // WHEN the Euler angles published at t - h and t + h are differenced around each sample time
+  constexpr double kH = 1e-4;        // half-width of the central difference [s]
+  constexpr double kSpacing = 0.05;  // between sample times [s]
+  constexpr int kSamples = 200;      // 10 s of tumbling
+  constexpr double kMaxPitch = 1.2;  // [rad]
+  int checked = 0;
+  double worst = 0.0;
+  for (int k = 0; k < kSamples; ++k) {
+    body.step(kSpacing - 2.0 * kH);
+    const VehicleSample before = body.state();
+    body.step(kH);
+    const VehicleSample now = body.state();
+    body.step(kH);
+    const VehicleSample after = body.state();
+    // Samples near the ZYX singularity are skipped: W(eta) has 1/cos(pitch) terms, so near
+    // |pitch| = pi/2 the rates and their third derivatives grow without bound and the roll/yaw
+    // extraction becomes ill-conditioned; neither the convention nor the test means anything
+    // there.
+    if (std::abs(before.euler_rad.y()) > kMaxPitch || std::abs(after.euler_rad.y()) > kMaxPitch) {
+      continue;
+    }
+    Vec3 difference = after.euler_rad - before.euler_rad;
+    for (int i = 0; i < 3; ++i) difference[i] = math::wrap_angle(difference[i]);  // roll/yaw wrap
+    const Vec3 finite_rate = difference / (2.0 * kH);
+    worst = std::max(worst, (finite_rate - now.euler_rates_radps).norm());
+    ++checked;
+  }
+  // THEN W(eta) * body rates is the derivative of the published angles. The central difference
+  // has a truncation error h^2/6 |eta'''| ~ 2e-9 |eta'''|, with |eta'''| of order ten rad/s^3 for
+  // |pitch| < 1.2 at these rates; rounding adds eps/h ~ 1e-12; integration error between two
+  // steps of 1e-4 s is far below that. 1e-6 rad/s leaves a wide margin, while a wrong convention
+  // (world instead of body rates, W^-1 instead of W, XYZ instead of ZYX) errs by ~0.1-1 rad/s.
+  EXPECT_LT(worst, 1e-6);
+  // and most samples were actually compared (the motion is not mostly near the singularity)
+  EXPECT_GE(checked, kSamples * 8 / 10);
+}
+
+TEST(RigidBodyTest, HoverThrustHoldsPosition) {
+  // GIVEN a level body at rest with each rotor giving m g / 4
+  const VehicleConfig c;
+  RigidBody body(c);
+  const Vec3 start = body.state().position_m;
+  const double t = hover_thrust(c);
+  body.set_motor_thrusts({t, t, t, t});
+  // WHEN 10 s are integrated in 1000 steps of 0.01 s
+  run(body, 1000, 0.01);
+  const VehicleSample s = body.state();
+  // THEN thrust balances weight and the equal thrusts give no net torque (the CCW and CW reaction
+  // torques cancel, the moment arms are symmetric), so only rounding (~1e-16 m/s^2) remains:
+  // the position is held far better than 1 mm and the attitude stays level
+  EXPECT_LT((s.position_m - start).norm(), 1e-3);
+  EXPECT_LT(s.euler_rad.norm(), 1e-9);
+  EXPECT_LT(s.body_rates_radps.norm(), 1e-9);
+  // and each step lands exactly on the requested time: only the rounding of summing 0.01 a
+  // thousand times remains (at most ~1e-12 s)
+  EXPECT_NEAR(s.time_s, 10.0, 1e-11);
+}
+
+TEST(RigidBodyTest, FreeFallFollowsParabola) {
+  // GIVEN a body at rest with zero thrust
+  VehicleConfig c;
+  c.initial_position_m = {1.0, 2.0, 50.0};
+  RigidBody body(c);
+  // WHEN it falls for 2 s (200 steps of 0.01 s)
+  run(body, 200, 0.01);
+  const VehicleSample s = body.state();
+  const double t = 2.0;
+  // THEN z(t) = z0 - g t^2 / 2 and v = -g t: a constant acceleration is integrated exactly by a
+  // 4th-order Runge-Kutta method, so only rounding remains (1e-9 m against a 19.62 m drop)
+  EXPECT_NEAR(s.position_m.z(), 50.0 - 0.5 * kGravity * t * t, 1e-9);
+  EXPECT_NEAR(s.velocity_mps.z(), -kGravity * t, 1e-9);
+  // and nothing moves horizontally or rotates (gravity acts at the centre of mass)
+  EXPECT_NEAR(s.position_m.x(), 1.0, 1e-12);
+  EXPECT_NEAR(s.position_m.y(), 2.0, 1e-12);
+  EXPECT_LT(s.body_rates_radps.norm(), 1e-12);
+}
+
+TEST(RigidBodyTest, TorqueFreeBodyConservesAngularMomentumAndEnergy) {
+  // GIVEN an asymmetric body (0.01, 0.02, 0.03 kg m^2) spinning about a general axis, with a
+  // large component on the intermediate axis so that it tumbles strongly, and no thrust
+  const VehicleConfig c = asymmetric_vehicle();
+  RigidBody body(c);
+  VehicleSample init;
+  init.euler_rad = Vec3(0.3, -0.2, 1.0);
+  init.body_rates_radps = Vec3(0.5, 2.0, -0.8);
+  body.set_state(init);
+  const Vec3 h0 = body.angular_momentum_world();
+  const double e0 = rotational_energy(c, init.body_rates_radps);
+  // WHEN 5 s are integrated in steps of 0.01 s
+  double worst_h = 0.0, worst_e = 0.0, largest_rate_change = 0.0;
+  for (int k = 0; k < 500; ++k) {
+    body.step(0.01);
+    const VehicleSample s = body.state();
+    const Vec3 h = body.angular_momentum_world();
+    worst_h = std::max(worst_h, (h - h0).norm() / h0.norm());
+    worst_e = std::max(worst_e, std::abs(rotational_energy(c, s.body_rates_radps) - e0) / e0);
+    largest_rate_change =
+        std::max(largest_rate_change, (s.body_rates_radps - init.body_rates_radps).norm());
+    // The published state agrees with the engine's momentum: H = R J w_body. This ties
+    // body_rates_radps to the body frame (in the world frame the product would be wrong).
+    const Vec3 j(c.inertia_kgm2[0], c.inertia_kgm2[1], c.inertia_kgm2[2]);
+    const Vec3 h_from_state =
+        math::rotation_from_euler(s.euler_rad) * j.cwiseProduct(s.body_rates_radps);
+    ASSERT_LT((h_from_state - h).norm() / h0.norm(), 1e-12) << "at t = " << s.time_s;
+  }
+  // THEN with no external torque about the centre of mass the world-frame angular momentum and
+  // the rotational kinetic energy are constant; the integrator's relative accuracy is 1e-8 per
+  // step, so 500 steps stay well under 1e-6
+  EXPECT_LT(worst_h, 1e-6);
+  EXPECT_LT(worst_e, 1e-6);
+  // and the body really tumbled (the body rates change by order 1 rad/s), so the conservation is
+  // not the trivial one of a steady spin about a principal axis
+  EXPECT_GT(largest_rate_change, 0.5);
+}
+
+TEST(RigidBodyTest, DifferentialYawThrustGivesYawAcceleration) {
+  // GIVEN a hovering body whose CW rotors (2, 3) give d more and CCW rotors (0, 1) d less than
+  // m g / 4: the total stays m g and the roll/pitch moments cancel pairwise, while the reaction
+  // torques add to tau_z = 4 d k_tau/k_f
+  const VehicleConfig c;
+  RigidBody body(c);
+  const double d = 0.5;
+  const double t0 = hover_thrust(c);
+  body.set_motor_thrusts({t0 - d, t0 - d, t0 + d, t0 + d});
+  const double tau_z = 4.0 * d * c.torque_per_thrust_m();
+  const double jzz = c.inertia_kgm2[2];
+  // WHEN 1 s is integrated from rest
+  run(body, 100, 0.01);
+  const VehicleSample s = body.state();
+  // THEN psi(t) = tau t^2 / (2 Jzz): with the rate along a principal axis the gyroscopic term
+  // w x J w vanishes and Euler's equation is psi'' = tau / Jzz exactly; the quaternion
+  // kinematics are integrated to ~1e-8, so 1e-7 rad against 0.71 rad
+  EXPECT_NEAR(s.euler_rad.z(), tau_z / (2.0 * jzz), 1e-7);
+  EXPECT_NEAR(s.body_rates_radps.z(), tau_z / jzz, 1e-7);
+  // and the body neither tilts nor climbs
+  EXPECT_LT(std::abs(s.euler_rad.x()) + std::abs(s.euler_rad.y()), 1e-9);
+  EXPECT_NEAR(s.position_m.z(), c.initial_position_m[2], 1e-9);
+}
+
+TEST(RigidBodyTest, ExternalTorqueGivesYawAcceleration) {
+  // GIVEN a body at rest with a test torque about body z (gravity stays, so it also falls)
+  const VehicleConfig c;
+  RigidBody body(c);
+  const double tau_z = 0.03;
+  body.set_external_wrench_for_test(Vec3::Zero(), Vec3(0.0, 0.0, tau_z));
+  // WHEN 1 s is integrated
+  run(body, 100, 0.01);
+  const VehicleSample s = body.state();
+  // THEN psi(1) = tau / (2 Jzz), for the same reason as with the rotors
+  EXPECT_NEAR(s.euler_rad.z(), tau_z / (2.0 * c.inertia_kgm2[2]), 1e-7);
+  EXPECT_NEAR(s.position_m.z(), c.initial_position_m[2] - 0.5 * kGravity, 1e-9);
+}
+
+TEST(RigidBodyTest, ExternalForceIsAppliedInTheWorldFrame) {
+  // GIVEN a yawed body with a world-frame test force that cancels gravity and pushes along +x
+  VehicleConfig c;
+  c.initial_yaw_rad = 1.0;
+  RigidBody body(c);
+  body.set_external_wrench_for_test(Vec3(2.0, 0.0, c.mass_kg * kGravity), Vec3::Zero());
+  // WHEN 1 s is integrated
+  run(body, 100, 0.01);
+  const VehicleSample s = body.state();
+  // THEN a = F / m along world x whatever the heading (a body-frame force would go off at 1 rad)
+  EXPECT_NEAR(s.position_m.x(), c.initial_position_m[0] + 0.5 * 2.0 / c.mass_kg, 1e-9);
+  EXPECT_NEAR(s.position_m.y(), c.initial_position_m[1], 1e-9);
+  EXPECT_NEAR(s.position_m.z(), c.initial_position_m[2], 1e-9);
+}
+
+// Thrusts with the left rotors (+y: 1 and 2) offset by +d and the right ones (0 and 3) by -d.
+MotorThrusts left_right(double hover, double d) {
+  return {hover - d, hover + d, hover + d, hover - d};
+}
+
+TEST(RigidBodyTest, MoreThrustOnTheLeftRollsPositive) {
+  // GIVEN a hovering body with more thrust on the left rotors than on the right
+  const VehicleConfig c;
+  const RotorGeometry g = RotorGeometry::x_configuration(c.arm_length_m);
+  const double d = 0.2;
+  const double hover = hover_thrust(c);
+  const MotorThrusts thrust = left_right(hover, d);
+  double tau_x = 0.0;  // sum y_i T_i
+  for (int i = 0; i < 4; ++i) tau_x += g.position_m[i].y() * thrust[i];
+  ASSERT_GT(tau_x, 0.0);
+  RigidBody left(c);
+  left.set_motor_thrusts(thrust);
+  RigidBody right(c);
+  right.set_motor_thrusts(left_right(hover, -d));
+  // WHEN 0.1 s is integrated (short, so the tilt stays small)
+  run(left, 10, 0.01);
+  run(right, 10, 0.01);
+  // THEN the left side rises: positive roll rate and roll, with p = tau_x t / Jxx (the rate is
+  // along a principal axis, so no gyroscopic coupling); mirrored thrust rolls the other way
+  const VehicleSample l = left.state();
+  const VehicleSample r = right.state();
+  EXPECT_GT(l.body_rates_radps.x(), 0.0);
+  EXPECT_GT(l.euler_rad.x(), 0.0);
+  EXPECT_NEAR(l.body_rates_radps.x(), tau_x * 0.1 / c.inertia_kgm2[0], 1e-9);
+  EXPECT_LT(r.body_rates_radps.x(), 0.0);
+  EXPECT_LT(r.euler_rad.x(), 0.0);
+  // and the left/right split causes neither pitch nor yaw (one CCW and one CW rotor per side,
+  // one front and one rear)
+  EXPECT_LT(std::abs(l.body_rates_radps.y()) + std::abs(l.body_rates_radps.z()), 1e-12);
+}
+
+TEST(RigidBodyTest, MoreThrustAtTheFrontPitchesNoseUp) {
+  // GIVEN more thrust on the front rotors (0 and 2, +x) than on the rear ones
+  const VehicleConfig c;
+  const double d = 0.2;
+  const double hover = hover_thrust(c);
+  RigidBody body(c);
+  body.set_motor_thrusts({hover + d, hover - d, hover + d, hover - d});
+  // WHEN 0.1 s is integrated
+  run(body, 10, 0.01);
+  const VehicleSample s = body.state();
+  // THEN the nose rises, which in FLU is a negative pitch (tau_y = -sum x_i T_i < 0)
+  EXPECT_LT(s.body_rates_radps.y(), 0.0);
+  EXPECT_LT(s.euler_rad.y(), 0.0);
+  EXPECT_LT(std::abs(s.body_rates_radps.x()) + std::abs(s.body_rates_radps.z()), 1e-12);
+}
+
+TEST(RigidBodyTest, IdenticalInputsGiveBitIdenticalStates) {
+  // GIVEN two bodies from the same configuration and initial state
+  const VehicleConfig c = asymmetric_vehicle();
+  RigidBody a(c);
+  RigidBody b(c);
+  VehicleSample init;
+  init.position_m = Vec3(0.0, 0.0, 5.0);
+  init.body_rates_radps = Vec3(0.3, -0.2, 0.1);
+  a.set_state(init);
+  b.set_state(init);
+  // WHEN both get the same time-varying thrusts for 500 steps
+  const double hover = hover_thrust(c);
+  for (int k = 0; k < 500; ++k) {
+    const double phase = 0.05 * k;
+    const MotorThrusts thrust = {hover + 0.3 * std::sin(phase), hover - 0.2 * std::cos(phase),
+                                 hover + 0.1 * std::sin(2.0 * phase), hover};
+    a.set_motor_thrusts(thrust);
+    b.set_motor_thrusts(thrust);
+    a.step(0.01);
+    b.step(0.01);
+  }
+  // THEN their states are bit-identical: the integrator and the force evaluation use no
+  // threads, clocks or random numbers, and every step depends only on the state and inputs
+  EXPECT_TRUE(bit_identical(a.state(), b.state()));
+  EXPECT_TRUE(bit_identical(a.angular_momentum_world(), b.angular_momentum_world()));
+  // and the inputs did something (the comparison is not between two resting bodies)
+  EXPECT_GT(a.state().body_rates_radps.norm(), 0.5);
+}
+
+TEST(RigidBodyTest, NonFiniteThrustIsTreatedAsZero) {
+  // GIVEN one body commanded NaN, +Inf and -Inf on three rotors and another commanded 0 on them
+  const VehicleConfig c;
+  const double hover = hover_thrust(c);
+  RigidBody broken(c);
+  broken.set_motor_thrusts({kNaN, hover, kInf, -kInf});
+  RigidBody reference(c);
+  reference.set_motor_thrusts({0.0, hover, 0.0, 0.0});
+  // WHEN both are stepped for 1 s
+  run(broken, 100, 0.01);
+  run(reference, 100, 0.01);
+  const VehicleSample s = broken.state();
+  // THEN no NaN or Inf reaches the state
+  EXPECT_TRUE(s.position_m.allFinite());
+  EXPECT_TRUE(s.velocity_mps.allFinite());
+  EXPECT_TRUE(s.euler_rad.allFinite());
+  EXPECT_TRUE(s.body_rates_radps.allFinite());
+  // and the non-finite commands acted exactly like zero thrust
+  EXPECT_TRUE(bit_identical(s, reference.state()));
+}
+
+TEST(RigidBodyTest, ThrustIsClampedToTheRotorLimits) {
+  // GIVEN one body commanded 100 N per rotor (above the 6 N limit) and one commanded -5 N
+  const VehicleConfig c;
+  RigidBody strong(c);
+  strong.set_motor_thrusts({100.0, 100.0, 100.0, 100.0});
+  RigidBody negative(c);
+  negative.set_motor_thrusts({-5.0, -5.0, -5.0, -5.0});
+  // WHEN 1 s is integrated
+  run(strong, 100, 0.01);
+  run(negative, 100, 0.01);
+  // THEN the first climbs with 4 T_max / m - g (a rotor cannot exceed its limit) and the second
+  // falls freely (a rotor cannot pull); constant accelerations, so exact up to rounding
+  const double climb = 4.0 * c.max_motor_thrust_n / c.mass_kg - kGravity;
+  EXPECT_NEAR(strong.state().velocity_mps.z(), climb, 1e-9);
+  EXPECT_NEAR(negative.state().velocity_mps.z(), -kGravity, 1e-9);
+}
+
+TEST(RigidBodyTest, CutMotorsForcesZeroThrust) {
+  // GIVEN a hovering body
+  const VehicleConfig c;
+  RigidBody body(c);
+  const double t = hover_thrust(c);
+  body.set_motor_thrusts({t, t, t, t});
+  run(body, 50, 0.01);
+  const double z0 = body.state().position_m.z();
+  // WHEN the motors are cut and thrust is commanded again
+  body.cut_motors();
+  body.set_motor_thrusts({t, t, t, t});
+  run(body, 100, 0.01);
+  const VehicleSample s = body.state();
+  // THEN the command is ignored and the body falls freely for 1 s (constant acceleration)
+  EXPECT_TRUE(s.motors_cut);
+  EXPECT_NEAR(s.position_m.z(), z0 - 0.5 * kGravity, 1e-9);
+}
+
+TEST(RigidBodyTest, RejectsInvalidArguments) {
+  // GIVEN a body
+  const VehicleConfig c;
+  RigidBody body(c);
+  // THEN a step that is not positive and finite is refused, as is a non-finite state
+  EXPECT_THROW(body.step(0.0), std::invalid_argument);
+  EXPECT_THROW(body.step(-0.01), std::invalid_argument);
+  EXPECT_THROW(body.step(kNaN), std::invalid_argument);
+  VehicleSample bad;
+  bad.position_m.x() = kNaN;
+  EXPECT_THROW(body.set_state(bad), std::invalid_argument);
+  // and a configuration no physical body can have is refused
+  VehicleConfig impossible;
+  impossible.inertia_kgm2 = {0.01, 0.01, 0.05};  // Jzz > Jxx + Jyy
+  EXPECT_THROW(RigidBody{impossible}, std::invalid_argument);
+  VehicleConfig massless;
+  massless.mass_kg = 0.0;
+  EXPECT_THROW(RigidBody{massless}, std::invalid_argument);
+}
+
+TEST(RigidBodyTest, MovedBodyKeepsIntegrating) {
+  // GIVEN a falling body moved into another object halfway
+  const VehicleConfig c;
+  RigidBody first(c);
+  run(first, 50, 0.01);
+  RigidBody moved(std::move(first));
+  // WHEN the moved-to object continues
+  run(moved, 50, 0.01);
+  // THEN the trajectory continues unbroken: 1 s of free fall in total
+  EXPECT_NEAR(moved.state().position_m.z(), c.initial_position_m[2] - 0.5 * kGravity, 1e-9);
+}
+
+}  // namespace
+}  // namespace uav::dynamics
