@@ -24,10 +24,10 @@ class Scenario1(unittest.TestCase):
         self.assertLessEqual(m["altitude_max_error_m"], 0.10)
         self.assertIsNone(m["min_clearance_m"])
         self.assertEqual(m["collisions"], 0)
-        # Nothing lost: the recorder saw every tick of the vehicle state (ticks 0..3000).
-        self.assertEqual(m["samples_received"]["vehicle/state"], 3001)
-        self.assertEqual(m["samples_received"]["control/motors"],
-                         m["samples_received"]["target/state"])
+        # Nothing lost: the recorder saw every tick (0..2999) of each topic, and the end marker.
+        for topic in ("vehicle/state", "control/motors", "control/debug", "target/state"):
+            self.assertEqual(m["samples_received"][topic], 3000, topic)
+        self.assertEqual(m["samples_received"]["sim/clock"], 3001)
         return m
 
     def test_sine(self):

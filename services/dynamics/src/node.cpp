@@ -163,8 +163,9 @@ class Node {
     v.tick = k;
     v.time_s = c.time_s();
     msg::VehicleState m = to_msg(v, s_.run.vehicle_id);
-    // The state first: a service that sees the end marker has already got the last state.
-    state_.write(m);
+    // Tick N = ticks is only the end marker: no service answers it, so the recording of every
+    // topic ends at tick N-1 whatever the timing.
+    if (!end) state_.write(m);
     clock_.write(c);
   }
 

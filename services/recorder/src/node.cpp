@@ -6,6 +6,7 @@
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <set>
 #include <sstream>
 
 #include "recorder/metrics.hpp"
@@ -184,7 +185,9 @@ class Recorder {
   void on(const msg::LockstepAck& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     count("sim/ack");
-    ack_csv_.row(m.service().to_string(), m.tick());
+    // Answers of different services arrive in any order: kept and written sorted at the end,
+    // so two lockstep runs record the same bytes.
+    acks_seen_.emplace(m.tick(), m.service().to_string());
   }
   void on(const msg::OctomapMsg& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -257,6 +260,8 @@ class Recorder {
   void write_metrics() {
     flush();
     std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& [tick, service] : acks_seen_) ack_csv_.row(service, tick);
+    ack_csv_.flush();
     MetricsConfig c;
     c.scenario = s_.run.name;
     c.seed = s_.target.kind == TargetKind::kPlanner ? s_.target.seed : s_.run.seed;
@@ -284,6 +289,7 @@ class Recorder {
   std::mutex mutex_;
   std::map<std::int64_t, TickRecord> ticks_;
   std::map<std::string, std::uint64_t> received_;
+  std::set<std::pair<std::int64_t, std::string>> acks_seen_;
   std::optional<std::int64_t> end_tick_;
   double last_time_s_ = 0.0;
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
