@@ -119,6 +119,10 @@ Schema sensors_schema(SensorsConfig& c) {
 Schema avoidance_schema(AvoidanceConfig& c) {
   Schema s("avoidance");
   s.flag("enabled", &c.enabled, "false: the field outputs zero")
+      .choice("combine", &c.combine,
+              {{"closest", AvoidanceConfig::Combine::kClosest},
+               {"sum", AvoidanceConfig::Combine::kSum}},
+              "raw force from the closest hit (report section 4.6) or summed over all hits")
       .number("repulsive_gain", &c.repulsive_gain, 0.0, 100.0, "", "k_rep (section 4.3)")
       .number("vortex_gain", &c.vortex_gain, 0.0, 100.0, "", "k_vor (section 4.4)")
       .number("influence", &c.influence_m, 0.05, 50.0, "m", "d0: field influence radius")

@@ -114,7 +114,11 @@ struct SensorsConfig {
 };
 
 struct AvoidanceConfig {
+  // How the beam hits make the raw force: the closest hit alone (the report's "best obstacle",
+  // section 4.6) or the sum over every hit.
+  enum class Combine { kClosest, kSum };
   bool enabled = true;
+  Combine combine = Combine::kClosest;
   double repulsive_gain = 0.8;    // k_rep
   double vortex_gain = 0.4;       // k_vor
   double influence_m = 1.5;       // d0

@@ -7,12 +7,14 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <tuple>
 #include <sstream>
 
 #include "recorder/metrics.hpp"
 #include "uav/convert.hpp"
 #include "uav/dds.hpp"
 #include "uav/lockstep.hpp"
+#include "uav/world.hpp"
 
 namespace uav::recorder {
 
@@ -192,6 +194,7 @@ class Recorder {
   void on(const msg::OctomapMsg& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     count("world/octomap");
+    map_bytes_ = m.data();
     std::ofstream f(dir_ + "/world_octomap." + (m.format().to_string() == "ot" ? "ot" : "bt"),
                     std::ios::binary);
     f.write(reinterpret_cast<const char*>(m.data().data()),
@@ -262,6 +265,7 @@ class Recorder {
     std::lock_guard<std::mutex> lock(mutex_);
     for (const auto& [tick, service] : acks_seen_) ack_csv_.row(service, tick);
     ack_csv_.flush();
+    if (!map_bytes_.empty()) write_ground_truth();
     MetricsConfig c;
     c.scenario = s_.run.name;
     c.seed = s_.target.kind == TargetKind::kPlanner ? s_.target.seed : s_.run.seed;
@@ -283,9 +287,30 @@ class Recorder {
     if (!end_tick_) std::cerr << "uav_recorder: the run did not reach its end marker\n";
   }
 
+  // Ground truth from the map, not from the beams: the clearance of the vehicle's surface
+  // (vehicle.radius_m) to the nearest occupied voxel at every tick, and the map's footprint.
+  void write_ground_truth() {
+    const std::unique_ptr<octomap::OcTree> map = world::from_bytes(map_bytes_);
+    const world::Clearance clearance(*map);
+    Csv out(dir_ + "/vehicle_clearance.csv", "tick,time_s,clearance_m");
+    for (auto& [tick, r] : ticks_) {
+      if (!r.vehicle) continue;
+      r.clearance_m = clearance.clearance(r.vehicle->position_m, s_.vehicle.radius_m);
+      out.row(tick, r.time_s, *r.clearance_m);
+    }
+    // Occupied leaves projected to the plane, one row per cell, for the 2D figures.
+    std::set<std::tuple<double, double, double>> cells;
+    for (auto it = map->begin_leafs(), end = map->end_leafs(); it != end; ++it) {
+      if (map->isNodeOccupied(*it)) cells.emplace(it.getX(), it.getY(), it.getSize());
+    }
+    Csv footprint(dir_ + "/world_footprint.csv", "x_m,y_m,size_m");
+    for (const auto& [x, y, size] : cells) footprint.row(x, y, size);
+  }
+
   const ServiceOptions& o_;
   const Scenario& s_;
   std::string dir_;
+  std::vector<std::uint8_t> map_bytes_;
   std::mutex mutex_;
   std::map<std::int64_t, TickRecord> ticks_;
   std::map<std::string, std::uint64_t> received_;

@@ -1,0 +1,93 @@
+// The eight proximity beams of the vehicle (report section 2.5), cast over the OctoMap world.
+//
+//   input   the map (occupied voxels; everything else unknown), SensorsConfig, and one vehicle
+//           sample per call (position and ZYX attitude)
+//   output  per beam, in the order N, S, E, W, NE, NW, SE, SW: whether it hit, the range from the
+//           vehicle centre, the world origin and unit direction, and the hit point
+//
+// The beams are fixed to the body: they start at the vehicle centre and turn with yaw and tilt
+// with roll and pitch (world direction = R(roll, pitch, yaw) * body direction). N is forward
+// (+x body), W is left (+y), E right (-y), S backward; the diagonals lie halfway between.
+//
+// Range: the distance from the centre to the point where the beam enters the first occupied voxel
+// cube (an exact ray-box intersection with that voxel, not its centre), if that is at most
+// range_m (d0); otherwise no hit and range = range_m.
+//
+// Self-filter: the vehicle's own body is the ball of self_radius_m around its centre. A beam is
+// examined only from self_radius_m outward, as if the sensor sat on the hull: a voxel the beam
+// crosses only inside that ball is never reported, and a voxel reaching from inside the ball to
+// beyond it (an obstacle touching the hull) is reported at range self_radius_m. Starting the cast
+// there, rather than casting from the centre and discarding near hits, keeps one cast per beam
+// and cannot lose an obstacle that a discarded near voxel hid.
+//
+// Noise (off by default, as the report assumes ideal sensing): with noise_dropout p, each beam
+// independently reports no hit with probability p; with noise_range_sigma_m > 0, a hit's range
+// gets zero-mean Gaussian noise, clamped to [0, range_m]. The draws come from a std::mt19937
+// seeded with noise_seed, a fixed number per beam and call whatever the beams hit, and are turned
+// into uniform and Gaussian numbers by code of our own (Box-Muller), so the same seed and the
+// same sequence of calls give the same readings with any standard library.
+#pragma once
+
+#include <octomap/OcTree.h>
+
+#include <array>
+#include <cstddef>
+#include <random>
+
+#include "uav/math.hpp"
+#include "uav/scenario.hpp"
+#include "uav/types.hpp"
+
+namespace uav::sensors {
+
+// Beam indices, in the report's order.
+enum Beam : std::size_t {
+  kNorth = 0,
+  kSouth,
+  kEast,
+  kWest,
+  kNorthEast,
+  kNorthWest,
+  kSouthEast,
+  kSouthWest,
+  kBeamCount
+};
+
+inline constexpr std::array<const char*, kBeamCount> kBeamNames = {"N",  "S",  "E",  "W",
+                                                                   "NE", "NW", "SE", "SW"};
+
+// Unit direction of a beam in the body frame (FLU).
+math::Vec3 beam_direction_body(std::size_t beam);
+
+struct BeamReading {
+  bool hit = false;
+  double range_m = 0.0;                         // [m] from origin; range_max when no hit
+  math::Vec3 origin_m = math::Vec3::Zero();     // world frame, the vehicle centre
+  math::Vec3 direction = math::Vec3::UnitX();   // world frame, unit
+  math::Vec3 hit_point_m = math::Vec3::Zero();  // origin + range * direction
+};
+
+class ProximitySensors {
+ public:
+  // Keeps a reference to the map: it must outlive the sensors.
+  ProximitySensors(const octomap::OcTree& map, const SensorsConfig& config);
+
+  // Casts all eight beams from the vehicle's pose. Not const: the noise generator advances.
+  // Throws std::invalid_argument when the position or attitude is not finite.
+  std::array<BeamReading, kBeamCount> cast(const VehicleSample& vehicle);
+
+  double range_max() const { return config_.range_m; }
+
+ private:
+  // The ideal reading of one beam: entry distance into the first occupied voxel in
+  // [self_radius, range_max], or no hit.
+  BeamReading cast_beam(const math::Vec3& origin, const math::Vec3& direction) const;
+  double uniform();          // in (0, 1)
+  double standard_normal();  // N(0, 1)
+
+  const octomap::OcTree& map_;
+  SensorsConfig config_;
+  std::mt19937 generator_;
+};
+
+}  // namespace uav::sensors

@@ -1,0 +1,148 @@
+#include "sensors/proximity.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace uav::sensors {
+
+namespace {
+
+using math::Vec3;
+
+// Distance along origin + t * direction at which the ray enters the cube [lo, hi] (slab method);
+// 0 when the origin is inside. The cast has already found that the ray crosses the cube, so the
+// slabs overlap; a parallel axis gives no constraint.
+double entry_distance(const Vec3& origin, const Vec3& direction, const Vec3& lo, const Vec3& hi) {
+  double enter = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    if (direction[a] == 0.0) continue;
+    const double t_lo = (lo[a] - origin[a]) / direction[a];
+    const double t_hi = (hi[a] - origin[a]) / direction[a];
+    enter = std::max(enter, std::min(t_lo, t_hi));
+  }
+  return enter;
+}
+
+}  // namespace
+
+math::Vec3 beam_direction_body(std::size_t beam) {
+  const double d = std::sqrt(0.5);
+  switch (beam) {
+    case kNorth:
+      return {1.0, 0.0, 0.0};
+    case kSouth:
+      return {-1.0, 0.0, 0.0};
+    case kEast:
+      return {0.0, -1.0, 0.0};
+    case kWest:
+      return {0.0, 1.0, 0.0};
+    case kNorthEast:
+      return {d, -d, 0.0};
+    case kNorthWest:
+      return {d, d, 0.0};
+    case kSouthEast:
+      return {-d, -d, 0.0};
+    case kSouthWest:
+      return {-d, d, 0.0};
+    default:
+      throw std::out_of_range("beam_direction_body: no beam " + std::to_string(beam));
+  }
+}
+
+ProximitySensors::ProximitySensors(const octomap::OcTree& map, const SensorsConfig& config)
+    : map_(map), config_(config), generator_(config.noise_seed) {
+  if (!(config.range_m > 0.0)) throw std::invalid_argument("sensors: range_m must be positive");
+  if (!(config.self_radius_m >= 0.0)) {
+    throw std::invalid_argument("sensors: self_radius_m must not be negative");
+  }
+  if (!(config.noise_range_sigma_m >= 0.0) || !(config.noise_dropout >= 0.0) ||
+      !(config.noise_dropout <= 1.0)) {
+    throw std::invalid_argument("sensors: noise sigma must be >= 0 and dropout in [0, 1]");
+  }
+}
+
+BeamReading ProximitySensors::cast_beam(const Vec3& origin, const Vec3& direction) const {
+  BeamReading r;
+  r.origin_m = origin;
+  r.direction = direction;
+  r.range_m = config_.range_m;
+  const double start = config_.self_radius_m;
+  if (start < config_.range_m) {
+    const Vec3 from = origin + start * direction;
+    const double res = map_.getResolution();
+    // castRay stops at the first voxel whose centre is farther than its limit. A voxel entered
+    // within d0 has its centre at most half a voxel diagonal (0.87 res) beyond the entry point,
+    // so a limit one voxel past d0 sees every such voxel; the exact entry is checked below.
+    const double cast_limit = config_.range_m - start + res;
+    octomap::point3d end;
+    const bool occupied = map_.castRay(
+        octomap::point3d(static_cast<float>(from.x()), static_cast<float>(from.y()),
+                         static_cast<float>(from.z())),
+        octomap::point3d(static_cast<float>(direction.x()), static_cast<float>(direction.y()),
+                         static_cast<float>(direction.z())),
+        end, /*ignoreUnknownCells=*/true, cast_limit);
+    if (occupied) {
+      // end is the centre of the hit voxel; the range is where the beam enters its cube, and
+      // never less than the hull (a voxel straddling it is touching the vehicle).
+      // (keyToCoord per axis is double; the point3d overload would round to float.)
+      const octomap::OcTreeKey key = map_.coordToKey(end);
+      const Vec3 centre(map_.keyToCoord(key[0]), map_.keyToCoord(key[1]), map_.keyToCoord(key[2]));
+      const Vec3 half = Vec3::Constant(0.5 * res);
+      const double range =
+          std::max(start, entry_distance(origin, direction, centre - half, centre + half));
+      if (range <= config_.range_m) {
+        r.hit = true;
+        r.range_m = range;
+      }
+    }
+  }
+  r.hit_point_m = origin + r.range_m * direction;
+  return r;
+}
+
+double ProximitySensors::uniform() {
+  // 32 random bits mapped to the open interval (0, 1); mt19937's output sequence is fixed by the
+  // standard, this mapping by us.
+  return (static_cast<double>(generator_() & 0xffffffffu) + 0.5) / 4294967296.0;
+}
+
+double ProximitySensors::standard_normal() {
+  // Box-Muller; u1 > 0, so the logarithm is finite.
+  const double u1 = uniform();
+  const double u2 = uniform();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * math::kPi * u2);
+}
+
+std::array<BeamReading, kBeamCount> ProximitySensors::cast(const VehicleSample& vehicle) {
+  if (!vehicle.position_m.allFinite() || !vehicle.euler_rad.allFinite()) {
+    // A diverged state upstream: refuse loudly rather than publish beams from nowhere.
+    throw std::invalid_argument("sensors: the vehicle pose of tick " +
+                                std::to_string(vehicle.tick) + " is not finite");
+  }
+  const math::Mat3 body_to_world = math::rotation_from_euler(vehicle.euler_rad);
+  const bool dropout = config_.noise_dropout > 0.0;
+  const bool range_noise = config_.noise_range_sigma_m > 0.0;
+  std::array<BeamReading, kBeamCount> readings;
+  for (std::size_t b = 0; b < kBeamCount; ++b) {
+    BeamReading& r = readings[b];
+    r = cast_beam(vehicle.position_m, (body_to_world * beam_direction_body(b)).normalized());
+    // Draw every number a beam may need before looking at the reading, so the sequence of draws
+    // does not depend on what was hit.
+    const bool dropped = dropout && uniform() < config_.noise_dropout;
+    const double noise = range_noise ? config_.noise_range_sigma_m * standard_normal() : 0.0;
+    if (!r.hit) continue;
+    if (dropped) {
+      r.hit = false;
+      r.range_m = config_.range_m;
+    } else {
+      r.range_m = std::clamp(r.range_m + noise, 0.0, config_.range_m);
+    }
+    r.hit_point_m = r.origin_m + r.range_m * r.direction;
+  }
+  return readings;
+}
+
+}  // namespace uav::sensors

@@ -1,0 +1,539 @@
+"""Shared helpers of tools/plot and tools/compare: reading a run directory.
+
+A run directory is what deploy/run.sh leaves: one CSV file per recorded topic (header line,
+then one row per sample), metrics.json and scenario.yaml. Everything here is stdlib + numpy;
+matplotlib is imported by the scripts only.
+"""
+import csv
+import json
+import math
+import os
+
+import numpy as np
+
+# Files without which there is nothing to draw.
+PLOT_REQUIRED = ("vehicle_state.csv", "target_state.csv", "control_debug.csv")
+COMPARE_REQUIRED = ("vehicle_state.csv", "target_state.csv")
+
+GRAVITY = 9.81  # [m/s^2]; the same value as the report's hover thrust 9.81 m/s^2
+
+
+class RunError(Exception):
+    """A run directory that cannot be used: the message names the directory and the file."""
+
+
+# --------------------------------------------------------------------------------------------
+# CSV
+
+
+class Table:
+    """The columns of one CSV file as numpy arrays, by header name.
+
+    Numeric columns are float arrays; a column with any non-numeric cell keeps its strings.
+    A row with the wrong number of fields (a run interrupted while writing) is dropped, and so is
+    a last line without its newline."""
+
+    def __init__(self, path, names, columns, dropped=0):
+        self.path = path
+        self.names = list(names)
+        self.columns = columns
+        self.dropped = dropped
+
+    def __len__(self):
+        return len(self.columns[self.names[0]]) if self.names else 0
+
+    def __contains__(self, name):
+        return name in self.columns
+
+    def __getitem__(self, name):
+        return self.columns[name]
+
+    def get(self, name, default=None):
+        return self.columns.get(name, default)
+
+    def select(self, mask):
+        return Table(self.path, self.names, {n: c[mask] for n, c in self.columns.items()},
+                     self.dropped)
+
+
+def _column(cells):
+    try:
+        return np.array([float(c) if c != "" else math.nan for c in cells], dtype=float)
+    except ValueError:
+        return np.array(cells, dtype=object)
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        text = f.read()
+    lines = text.splitlines(keepends=True)
+    dropped = 0
+    if lines and not lines[-1].endswith(("\n", "\r")):
+        lines = lines[:-1]  # the writer was stopped in the middle of this row
+        dropped += 1
+    reader = csv.reader(lines)
+    header = next(reader, None)
+    if not header:
+        return Table(path, [], {}, dropped)
+    header = [h.strip() for h in header]
+    rows = []
+    for row in reader:
+        if len(row) == len(header):
+            rows.append(row)
+        elif row:
+            dropped += 1
+    cells = list(zip(*rows)) if rows else [()] * len(header)
+    columns = {}
+    for name, col in zip(header, cells):
+        columns[name] = _column(col) if rows else np.zeros(0, dtype=float)
+    return Table(path, header, columns, dropped)
+
+
+# --------------------------------------------------------------------------------------------
+# scenario.yaml: a small subset of YAML, enough for the values the figures need.
+
+
+def _scalar(text):
+    t = text.strip()
+    if not t:
+        return None
+    if t[0] in "\"'" and t[-1:] == t[0] and len(t) >= 2:
+        return t[1:-1]
+    if t.startswith("[") and t.endswith("]"):
+        inner = t[1:-1].strip()
+        return [_scalar(p) for p in _split_flow(inner)] if inner else []
+    if t.startswith("{") and t.endswith("}"):
+        out = {}
+        for part in _split_flow(t[1:-1]):
+            if ":" in part:
+                k, v = part.split(":", 1)
+                out[k.strip()] = _scalar(v)
+        return out
+    low = t.lower()
+    if low in ("true", "yes", "on"):
+        return True
+    if low in ("false", "no", "off"):
+        return False
+    if low in ("null", "~"):
+        return None
+    try:
+        return int(t)
+    except ValueError:
+        pass
+    try:
+        return float(t)
+    except ValueError:
+        return t
+
+
+def _split_flow(text):
+    """Splits 'a, [b, c], {d: e}' at the commas of the top level."""
+    parts, depth, cur = [], 0, ""
+    for ch in text:
+        if ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        if ch == "," and depth == 0:
+            parts.append(cur)
+            cur = ""
+        else:
+            cur += ch
+    if cur.strip():
+        parts.append(cur)
+    return parts
+
+
+def _strip_comment(line):
+    out, quote = "", None
+    for i, ch in enumerate(line):
+        if quote:
+            if ch == quote:
+                quote = None
+        elif ch in "\"'":
+            quote = ch
+        elif ch == "#" and (i == 0 or line[i - 1] in " \t"):
+            break
+        out += ch
+    return out.rstrip()
+
+
+def parse_scenario(text):
+    """Top-level sections of maps (`section:` then indented `key: value`), and under world an
+    `obstacles:` list of flow maps (`- {type: box, ...}`) or block maps (`- type: box`)."""
+    doc = {}
+    section = None
+    sub_list = None  # the list being filled (world.obstacles)
+    list_indent = None
+    for raw in text.splitlines():
+        line = _strip_comment(raw)
+        if not line.strip():
+            continue
+        indent = len(line) - len(line.lstrip(" "))
+        body = line.strip()
+        if indent == 0:
+            sub_list = None
+            if ":" in body:
+                key, value = body.split(":", 1)
+                if value.strip():
+                    doc[key.strip()] = _scalar(value)
+                    section = None
+                else:
+                    section = doc.setdefault(key.strip(), {})
+            continue
+        if section is None:
+            continue
+        if sub_list is not None and (body.startswith("- ") or body == "-"
+                                     or (list_indent is not None and indent > list_indent)):
+            if body.startswith("-"):
+                item = body[1:].strip()
+                if item.startswith("{"):
+                    sub_list.append(_scalar(item))
+                else:
+                    sub_list.append({})
+                    if ":" in item:
+                        k, v = item.split(":", 1)
+                        sub_list[-1][k.strip()] = _scalar(v)
+                list_indent = indent
+            elif sub_list and isinstance(sub_list[-1], dict) and ":" in body:
+                k, v = body.split(":", 1)
+                sub_list[-1][k.strip()] = _scalar(v)
+            continue
+        sub_list = None
+        list_indent = None
+        if ":" in body and isinstance(section, dict):
+            key, value = body.split(":", 1)
+            if value.strip():
+                section[key.strip()] = _scalar(value)
+            else:
+                sub_list = []
+                section[key.strip()] = sub_list
+    return doc
+
+
+def read_scenario(run_dir):
+    path = os.path.join(run_dir, "scenario.yaml")
+    try:
+        with open(path) as f:
+            return parse_scenario(f.read())
+    except (OSError, UnicodeDecodeError):
+        return {}
+
+
+def scenario_number(scenario, section, key, default):
+    value = scenario.get(section, {}) if isinstance(scenario, dict) else {}
+    value = value.get(key) if isinstance(value, dict) else None
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return default
+    return float(value)
+
+
+# --------------------------------------------------------------------------------------------
+# metrics.json
+
+
+def read_metrics(run_dir):
+    """The metrics of a run, or None when it has none (interrupted) or it is unreadable."""
+    try:
+        with open(os.path.join(run_dir, "metrics.json")) as f:
+            data = json.load(f)
+        return data if isinstance(data, dict) else None
+    except (OSError, ValueError):
+        return None
+
+
+def flatten(metrics, prefix=""):
+    """Nested maps become dotted keys: samples_received.vehicle/state."""
+    out = {}
+    for key, value in metrics.items():
+        name = prefix + str(key)
+        if isinstance(value, dict):
+            out.update(flatten(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def fmt(value, digits=4):
+    """A metric as text: integers exactly, other numbers with `digits` significant digits."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            return str(value)
+        if value == 0:
+            return "0"
+        return "%.*g" % (digits, value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(fmt(v, digits) for v in value) + "]"
+    return str(value)
+
+
+# --------------------------------------------------------------------------------------------
+# A run directory
+
+
+def check_run_dir(run_dir, required, tool):
+    """Raises RunError naming the directory and the first required file it lacks."""
+    if not os.path.isdir(run_dir):
+        raise RunError("%s: %s: no such run directory" % (tool, run_dir))
+    for name in required:
+        if not os.path.isfile(os.path.join(run_dir, name)):
+            raise RunError("%s: %s: missing %s (not a complete run directory)"
+                           % (tool, run_dir, name))
+
+
+def finite(a):
+    """The finite values of a, as a float array."""
+    a = np.asarray(a, dtype=float)
+    return a[np.isfinite(a)]
+
+
+def intervals(time_s, flag):
+    """[(t_start, t_end), ...] of the stretches where flag is true."""
+    flag = np.asarray(flag, dtype=bool)
+    out = []
+    if len(flag) == 0:
+        return out
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], flag.astype(int), [0]))))
+    dt = float(np.median(np.diff(time_s))) if len(time_s) > 1 else 0.0
+    for a, b in zip(edges[0::2], edges[1::2]):
+        out.append((float(time_s[a]), float(time_s[b - 1]) + dt))
+    return out
+
+
+class Run:
+    """The recorded data of one run directory."""
+
+    def __init__(self, run_dir, required=PLOT_REQUIRED, tool="plot"):
+        check_run_dir(run_dir, required, tool)
+        self.dir = os.path.abspath(run_dir)
+        self.label = os.path.basename(os.path.normpath(self.dir))
+        self.metrics = read_metrics(run_dir)
+        self.scenario = read_scenario(run_dir)
+        self.warnings = []
+
+        def table(name):
+            path = os.path.join(run_dir, name)
+            if not os.path.isfile(path):
+                return None
+            try:
+                t = read_csv(path)
+            except (OSError, UnicodeDecodeError, csv.Error) as e:
+                if name in required:
+                    raise RunError("%s: %s: cannot read %s: %s" % (tool, run_dir, name, e))
+                self.warnings.append("cannot read %s: %s" % (name, e))
+                return None
+            if t.dropped:
+                self.warnings.append("%s: dropped %d incomplete row(s)" % (name, t.dropped))
+            return t
+
+        self.vehicle = table("vehicle_state.csv")
+        self.target = table("target_state.csv")
+        self.debug = table("control_debug.csv")
+        self.motors = table("control_motors.csv")
+        self.avoidance = table("avoidance_command.csv")
+        self.path = table("target_path.csv")
+        self.footprint = table("world_footprint.csv")
+        self.clearance = table("vehicle_clearance.csv")
+        self.events = table("sim_events.csv")
+        for name, t in (("vehicle_state.csv", self.vehicle), ("target_state.csv", self.target),
+                        ("control_debug.csv", self.debug)):
+            if name in required and (t is None or "time_s" not in t):
+                raise RunError("%s: %s: %s has no time_s column" % (tool, run_dir, name))
+
+    # -- scenario values ------------------------------------------------------------------
+    @property
+    def name(self):
+        if self.metrics and isinstance(self.metrics.get("scenario"), str):
+            return self.metrics["scenario"]
+        run = self.scenario.get("run", {})
+        if isinstance(run, dict) and isinstance(run.get("name"), str):
+            return run["name"]
+        return self.label
+
+    @property
+    def follow_distance(self):
+        m = self.metrics.get("follow_distance_m") if self.metrics else None
+        if isinstance(m, (int, float)) and not isinstance(m, bool):
+            return float(m)
+        return scenario_number(self.scenario, "controller", "follow_distance", 1.2)
+
+    @property
+    def height(self):
+        return scenario_number(self.scenario, "controller", "height", 1.5)
+
+    @property
+    def settle_s(self):
+        return scenario_number(self.scenario, "run", "settle_s", 5.0)
+
+    @property
+    def duration_s(self):
+        return scenario_number(self.scenario, "run", "duration_s", math.nan)
+
+    @property
+    def mass_kg(self):
+        return scenario_number(self.scenario, "vehicle", "mass_kg", 1.0)
+
+    @property
+    def max_motor_thrust(self):
+        return scenario_number(self.scenario, "vehicle", "max_motor_thrust_n", math.nan)
+
+    def max_tilt(self):
+        if self.debug is not None and "max_tilt_rad" in self.debug and len(self.debug):
+            v = self.debug["max_tilt_rad"]
+            v = v[np.isfinite(v)]
+            if len(v):
+                return float(np.max(v))
+        return scenario_number(self.scenario, "controller", "max_tilt", 0.6)
+
+    def has_service(self, role):
+        services = self.scenario.get("services")
+        return isinstance(services, dict) and role in services
+
+    def obstacles(self):
+        world = self.scenario.get("world", {})
+        obs = world.get("obstacles") if isinstance(world, dict) else None
+        return [o for o in obs if isinstance(o, dict)] if isinstance(obs, list) else []
+
+    # -- derived series -------------------------------------------------------------------
+    def end_time(self):
+        t = self.vehicle["time_s"] if self.vehicle is not None else np.zeros(0)
+        return float(t[-1]) if len(t) else 0.0
+
+    def end_event(self):
+        """The text of the end event in sim_events.csv, or None when there is none."""
+        if self.events is None or "kind" not in self.events or not len(self.events):
+            return None
+        kinds = [str(k) for k in self.events["kind"]]
+        texts = self.events.get("text")
+        for i in range(len(kinds) - 1, -1, -1):
+            if kinds[i] == "end":
+                return str(texts[i]) if texts is not None else "end"
+        return None
+
+    def interrupted(self):
+        """A short description when the run did not reach its planned end, else None."""
+        if self.vehicle is None or not len(self.vehicle):
+            return "no vehicle samples recorded"
+        end = self.end_time()
+        event = self.end_event()
+        if event and any(w in event for w in ("signal", "stopped", "fail", "abort", "timeout")):
+            return "%s at %.4g s" % (event, end)
+        dur = self.duration_s
+        t = self.vehicle["time_s"]
+        dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+        if math.isfinite(dur) and dur - end > 1.5 * dt + 1e-9:
+            return "ended at %.4g s of %.4g s" % (end, dur)
+        return None
+
+    def distance(self):
+        """(time_s, horizontal distance [m], altitude error [m]) on the ticks both the vehicle
+        and the target have; altitude error = z - (target z + height)."""
+        v, t = self.vehicle, self.target
+        if v is None or t is None or not len(v) or not len(t):
+            return np.zeros(0), np.zeros(0), np.zeros(0)
+        if "tick" in v and "tick" in t:
+            _, iv, it = np.intersect1d(v["tick"], t["tick"], return_indices=True)
+        else:
+            n = min(len(v), len(t))
+            iv = it = np.arange(n)
+        dx = v["x_m"][iv] - t["x_m"][it]
+        dy = v["y_m"][iv] - t["y_m"][it]
+        alt = v["z_m"][iv] - (t["z_m"][it] + self.height)
+        return v["time_s"][iv], np.hypot(dx, dy), alt
+
+    def computed_metrics(self):
+        """The distance metrics recomputed from the CSV files as the recorder does (ticks after
+        settle_s), for a run without metrics.json."""
+        t, d, alt = self.distance()
+        keep = t >= self.settle_s
+        out = {"evaluated_ticks": int(keep.sum())}
+        if keep.any():
+            out.update(distance_mean_m=float(np.mean(d[keep])),
+                       distance_rms_error_m=float(np.sqrt(np.mean(
+                           (d[keep] - self.follow_distance) ** 2))),
+                       distance_peak_m=float(np.max(d[keep])),
+                       altitude_max_error_m=float(np.max(np.abs(alt[keep]))))
+        return out
+
+    def title(self):
+        """The scenario name, the run directory when its name differs, and a note when the run
+        was interrupted or has no metrics."""
+        text = self.name
+        if self.label != self.name:
+            text += "  (%s)" % self.label
+        note = self.interrupted()
+        if note:
+            text += "  [interrupted: %s]" % note
+        if self.metrics is None:
+            text += "  [no metrics.json]"
+        return text
+
+
+# --------------------------------------------------------------------------------------------
+# Drawing helpers that only use the methods of a matplotlib Axes (no import here).
+
+
+def padded(lo, hi, frac=0.08, minimum=1e-3):
+    span = max(hi - lo, minimum)
+    return lo - frac * span, hi + frac * span
+
+
+def zoom_inset(ax, t, series, t0, refs=(), ylabel=None):
+    """An inset with the part after t0 on its own y scale when the transient before t0 would
+    flatten it in the main axes, placed in the half of the axes (above or below) that the data
+    after t0 leaves free (inset.in_lower_half says which). series: [(y, style dict)].
+    Returns the inset, or None when no zoom is needed."""
+    keep = t >= t0
+    if keep.sum() < 5:
+        return None
+    after = [finite(y[keep]) for y, _ in series]
+    after = [a for a in after if len(a)]
+    whole = [finite(y) for y, _ in series]
+    whole = [a for a in whole if len(a)]
+    if not after or not whole:
+        return None
+    lo = min(a.min() for a in after)
+    hi = max(a.max() for a in after)
+    for r in refs:
+        lo, hi = min(lo, r), max(hi, r)
+    w_lo = min(a.min() for a in whole)
+    w_hi = max(a.max() for a in whole)
+    if (hi - lo) > 0.3 * (w_hi - w_lo):
+        return None  # already readable in the main axes
+    y0, y1 = ax.get_ylim()
+    middle = ((lo + hi) / 2 - y0) / (y1 - y0) if y1 > y0 else 0.5
+    if middle > 0.5:
+        bounds = (0.50, 0.15, 0.48, max(0.25, min(0.42, (lo - y0) / (y1 - y0) - 0.25)))
+    else:
+        bottom = max(0.35, (hi - y0) / (y1 - y0) + 0.06)
+        bounds = (0.50, bottom, 0.48, min(0.42, 0.86 - bottom))
+    ins = ax.inset_axes(bounds)
+    for y, style in series:
+        ins.plot(t[keep], y[keep], **style)
+    for r in refs:
+        ins.axhline(r, color="tab:red", ls="--", lw=1.0)
+    ins.set_xlim(t[keep][0], t[keep][-1])
+    ins.set_ylim(*padded(lo, hi, 0.15, 1e-4))
+    ins.tick_params(labelsize=7)
+    ins.set_title("after settling (t >= %g s), zoomed" % t0, fontsize=8)
+    if ylabel:
+        ins.set_ylabel(ylabel, fontsize=7)
+    ins.grid(alpha=0.3)
+    ins.in_lower_half = middle > 0.5
+    return ins
+
+
+def footprint_cells(run):
+    """(x, y, size) arrays of the occupied cells of world_footprint.csv, or None."""
+    f = run.footprint
+    if f is None or not len(f) or "x_m" not in f or "y_m" not in f:
+        return None
+    size = f["size_m"] if "size_m" in f else np.full(len(f), 0.05)
+    ok = np.isfinite(f["x_m"]) & np.isfinite(f["y_m"]) & np.isfinite(size)
+    return f["x_m"][ok], f["y_m"][ok], size[ok]
