@@ -20,3 +20,8 @@ add_library(uav_msgs STATIC ${GEN_SOURCES})
 target_include_directories(uav_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(uav_msgs PUBLIC fastrtps fastcdr)
 set_target_properties(uav_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The IDL text itself, for the recorder's MCAP schemas (encoding omgidl).
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/uav_msgs.idl UAV_IDL_TEXT)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/idl_text.hpp.in ${GEN_DIR}/idl_text.hpp @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/uav_msgs.idl)

@@ -127,6 +127,8 @@ Schema avoidance_schema(AvoidanceConfig& c) {
       .number("vortex_gain", &c.vortex_gain, 0.0, 100.0, "", "k_vor (section 4.4)")
       .number("influence", &c.influence_m, 0.05, 50.0, "m", "d0: field influence radius")
       .number("drone_radius", &c.drone_radius_m, 0.0, 5.0, "m", "clearance adjustment")
+      .flag("shaping", &c.shaping,
+            "true: sigma(d)^3 with drone radius and d_min (4.3); false: the unbounded law of 4.1")
       .number("min_distance", &c.min_distance_m, 0.0, 5.0, "m", "d_min: shaping lower bound")
       .flag("smoothing", &c.smoothing, "exponential smoothing on (section 4.6)")
       .number("smoothing_factor", &c.smoothing_factor, 0.0, 1.0, "", "alpha of the smoothing")

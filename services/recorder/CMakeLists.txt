@@ -6,6 +6,6 @@ target_link_libraries(recorder_lib PUBLIC uav_common)
 
 add_executable(uav_recorder src/main.cpp src/node.cpp)
 target_compile_options(uav_recorder PRIVATE ${UAV_WARNINGS})
-target_link_libraries(uav_recorder PRIVATE recorder_lib uav_world)
+target_link_libraries(uav_recorder PRIVATE recorder_lib uav_world uav_mcap)
 
 uav_add_unit_test(recorder_test ${PROJECT_SOURCE_DIR}/tests/unit/recorder_test.cpp recorder_lib)

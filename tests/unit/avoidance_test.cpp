@@ -592,3 +592,35 @@ TEST(Determinism, SameInputsGiveTheSameOutputsBitForBitAndResetStartsOver) {
 
 }  // namespace
 }  // namespace uav::avoidance
+
+namespace uav::avoidance {
+namespace {
+
+TEST(ClassicalField, WithoutShapingTheForceIsSectionFourOneAndUnbounded) {
+  // GIVEN shaping off (scenario 2) WHEN an obstacle is at centre distance d THEN the repulsion
+  // is k_rep (1/d - 1/d0) / d^2 (report section 4.1): zero at d0 and growing without bound
+  // as d -> 0, where the shaped field stays at most k_rep.
+  AvoidanceConfig c;
+  c.shaping = false;
+  c.smoothing = false;
+  c.saturation = false;
+  c.damping = false;
+  c.hysteresis = false;
+  c.blending = false;
+  const double d0 = c.influence_m + c.drone_radius_m;
+  EXPECT_DOUBLE_EQ(classical_strength(d0, c), 0.0);
+  EXPECT_NEAR(classical_strength(0.5, c), (1.0 / 0.5 - 1.0 / d0) / 0.25, 1e-12);
+  VortexField field(c, ControllerConfig{});
+  Input in;
+  in.vehicle.position_m = {0.0, 0.0, 1.5};
+  in.hits_m = {math::Vec2(0.4, 0.0)};
+  const AvoidanceSample near = field.step(in, 0.01);
+  EXPECT_NEAR(near.repulsive.x(), -c.repulsive_gain * classical_strength(0.4, c), 1e-12);
+  EXPECT_GT(near.repulsive.norm(), 5.0 * c.repulsive_gain);  // far beyond the shaped bound
+  c.shaping = true;
+  VortexField shaped(c, ControllerConfig{});
+  EXPECT_LE(shaped.step(in, 0.01).repulsive.norm(), c.repulsive_gain + 1e-12);
+}
+
+}  // namespace
+}  // namespace uav::avoidance

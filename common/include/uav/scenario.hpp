@@ -123,6 +123,10 @@ struct AvoidanceConfig {
   double vortex_gain = 0.4;       // k_vor
   double influence_m = 1.5;       // d0
   double drone_radius_m = 0.35;
+  // true: sigma(d)^3 on the surface clearance, floored at d_min (section 4.3, the heuristic);
+  // false: the classical law of section 4.1, (1/d - 1/d0) / d^2 on the centre distance, which
+  // grows without bound near an obstacle (scenario 2, no heuristics).
+  bool shaping = true;
   double min_distance_m = 0.25;   // d_min, distance shaping lower bound
   bool smoothing = true;
   double smoothing_factor = 0.2;  // alpha

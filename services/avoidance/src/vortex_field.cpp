@@ -30,6 +30,14 @@ double activation(double clearance_m, const AvoidanceConfig& config) {
   return std::clamp((influence - shaped) / (influence - min_distance), 0.0, 1.0);
 }
 
+double classical_strength(double range_m, const AvoidanceConfig& config) {
+  // Section 4.1: |F| = k (1/d - 1/d0) / d^2 for d <= d0, with d the distance from the vehicle's
+  // centre; d0 is the same region as the shaped field's: influence on the clearance + radius.
+  const double d0 = config.influence_m + config.drone_radius_m;
+  if (range_m >= d0) return 0.0;
+  return (1.0 / range_m - 1.0 / d0) / (range_m * range_m);
+}
+
 double blending_weight(double closest_clearance_m, const AvoidanceConfig& config) {
   const double entry = closest_clearance_m + config.d_soft;
   // The scenario loader refuses d_off <= d_on; a degenerate band is a step.
@@ -87,7 +95,8 @@ AvoidanceSample VortexField::step(const Input& in, double dt_s) {
     Contribution c;
     c.direction = offset / range;
     c.clearance = std::max(range - config_.drone_radius_m, 0.0);
-    c.strength = cube(activation(c.clearance, config_));
+    c.strength = config_.shaping ? cube(activation(c.clearance, config_))
+                                 : classical_strength(range, config_);
     c.repulsive = -config_.repulsive_gain * c.strength * c.direction;
     const Vec2 tangent(-c.direction.y(), c.direction.x());
     c.vortex =

@@ -11,6 +11,8 @@
 #include <sstream>
 
 #include "recorder/metrics.hpp"
+#include "uav/mcap.hpp"
+#include <uav_msgs/idl_text.hpp>
 #include "uav/convert.hpp"
 #include "uav/dds.hpp"
 #include "uav/lockstep.hpp"
@@ -92,6 +94,7 @@ class Recorder {
                    "collective_thrust_n,roll_cmd_rad,pitch_cmd_rad,yaw_cmd_rad,torque_x_nm,"
                    "torque_y_nm,torque_z_nm,max_tilt_rad,tilt_saturated,avoidance_weight"),
         status_csv_(dir_ + "/control_status.csv", "tick,time_s,stage,reason"),
+        mcap_(dir_ + "/run.mcap"),
         participant_(o.domain, "recorder", o.qos_file),
         clock_(participant_, "record", [this](const msg::SimClock& m) { on(m); }),
         state_(participant_, "record", [this](const msg::VehicleState& m) { on(m); }),
@@ -154,12 +157,34 @@ class Recorder {
                    &proximity_csv_, &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_}) {
       c->flush();
     }
+    mcap_.flush();
   }
   void count(const char* topic) { ++received_[topic]; }
+
+  // Every sample also goes to run.mcap as CDR (with its encapsulation header, as DDS sent it)
+  // under an omgidl schema: Foxglove and PlotJuggler open it. Log time = simulation time, so
+  // the file of a lockstep run is deterministic too.
+  template <typename Msg>
+  void to_mcap(const Msg& m, double time_s) {
+    static typename Topic<Msg>::PubSub type;
+    const std::string topic = Topic<Msg>::kName;
+    auto it = mcap_channels_.find(topic);
+    if (it == mcap_channels_.end()) {
+      const std::uint16_t schema = mcap_.add_schema(type.getName(), "omgidl", msg::kIdlText);
+      it = mcap_channels_.emplace(topic, std::make_pair(mcap_.add_channel(schema, topic, "cdr"), 0u))
+               .first;
+    }
+    Msg copy = m;  // serialize() takes a non-const pointer
+    eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
+    if (!type.serialize(&copy, &payload)) return;
+    const auto ns = static_cast<std::uint64_t>(std::llround(std::max(0.0, time_s) * 1e9));
+    mcap_.write(it->second.first, it->second.second++, ns, ns, payload.data, payload.length);
+  }
 
   void on(const msg::SimClock& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     count("sim/clock");
+    to_mcap(m, m.time_s());
     clock_csv_.row(m.tick(), m.time_s(), m.dt_s(), m.lockstep(), m.end_of_run());
     if (m.tick() == 0 && !wall_start_) wall_start_ = std::chrono::steady_clock::now();
     last_time_s_ = m.time_s();
@@ -172,6 +197,7 @@ class Recorder {
   void on(const msg::VehicleState& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     count("vehicle/state");
+    to_mcap(m, m.time_s());
     state_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.euler_rad(),
                    m.body_rates_radps(), m.euler_rates_radps(), m.motors_cut());
     TickRecord& r = ticks_[m.tick()];
@@ -182,6 +208,7 @@ class Recorder {
   void on(const msg::SimEvent& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     count("sim/events");
+    to_mcap(m, m.time_s());
     events_csv_.row(m.tick(), m.time_s(), m.kind().to_string(), m.text().to_string());
   }
   void on(const msg::LockstepAck& m) {
@@ -194,6 +221,7 @@ class Recorder {
   void on(const msg::OctomapMsg& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     count("world/octomap");
+    to_mcap(m, 0.0);
     map_bytes_ = m.data();
     std::ofstream f(dir_ + "/world_octomap." + (m.format().to_string() == "ot" ? "ot" : "bt"),
                     std::ios::binary);
@@ -203,6 +231,7 @@ class Recorder {
   void on(const msg::Proximity& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     count("sensors/proximity");
+    to_mcap(m, m.time_s());
     proximity_csv_.row(m.tick(), m.time_s(), m.range_max_m(), m.beams()[0].hit(),
                        m.beams()[0].range_m(), m.beams()[0].hit_point_m(), m.beams()[1].hit(),
                        m.beams()[1].range_m(), m.beams()[1].hit_point_m(), m.beams()[2].hit(),
@@ -216,6 +245,7 @@ class Recorder {
   void on(const msg::TargetPath& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     count("target/path");
+    to_mcap(m, 0.0);
     Csv path(dir_ + "/target_path.csv", "x_m,y_m");
     for (std::size_t i = 0; i < m.x_m().size() && i < m.y_m().size(); ++i) {
       path.row(m.x_m()[i], m.y_m()[i]);
@@ -224,6 +254,7 @@ class Recorder {
   void on(const msg::TargetState& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     count("target/state");
+    to_mcap(m, m.time_s());
     target_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.yaw_rad(),
                     m.yaw_rate_radps(), m.path_length_m(), m.finished());
     TickRecord& r = ticks_[m.tick()];
@@ -234,6 +265,7 @@ class Recorder {
   void on(const msg::AvoidanceCommand& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     count("avoidance/command");
+    to_mcap(m, m.time_s());
     avoidance_csv_.row(m.tick(), m.time_s(), m.force(), m.repulsive(), m.vortex(),
                        m.blend_weight(), m.avoid_mode(), m.obstacle_found(),
                        m.closest_distance_m());
@@ -241,11 +273,13 @@ class Recorder {
   void on(const msg::MotorCommand& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     count("control/motors");
+    to_mcap(m, m.time_s());
     motors_csv_.row(m.tick(), m.time_s(), m.thrust_n());
   }
   void on(const msg::ControlDebug& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     count("control/debug");
+    to_mcap(m, m.time_s());
     debug_csv_.row(m.tick(), m.time_s(), m.setpoint_m(), m.error_body_m(),
                    m.collective_thrust_n(), m.roll_cmd_rad(), m.pitch_cmd_rad(), m.yaw_cmd_rad(),
                    m.torque_nm(), m.max_tilt_rad(), m.tilt_saturated(), m.avoidance_weight());
@@ -257,13 +291,21 @@ class Recorder {
   void on(const msg::ControlStatus& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     count("control/status");
+    to_mcap(m, m.time_s());
     status_csv_.row(m.tick(), m.time_s(), m.stage().to_string(), m.reason().to_string());
   }
 
   void write_metrics() {
     flush();
     std::lock_guard<std::mutex> lock(mutex_);
-    for (const auto& [tick, service] : acks_seen_) ack_csv_.row(service, tick);
+    for (const auto& [tick, service] : acks_seen_) {
+      ack_csv_.row(service, tick);
+      msg::LockstepAck a;
+      a.vehicle_id(s_.run.vehicle_id);
+      a.service(service);
+      a.tick(tick);
+      to_mcap(a, static_cast<double>(std::max<std::int64_t>(tick, 0)) * s_.run.dt());
+    }
     ack_csv_.flush();
     if (!map_bytes_.empty()) write_ground_truth();
     MetricsConfig c;
@@ -284,6 +326,7 @@ class Recorder {
     f << to_json(m);
     f.close();
     std::rename((dir_ + "/metrics.json.tmp").c_str(), (dir_ + "/metrics.json").c_str());
+    mcap_.close();
     if (!end_tick_) std::cerr << "uav_recorder: the run did not reach its end marker\n";
   }
 
@@ -320,6 +363,8 @@ class Recorder {
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
   Csv clock_csv_, state_csv_, events_csv_, ack_csv_, target_csv_, proximity_csv_, avoidance_csv_,
       motors_csv_, debug_csv_, status_csv_;
+  mcap::Writer mcap_;
+  std::map<std::string, std::pair<std::uint16_t, std::uint32_t>> mcap_channels_;  // id, sequence
   dds::Participant participant_;
   dds::Reader<msg::SimClock> clock_;
   dds::Reader<msg::VehicleState> state_;

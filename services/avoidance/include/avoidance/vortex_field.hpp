@@ -120,6 +120,9 @@ double activation(double clearance_m, const AvoidanceConfig& config);
 
 // w of section 4.5 for the closest clearance [m], cubic shaping included, ignoring the avoid mode
 // and the blending switch.
+// Strength of the classical field of section 4.1 (shaping off): (1/d - 1/d0) / d^2, unbounded.
+double classical_strength(double range_m, const AvoidanceConfig& config);
+
 double blending_weight(double closest_clearance_m, const AvoidanceConfig& config);
 
 // rho of section 4.4: +1 when the target direction is counter-clockwise of the obstacle
