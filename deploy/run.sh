@@ -176,6 +176,13 @@ for role in "${roles[@]}"; do
     tail -n 5 "$out/logs/$role.log" | sed 's/^/    /' >&2
   fi
 done
+if [ -f "$out/vehicle_state.csv" ] && [ -s "$out/vehicle_state.csv" ]; then
+  if "$root/tools/plot" "$out" >"$out/logs/plot.log" 2>&1; then
+    echo "figures: $out/{trajectory,distance,forces,controls}.png"
+  else
+    echo "run.sh: tools/plot failed (see $out/logs/plot.log)" >&2
+  fi
+fi
 if [ -f "$out/metrics.json" ]; then
   echo "metrics ($out/metrics.json):"
   cat "$out/metrics.json"

@@ -22,6 +22,7 @@ target:
   type: line
   start: [0.0, 0.0]
   heading: 0.5236      # [rad] 30 degrees
+  goal: [20.8, 12.0]   # on the line: where the planner walks when it plays the target role
   speed: 0.8          # [m/s] along the path
 
 controller:

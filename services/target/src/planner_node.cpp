@@ -19,7 +19,10 @@ void run_planner_node(const ServiceOptions& o) {
   const Scenario& s = o.scenario;
   dds::Participant participant(o.domain, "target", o.qos_file);
   std::unique_ptr<octomap::OcTree> map;
-  {
+  if (s.world.empty()) {
+    // No world in this run (e.g. scenario 1 with the planner swapped in): plan in free space.
+    map = std::make_unique<octomap::OcTree>(s.world.resolution_m);
+  } else {
     dds::Reader<msg::OctomapMsg> map_reader(participant, "latched");
     if (!dds::wait_until([&] { return map_reader.latest().has_value(); },
                          std::chrono::duration<double>(s.target.map_timeout_s))) {
