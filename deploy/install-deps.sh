@@ -10,6 +10,8 @@ packages=(
   libompl-dev libboost-filesystem-dev libboost-serialization-dev libboost-system-dev
   liboctomap-dev libyaml-cpp-dev libgtest-dev
   python3 python3-numpy python3-matplotlib
+  libwebsocketpp-dev libasio-dev nlohmann-json3-dev chromium
+  clang libclang-rt-14-dev openssl
   procps
 )
 

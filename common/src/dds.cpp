@@ -3,6 +3,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <csignal>
+#include <cstdio>
 #include <fstream>
 
 namespace uav::dds {
@@ -59,6 +60,12 @@ bool wait_until(const std::function<bool()>& pred, std::chrono::duration<double>
     const auto wake = std::min(deadline, now + std::chrono::milliseconds(50));
     g_cv.wait_until(lock, wake, [&] { return g_generation != seen; });
   }
+}
+
+void log_refusal(const std::string& service, const char* topic, std::uint64_t count,
+                 const std::string& why) {
+  std::fprintf(stderr, "%s: refused %llu sample(s) on %s: %s\n", service.c_str(),
+               static_cast<unsigned long long>(count), topic, why.c_str());
 }
 
 std::string default_qos_file() { return std::string(UAV_SOURCE_DIR) + "/deploy/qos/profiles.xml"; }

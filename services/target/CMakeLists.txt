@@ -1,4 +1,5 @@
 # The target role: a scripted walker (line, sine) and, later, the OMPL planner.
+cmake_language(DEFER CALL include ${CMAKE_CURRENT_SOURCE_DIR}/planner.cmake)
 add_library(target_lib STATIC src/scripted.cpp)
 target_include_directories(target_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(target_lib PRIVATE ${UAV_WARNINGS})

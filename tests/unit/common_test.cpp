@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <random>
 
 #include "uav/lockstep.hpp"
@@ -154,6 +155,44 @@ TEST(Lockstep, TopologyCountsOnlyServicesOfTheRun) {
   EXPECT_EQ(lockstep::expected_readers("control/motors", s), 2); // dynamics, recorder
   EXPECT_FALSE(lockstep::topic_written("avoidance/command", s));
   EXPECT_TRUE(lockstep::topic_written("target/state", s));
+}
+
+}  // namespace
+}  // namespace uav
+
+#include "uav/validate.hpp"
+
+namespace uav {
+namespace {
+
+TEST(Validate, RefusesNanInfAndOutOfRangeValues) {
+  msg::VehicleState v;
+  v.tick(3);
+  v.time_s(0.03);
+  EXPECT_EQ(validate::invalid_reason(v), "");
+  msg::VehicleState nan = v;
+  nan.position_m()[1] = std::nan("");
+  EXPECT_NE(validate::invalid_reason(nan), "");
+  msg::VehicleState pitch = v;
+  pitch.euler_rad()[1] = 2.0;  // beyond +-pi/2: not a ZYX angle
+  EXPECT_NE(validate::invalid_reason(pitch), "");
+
+  msg::MotorCommand m;
+  m.thrust_n({1.0, 2.0, 3.0, 4.0});
+  EXPECT_EQ(validate::invalid_reason(m), "");
+  m.thrust_n()[2] = -1.0;  // a rotor cannot pull
+  EXPECT_NE(validate::invalid_reason(m), "");
+  m.thrust_n()[2] = std::numeric_limits<double>::infinity();
+  EXPECT_NE(validate::invalid_reason(m), "");
+
+  msg::AvoidanceCommand a;
+  a.blend_weight(1.5);
+  EXPECT_NE(validate::invalid_reason(a), "");
+
+  msg::TargetPath p;
+  p.x_m({0.0, 1.0});
+  p.y_m({0.0});
+  EXPECT_NE(validate::invalid_reason(p), "");
 }
 
 }  // namespace

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "uav/topics.hpp"
+#include "uav/validate.hpp"
 
 namespace uav::dds {
 
@@ -41,6 +42,10 @@ class DdsError : public std::runtime_error {
 void install_signal_handlers();
 bool stop_requested();
 void request_stop();
+
+// Logs refused samples of a reader (see validate.hpp).
+void log_refusal(const std::string& service, const char* topic, std::uint64_t count,
+                 const std::string& why);
 
 // Wakes every waiter: called by reader listeners when a sample arrives.
 void notify();
@@ -153,6 +158,10 @@ class Reader : public fdds::DataReaderListener {
     bool any = false;
     while (reader->take_next_sample(&sample, &info) == ReturnCode::RETCODE_OK) {
       if (!info.valid_data) continue;
+      if (const std::string why = validate::invalid_reason(sample); !why.empty()) {
+        refuse(why);
+        continue;
+      }
       any = true;
       ++received_;
       if (callback_) {
@@ -197,9 +206,21 @@ class Reader : public fdds::DataReaderListener {
     return out;
   }
   std::uint64_t received() const { return received_; }
+  std::uint64_t refused() const { return refused_; }
   const char* topic_name() const { return Topic<Msg>::kName; }
 
  private:
+  // Counts a refused sample; logs at most once per second, with the count since the last log.
+  void refuse(const std::string& why) {
+    ++refused_;
+    ++refused_since_log_;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_refusal_log_ >= std::chrono::seconds(1)) {
+      log_refusal(participant_.name(), Topic<Msg>::kName, refused_since_log_, why);
+      refused_since_log_ = 0;
+      last_refusal_log_ = now;
+    }
+  }
   using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
   Participant& participant_;
   Callback callback_;
@@ -208,6 +229,9 @@ class Reader : public fdds::DataReaderListener {
   mutable std::mutex mutex_;
   std::deque<Msg> inbox_;
   std::uint64_t received_ = 0;
+  std::uint64_t refused_ = 0;
+  std::uint64_t refused_since_log_ = 0;
+  std::chrono::steady_clock::time_point last_refusal_log_{};
 };
 
 // Default QoS file: deploy/qos/profiles.xml of the source tree.

@@ -1,0 +1,129 @@
+// What a reader refuses: any NaN, Inf or out-of-range value in a received message. Every reader
+// (dds::Reader) checks each sample with invalid_reason() before it reaches a service, so a lying
+// or broken peer never propagates into a control law; refusals are counted and logged once per
+// second. Ranges are physical sanity bounds, far outside any valid flight.
+#pragma once
+
+#include <cmath>
+#include <string>
+
+#include <uav_msgs/uav_msgs.h>
+
+namespace uav::validate {
+
+constexpr double kMaxPosition_m = 1e5;
+constexpr double kMaxSpeed_mps = 1e3;
+constexpr double kMaxRate_radps = 1e4;
+constexpr double kMaxThrust_n = 1e4;
+constexpr double kAngleSlack_rad = 1e-6;
+
+namespace detail {
+inline bool in(double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; }
+template <std::size_t N>
+bool all_in(const std::array<double, N>& a, double lo, double hi) {
+  for (double v : a) {
+    if (!in(v, lo, hi)) return false;
+  }
+  return true;
+}
+inline std::string common(long long tick, double time_s) {
+  if (tick < -1) return "tick " + std::to_string(tick) + " < -1";
+  if (!in(time_s, 0.0, 1e9)) return "time_s is not a finite time >= 0";
+  return "";
+}
+}  // namespace detail
+
+inline std::string invalid_reason(const msg::SimClock& m) {
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  if (!detail::in(m.dt_s(), 1e-6, 10.0)) return "dt_s out of (0, 10] s";
+  return "";
+}
+
+inline std::string invalid_reason(const msg::VehicleState& m) {
+  using detail::all_in;
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  const double pi = 3.14159265358979323846 + kAngleSlack_rad;
+  if (!all_in(m.position_m(), -kMaxPosition_m, kMaxPosition_m)) return "position_m out of range";
+  if (!all_in(m.velocity_mps(), -kMaxSpeed_mps, kMaxSpeed_mps)) return "velocity_mps out of range";
+  if (!all_in(m.euler_rad(), -pi, pi) || std::abs(m.euler_rad()[1]) > pi / 2) {
+    return "euler_rad outside the ZYX ranges";
+  }
+  if (!all_in(m.body_rates_radps(), -kMaxRate_radps, kMaxRate_radps)) return "body rates";
+  // Euler rates are unbounded at the pitch singularity; only finiteness is required.
+  for (double v : m.euler_rates_radps()) {
+    if (!std::isfinite(v)) return "euler_rates_radps not finite";
+  }
+  return "";
+}
+
+inline std::string invalid_reason(const msg::TargetState& m) {
+  using detail::all_in;
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  if (!all_in(m.position_m(), -kMaxPosition_m, kMaxPosition_m)) return "position_m out of range";
+  if (!all_in(m.velocity_mps(), -kMaxSpeed_mps, kMaxSpeed_mps)) return "velocity_mps out of range";
+  if (!detail::in(m.yaw_rad(), -10.0, 10.0)) return "yaw_rad out of range";
+  if (!detail::in(m.yaw_rate_radps(), -kMaxRate_radps, kMaxRate_radps)) return "yaw_rate_radps";
+  if (!detail::in(m.path_length_m(), 0.0, 1e7)) return "path_length_m out of range";
+  return "";
+}
+
+inline std::string invalid_reason(const msg::AvoidanceCommand& m) {
+  using detail::all_in;
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  const double big = 1e6;  // the classical field is unbounded by design, but finite
+  if (!all_in(m.force(), -big, big) || !all_in(m.repulsive(), -big, big) ||
+      !all_in(m.vortex(), -big, big)) {
+    return "force not finite";
+  }
+  if (!detail::in(m.blend_weight(), 0.0, 1.0)) return "blend_weight outside [0, 1]";
+  if (!detail::in(m.closest_distance_m(), -1.0, kMaxPosition_m)) return "closest_distance_m";
+  return "";
+}
+
+inline std::string invalid_reason(const msg::MotorCommand& m) {
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  if (!detail::all_in(m.thrust_n(), 0.0, kMaxThrust_n)) return "thrust_n outside [0, 1e4] N";
+  return "";
+}
+
+inline std::string invalid_reason(const msg::Proximity& m) {
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  if (!detail::in(m.range_max_m(), 0.0, 1e3)) return "range_max_m out of range";
+  for (const auto& b : m.beams()) {
+    if (!detail::in(b.range_m(), 0.0, m.range_max_m() + 1e-9)) return "beam range out of range";
+    if (!detail::all_in(b.hit_point_m(), -kMaxPosition_m, kMaxPosition_m) ||
+        !detail::all_in(b.origin_m(), -kMaxPosition_m, kMaxPosition_m) ||
+        !detail::all_in(b.direction(), -1.0 - 1e-9, 1.0 + 1e-9)) {
+      return "beam geometry out of range";
+    }
+  }
+  return "";
+}
+
+inline std::string invalid_reason(const msg::ControlDebug& m) {
+  return detail::common(m.tick(), m.time_s());
+}
+inline std::string invalid_reason(const msg::ControlStatus& m) {
+  return detail::common(m.tick(), m.time_s());
+}
+inline std::string invalid_reason(const msg::SimEvent& m) {
+  return detail::common(m.tick(), m.time_s());
+}
+inline std::string invalid_reason(const msg::LockstepAck& m) {
+  return m.tick() < -1 ? "tick < -1" : "";
+}
+inline std::string invalid_reason(const msg::OctomapMsg& m) {
+  return detail::in(m.resolution_m(), 1e-4, 100.0) ? "" : "resolution_m out of range";
+}
+inline std::string invalid_reason(const msg::TargetPath& m) {
+  if (m.x_m().size() != m.y_m().size()) return "x_m and y_m differ in length";
+  for (std::size_t i = 0; i < m.x_m().size(); ++i) {
+    if (!detail::in(m.x_m()[i], -kMaxPosition_m, kMaxPosition_m) ||
+        !detail::in(m.y_m()[i], -kMaxPosition_m, kMaxPosition_m)) {
+      return "waypoint out of range";
+    }
+  }
+  return "";
+}
+
+}  // namespace uav::validate
