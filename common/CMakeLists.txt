@@ -5,7 +5,8 @@ add_library(uav_common STATIC
   src/scenario.cpp
   src/dds.cpp
   src/lockstep.cpp
-  src/cli.cpp)
+  src/cli.cpp
+  src/security.cpp)
 target_include_directories(uav_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(uav_common PRIVATE ${UAV_WARNINGS})
 target_link_libraries(uav_common PUBLIC uav_msgs Eigen3::Eigen PRIVATE yaml-cpp)

@@ -1,5 +1,9 @@
 #include "uav/dds.hpp"
 
+#include <cstdlib>
+
+#include "uav/security.hpp"
+
 #include <atomic>
 #include <condition_variable>
 #include <csignal>
@@ -92,6 +96,10 @@ Participant::Participant(int domain, const std::string& name, const std::string&
     throw DdsError(qos_file + ": no participant profile named 'uav_participant'");
   }
   qos.name(name);
+  // DDS Security (deploy/run.sh --secure): identity, permissions and encryption per service.
+  if (const char* dir = std::getenv("UAV_SECURITY_DIR"); dir != nullptr && *dir != '\0') {
+    security::apply(qos, name, dir);
+  }
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain), qos);
   if (participant_ == nullptr) {
     throw DdsError(name + ": cannot create a DDS participant on domain " + std::to_string(domain));
