@@ -9,7 +9,8 @@ default_scenario=scenario1_sine
 
 usage() {
   cat <<USAGE
-usage: deploy/run.sh [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--no-build]
+usage: deploy/run.sh [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--view]
+                     [--secure] [--no-build]
 
   SCENARIO   a scenario file, or a name under deploy/scenarios/ (default: $default_scenario)
   --out DIR  run directory (default: runs/<scenario>-<date>-<time>)
@@ -17,12 +18,15 @@ usage: deploy/run.sh [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domai
              play ROLE (dynamics, sensors, target, avoidance, controller, recorder) with another
              executable: a name under build/bin or a path
   --domain N DDS domain id (default: \$UAV_DOMAIN, else 0)
+  --view     also start the live view (uav_viewer) and print its address (loopback only)
+  --secure   DDS Security: authentication, access control and encryption, with the keys of
+             deploy/security/make-keys.sh (made in build/security if missing)
   --no-build skip the dependency check and the build
 Exit status: 0 when every service succeeded, 2 for a bad scenario or option, 1 otherwise.
 USAGE
 }
 
-scenario="" out="" domain="${UAV_DOMAIN:-0}" build=1
+scenario="" out="" domain="${UAV_DOMAIN:-0}" build=1 view=0 secure=0
 declare -a swaps=()
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -31,6 +35,8 @@ while [ $# -gt 0 ]; do
     --swap) swaps+=("${2:?--swap needs ROLE=EXECUTABLE}"); shift 2 ;;
     --domain) domain="${2:?--domain needs a number}"; shift 2 ;;
     --no-build) build=0; shift ;;
+    --view) view=1; shift ;;
+    --secure) secure=1; shift ;;
     -*) echo "run.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
     *) [ -z "$scenario" ] || { echo "run.sh: one scenario only ($scenario, $1)" >&2; exit 2; }
        scenario="$1"; shift ;;
@@ -89,6 +95,15 @@ for role in "${roles[@]}"; do
   exe[$role]="$e"
 done
 
+if [ "$secure" -eq 1 ]; then
+  keys="${UAV_SECURITY_DIR:-$root/build/security}"
+  if [ ! -f "$keys/governance.p7s" ]; then
+    "$root/deploy/security/make-keys.sh" "$keys" >/dev/null || {
+      echo "run.sh: could not make the security keys in $keys" >&2; exit 1; }
+  fi
+  export UAV_SECURITY_DIR="$keys"
+fi
+
 [ -n "$out" ] || out="$root/runs/$name-$(date +%Y%m%d-%H%M%S)"
 mkdir -p "$out/logs"
 out=$(cd "$out" && pwd)
@@ -124,6 +139,17 @@ for role in "${roles[@]}"; do
   pid[$role]=$!
   echo "  $role: $(basename "${exe[$role]}") (pid ${pid[$role]})"
 done
+if [ "$view" -eq 1 ]; then
+  "$bin/uav_viewer" --scenario "$scenario" --domain "$domain" --out "$out" --port "${UAV_VIEW_PORT:-0}" \
+    >"$out/logs/viewer.log" 2>&1 &
+  pid[viewer]=$!
+  for _ in $(seq 1 50); do
+    url=$(sed -n 's/^viewer: //p' "$out/logs/viewer.log" 2>/dev/null | head -n 1)
+    [ -n "$url" ] && break
+    sleep 0.1
+  done
+  echo "  viewer: ${url:-not listening, see $out/logs/viewer.log} (pid ${pid[viewer]})"
+fi
 
 declare -A code=()
 failed=""
@@ -160,7 +186,7 @@ for _ in $(seq 1 150); do
   [ -n "$failed" ] && break
   sleep 0.1
 done
-if [ "${#code[@]}" -ne "${#roles[@]}" ]; then
+if [ "${#code[@]}" -ne "${#roles[@]}" ] || [ -n "${pid[viewer]+x}" ]; then
   stop_all
   reap
 fi

@@ -1,4 +1,4 @@
-foreach(service dynamics sensors target avoidance controller recorder)
+foreach(service dynamics sensors target avoidance controller recorder viewer)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${service}/CMakeLists.txt)
     add_subdirectory(${service})
   endif()

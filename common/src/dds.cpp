@@ -97,12 +97,18 @@ Participant::Participant(int domain, const std::string& name, const std::string&
   }
   qos.name(name);
   // DDS Security (deploy/run.sh --secure): identity, permissions and encryption per service.
-  if (const char* dir = std::getenv("UAV_SECURITY_DIR"); dir != nullptr && *dir != '\0') {
-    security::apply(qos, name, dir);
-  }
+  const char* security_dir = std::getenv("UAV_SECURITY_DIR");
+  const bool secure = security_dir != nullptr && *security_dir != '\0';
+  if (secure) security::apply(qos, name, security_dir);
   participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain), qos);
   if (participant_ == nullptr) {
-    throw DdsError(name + ": cannot create a DDS participant on domain " + std::to_string(domain));
+    // With security on, a refused certificate or a document whose signature does not verify
+    // (tampered, or signed by another CA) is the usual cause; Fast DDS itself says no more.
+    throw DdsError(name + ": cannot create a DDS participant on domain " + std::to_string(domain) +
+                   (secure ? std::string(" (DDS Security refused the identity or permissions in "
+                                         "UAV_SECURITY_DIR=") +
+                                 security_dir + ")"
+                           : std::string()));
   }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);

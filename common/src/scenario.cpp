@@ -83,6 +83,11 @@ Schema controller_schema(ControllerConfig& c) {
            "d_f: desired distance behind the target (section 2.6)")
       .number("height", &c.height_m, 0.2, 50.0, "m", "h: height above the target's ground point")
       .number("lateral_offset", &c.lateral_offset_m, -20.0, 20.0, "m", "offset to the left")
+      .choice("setpoint", &c.setpoint,
+              {{"heading", ControllerConfig::Setpoint::kHeading},
+               {"trail", ControllerConfig::Setpoint::kTrail}},
+              "heading: d_f behind along the target's heading (report 2.6); trail: on the "
+              "target's walked path, d_f behind it")
       .number("altitude_kp", &c.altitude_kp, 0.0, 1000.0, "1/s^2", "altitude proportional gain")
       .number("altitude_ki", &c.altitude_ki, 0.0, 1000.0, "1/s^3", "altitude integral gain")
       .number("altitude_kv", &c.altitude_kv, 0.0, 1000.0, "1/s", "vertical velocity feedback")

@@ -24,14 +24,15 @@ target:
   goal: [22.0, 0.0]
   seed: 5678          # the report's fixed seed (section 3.6)
   speed: 0.8          # [m/s]
-  radius: 0.45        # [m] the person's bounding radius checked against the voxels
+  radius: 0.55        # [m] the person's bounding radius checked against the voxels
   plan_time: 5.0
   bezier_strength: 0.25
-  bounds: [-3.0, 25.0, -5.0, 5.0]
+  bounds: [-3.0, 25.0, -2.6, 2.6]
   start_delay: 2.0
 
 controller:
   follow_distance: 1.2
+  setpoint: trail     # fly where the person walked (see README); the report: heading
   height: 1.5
   max_tilt: 0.6
   tracking_attenuation: 0.5
@@ -55,15 +56,19 @@ avoidance:
 
 world:
   resolution: 0.05
+  # A field of pillars and boxes across the whole walkable width (the planner's bounds are
+  # |y| <= 2.6 m), so the planned path has to weave among them.
   obstacles:
-    - {type: cylinder, center: [4.0, 0.7], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [5.5, -0.9], radius: 0.35, height: 3.0}
-    - {type: box, center: [7.2, 0.6, 1.5], size: [0.6, 0.6, 3.0], yaw: 0.4}
-    - {type: cylinder, center: [8.8, -0.4], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [10.4, 1.0], radius: 0.4, height: 3.0}
-    - {type: box, center: [11.8, -1.1, 1.5], size: [0.8, 0.5, 3.0], yaw: 0.0}
-    - {type: cylinder, center: [13.4, 0.3], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [15.0, -0.6], radius: 0.35, height: 3.0}
+    - {type: cylinder, center: [4.0, -1.6], radius: 0.35, height: 3.0}
+    - {type: cylinder, center: [4.0, 0.5], radius: 0.3, height: 3.0}
+    - {type: box, center: [6.5, -0.5, 1.5], size: [0.6, 0.6, 3.0], yaw: 0.4}
+    - {type: cylinder, center: [6.8, 1.7], radius: 0.35, height: 3.0}
+    - {type: cylinder, center: [9.0, -1.7], radius: 0.3, height: 3.0}
+    - {type: cylinder, center: [9.2, 0.4], radius: 0.4, height: 3.0}
+    - {type: box, center: [11.6, -0.6, 1.5], size: [0.8, 0.5, 3.0], yaw: 0.0}
+    - {type: cylinder, center: [11.8, 1.6], radius: 0.3, height: 3.0}
+    - {type: cylinder, center: [14.2, -1.4], radius: 0.35, height: 3.0}
+    - {type: cylinder, center: [14.0, 0.7], radius: 0.3, height: 3.0}
 
 services:
   recorder: uav_recorder

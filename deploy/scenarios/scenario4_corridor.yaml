@@ -31,6 +31,7 @@ target:
 
 controller:
   follow_distance: 1.2
+  setpoint: trail     # fly where the person walked (see README); the report: heading
   height: 1.5
   max_tilt: 0.6
   tracking_attenuation: 0.5

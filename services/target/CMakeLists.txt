@@ -14,3 +14,16 @@ target_compile_options(uav_target_scripted PRIVATE ${UAV_WARNINGS})
 target_link_libraries(uav_target_scripted PRIVATE target_lib target_serve)
 
 uav_add_unit_test(target_test ${PROJECT_SOURCE_DIR}/tests/unit/target_test.cpp target_lib)
+
+# The planned target (report sections 3.6-3.7): OMPL's RRT-Connect through the octomap, Bezier
+# corners, and the walker. OMPL stays private: the public header has no OMPL types.
+find_package(octomap REQUIRED)
+find_package(ompl REQUIRED)
+add_library(planner_lib STATIC src/planner.cpp)
+target_include_directories(planner_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(planner_lib SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+target_compile_options(planner_lib PRIVATE ${UAV_WARNINGS})
+# OMPL_LIBRARIES also names the Boost libraries OMPL links (filesystem, serialization, system).
+target_link_libraries(planner_lib PUBLIC uav_common octomap PRIVATE ${OMPL_LIBRARIES})
+
+uav_add_unit_test(planner_test ${PROJECT_SOURCE_DIR}/tests/unit/planner_test.cpp planner_lib)

@@ -1,5 +1,7 @@
 // The planned target (report sections 3.6-3.7): RRT-Connect through voxel maps built here with
 // OctoMap, Bezier-rounded corners, and the walker that moves the person along the result.
+#include "target/planner.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,12 +13,10 @@
 #include <utility>
 #include <vector>
 
-#include "target/planner.hpp"
-
 namespace uav::target {
 namespace {
 
-constexpr double kResolution = 0.05;    // [m] the scenarios' map resolution
+constexpr double kResolution = 0.05;     // [m] the scenarios' map resolution
 constexpr double kObstacleHeight = 3.0;  // [m] taller than a person
 constexpr double kPersonHeight = 2.0;    // [m] the height band that blocks the target
 
@@ -76,10 +76,10 @@ void add_wall_with_gap(octomap::OcTree& map, double gap_lo, double gap_hi) {
 // A fixed cluster of 3 m cylinders between start (0, 0) and goal (20, 0), 20 of them.
 void add_cluster(octomap::OcTree& map) {
   const double cylinders[][3] = {
-      {3.0, 0.2, 0.4},  {3.5, -2.0, 0.5},  {4.0, 2.2, 0.3},  {5.5, -0.6, 0.5}, {6.0, 1.4, 0.4},
-      {7.5, -2.5, 0.4}, {8.0, 0.3, 0.6},   {8.5, 2.8, 0.4},  {9.5, -1.2, 0.3}, {10.5, 1.0, 0.5},
+      {3.0, 0.2, 0.4},   {3.5, -2.0, 0.5},  {4.0, 2.2, 0.3},  {5.5, -0.6, 0.5}, {6.0, 1.4, 0.4},
+      {7.5, -2.5, 0.4},  {8.0, 0.3, 0.6},   {8.5, 2.8, 0.4},  {9.5, -1.2, 0.3}, {10.5, 1.0, 0.5},
       {11.0, -3.0, 0.5}, {11.5, -0.5, 0.4}, {12.5, 2.0, 0.4}, {13.5, 0.0, 0.6}, {14.0, -2.2, 0.4},
-      {15.0, 1.8, 0.5}, {16.0, -0.8, 0.4}, {16.5, 3.0, 0.3}, {17.5, 0.8, 0.4}, {18.0, -2.0, 0.5}};
+      {15.0, 1.8, 0.5},  {16.0, -0.8, 0.4}, {16.5, 3.0, 0.3}, {17.5, 0.8, 0.4}, {18.0, -2.0, 0.5}};
   for (const auto& c : cylinders) add_cylinder(map, c[0], c[1], c[2]);
 }
 
@@ -164,9 +164,9 @@ Closest closest_approach(const std::vector<math::Vec2>& path, const BlockingSqua
 void expect_clear(const std::vector<math::Vec2>& path, const BlockingSquares& obstacles,
                   double radius, const char* which) {
   const Closest c = closest_approach(path, obstacles);
-  EXPECT_GE(c.clearance_m, radius) << which << " path comes within " << c.clearance_m
-                                   << " m of an obstacle at (" << c.where.x() << ", "
-                                   << c.where.y() << ")";
+  EXPECT_GE(c.clearance_m, radius)
+      << which << " path comes within " << c.clearance_m << " m of an obstacle at (" << c.where.x()
+      << ", " << c.where.y() << ")";
 }
 
 double heading(const math::Vec2& a, const math::Vec2& b) {
@@ -334,8 +334,8 @@ TEST(PlanPath, OnlyVoxelsUpToAPersonsHeightBlock) {
       EXPECT_LT(std::abs(p.y()), 1.0) << "at x = " << p.x();
     }
   }
-  // ... and the curb is really there for the check: its squares are counted
-  EXPECT_GT(obstacles.size(), 0u);
+  // ... and the check itself sees only the curb's 4 x 40 voxel columns, not the beam's
+  EXPECT_EQ(obstacles.size(), 160u);
 }
 
 TEST(PlanPath, RefusesAGoalInsideAnObstacleNamingTheGoal) {

@@ -71,6 +71,11 @@ struct ControllerConfig {
   double follow_distance_m = 1.2;  // d_f (section 2.6); report 1.2 m
   double height_m = 1.5;           // h: height above the target's ground point; report 1.5 m
   double lateral_offset_m = 0.0;   // [m] to the target's left; report 0.0 m
+  // heading: the report's setpoint, d_f behind the target along its heading (section 2.6);
+  // trail: the point of the target's walked path at straight distance d_f behind it, so the
+  // drone flies where the person walked (kept clear by the planner) instead of cutting corners.
+  enum class Setpoint { kHeading, kTrail };
+  Setpoint setpoint = Setpoint::kHeading;
   // Altitude PID with velocity feedback (section 3.1), output is specific thrust [m/s^2].
   // Closed-loop poles -3.75 +- 1.5j (damping 0.93) and -0.49; the last is cancelled by the
   // integral's zero (see the integrand in follow_controller.cpp), so a step leaves no slow tail,

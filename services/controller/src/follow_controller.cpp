@@ -71,6 +71,44 @@ FollowController::FollowController(const ControllerConfig& config, const Vehicle
 void FollowController::reset() {
   altitude_integral_ = 0.0;
   hold_.reset();
+  trail_.clear();
+}
+
+namespace {
+constexpr double kTrailSpacing_m = 0.02;  // crumbs of the walked path
+constexpr double kTrailJump_m = 5.0;      // a target that jumps this far starts a new trail
+constexpr double kTrailKeep_m = 2.0;      // history kept beyond the follow distance
+}  // namespace
+
+FollowController::TrailPoint FollowController::trail_point(const TargetSample& t) {
+  const math::Vec2 p = t.position_m.head<2>();
+  const double d = config_.follow_distance_m;
+  const math::Vec2 heading(std::cos(t.yaw_rad), std::sin(t.yaw_rad));
+  if (trail_.empty() || (p - trail_.back()).norm() > kTrailJump_m) {
+    // Before the person has walked d_f, the trail starts behind them along their heading.
+    trail_.clear();
+    trail_.push_back(p - (d + kTrailKeep_m) * heading);
+    trail_.push_back(p);
+  } else if ((p - trail_.back()).norm() >= kTrailSpacing_m) {
+    trail_.push_back(p);
+  }
+  while (trail_.size() > 2 && (trail_[1] - p).norm() > d + kTrailKeep_m) trail_.pop_front();
+  // From the newest crumb back: the first segment that leaves the circle of radius d around p.
+  math::Vec2 newer = p;
+  for (auto it = trail_.rbegin(); it != trail_.rend(); ++it) {
+    const math::Vec2 older = *it;
+    if ((older - p).norm() >= d) {
+      // |newer + s (older - newer) - p| = d with s in [0, 1]: the outer root of a quadratic.
+      const math::Vec2 a = newer - p, b = older - newer;
+      const double qa = b.squaredNorm(), qb = 2.0 * a.dot(b), qc = a.squaredNorm() - d * d;
+      const double s =
+          qa > 0.0 ? (-qb + std::sqrt(std::max(0.0, qb * qb - 4 * qa * qc))) / (2 * qa) : 1.0;
+      const math::Vec2 direction = qa > 0.0 ? math::Vec2(-b / std::sqrt(qa)) : heading;
+      return {newer + std::clamp(s, 0.0, 1.0) * b, direction};
+    }
+    newer = older;
+  }
+  return {trail_.front(), heading};
 }
 
 Output FollowController::step(const Input& in, double dt_s) {
@@ -86,8 +124,24 @@ Output FollowController::step(const Input& in, double dt_s) {
   math::Vec3 setpoint_velocity = math::Vec3::Zero();
   double yaw_setpoint;
   double yaw_rate_setpoint = 0.0;
-  if (in.has_target) {
+  if (in.has_target && config_.setpoint == ControllerConfig::Setpoint::kTrail) {
     hold_.reset();
+    const TargetSample& t = in.target;
+    const TrailPoint point = trail_point(t);
+    setpoint = math::Vec3(point.position_m.x(), point.position_m.y(),
+                          t.position_m.z() + config_.height_m);
+    // Face the person: on a straight walk this is the target's heading, as in the report.
+    const math::Vec2 to_target = t.position_m.head<2>() - point.position_m;
+    yaw_setpoint = to_target.norm() > 1e-6 ? std::atan2(to_target.y(), to_target.x()) : t.yaw_rad;
+    if (config_.velocity_feedforward) {
+      // The trail point slides along the path at the person's speed.
+      const double speed = t.velocity_mps.head<2>().norm();
+      setpoint_velocity = math::Vec3(speed * point.direction.x(), speed * point.direction.y(), 0.0);
+      yaw_rate_setpoint = t.yaw_rate_radps;
+    }
+  } else if (in.has_target) {
+    hold_.reset();
+    trail_.clear();
     const TargetSample& t = in.target;
     const double c = std::cos(t.yaw_rad);
     const double s = std::sin(t.yaw_rad);

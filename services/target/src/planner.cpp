@@ -7,12 +7,13 @@
 #include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
+#include <ompl/util/Console.h>
 #include <ompl/util/RandomNumbers.h>
 
 #include <algorithm>
 #include <array>
-#include <cstddef>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <limits>
@@ -29,11 +30,17 @@ namespace og = ompl::geometric;
 
 // Above this many cells the footprint grid would not fit in memory comfortably (a map and bounds
 // tens of kilometres wide at centimetre resolution); such a problem is refused, not swapped.
-constexpr std::size_t kMaxGridCells = std::size_t{1} << 28;
+constexpr std::size_t kMaxGridCells = std::size_t{1} << 26;
 
 // Added to every inflated radius so that rounding cannot turn "clearance exactly r" into a
 // collision when the path is checked again by someone else.
 constexpr double kClearanceEpsilon_m = 1e-6;
+
+// [m] Spacing of the candidate points along the raw solution that shortcuts may start or end at.
+constexpr double kShortcutSpacing_m = 0.5;
+
+// A corner's Bezier is tried at strengths s, s/2, s/4, s/8 before the corner is left sharp.
+constexpr int kBezierAttempts = 4;
 
 std::string format_point(const math::Vec2& p) {
   char buffer[64];
@@ -94,8 +101,8 @@ class Footprint {
     size_i_ = max_i - min_i + 1;
     size_j_ = max_j - min_j + 1;
     if (static_cast<std::size_t>(size_i_) * static_cast<std::size_t>(size_j_) > kMaxGridCells) {
-      throw PlanError("the obstacles inside the planning bounds span " +
-                      std::to_string(size_i_) + " x " + std::to_string(size_j_) +
+      throw PlanError("the obstacles inside the planning bounds span " + std::to_string(size_i_) +
+                      " x " + std::to_string(size_j_) +
                       " voxels: too large a grid; shrink target.bounds");
     }
     occupied_.assign(static_cast<std::size_t>(size_i_ * size_j_), 0);
@@ -104,9 +111,9 @@ class Footprint {
     prefix_.assign(static_cast<std::size_t>((size_i_ + 1) * (size_j_ + 1)), 0);
     for (long a = 1; a <= size_i_; ++a) {
       for (long b = 1; b <= size_j_; ++b) {
-        prefix_[prefix_index(a, b)] = occupied_[flat(a - 1, b - 1)] + prefix_[prefix_index(a - 1, b)] +
-                                      prefix_[prefix_index(a, b - 1)] -
-                                      prefix_[prefix_index(a - 1, b - 1)];
+        prefix_[prefix_index(a, b)] =
+            occupied_[flat(a - 1, b - 1)] + prefix_[prefix_index(a - 1, b)] +
+            prefix_[prefix_index(a, b - 1)] - prefix_[prefix_index(a - 1, b - 1)];
       }
     }
   }
@@ -120,10 +127,9 @@ class Footprint {
     const long lo_j = std::max(cell_index(p.y() - radius) - origin_j_, 0L);
     const long hi_j = std::min(cell_index(p.y() + radius) - origin_j_, size_j_ - 1);
     if (lo_i > hi_i || lo_j > hi_j) return true;
-    const std::int32_t count = prefix_[prefix_index(hi_i + 1, hi_j + 1)] -
-                               prefix_[prefix_index(lo_i, hi_j + 1)] -
-                               prefix_[prefix_index(hi_i + 1, lo_j)] +
-                               prefix_[prefix_index(lo_i, lo_j)];
+    const std::int32_t count =
+        prefix_[prefix_index(hi_i + 1, hi_j + 1)] - prefix_[prefix_index(lo_i, hi_j + 1)] -
+        prefix_[prefix_index(hi_i + 1, lo_j)] + prefix_[prefix_index(lo_i, lo_j)];
     if (count == 0) return true;
     const double radius_squared = radius * radius;
     for (long i = lo_i; i <= hi_i; ++i) {
@@ -211,6 +217,21 @@ class SeededSampler : public ob::RealVectorStateSampler {
   }
 };
 
+// OMPL logs every plan at debug and info level to stderr; the caller reports the result itself,
+// so only OMPL's warnings and errors are let through while a plan runs.
+class QuietOmpl {
+ public:
+  QuietOmpl() : previous_(ompl::msg::getLogLevel()) {
+    if (previous_ < ompl::msg::LOG_WARN) ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
+  }
+  ~QuietOmpl() { ompl::msg::setLogLevel(previous_); }
+  QuietOmpl(const QuietOmpl&) = delete;
+  QuietOmpl& operator=(const QuietOmpl&) = delete;
+
+ private:
+  ompl::msg::LogLevel previous_;
+};
+
 void seed_process_once(std::uint32_t seed) {
   static std::once_flag once;
   // OMPL refuses seed 0 (it would substitute 1 with a warning).
@@ -251,33 +272,52 @@ void check_free(const char* name, const math::Vec2& p, const TargetConfig& c,
                   format_number(c.radius_m, "%.2f") + " m");
 }
 
-// Index of the farthest waypoint after `from` whose segment keeps `clearance_m`, or from + 1.
-std::size_t farthest_visible(const std::vector<math::Vec2>& points, std::size_t from,
-                             double clearance_m, const ClearanceChecker& checker) {
-  for (std::size_t to = points.size() - 1; to > from + 1; --to) {
-    if (checker.segment_free(points[from], points[to], clearance_m)) return to;
-  }
-  return from + 1;
-}
-
-// Step 2 of plan_path: greedy line-of-sight pruning (deterministic, no time limit).
+// Step 2 of plan_path: the shortest chain of line-of-sight segments through candidate points on
+// the raw solution (its waypoints and points every kShortcutSpacing_m along its segments), taken
+// in path order. Exhaustive over the candidates, so deterministic and independent of time; a
+// candidate pair is checked only when it could shorten the chain found so far.
 std::vector<math::Vec2> shorten(const std::vector<math::Vec2>& raw,
                                 const ClearanceChecker& checker) {
-  std::vector<math::Vec2> out{raw.front()};
-  std::size_t at = 0;
-  while (at + 1 < raw.size()) {
-    std::size_t next = farthest_visible(
-        raw, at, checker.radius_m() + kPreferredExtraClearance_m, checker);
-    if (next == at + 1) next = farthest_visible(raw, at, checker.radius_m(), checker);
-    out.push_back(raw[next]);
-    at = next;
+  std::vector<math::Vec2> nodes{raw.front()};
+  for (std::size_t k = 1; k < raw.size(); ++k) {
+    const math::Vec2 from = raw[k - 1], to = raw[k];
+    const long pieces =
+        std::max(1L, static_cast<long>(std::ceil((to - from).norm() / kShortcutSpacing_m)));
+    for (long q = 1; q <= pieces; ++q) {
+      nodes.push_back(from + (static_cast<double>(q) / static_cast<double>(pieces)) * (to - from));
+    }
   }
+  const std::size_t n = nodes.size();
+  std::vector<double> best(n, std::numeric_limits<double>::infinity());
+  std::vector<std::size_t> previous(n, 0);
+  best[0] = 0.0;
+  for (std::size_t j = 1; j < n; ++j) {
+    // Consecutive nodes lie on one raw segment, which OMPL's motion validator accepted.
+    best[j] = best[j - 1] + (nodes[j] - nodes[j - 1]).norm();
+    previous[j] = j - 1;
+    // From the nearest candidate back to the start; a tie goes to the earlier node, so points on
+    // one straight line collapse into a single segment.
+    for (std::size_t i = j - 1; i-- > 0;) {
+      const double candidate = best[i] + (nodes[j] - nodes[i]).norm();
+      if (candidate <= best[j] + 1e-9 &&
+          checker.segment_free(nodes[i], nodes[j], checker.radius_m())) {
+        best[j] = candidate;
+        previous[j] = i;
+      }
+    }
+  }
+  std::vector<math::Vec2> out;
+  for (std::size_t k = n - 1;; k = previous[k]) {
+    out.push_back(nodes[k]);
+    if (k == 0) break;
+  }
+  std::reverse(out.begin(), out.end());
   return out;
 }
 
-// Appends the points of segment (from, to] at most kPathSpacing_m apart.
-void append_straight(const math::Vec2& from, const math::Vec2& to,
-                     std::vector<math::Vec2>& out) {
+// Appends the points of segment (from, to] at most kPathSpacing_m apart (`from` by value: it is
+// usually out.back(), which the appends move).
+void append_straight(const math::Vec2 from, const math::Vec2& to, std::vector<math::Vec2>& out) {
   const double length = (to - from).norm();
   if (length < 1e-12) return;
   const long pieces = std::max(1L, static_cast<long>(std::ceil(length / kPathSpacing_m)));
@@ -312,8 +352,8 @@ std::vector<math::Vec2> round_corners(const std::vector<math::Vec2>& corners, do
     const math::Vec2& corner = corners[i];
     const math::Vec2& next = corners[i + 1];
     bool rounded = false;
-    // s, s/2, s/4: a gentler curve stays closer to the checked segments.
-    for (int attempt = 0; attempt < 3 && strength > 0.0 && !rounded; ++attempt) {
+    // s, s/2, s/4, s/8: a gentler curve stays closer to the checked segments.
+    for (int attempt = 0; attempt < kBezierAttempts && strength > 0.0 && !rounded; ++attempt) {
       const double s = strength / static_cast<double>(1 << attempt);
       const math::Vec2 a = corner - s * (corner - previous);
       const math::Vec2 b = corner + s * (next - corner);
@@ -344,10 +384,9 @@ PlannedPath plan_path(const octomap::OcTree& map, const TargetConfig& config) {
   check_inside_bounds("start", start, config);
   check_inside_bounds("goal", goal, config);
 
-  // The grid must reach as far as any checked disc: the radius plus the preferred extra
-  // clearance, inflated for the checking step, plus one voxel for the lattice rounding.
-  const double reach =
-      1.5 * (config.radius_m + kPreferredExtraClearance_m) + map.getResolution();
+  // The grid must reach as far as any checked disc: the radius inflated for the checking step
+  // (well below 1.5 times), plus one voxel for the lattice rounding.
+  const double reach = 1.5 * config.radius_m + map.getResolution();
   const Footprint footprint(map, config.bounds_m, reach);
   const ClearanceChecker checker(footprint, config.radius_m);
   check_free("start", start, config, checker);
@@ -359,6 +398,7 @@ PlannedPath plan_path(const octomap::OcTree& map, const TargetConfig& config) {
     return result;
   }
 
+  const QuietOmpl quiet;
   seed_process_once(config.seed);
   auto space = std::make_shared<ob::RealVectorStateSpace>(2);
   ob::RealVectorBounds bounds(2);
@@ -376,7 +416,8 @@ PlannedPath plan_path(const octomap::OcTree& map, const TargetConfig& config) {
   const ob::SpaceInformation* si_raw = si.get();
   si->setStateValidityChecker([&checker, si_raw](const ob::State* state) {
     const auto* xy = state->as<ob::RealVectorStateSpace::StateType>();
-    return si_raw->satisfiesBounds(state) && checker.point_free(math::Vec2(xy->values[0], xy->values[1]));
+    return si_raw->satisfiesBounds(state) &&
+           checker.point_free(math::Vec2(xy->values[0], xy->values[1]));
   });
   // The discrete motion validator checks every step_m along a motion (a fraction of the space's
   // extent, which is what OMPL takes), matching the inflation in ClearanceChecker.
@@ -425,16 +466,22 @@ PathWalker::PathWalker(std::vector<math::Vec2> smoothed, double speed_mps, doubl
   if (!(start_delay_s >= 0.0)) throw std::invalid_argument("PathWalker: negative start delay");
   points_.push_back(smoothed.front());
   arc_m_.push_back(0.0);
+  integral_m_.push_back(math::Vec2::Zero());
   for (const math::Vec2& p : smoothed) {
     const double step = (p - points_.back()).norm();
     if (step < 1e-9) continue;  // a zero-length segment has no direction
+    integral_m_.push_back(integral_m_.back() + (0.5 * step) * (points_.back() + p));
     points_.push_back(p);
     arc_m_.push_back(arc_m_.back() + step);
+  }
+  if (points_.size() >= 2) {
+    first_direction_ = (points_[1] - points_[0]) / arc_m_[1];
+    const std::size_t n = points_.size();
+    last_direction_ = (points_[n - 1] - points_[n - 2]) / (arc_m_[n - 1] - arc_m_[n - 2]);
   }
 }
 
 std::size_t PathWalker::segment_at(double arc_m) const {
-  if (points_.size() < 2) return 0;
   const auto upper = std::upper_bound(arc_m_.begin(), arc_m_.end(), arc_m);
   const auto k = static_cast<std::size_t>(std::max<std::ptrdiff_t>(upper - arc_m_.begin() - 1, 0));
   return std::min(k, points_.size() - 2);
@@ -448,24 +495,36 @@ math::Vec2 PathWalker::point_at(double arc_m) const {
   return points_[k] + f * (points_[k + 1] - points_[k]);
 }
 
-math::Vec2 PathWalker::chord_at(double arc_m) const {
-  return point_at(arc_m + kTangentHalfArc_m) - point_at(arc_m - kTangentHalfArc_m);
+math::Vec2 PathWalker::extended_point_at(double arc_m) const {
+  if (arc_m < 0.0) return points_.front() + arc_m * first_direction_;
+  if (arc_m > length_m()) return points_.back() + (arc_m - length_m()) * last_direction_;
+  return point_at(arc_m);
 }
 
-double PathWalker::heading_rate_at(double arc_m) const {
-  if (points_.size() < 2) return 0.0;
-  // d(chord)/ds = unit direction of the segment under each end of the chord (zero where that end
-  // is clamped to the path's end); d(atan2(c_y, c_x))/ds = (c x dc/ds) / |c|^2.
-  auto direction = [this](double s) -> math::Vec2 {
-    if (s <= 0.0 || s >= length_m()) return math::Vec2::Zero();
-    const std::size_t k = segment_at(s);
-    return (points_[k + 1] - points_[k]) / (arc_m_[k + 1] - arc_m_[k]);
-  };
-  const math::Vec2 c = chord_at(arc_m);
-  const math::Vec2 dc = direction(arc_m + kTangentHalfArc_m) - direction(arc_m - kTangentHalfArc_m);
-  const double norm_squared = c.squaredNorm();
-  if (norm_squared < 1e-18) return 0.0;
-  return (c.x() * dc.y() - c.y() * dc.x()) / norm_squared;
+math::Vec2 PathWalker::integral_at(double arc_m) const {
+  if (arc_m < 0.0) return arc_m * points_.front() + 0.5 * arc_m * arc_m * first_direction_;
+  if (arc_m > length_m()) {
+    const double beyond = arc_m - length_m();
+    return integral_m_.back() + beyond * points_.back() + 0.5 * beyond * beyond * last_direction_;
+  }
+  const std::size_t k = segment_at(arc_m);
+  const double along = arc_m - arc_m_[k];
+  const double length = arc_m_[k + 1] - arc_m_[k];
+  return integral_m_[k] + along * points_[k] +
+         (0.5 * along * along / length) * (points_[k + 1] - points_[k]);
+}
+
+std::pair<math::Vec2, math::Vec2> PathWalker::tangent_at(double arc_m) const {
+  if (points_.size() < 2) return {math::Vec2::UnitX(), math::Vec2::Zero()};
+  const double h = kTangentHalfArc_m;
+  // The unit tangent of the polyline, averaged with triangular weights over s +- h, is
+  // proportional to Q(s + h) - 2 Q(s) + Q(s - h), Q the integral of position over arc length;
+  // its derivative is P(s + h) - 2 P(s) + P(s - h), continuous in s.
+  const math::Vec2 tangent =
+      integral_at(arc_m + h) - 2.0 * integral_at(arc_m) + integral_at(arc_m - h);
+  const math::Vec2 derivative =
+      extended_point_at(arc_m + h) - 2.0 * extended_point_at(arc_m) + extended_point_at(arc_m - h);
+  return {tangent, derivative};
 }
 
 TargetSample PathWalker::at(double time_s) const {
@@ -477,13 +536,16 @@ TargetSample PathWalker::at(double time_s) const {
   const bool finished = started && walked >= length_m();
   const math::Vec2 p = point_at(s);
   out.position_m = math::Vec3(p.x(), p.y(), 0.0);
-  const math::Vec2 c = chord_at(s);
+  const auto [tangent, derivative] = tangent_at(s);
   // Heading tangent to the path (report section 3.7: atan2 of the direction of motion).
-  out.yaw_rad = c.squaredNorm() > 1e-18 ? std::atan2(c.y(), c.x()) : 0.0;
+  out.yaw_rad = std::atan2(tangent.y(), tangent.x());
   if (started && !finished && speed_mps_ > 0.0) {
-    const math::Vec2 v = speed_mps_ * c.normalized();
+    const math::Vec2 v = speed_mps_ * tangent.normalized();
     out.velocity_mps = math::Vec3(v.x(), v.y(), 0.0);
-    out.yaw_rate_radps = speed_mps_ * heading_rate_at(s);
+    // d(atan2(c_y, c_x))/ds = (c x dc/ds) / |c|^2, times ds/dt = speed.
+    out.yaw_rate_radps = speed_mps_ *
+                         (tangent.x() * derivative.y() - tangent.y() * derivative.x()) /
+                         tangent.squaredNorm();
   }
   out.path_length_m = s;
   out.finished = finished;

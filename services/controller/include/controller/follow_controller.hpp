@@ -91,6 +91,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <deque>
 #include <optional>
 
 #include "uav/math.hpp"
@@ -173,9 +174,18 @@ class FollowController {
     double yaw_rad;
   };
 
+  // The setpoint on the target's walked path (setpoint = trail): the point at straight distance
+  // follow_distance behind the target, and the unit direction of the path there.
+  struct TrailPoint {
+    math::Vec2 position_m;
+    math::Vec2 direction;
+  };
+  TrailPoint trail_point(const TargetSample& target);
+
   ControllerConfig config_;
   VehicleConfig vehicle_;
   Mixer mixer_;
+  std::deque<math::Vec2> trail_;  // target positions, oldest first, >= kTrailSpacing_m apart
   double altitude_integral_ = 0.0;  // [m s] I of the altitude law
   std::optional<Hold> hold_;        // latched when the target is lost
 };

@@ -1,0 +1,246 @@
+#!/usr/bin/env bash
+# Creates the DDS Security files of uav-follow with openssl only: a certificate authority, one
+# identity (key + certificate) per service, the signed governance document and one signed
+# permissions document per identity. The services use them when UAV_SECURITY_DIR names DIR.
+set -euo pipefail
+
+# The roles of the project, then identities kept for tests: "intruder" is a valid member of the
+# domain that may read everything but write nothing except sim/ack.
+services=(dynamics sensors target avoidance controller recorder viewer)
+test_identities=(intruder)
+
+# Who may publish and subscribe what: the topic table of the lockstep topology. Only the
+# controller publishes control/motors. Names are fnmatch patterns in Fast DDS ('*' also matches
+# '/'); exact names are used wherever the role's topics are known.
+declare -A publish=(
+  [dynamics]="sim/clock vehicle/state sim/events"
+  [sensors]="world/octomap sensors/proximity sim/ack"
+  [target]="target/path target/state sim/ack"
+  [avoidance]="avoidance/command sim/ack"
+  [controller]="control/motors control/debug control/status sim/ack"
+  [recorder]="sim/ack"
+  [viewer]=""
+  [intruder]="sim/ack"
+)
+declare -A subscribe=(
+  [dynamics]="control/motors sim/ack"
+  [sensors]="sim/clock vehicle/state"
+  [target]="sim/clock world/octomap"
+  [avoidance]="sim/clock vehicle/state target/state sensors/proximity"
+  [controller]="sim/clock vehicle/state target/state avoidance/command"
+  [recorder]="*"
+  [viewer]="*"
+  [intruder]="*"
+)
+
+domain_min=0 domain_max=232
+cert_days=7300  # 20 years: the certificates should outlive any checkout of the project
+not_before="2020-01-01T00:00:00" not_after="2040-01-01T00:00:00"
+
+usage() {
+  cat <<USAGE
+usage: deploy/security/make-keys.sh [--force] DIR
+
+Creates in DIR (with openssl only):
+  ca/ca_key.pem, ca/identity_ca.pem, ca/permissions_ca.pem
+                     the certificate authority (EC prime256v1, self-signed); one CA both
+                     authenticates identities and signs the documents
+  governance.xml, governance.p7s
+                     domains $domain_min-$domain_max: no unauthenticated participants, join access
+                     control, discovery, liveliness and RTPS messages encrypted; every topic
+                     with read and write access control, metadata and data encrypted
+  ROLE/key.pem, ROLE/cert.pem, ROLE/permissions.xml, ROLE/permissions.p7s
+                     for ROLE in: ${services[*]} ${test_identities[*]}
+                     (subject CN=ROLE; documents signed as S/MIME by the CA)
+
+Re-running keeps the CA and every identity whose key and certificate are present and verify
+against the CA (missing or broken identities are made again) and re-signs every document from
+the policy in this script; a lost CA certificate is made again from the CA key, a lost CA key
+is an error. --force regenerates everything, the CA included.
+Run the services with UAV_SECURITY_DIR=DIR (deploy/run.sh passes its environment on).
+Exit status: 0 on success, 2 for a bad option, 1 if openssl fails or the CA is inconsistent.
+USAGE
+}
+
+force=0 dir=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -h|--help) usage; exit 0 ;;
+    --force) force=1; shift ;;
+    -*) echo "make-keys.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
+    *) [ -z "$dir" ] || { echo "make-keys.sh: one directory only ($dir, $1)" >&2; exit 2; }
+       dir="$1"; shift ;;
+  esac
+done
+if [ -z "$dir" ]; then
+  echo "make-keys.sh: a directory is required" >&2
+  usage >&2
+  exit 2
+fi
+command -v openssl >/dev/null || { echo "make-keys.sh: openssl is not installed" >&2; exit 1; }
+
+mkdir -p "$dir"
+dir=$(cd "$dir" && pwd)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+# Runs openssl quietly; on failure shows what it said and stops.
+ossl() {
+  if ! openssl "$@" >"$work/openssl.log" 2>&1; then
+    echo "make-keys.sh: openssl $1 failed:" >&2
+    sed 's/^/    /' "$work/openssl.log" >&2
+    exit 1
+  fi
+}
+
+new_key() {  # new_key FILE: an EC prime256v1 private key, readable by its owner only
+  (umask 077 && ossl genpkey -algorithm EC -pkeyopt ec_paramgen_curve:prime256v1 -out "$1")
+}
+
+ca="$dir/ca"
+ca_key="$ca/ca_key.pem" ca_cert="$ca/identity_ca.pem"
+mkdir -p "$ca"
+# ECDSA with SHA-256: the signature algorithm the PKI-DH plugin accepts. digitalSignature: the
+# CA also signs the documents, and S/MIME verification refuses a signer without it.
+ca_certificate() {
+  ossl req -new -x509 -sha256 -key "$ca_key" -days "$cert_days" \
+    -subj "/O=uav-follow/CN=uav-follow CA" -addext "basicConstraints=critical,CA:TRUE" \
+    -addext "keyUsage=critical,keyCertSign,cRLSign,digitalSignature" -out "$ca_cert"
+}
+same_key() {  # same_key CERT KEY: the certificate holds the public half of the key
+  [ "$(openssl x509 -in "$1" -noout -pubkey 2>/dev/null)" = \
+    "$(openssl pkey -in "$2" -pubout 2>/dev/null)" ]
+}
+if [ "$force" -eq 1 ] || { [ ! -s "$ca_key" ] && [ ! -s "$ca_cert" ]; }; then
+  force=1  # identities signed by an old CA would not verify against the new one
+  new_key "$ca_key"
+  ca_certificate
+  echo "make-keys.sh: new CA in $ca"
+elif [ ! -s "$ca_key" ]; then
+  # Without its key the CA cannot sign; replacing it silently would invalidate every identity
+  # made with it, here or wherever they were copied.
+  echo "make-keys.sh: $ca_key is missing: restore it, or re-run with --force to make" \
+    "everything new" >&2
+  exit 1
+elif [ ! -s "$ca_cert" ]; then
+  # Same key and subject: the identities made with the old certificate still verify.
+  ca_certificate
+  echo "make-keys.sh: CA certificate made again from $ca_key"
+elif ! same_key "$ca_cert" "$ca_key"; then
+  echo "make-keys.sh: $ca_cert is not the certificate of $ca_key (or either is unreadable):" \
+    "restore them, or re-run with --force to make everything new" >&2
+  exit 1
+fi
+cp "$ca_cert" "$ca/permissions_ca.pem"
+
+# An identity is kept when its key matches its certificate and the certificate verifies.
+identity_ok() {
+  local d="$1"
+  [ -s "$d/key.pem" ] && [ -s "$d/cert.pem" ] || return 1
+  openssl verify -CAfile "$ca_cert" "$d/cert.pem" >/dev/null 2>&1 || return 1
+  same_key "$d/cert.pem" "$d/key.pem"
+}
+
+make_identity() {
+  local name="$1" d="$dir/$1"
+  mkdir -p "$d"
+  new_key "$d/key.pem"
+  ossl req -new -sha256 -key "$d/key.pem" -subj "/CN=$name" -out "$work/$name.csr"
+  printf '%s\n' "basicConstraints=critical,CA:FALSE" \
+    "keyUsage=critical,digitalSignature,keyAgreement" >"$work/$name.ext"
+  ossl x509 -req -sha256 -in "$work/$name.csr" -CA "$ca_cert" -CAkey "$ca_key" \
+    -set_serial "0x$(openssl rand -hex 8)" -days "$cert_days" -extfile "$work/$name.ext" \
+    -out "$d/cert.pem"
+}
+
+sign() {  # sign XML P7S: clear-signed S/MIME (text/plain), the form Fast DDS verifies
+  # Written aside and renamed: a service starting meanwhile reads the old or the new document.
+  ossl smime -sign -text -in "$1" -out "$2.new" -signer "$ca_cert" -inkey "$ca_key"
+  mv "$2.new" "$2"
+}
+
+topics_xml() {  # topics_xml ELEMENT "TOPIC..."
+  local element="$1" t
+  local -a topics
+  read -ra topics <<<"$2"  # split without globbing: '*' is a pattern for Fast DDS, not a file
+  [ "${#topics[@]}" -gt 0 ] || return 0
+  echo "        <$element>"
+  echo "          <topics>"
+  for t in "${topics[@]}"; do echo "            <topic>$t</topic>"; done
+  echo "          </topics>"
+  echo "        </$element>"
+}
+
+permissions_xml() {
+  local name="$1"
+  cat <<XML
+<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+    xsi:noNamespaceSchemaLocation="omg_shared_ca_permissions.xsd">
+  <permissions>
+    <grant name="${name}_permissions">
+      <subject_name>CN=$name</subject_name>
+      <validity>
+        <not_before>$not_before</not_before>
+        <not_after>$not_after</not_after>
+      </validity>
+      <allow_rule>
+        <domains>
+          <id_range><min>$domain_min</min><max>$domain_max</max></id_range>
+        </domains>
+$(topics_xml publish "${publish[$name]}")
+$(topics_xml subscribe "${subscribe[$name]}")
+      </allow_rule>
+      <default>DENY</default>
+    </grant>
+  </permissions>
+</dds>
+XML
+}
+
+cat >"$dir/governance.xml" <<XML
+<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+    xsi:noNamespaceSchemaLocation="omg_shared_ca_governance.xsd">
+  <domain_access_rules>
+    <domain_rule>
+      <domains>
+        <id_range><min>$domain_min</min><max>$domain_max</max></id_range>
+      </domains>
+      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
+      <enable_join_access_control>true</enable_join_access_control>
+      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
+      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
+      <rtps_protection_kind>ENCRYPT</rtps_protection_kind>
+      <topic_access_rules>
+        <topic_rule>
+          <topic_expression>*</topic_expression>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
+          <data_protection_kind>ENCRYPT</data_protection_kind>
+        </topic_rule>
+      </topic_access_rules>
+    </domain_rule>
+  </domain_access_rules>
+</dds>
+XML
+sign "$dir/governance.xml" "$dir/governance.p7s"
+
+made=() kept=()
+for name in "${services[@]}" "${test_identities[@]}"; do
+  if [ "$force" -eq 1 ] || ! identity_ok "$dir/$name"; then
+    make_identity "$name"
+    made+=("$name")
+  else
+    kept+=("$name")
+  fi
+  permissions_xml "$name" | grep -v '^$' >"$dir/$name/permissions.xml"
+  sign "$dir/$name/permissions.xml" "$dir/$name/permissions.p7s"
+done
+
+[ "${#made[@]}" -eq 0 ] || echo "make-keys.sh: new identities: ${made[*]}"
+[ "${#kept[@]}" -eq 0 ] || echo "make-keys.sh: kept identities: ${kept[*]}"
+echo "make-keys.sh: governance and permissions signed in $dir (use UAV_SECURITY_DIR=$dir)"

@@ -1,0 +1,23 @@
+# The live view: the scene as JSON and the loopback HTTP + WebSocket server (viewer_lib, testable
+# without DDS), the DDS node that feeds it (uav_viewer) and the page it serves (web/index.html,
+# read from the source tree at start-up, so editing the page needs no rebuild).
+find_package(websocketpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_library(viewer_lib STATIC src/viewer.cpp)
+target_include_directories(viewer_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# Third-party headers as SYSTEM: their warnings are not ours to fix.
+target_include_directories(viewer_lib SYSTEM PRIVATE ${WEBSOCKETPP_INCLUDE_DIR})
+# Standalone Asio (libasio-dev) rather than Boost.Asio: header-only, no Boost.System to link.
+target_compile_definitions(viewer_lib PRIVATE ASIO_STANDALONE)
+target_compile_options(viewer_lib PRIVATE ${UAV_WARNINGS})
+target_link_libraries(viewer_lib PRIVATE nlohmann_json::nlohmann_json PUBLIC Threads::Threads)
+
+add_executable(uav_viewer src/main.cpp src/node.cpp)
+target_compile_options(uav_viewer PRIVATE ${UAV_WARNINGS})
+target_compile_definitions(uav_viewer PRIVATE UAV_VIEWER_WEB_DIR="${CMAKE_CURRENT_SOURCE_DIR}/web")
+target_link_libraries(uav_viewer PRIVATE viewer_lib uav_common uav_world)
+
+uav_add_unit_test(viewer_test ${PROJECT_SOURCE_DIR}/tests/unit/viewer_test.cpp viewer_lib)
+target_link_libraries(viewer_test PRIVATE nlohmann_json::nlohmann_json)

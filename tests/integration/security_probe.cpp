@@ -1,0 +1,164 @@
+// uav_security_probe: an outsider on a uav-follow domain, for the DDS Security tests. It listens
+// to vehicle/state, or tries to take over the vehicle by commanding full thrust on
+// control/motors, and reports what it achieved, so a test can check that security stops it.
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <cstdlib>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "uav/dds.hpp"
+
+namespace uav {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+const char* kUsage =
+    "usage: uav_security_probe --domain N --mode listen|command [--identity NAME]\n"
+    "                          [--seconds S] [--vehicle-id ID] [--thrust N] [--qos FILE]\n"
+    "  listen   subscribes to vehicle/state for S seconds; prints\n"
+    "           'received K vehicle/state samples, matched W writers'\n"
+    "  command  writes full-thrust control/motors commands (every rotor at --thrust, default 6 N,\n"
+    "           increasing ticks, 500 per second) for S seconds; prints\n"
+    "           'wrote K control/motors commands, matched R readers', or 'writer refused' and\n"
+    "           exits 3 when the writer cannot be created (e.g. not permitted)\n"
+    "  --identity NAME  participant name; with UAV_SECURITY_DIR set, the identity used from\n"
+    "                   that directory (default: probe). Without UAV_SECURITY_DIR: a plain\n"
+    "                   participant, without any identity.\n"
+    "  --seconds S      how long to listen or command (default 4)\n"
+    "  --vehicle-id ID  the vehicle to command (default 1, the scenarios' default)\n"
+    "Exit status: 0 done, 1 could not join the domain, 2 bad usage, 3 writer refused.\n";
+
+struct Options {
+  int domain = -1;
+  std::string mode;
+  std::string identity = "probe";
+  double seconds = 4.0;
+  std::uint32_t vehicle_id = 1;
+  double thrust_n = 6.0;
+  std::string qos_file = dds::default_qos_file();
+};
+
+[[noreturn]] void usage_error(const std::string& why) {
+  std::cerr << "uav_security_probe: " << why << "\n" << kUsage;
+  std::exit(2);
+}
+
+double number(const std::string& option, const std::string& text) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0') usage_error(option + " " + text + " is not a number");
+  return v;
+}
+
+Options parse(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      std::cout << kUsage;
+      std::exit(0);
+    }
+    if (i + 1 >= argc) usage_error(a + " needs a value");
+    const std::string v = argv[++i];
+    if (a == "--domain") {
+      const double d = number(a, v);
+      if (d < 0 || d > 232 || d != static_cast<int>(d)) usage_error("--domain " + v);
+      o.domain = static_cast<int>(d);
+    } else if (a == "--mode") {
+      o.mode = v;
+    } else if (a == "--identity") {
+      o.identity = v;
+    } else if (a == "--seconds") {
+      o.seconds = number(a, v);
+    } else if (a == "--vehicle-id") {
+      o.vehicle_id = static_cast<std::uint32_t>(number(a, v));
+    } else if (a == "--thrust") {
+      o.thrust_n = number(a, v);
+    } else if (a == "--qos") {
+      o.qos_file = v;
+    } else {
+      usage_error("unknown option " + a);
+    }
+  }
+  if (o.domain < 0) usage_error("--domain N is required");
+  if (o.mode != "listen" && o.mode != "command") usage_error("--mode listen or command");
+  if (!(o.seconds > 0)) usage_error("--seconds must be positive");
+  return o;
+}
+
+int listen_mode(dds::Participant& p, const Options& o) {
+  const auto start = Clock::now();
+  dds::Reader<msg::VehicleState> state(p, "control");
+  int matched = 0;
+  double first_s =
+      -1;  // when the first sample arrived: how long discovery (and the handshake) took
+  const auto end = start + std::chrono::duration<double>(o.seconds);
+  while (Clock::now() < end && !dds::stop_requested()) {
+    matched = std::max(matched, state.matched());
+    if (first_s < 0 && state.received() > 0) {
+      first_s = std::chrono::duration<double>(Clock::now() - start).count();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::cout << "received " << state.received() << " vehicle/state samples, matched " << matched
+            << " writers";
+  if (first_s >= 0) std::cout << ", the first after " << first_s << " s";
+  std::cout << std::endl;
+  return 0;
+}
+
+int command_mode(dds::Participant& p, const Options& o) {
+  std::unique_ptr<dds::Writer<msg::MotorCommand>> motors;
+  try {
+    motors = std::make_unique<dds::Writer<msg::MotorCommand>>(p, "control");
+  } catch (const dds::DdsError& e) {
+    std::cout << "writer refused: " << e.what() << std::endl;
+    return 3;
+  }
+  msg::MotorCommand m;
+  m.vehicle_id(o.vehicle_id);
+  m.thrust_n({o.thrust_n, o.thrust_n, o.thrust_n, o.thrust_n});
+  // Ticks far ahead of any run, increasing: a realtime dynamics applies the newest command.
+  std::int64_t tick = 1000000;
+  std::uint64_t wrote = 0;
+  int matched = 0;
+  const auto start = Clock::now();
+  const auto end = start + std::chrono::duration<double>(o.seconds);
+  auto next = start;
+  while (Clock::now() < end && !dds::stop_requested()) {
+    m.tick(tick++);
+    m.time_s(std::chrono::duration<double>(Clock::now() - start).count());
+    motors->write(m);
+    ++wrote;
+    matched = std::max(matched, motors->matched());
+    next += std::chrono::milliseconds(2);
+    std::this_thread::sleep_until(next);
+  }
+  std::cout << "wrote " << wrote << " control/motors commands, matched " << matched << " readers"
+            << std::endl;
+  return 0;
+}
+
+// Exit status as kUsage says.
+int run(int argc, char** argv) {
+  const Options o = parse(argc, argv);
+  dds::install_signal_handlers();
+  try {
+    // Every DDS entity lives in this scope, so all are deleted before main returns.
+    dds::Participant participant(o.domain, o.identity, o.qos_file);
+    return o.mode == "listen" ? listen_mode(participant, o) : command_mode(participant, o);
+  } catch (const std::exception& e) {
+    std::cerr << "uav_security_probe: error: " << e.what() << std::endl;
+    return 1;
+  }
+}
+
+}  // namespace
+}  // namespace uav
+
+int main(int argc, char** argv) { return uav::run(argc, argv); }
