@@ -32,7 +32,7 @@ target:
 
 controller:
   follow_distance: 1.2
-  setpoint: trail     # fly where the person walked (see README); the report: heading
+  setpoint: heading   # the report's setpoint: scenario 2 is the method without any heuristic
   height: 1.5
   max_tilt: 0.6
   tracking_attenuation: 0.5
