@@ -462,7 +462,8 @@ TEST(PathWalker, WalksAtConstantSpeedAlongThePath) {
   // GIVEN a walker on a line-arc-line path after a 2 s delay
   const PathWalker walker(bend(), kSpeed, kDelay);
   // WHEN positions 10 ms apart are differenced while walking
-  const double end = kDelay + walker.length_m() / kSpeed;
+  // Constant speed until the braking ramp before the goal.
+  const double end = kDelay + (walker.length_m() - kSpeed * kSpeed / (2 * kStopDecel_mps2)) / kSpeed;
   for (double t = kDelay; t + 0.01 < end; t += 0.01) {
     const TargetSample a = walker.at(t), b = walker.at(t + 0.01);
     // THEN the person moves at the configured speed (arc length, not x, advances at speed) ...
@@ -480,7 +481,8 @@ TEST(PathWalker, WalksAtConstantSpeedAlongThePath) {
 
 TEST(PathWalker, HeadingIsTangentAndYawRateMatchesItsChange) {
   const PathWalker walker(bend(), kSpeed, kDelay);
-  const double end = kDelay + walker.length_m() / kSpeed;
+  // Constant speed until the braking ramp before the goal.
+  const double end = kDelay + (walker.length_m() - kSpeed * kSpeed / (2 * kStopDecel_mps2)) / kSpeed;
   double largest_rate = 0.0;
   for (double t = kDelay + 0.05; t + 0.05 < end; t += 0.01) {
     const TargetSample a = walker.at(t), b = walker.at(t + 1e-3);
@@ -524,7 +526,9 @@ TEST(PathWalker, StopsAtTheEndFacingTheLastDirection) {
   // GIVEN a walker WHEN sampled at and after the end of the path THEN it stands at the last
   // point, facing the last direction (+y), velocity and yaw rate zero, finished
   const PathWalker walker(bend(), kSpeed, kDelay);
-  const double end = kDelay + walker.length_m() / kSpeed;
+  // Arrival: constant speed up to the braking ramp, then v / a of braking.
+  const double braking_m = kSpeed * kSpeed / (2 * kStopDecel_mps2);
+  const double end = kDelay + (walker.length_m() - braking_m) / kSpeed + kSpeed / kStopDecel_mps2;
   EXPECT_FALSE(walker.at(end - 0.05).finished);
   for (double t : {end, end + 0.5, end + 100.0}) {
     const TargetSample s = walker.at(t);
@@ -534,6 +538,22 @@ TEST(PathWalker, StopsAtTheEndFacingTheLastDirection) {
     EXPECT_EQ(s.yaw_rate_radps, 0.0);
     EXPECT_NEAR(s.yaw_rad, 0.5 * math::kPi, 1e-9);
     EXPECT_NEAR(s.path_length_m, walker.length_m(), 1e-12);
+  }
+}
+
+TEST(PathWalker, BrakesSmoothlyBeforeTheGoal) {
+  // GIVEN a walker WHEN it nears the goal THEN it slows at kStopDecel_mps2 (a person does not stop
+  // dead, and a follower cannot brake from walking speed in one tick): the speed falls linearly
+  // to zero and the position never jumps.
+  const PathWalker walker(bend(), kSpeed, 0.0);
+  const double braking_m = kSpeed * kSpeed / (2 * kStopDecel_mps2);
+  const double brake_t = (walker.length_m() - braking_m) / kSpeed;
+  for (double tau = 0.05; tau < kSpeed / kStopDecel_mps2 - 0.05; tau += 0.1) {
+    const TargetSample a = walker.at(brake_t + tau);
+    EXPECT_NEAR(a.velocity_mps.norm(), kSpeed - kStopDecel_mps2 * tau, 1e-9) << "tau = " << tau;
+    const double step = (walker.at(brake_t + tau + 1e-3).position_m - a.position_m).norm();
+    EXPECT_NEAR(step / 1e-3, a.velocity_mps.norm(), 2e-3);
+    EXPECT_FALSE(a.finished);
   }
 }
 
@@ -547,12 +567,12 @@ TEST(PathWalker, WalksAPlannedPathFromStartToGoal) {
   // WHEN walked THEN its length is the path's, it keeps the speed on the rounded corners (the
   // 0.05 m chords of a curve are hardly shorter than the curve) and it arrives at the goal
   EXPECT_NEAR(walker.length_m(), path.length_m, 1e-9);
-  const double end = walker.length_m() / kSpeed;
+  const double end = (walker.length_m() - kSpeed * kSpeed / (2 * kStopDecel_mps2)) / kSpeed;
   for (double t = 0.0; t + 0.01 < end; t += 0.01) {
     const double step = (walker.at(t + 0.01).position_m - walker.at(t).position_m).norm();
     EXPECT_NEAR(step / 0.01, kSpeed, 0.01 * kSpeed) << "t = " << t;
   }
-  const TargetSample last = walker.at(end + 1.0);
+  const TargetSample last = walker.at(end + kSpeed / kStopDecel_mps2 + 0.01);
   EXPECT_TRUE(last.finished);
   EXPECT_NEAR((last.position_m - math::Vec3(10.0, 0.0, 0.0)).norm(), 0.0, 1e-12);
 }

@@ -531,19 +531,42 @@ TargetSample PathWalker::at(double time_s) const {
   TargetSample out;
   out.time_s = time_s;
   const bool started = time_s >= start_delay_s_;
-  const double walked = speed_mps_ * std::max(0.0, time_s - start_delay_s_);
-  const double s = std::min(walked, length_m());
-  const bool finished = started && walked >= length_m();
+  // A person does not stop dead: constant speed, then a braking ramp of kStopDecel_mps2 that
+  // ends exactly at the goal.
+  const double length = length_m();
+  const double cruise = std::min(speed_mps_, std::sqrt(2.0 * kStopDecel_mps2 * length));
+  const double brake_at = length - cruise * cruise / (2.0 * kStopDecel_mps2);
+  const double walking = std::max(0.0, time_s - start_delay_s_);
+  const double brake_time = cruise > 0.0 ? brake_at / cruise : 0.0;
+  double s = 0.0, speed = 0.0;
+  bool finished = false;
+  if (cruise <= 0.0) {
+    finished = started;
+  } else if (walking <= brake_time) {
+    s = cruise * walking;
+    speed = cruise;
+  } else {
+    const double stop_time = cruise / kStopDecel_mps2;
+    const double braking = walking - brake_time;
+    // 1 ns of slack so the arrival time itself counts as arrived despite rounding.
+    finished = braking >= stop_time - 1e-9;
+    if (finished) {
+      s = length;
+    } else {
+      s = std::min(length, brake_at + cruise * braking - 0.5 * kStopDecel_mps2 * braking * braking);
+      speed = cruise - kStopDecel_mps2 * braking;
+    }
+  }
   const math::Vec2 p = point_at(s);
   out.position_m = math::Vec3(p.x(), p.y(), 0.0);
   const auto [tangent, derivative] = tangent_at(s);
   // Heading tangent to the path (report section 3.7: atan2 of the direction of motion).
   out.yaw_rad = std::atan2(tangent.y(), tangent.x());
-  if (started && !finished && speed_mps_ > 0.0) {
-    const math::Vec2 v = speed_mps_ * tangent.normalized();
+  if (started && !finished && speed > 0.0) {
+    const math::Vec2 v = speed * tangent.normalized();
     out.velocity_mps = math::Vec3(v.x(), v.y(), 0.0);
     // d(atan2(c_y, c_x))/ds = (c x dc/ds) / |c|^2, times ds/dt = speed.
-    out.yaw_rate_radps = speed_mps_ *
+    out.yaw_rate_radps = speed *
                          (tangent.x() * derivative.y() - tangent.y() * derivative.x()) /
                          tangent.squaredNorm();
   }

@@ -93,6 +93,9 @@ PlannedPath plan_path(const octomap::OcTree& map, const TargetConfig& config);
 //                         speed times the exact arc-length derivative of that yaw (continuous);
 //   at and after the end  last point, last heading, velocity 0, yaw_rate 0, finished = true.
 // tick is left for the caller; time_s and path_length_m (arc walked) are filled in.
+// The walker's braking at the goal [m/s^2]: a person slows down over the last ~0.6 m.
+constexpr double kStopDecel_mps2 = 0.5;
+
 class PathWalker {
  public:
   // Throws std::invalid_argument on an empty path, or a negative speed or delay.
