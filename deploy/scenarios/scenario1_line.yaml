@@ -23,6 +23,7 @@ target:
   start: [0.0, 0.0]
   heading: 0.5236      # [rad] 30 degrees
   goal: [20.8, 12.0]   # on the line: where the planner walks when it plays the target role
+  bounds: [-5.0, 25.0, -5.0, 15.0]
   speed: 0.8          # [m/s] along the path
 
 controller:

@@ -58,6 +58,23 @@ class Lockstep(unittest.TestCase):
         self.assertIn("pilot", bad.stderr)
         self.assertFalse(os.path.exists(os.path.join(work, "bad", "logs")))
 
+    def test_swap_the_target_role_from_scripted_to_planner(self):
+        # Scenario 1 (line) names the scripted target; the planner plays the same role over the
+        # same topics: in a run without a world it plans the line's start -> goal in free space.
+        work = harness.scratch("swap-planner")
+        out = os.path.join(work, "run")
+        p = harness.run("scenario1_line", out, "--swap", "target=uav_target_planner")
+        self.assertIn("uav_target_planner", p.stdout)
+        with open(os.path.join(out, "logs", "target.log")) as f:
+            self.assertIn("RRT-Connect", f.read())
+        path = harness.rows(out, "target_path.csv")
+        self.assertAlmostEqual(float(path[-1]["x_m"]), 20.8, places=6)  # the scenario's goal
+        self.assertAlmostEqual(float(path[-1]["y_m"]), 12.0, places=6)
+        m = harness.metrics(out)
+        print("scenario1_line with the planner:", {k: m[k] for k in (
+            "distance_rms_error_m", "distance_peak_m", "altitude_max_error_m")})
+        self.assertLessEqual(m["distance_rms_error_m"], 0.10)
+
 
 if __name__ == "__main__":
     unittest.main(argv=sys.argv[:1], verbosity=2)
