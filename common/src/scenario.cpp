@@ -106,7 +106,17 @@ Schema controller_schema(ControllerConfig& c) {
       .number("tracking_attenuation", &c.tracking_attenuation, 0.0, 1.0, "",
               "k_w: tracking scaled by (1 - k_w w) (section 4.5)")
       .number("avoidance_accel_gain", &c.avoidance_accel_gain, 0.0, 100.0, "m/s^2",
-              "acceleration per unit of avoidance force");
+              "acceleration per unit of avoidance force")
+      .number("target_timeout", &c.target_timeout_s, 0.001, 60.0, "s",
+              "failsafe: no target sample for this long = target lost")
+      .number("predict", &c.predict_s, 0.0, 60.0, "s",
+              "failsafe T1: follow the lost target's predicted motion this long")
+      .number("hold", &c.hold_s, 0.0, 600.0, "s", "failsafe T2: then hold position this long")
+      .number("land_speed", &c.land_speed_mps, 0.05, 5.0, "m/s", "failsafe: then land at this")
+      .number("sensing_timeout", &c.sensing_timeout_s, 0.001, 60.0, "s",
+              "failsafe: avoidance or beams older than this = blind, hold position")
+      .number("resume", &c.resume_s, 0.0, 10.0, "s",
+              "failsafe: setpoint blend time on every change of stage");
   return s;
 }
 

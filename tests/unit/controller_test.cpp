@@ -2,6 +2,8 @@
 // test-only rigid-body plant (the real simulator is a separate service).
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -114,19 +116,31 @@ class RigidBodyPlant {
   math::Mat3 inertia_;
 };
 
+// The control law alone: no setpoint blend at a change of failsafe stage (the tests of the
+// blend set resume_s themselves), so a step response is the gains' own.
+ControllerConfig law_only() {
+  ControllerConfig c;
+  c.resume_s = 0.0;
+  return c;
+}
+
 // Controller and plant in a loop with one tick of latency: the command computed from the state
 // of tick k drives the plant from tick k+1 to k+2, as the real lockstep chain does.
 class ClosedLoop {
  public:
-  explicit ClosedLoop(const ControllerConfig& config = ControllerConfig{},
+  explicit ClosedLoop(const ControllerConfig& config = law_only(),
                       const VehicleConfig& vehicle = VehicleConfig{})
       : plant(vehicle), controller(config, vehicle) {
     applied_.fill(vehicle.mass_kg * math::kGravity / 4.0);
   }
 
   // One control tick; `in.vehicle` is filled from the plant.
-  Output tick(Input in) {
+  // fresh: the inputs given are one tick old, as in a lockstep run (their time_s is set here);
+  // otherwise their own time_s is kept (a lost input keeps its age growing).
+  Output tick(Input in, bool fresh = true) {
     in.vehicle = plant.sample(tick_);
+    if (fresh && in.has_target) in.target.time_s = in.vehicle.time_s - kControlDt;
+    if (fresh && in.has_avoidance) in.avoidance.time_s = in.vehicle.time_s - kControlDt;
     const Output out = controller.step(in, kControlDt);
     for (int i = 0; i < kSubsteps; ++i) plant.advance(applied_, kControlDt / kSubsteps);
     applied_ = out.thrust_n;
@@ -332,7 +346,7 @@ TEST(FollowController, IntegratesOutAMassError) {
   // GIVEN a vehicle 10 % heavier than the controller believes, hovering on its setpoint
   VehicleConfig heavier;
   heavier.mass_kg = 1.1;
-  ClosedLoop loop(ControllerConfig{}, VehicleConfig{});
+  ClosedLoop loop(law_only(), VehicleConfig{});
   loop.plant = RigidBodyPlant(heavier);
   loop.plant.state.position = still_target_setpoint();
   const Input in = with_target(TargetSample{});
@@ -410,7 +424,7 @@ TEST(FollowController, TurnsToTargetHeadingTheShortWay) {
 }
 
 TEST(FollowController, TiltCommandsSaturateAtMaxTilt) {
-  const ControllerConfig config;
+  const ControllerConfig config = law_only();
   for (double sign : {1.0, -1.0}) {
     // GIVEN a setpoint 20 m ahead and 20 m to the left of the vehicle (then behind and right)
     FollowController controller(config, VehicleConfig{});
@@ -580,7 +594,7 @@ TEST(FollowController, LatchesAndHoldsPositionWithoutTarget) {
 
 TEST(FollowController, HoldsAtLeastHalfAMetreUp) {
   // GIVEN a vehicle 0.2 m above ground (at take-off) with no target
-  FollowController controller(ControllerConfig{}, VehicleConfig{});
+  FollowController controller(law_only(), VehicleConfig{});
   Input in;
   in.vehicle.position_m = Vec3(-2.0, 0.5, 0.2);
   // WHEN one step is taken
@@ -591,7 +605,7 @@ TEST(FollowController, HoldsAtLeastHalfAMetreUp) {
 }
 
 TEST(FollowController, AvoidanceForcePushesAndAttenuatesTracking) {
-  const ControllerConfig config;  // tracking_attenuation k_w = 0.5
+  const ControllerConfig config = law_only();  // tracking_attenuation k_w = 0.5
   const double g = math::kGravity;
   // Commanded heading-frame acceleration recovered from the tilt commands (tan(pitch) g is a_x).
   const auto accel_from_tilt = [g](const Output& out) {
@@ -649,6 +663,104 @@ TEST(FollowController, AvoidanceForcePushesAndAttenuatesTracking) {
   EXPECT_NEAR(tracking_accel(true, 1.0), 0.5 * free, 1e-9);
   // AND with w = 0 avoidance changes nothing
   EXPECT_NEAR(tracking_accel(true, 0.0), free, 1e-12);
+}
+
+// --- Failsafe -----------------------------------------------------------------------------------
+
+TEST(Failsafe, TargetLostPredictsThenHoldsThenLandsAndResumesSmoothly) {
+  // GIVEN the vehicle following a target walking +x at 0.8 m/s for 8 s
+  ControllerConfig config;  // target_timeout 0.25 s, predict 1 s, hold 5 s, land 0.4 m/s
+  ClosedLoop loop(config);
+  const auto walker = [](double t) {
+    TargetSample s;
+    s.position_m = Vec3(0.8 * t, 0.0, 0.0);
+    s.velocity_mps = Vec3(0.8, 0.0, 0.0);
+    s.time_s = t;
+    return s;
+  };
+  while (loop.time_s() < 8.0) loop.tick(with_target(walker(loop.time_s())));
+  // WHEN its samples stop (the target service died at t = 8 s) and the controller keeps the last
+  const TargetSample last = walker(loop.time_s() - kControlDt);
+  std::map<Stage, double> entered;
+  Stage stage = Stage::kFollow;
+  Vec3 hold_point = Vec3::Zero();  // the setpoint once the blend into hold is over
+  std::vector<Vec3> held;          // the vehicle's positions while holding
+  while (loop.time_s() < 8.0 + 9.0) {
+    const Output out = loop.tick(with_target(last), /*fresh=*/false);
+    if (out.stage != stage) {
+      entered[out.stage] = loop.time_s() - kControlDt - last.time_s;  // age of the last sample
+      stage = out.stage;
+    }
+    if (stage == Stage::kHold) {
+      held.push_back(loop.plant.state.position);
+      hold_point = out.setpoint_m;
+    }
+  }
+  double worst_hold_m = 0.0;
+  for (const Vec3& p : held) worst_hold_m = std::max(worst_hold_m, (p - hold_point).norm());
+  // THEN predict begins once the sample is older than target_timeout, hold after T1 more, land
+  // after T2 more (one tick of resolution)
+  ASSERT_TRUE(entered.count(Stage::kPredict) && entered.count(Stage::kHold) &&
+              entered.count(Stage::kLand));
+  EXPECT_NEAR(entered[Stage::kPredict], config.target_timeout_s, kControlDt + 1e-9);
+  EXPECT_NEAR(entered[Stage::kHold], config.target_timeout_s + config.predict_s, kControlDt + 1e-9);
+  EXPECT_NEAR(entered[Stage::kLand], config.target_timeout_s + config.predict_s + config.hold_s,
+              kControlDt + 1e-9);
+  figure("failsafe_worst_distance_from_hold_point_m", worst_hold_m);
+  // While holding it stays near its hold point: it enters hold at 0.8 m/s and the hold point is
+  // where braking evenly over the 1 s blend stops it, 0.4 m on.
+  EXPECT_LT(worst_hold_m, 0.5);
+  // Landing: 2.75 s at 0.4 m/s from 1.5 m brings it down by about 1.1 m.
+  EXPECT_LT(loop.plant.state.position.z(), 0.6);
+
+  // GIVEN the target back (restarted) WHEN following resumes THEN the tilt command never steps:
+  // at most 0.02 rad between ticks (2 rad/s; the attitude loop follows that easily)
+  double largest_step = 0.0, previous_pitch = 0.0, previous_roll = 0.0;
+  bool first = true;
+  const double back = loop.time_s();
+  while (loop.time_s() < back + 4.0) {
+    const Output out = loop.tick(with_target(walker(loop.time_s() - 9.0)));
+    if (!first) {
+      largest_step = std::max({largest_step, std::abs(out.pitch_cmd_rad - previous_pitch),
+                               std::abs(out.roll_cmd_rad - previous_roll)});
+    }
+    first = false;
+    previous_pitch = out.pitch_cmd_rad;
+    previous_roll = out.roll_cmd_rad;
+    EXPECT_EQ(out.stage, Stage::kFollow);
+  }
+  figure("failsafe_resume_largest_tilt_step_rad", largest_step);
+  EXPECT_LT(largest_step, 0.02);
+}
+
+TEST(Failsafe, BlindWhenAvoidanceIsLateOrItsBeamsAre) {
+  // GIVEN a run with an avoidance service, the target fresh
+  ControllerConfig config;
+  FollowController controller(config, VehicleConfig{});
+  Input in = with_target(TargetSample{});
+  in.vehicle.time_s = 10.0;
+  in.target.time_s = 9.99;
+  in.avoidance_expected = true;
+  in.has_avoidance = true;
+  in.avoidance.time_s = 9.99;
+  in.avoidance.force = Vec2(0.0, 1.0);
+  // WHEN avoidance is fresh THEN it follows
+  EXPECT_EQ(controller.step(in, kControlDt).stage, Stage::kFollow);
+  // WHEN the avoidance command is older than sensing_timeout THEN blind_hold, and the stale
+  // force is not applied (no roll from the +y push)
+  in.vehicle.time_s = 10.0 + config.sensing_timeout_s + 0.05;
+  in.target.time_s = in.vehicle.time_s - 0.01;
+  const Output late = controller.step(in, kControlDt);
+  EXPECT_EQ(late.stage, Stage::kBlindHold);
+  EXPECT_EQ(late.avoidance_weight, 0.0);
+  // WHEN the command is fresh but computed from stale beams (sensors dead) THEN blind too
+  in.avoidance.time_s = in.vehicle.time_s - 0.01;
+  in.avoidance.sensing_ok = false;
+  EXPECT_EQ(controller.step(in, kControlDt).stage, Stage::kBlindHold);
+  // AND without an avoidance service in the run nothing is blind
+  in.avoidance_expected = false;
+  in.has_avoidance = false;
+  EXPECT_EQ(controller.step(in, kControlDt).stage, Stage::kFollow);
 }
 
 // --- Determinism --------------------------------------------------------------------------------

@@ -80,6 +80,7 @@ inline msg::AvoidanceCommand to_msg(const AvoidanceSample& a, std::uint32_t vehi
   m.avoid_mode(a.avoid_mode);
   m.obstacle_found(a.obstacle_found);
   m.closest_distance_m(a.closest_distance_m);
+  m.sensing_ok(a.sensing_ok);
   return m;
 }
 
@@ -94,6 +95,7 @@ inline AvoidanceSample from_msg(const msg::AvoidanceCommand& m) {
   a.avoid_mode = m.avoid_mode();
   a.obstacle_found = m.obstacle_found();
   a.closest_distance_m = m.closest_distance_m();
+  a.sensing_ok = m.sensing_ok();
   return a;
 }
 

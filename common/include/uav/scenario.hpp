@@ -108,6 +108,17 @@ struct ControllerConfig {
   // Avoidance coupling (section 4.5): tracking scaled by (1 - k_w w), force added.
   double tracking_attenuation = 0.5;  // k_w; report 0.5
   double avoidance_accel_gain = 3.0;  // [m/s^2] per unit of avoidance force (|F| <= 1: 17 deg)
+  // Staged failsafe (every stage and time a parameter). Target lost (no sample newer than
+  // target_timeout): follow its predicted motion for predict_s, then hold position, then after
+  // hold_s land at land_speed. Sensing or avoidance lost (their newest sample older than
+  // sensing_timeout, or the beams behind it stale): stop approaching and hold position.
+  // Every change of stage blends setpoint and its velocity over resume_s (no step in tilt).
+  double target_timeout_s = 0.25;   // [s]
+  double predict_s = 1.0;           // [s] T1
+  double hold_s = 5.0;              // [s] T2
+  double land_speed_mps = 0.4;      // [m/s]
+  double sensing_timeout_s = 0.25;  // [s]
+  double resume_s = 1.0;            // [s]
 };
 
 struct SensorsConfig {

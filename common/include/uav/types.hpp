@@ -40,6 +40,7 @@ struct AvoidanceSample {
   bool avoid_mode = false;
   bool obstacle_found = false;
   double closest_distance_m = -1.0;            // -1: nothing sensed
+  bool sensing_ok = true;                      // false: computed from stale beams
 };
 
 using MotorThrusts = std::array<double, 4>;  // [N] per rotor

@@ -72,6 +72,52 @@ void FollowController::reset() {
   altitude_integral_ = 0.0;
   hold_.reset();
   trail_.clear();
+  stage_ = Stage::kWait;
+  stage_since_s_ = 0.0;
+  started_ = false;
+}
+
+const char* stage_name(Stage stage) {
+  switch (stage) {
+    case Stage::kWait: return "wait";
+    case Stage::kFollow: return "follow";
+    case Stage::kPredict: return "predict";
+    case Stage::kHold: return "hold";
+    case Stage::kLand: return "land";
+    case Stage::kBlindHold: return "blind_hold";
+  }
+  return "?";
+}
+
+Stage FollowController::choose_stage(const Input& in, const char** reason) const {
+  const double now = in.vehicle.time_s;
+  if (in.avoidance_expected) {
+    if (!in.has_avoidance) {
+      *reason = "no avoidance command yet";
+      return Stage::kBlindHold;
+    }
+    if (now - in.avoidance.time_s > config_.sensing_timeout_s) {
+      *reason = "avoidance/command is late (avoidance lost)";
+      return Stage::kBlindHold;
+    }
+    if (!in.avoidance.sensing_ok) {
+      *reason = "the beams behind avoidance/command are late (sensors lost)";
+      return Stage::kBlindHold;
+    }
+  }
+  if (!in.has_target) {
+    *reason = "no target yet";
+    return Stage::kWait;
+  }
+  const double age = now - in.target.time_s;
+  if (age <= config_.target_timeout_s) {
+    *reason = "";
+    return Stage::kFollow;
+  }
+  *reason = "target/state is late (target lost)";
+  if (age <= config_.target_timeout_s + config_.predict_s) return Stage::kPredict;
+  if (age <= config_.target_timeout_s + config_.predict_s + config_.hold_s) return Stage::kHold;
+  return Stage::kLand;
 }
 
 namespace {
@@ -124,9 +170,40 @@ Output FollowController::step(const Input& in, double dt_s) {
   math::Vec3 setpoint_velocity = math::Vec3::Zero();
   double yaw_setpoint;
   double yaw_rate_setpoint = 0.0;
-  if (in.has_target && config_.setpoint == ControllerConfig::Setpoint::kTrail) {
+  const char* reason = "";
+  const Stage stage = choose_stage(in, &reason);
+  if (!started_ || stage != stage_) {
+    // A change of stage starts from where the setpoint was, so the tilt command has no step.
+    blend_from_ = started_ ? last_setpoint_ : v.position_m;
+    blend_from_velocity_ = started_ ? last_setpoint_velocity_ : v.velocity_mps;
+    stage_since_s_ = v.time_s;
+    if (stage == Stage::kHold || stage == Stage::kLand || stage == Stage::kBlindHold ||
+        stage == Stage::kWait) {
+      // Hold where the vehicle is, never below 0.5 m unless landing (the blend below moves the
+      // setpoint there smoothly).
+      // Hold where a vehicle braking evenly over the blend stops: p + v resume_s / 2
+      // (horizontally), not where it was, which it would overshoot.
+      math::Vec3 p = v.position_m;
+      if (started_) p.head<2>() += 0.5 * config_.resume_s * v.velocity_mps.head<2>();
+      if (stage != Stage::kLand) p.z() = std::max(p.z(), kMinHoldAltitude);
+      if (stage != Stage::kLand || !hold_) hold_ = Hold{p, yaw};
+    }
+    stage_ = stage;
+    started_ = true;
+  }
+  out.stage = stage;
+  out.reason = reason;
+  const bool following = stage == Stage::kFollow || stage == Stage::kPredict;
+  // Predict: the last target sample moved on by its own velocity and yaw rate.
+  TargetSample predicted = in.target;
+  if (stage == Stage::kPredict) {
+    const double age = v.time_s - in.target.time_s;
+    predicted.position_m += age * in.target.velocity_mps;
+    predicted.yaw_rad = math::wrap_angle(in.target.yaw_rad + age * in.target.yaw_rate_radps);
+  }
+  if (following && config_.setpoint == ControllerConfig::Setpoint::kTrail) {
     hold_.reset();
-    const TargetSample& t = in.target;
+    const TargetSample& t = predicted;
     const TrailPoint point = trail_point(t);
     setpoint = math::Vec3(point.position_m.x(), point.position_m.y(),
                           t.position_m.z() + config_.height_m);
@@ -139,10 +216,10 @@ Output FollowController::step(const Input& in, double dt_s) {
       setpoint_velocity = math::Vec3(speed * point.direction.x(), speed * point.direction.y(), 0.0);
       yaw_rate_setpoint = t.yaw_rate_radps;
     }
-  } else if (in.has_target) {
+  } else if (following) {
     hold_.reset();
     trail_.clear();
-    const TargetSample& t = in.target;
+    const TargetSample& t = predicted;
     const double c = std::cos(t.yaw_rad);
     const double s = std::sin(t.yaw_rad);
     const double d = config_.follow_distance_m;
@@ -156,14 +233,26 @@ Output FollowController::step(const Input& in, double dt_s) {
       yaw_rate_setpoint = w;
     }
   } else {
-    if (!hold_) {
-      math::Vec3 p = v.position_m;
-      p.z() = std::max(p.z(), kMinHoldAltitude);
-      hold_ = Hold{p, yaw};
-    }
+    if (!hold_) hold_ = Hold{v.position_m, yaw};
     setpoint = hold_->position_m;
     yaw_setpoint = hold_->yaw_rad;
+    if (stage == Stage::kLand) {
+      // Down at land_speed to the ground (z = 0), then stay there.
+      const double down = config_.land_speed_mps * (v.time_s - stage_since_s_);
+      setpoint.z() = std::max(0.0, hold_->position_m.z() - down);
+      setpoint_velocity.z() = setpoint.z() > 0.0 ? -config_.land_speed_mps : 0.0;
+    }
   }
+  // Blend from the setpoint at the change of stage over resume_s (smoothstep: no step in the
+  // setpoint, its velocity or the tilt command).
+  if (config_.resume_s > 0.0) {
+    const double x = std::clamp((v.time_s - stage_since_s_) / config_.resume_s, 0.0, 1.0);
+    const double a = x * x * (3.0 - 2.0 * x);
+    setpoint = blend_from_ + a * (setpoint - blend_from_);
+    setpoint_velocity = blend_from_velocity_ + a * (setpoint_velocity - blend_from_velocity_);
+  }
+  last_setpoint_ = setpoint;
+  last_setpoint_velocity_ = setpoint_velocity;
   out.setpoint_m = setpoint;
   out.yaw_cmd_rad = yaw_setpoint;
 
@@ -192,7 +281,8 @@ Output FollowController::step(const Input& in, double dt_s) {
   const math::Vec2 velocity_error =
       math::world_to_heading(yaw, setpoint_velocity.head<2>() - v.velocity_mps.head<2>());
   math::Vec2 accel = config_.position_kp * error + config_.position_kd * velocity_error;
-  if (in.has_avoidance) {
+  // A stale avoidance command is never applied (blind_hold holds position instead).
+  if (in.has_avoidance && stage != Stage::kBlindHold) {
     const double w = std::clamp(in.avoidance.blend_weight, 0.0, 1.0);
     accel *= 1.0 - config_.tracking_attenuation * w;
     accel += config_.avoidance_accel_gain * math::world_to_heading(yaw, in.avoidance.force);

@@ -11,9 +11,9 @@ const char* kHelp =
     "uav_controller: cascaded altitude / position / attitude / yaw control and the mixer.\n"
     "  reads   vehicle/state (tick k), target/state and avoidance/command (tick k-1),\n"
     "          sim/clock (end of run)\n"
-    "  writes  control/motors, control/debug (tick k), sim/ack\n"
-    "  Without a target it holds its position; without an avoidance service the avoidance\n"
-    "  term is zero.\n";
+    "  writes  control/motors, control/debug, control/status (tick k), sim/ack\n"
+    "  Failsafe: target late -> predict, hold, land; avoidance or beams late -> hold\n"
+    "  position (controller.target_timeout, predict, hold, land_speed, sensing_timeout).\n";
 
 namespace {
 
@@ -62,6 +62,7 @@ void run_node(const ServiceOptions& o) {
   dds::Reader<msg::AvoidanceCommand> avoidance(participant, "control");
   dds::Writer<msg::MotorCommand> motors(participant, "control");
   dds::Writer<msg::ControlDebug> debug(participant, "telemetry");
+  dds::Writer<msg::ControlStatus> status(participant, "telemetry");
   lockstep::Acknowledger ack(participant, "controller", id);
 
   lockstep::Readiness ready("controller", s.services);
@@ -71,6 +72,7 @@ void run_node(const ServiceOptions& o) {
   ready.reader(avoidance);
   ready.writer(motors);
   ready.writer(debug);
+  ready.writer(status);
   ready.writer(ack.writer());
   ready.wait(s.run.ready_timeout_s);
   ack.send(-1);
@@ -112,19 +114,27 @@ void run_node(const ServiceOptions& o) {
     in.vehicle = from_msg(*v);
     in.has_target = last_target.has_value();
     if (in.has_target) in.target = from_msg(*last_target);
-    in.has_avoidance = has_avoidance && last_avoidance.has_value();
+    in.avoidance_expected = has_avoidance;
+    in.has_avoidance = last_avoidance.has_value();
     if (in.has_avoidance) in.avoidance = from_msg(*last_avoidance);
     const Output out = controller.step(in, s.run.dt());
     msg::MotorCommand m = motors_msg(out, in.vehicle, id);
     msg::ControlDebug d = debug_msg(out, in.vehicle, id, s.controller.max_tilt_rad);
+    msg::ControlStatus st;
+    st.vehicle_id(id);
+    st.tick(in.vehicle.tick);
+    st.time_s(in.vehicle.time_s);
+    st.stage(stage_name(out.stage));
+    st.reason(out.reason);
     debug.write(d);
+    status.write(st);
     motors.write(m);
     if (lockstep) {
       ack.send(next);
       ++next;
     }
   }
-  lockstep::flush_all(2.0, motors, debug, ack.writer());
+  lockstep::flush_all(2.0, motors, debug, status, ack.writer());
 }
 
 }  // namespace uav::controller

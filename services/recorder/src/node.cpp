@@ -119,6 +119,7 @@ class Recorder {
     ready.reader(avoidance_);
     ready.reader(motors_);
     ready.reader(debug_);
+    ready.reader(status_);
     lockstep::Acknowledger ack(participant_, "recorder", s_.run.vehicle_id);
     ready.writer(ack.writer());
     ready.wait(s_.run.ready_timeout_s);

@@ -110,11 +110,16 @@ constexpr double kMinTiltCosine = 0.5;
 
 struct Input {
   VehicleSample vehicle;
-  bool has_target = false;
+  bool has_target = false;  // a target sample was ever received (target is the newest)
   TargetSample target;
-  bool has_avoidance = false;
+  bool has_avoidance = false;  // an avoidance sample was ever received (avoidance is the newest)
   AvoidanceSample avoidance;
+  bool avoidance_expected = false;  // the run has an avoidance service: without it we are blind
 };
+
+// The failsafe stage (ControllerConfig's failsafe block; published on control/status).
+enum class Stage { kWait, kFollow, kPredict, kHold, kLand, kBlindHold };
+const char* stage_name(Stage stage);
 
 struct Output {
   MotorThrusts thrust_n = {0.0, 0.0, 0.0, 0.0};        // [N] per rotor, order of RotorGeometry
@@ -128,6 +133,8 @@ struct Output {
   math::Vec3 torque_nm = math::Vec3::Zero();           // [N m] body frame, commanded to the mixer
   bool tilt_saturated = false;                         // roll or pitch command at +-max_tilt_rad
   double avoidance_weight = 0.0;                       // [-] w used this tick (0 without avoidance)
+  Stage stage = Stage::kWait;                          // failsafe stage of this tick
+  const char* reason = "";                             // why the stage holds
 };
 
 // Rotor thrusts from collective thrust and body torques: the exact inverse of
@@ -182,9 +189,20 @@ class FollowController {
   };
   TrailPoint trail_point(const TargetSample& target);
 
+  // The stage for this tick from the ages of the inputs (simulation time, so lockstep runs stay
+  // deterministic and a dead service in a realtime run is seen by the age of its last sample).
+  Stage choose_stage(const Input& in, const char** reason) const;
+
   ControllerConfig config_;
   VehicleConfig vehicle_;
   Mixer mixer_;
+  Stage stage_ = Stage::kWait;
+  double stage_since_s_ = 0.0;                    // [s] when the current stage began
+  math::Vec3 last_setpoint_ = math::Vec3::Zero(); // the previous tick's setpoint ...
+  math::Vec3 last_setpoint_velocity_ = math::Vec3::Zero();  // ... and its velocity
+  math::Vec3 blend_from_ = math::Vec3::Zero();    // setpoint and velocity at the stage change
+  math::Vec3 blend_from_velocity_ = math::Vec3::Zero();
+  bool started_ = false;
   std::deque<math::Vec2> trail_;  // target positions, oldest first, >= kTrailSpacing_m apart
   double altitude_integral_ = 0.0;  // [m s] I of the altitude law
   std::optional<Hold> hold_;        // latched when the target is lost
