@@ -71,6 +71,7 @@ fi
 # The scenario is refused before any service starts.
 if ! "$bin/uav_scenario" check "$scenario"; then exit 2; fi
 name=$("$bin/uav_scenario" info "$scenario" | sed -n 's/^name=//p')
+mode=$("$bin/uav_scenario" info "$scenario" | sed -n 's/^mode=//p')
 
 declare -A exe=()
 declare -a roles=()
@@ -132,11 +133,14 @@ on_signal() {
 trap on_signal INT TERM
 trap stop_all EXIT
 
+start_service() {  # role; the log is appended to, so a restart keeps what came before
+  "${exe[$1]}" --scenario "$scenario" --domain "$domain" --out "$out" >>"$out/logs/$1.log" 2>&1 &
+  pid[$1]=$!
+}
 echo "run.sh: $name on DDS domain $domain -> $out"
 for role in "${roles[@]}"; do
-  "${exe[$role]}" --scenario "$scenario" --domain "$domain" --out "$out" \
-    >"$out/logs/$role.log" 2>&1 &
-  pid[$role]=$!
+  : >"$out/logs/$role.log"
+  start_service "$role"
   echo "  $role: $(basename "${exe[$role]}") (pid ${pid[$role]})"
 done
 if [ "$view" -eq 1 ]; then
@@ -151,15 +155,37 @@ if [ "$view" -eq 1 ]; then
   echo "  viewer: ${url:-not listening, see $out/logs/viewer.log} (pid ${pid[viewer]})"
 fi
 
-declare -A code=()
-failed=""
+declare -A code=() restarts=() restart_at=()
+failed="" ended=0
+restart_delay="${UAV_RESTART_DELAY:-2}" max_restarts=3
 reap() {  # records the exit code of every service that has stopped
-  local role
+  local role c
   for role in "${roles[@]}"; do
     [ -n "${code[$role]+x}" ] && continue
+    [ -n "${restart_at[$role]+x}" ] && continue
     if ! kill -0 "${pid[$role]}" 2>/dev/null; then
-      set +e; wait "${pid[$role]}"; code[$role]=$?; set -e
-      if [ "${code[$role]}" -ne 0 ] && [ -z "$failed" ]; then failed="$role"; fi
+      set +e; wait "${pid[$role]}"; c=$?; set -e
+      # Realtime: a service that dies mid-flight is the failsafe's business; it is restarted
+      # after UAV_RESTART_DELAY s (at most 3 times), and the others fly on. Lockstep cannot
+      # go on without it: the run fails.
+      if [ "$c" -ne 0 ] && [ "$mode" = realtime ] && [ "$ended" -eq 0 ] && [ "$role" != dynamics ] \
+         && [ "$role" != recorder ] && [ "${restarts[$role]:-0}" -lt "$max_restarts" ]; then
+        restarts[$role]=$(( ${restarts[$role]:-0} + 1 ))
+        restart_at[$role]=$(( $(date +%s%N) / 1000000 + restart_delay * 1000 ))
+        echo "run.sh: $role died (status $c) at $(cat "$out/progress" 2>/dev/null | cut -d, -f1);" \
+             "restarting it in ${restart_delay} s" >&2
+        continue
+      fi
+      code[$role]=$c
+      if [ "$c" -ne 0 ] && [ -z "$failed" ]; then failed="$role"; fi
+    fi
+  done
+  local now=$(( $(date +%s%N) / 1000000 ))
+  for role in "${!restart_at[@]}"; do
+    if [ "$now" -ge "${restart_at[$role]}" ]; then
+      unset "restart_at[$role]"
+      start_service "$role"
+      echo "run.sh: $role restarted (pid ${pid[$role]})" >&2
     fi
   done
 }
@@ -179,6 +205,7 @@ while [ -z "${code[dynamics]+x}" ]; do
   fi
 done
 [ "$interactive" -eq 1 ] && echo >&2
+ended=1
 # The others finish on the end-of-run marker; the recorder last, once everyone has flushed.
 for _ in $(seq 1 150); do
   reap

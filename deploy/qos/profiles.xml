@@ -12,8 +12,20 @@
      Heartbeats every 50 ms let writers drop acknowledged samples promptly. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
+    <!-- UDPv4 only. The shared-memory transport is as fast here, but a process killed with
+         SIGKILL leaves its shared-memory port behind, and a service restarted in its place could
+         stay unmatched for good: a restartable service matters more than the last microsecond. -->
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>uav_udp</transport_id>
+        <type>UDPv4</type>
+      </transport_descriptor>
+    </transport_descriptors>
+
     <participant profile_name="uav_participant">
       <rtps>
+        <userTransports><transport_id>uav_udp</transport_id></userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
           <discovery_config>
             <leaseDuration><sec>10</sec></leaseDuration>

@@ -1,0 +1,213 @@
+"""Faults in realtime runs: services killed (SIGKILL) mid-flight and restarted by run.sh, or
+frozen (SIGSTOP) and resumed. Asserted from the recording: the other services stay up, the
+failsafe stage changes within the lease, the vehicle never collides and stays near its hold
+point, a restarted planner gets the latched map again, and following resumes. In lockstep a
+missing service fails the run loudly, naming it."""
+import csv
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+import unittest
+
+import harness
+
+LEASE_S = 0.25  # controller.target_timeout / sensing_timeout of the shipped scenarios
+
+
+def progress_time(out):
+    try:
+        with open(os.path.join(out, "progress")) as f:
+            return float(f.read().split()[1])
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
+class RealtimeRun:
+    """deploy/run.sh in the background, with the pids of its services."""
+
+    def __init__(self, scenario, out, restart_delay=2):
+        env = dict(os.environ, UAV_RESTART_DELAY=str(restart_delay))
+        self.out = out
+        self.proc = subprocess.Popen(
+            [harness.RUN_SH, scenario, "--out", out, "--domain", str(harness.domain()),
+             "--no-build"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+            start_new_session=True)
+        self.pids = {}
+        while len(self.pids) < 4:
+            line = self.proc.stdout.readline()
+            if not line:
+                break
+            m = re.match(r"\s+(\w+): \S+ \(pid (\d+)\)", line)
+            if m:
+                self.pids[m.group(1)] = int(m.group(2))
+
+    def wait_sim(self, t, timeout=120):
+        deadline = time.time() + timeout
+        while progress_time(self.out) < t:
+            if time.time() > deadline or self.proc.poll() is not None:
+                raise AssertionError("the run did not reach t = %.1f s" % t)
+            time.sleep(0.05)
+
+    def finish(self, timeout=180):
+        try:
+            stdout, stderr = self.proc.communicate(timeout=timeout)
+        finally:
+            if self.proc.poll() is None:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+        return self.proc.returncode, stdout, stderr
+
+
+def table(out, name):
+    return harness.rows(out, name)
+
+
+def stages(out):
+    return [(float(r["time_s"]), r["stage"]) for r in table(out, "control_status.csv")]
+
+
+def first_after(seq, t0, stage):
+    for t, s in seq:
+        if t >= t0 and s == stage:
+            return t
+    return None
+
+
+def gap_start(out, name, after):
+    """Time of the last sample of `name` before its first gap longer than 0.1 s after `after`."""
+    times = [float(r["time_s"]) for r in table(out, name)]
+    for a, b in zip(times, times[1:]):
+        if a >= after and b - a > 0.1:
+            return a, b
+    raise AssertionError("%s has no gap after %.1f s" % (name, after))
+
+
+def scenario(work, base, duration):
+    return harness.derived_scenario(base, os.path.join(work, "s.yaml"), [
+        ("mode: lockstep", "mode: realtime"),
+        ("duration_s: 30.0" if base.startswith("scenario1") else "duration_s: 40.0",
+         "duration_s: %.1f" % duration)])
+
+
+class Faults(unittest.TestCase):
+    def test_target_killed_and_restarted(self):
+        work = harness.scratch("kill-target")
+        out = os.path.join(work, "run")
+        run = RealtimeRun(scenario(work, "scenario1_sine", 22.0), out, restart_delay=3)
+        run.wait_sim(8.0)
+        os.kill(run.pids["target"], signal.SIGKILL)
+        code, stdout, stderr = run.finish()
+        self.assertIn("target died", stderr)
+        self.assertIn("target restarted", stderr)
+        lost, back = gap_start(out, "target_state.csv", 7.0)
+        seq = stages(out)
+        predict = first_after(seq, lost, "predict")
+        hold = first_after(seq, lost, "hold")
+        resumed = first_after(seq, back, "follow")
+        print("target lost at %.2f s: predict after %.3f s, hold after %.3f s, back at %.2f s, "
+              "follow again at %.2f s" % (lost, predict - lost, hold - lost, back, resumed))
+        self.assertLessEqual(predict - lost, LEASE_S + 0.1)   # the lease, plus a few ticks
+        self.assertAlmostEqual(hold - lost, LEASE_S + 1.0, delta=0.1)  # + predict_s
+        self.assertIsNotNone(resumed)
+        # The vehicle stays near its hold point while holding.
+        debug = {round(float(r["time_s"]), 2): r for r in table(out, "control_debug.csv")}
+        state = table(out, "vehicle_state.csv")
+        held = [r for r in state if hold <= float(r["time_s"]) < back]
+        hold_point = debug[round(float(held[-1]["time_s"]), 2)]
+        point = (float(hold_point["setpoint_x_m"]), float(hold_point["setpoint_y_m"]),
+                 float(hold_point["setpoint_z_m"]))
+        away = [(float(r["time_s"]), math.dist((float(r["x_m"]), float(r["y_m"]), float(r["z_m"])),
+                                              point)) for r in held]
+        worst = max(d for _, d in away)
+        # The bound: the hold point lies where braking over the 1 s blend (controller.resume)
+        # stops the vehicle, so it is never farther than at the entry into hold (no overshoot,
+        # 5 cm of slack), and once the blend is over it keeps station within 10 cm.
+        settled = max(d for t, d in away if t >= hold + 1.5)
+        print("distance from the hold point: %.3f m at entry, worst %.3f m, after the blend %.3f m"
+              % (away[0][1], worst, settled))
+        self.assertLessEqual(worst, away[0][1] + 0.05)
+        self.assertLess(settled, 0.10)
+        # Following resumes: the last 4 s are back near the follow distance.
+        targets = {r["tick"]: r for r in table(out, "target_state.csv")}
+        end = float(state[-1]["time_s"])
+        tail = [abs(math.dist((float(r["x_m"]), float(r["y_m"])),
+                              (float(targets[r["tick"]]["x_m"]), float(targets[r["tick"]]["y_m"])))
+                    - 1.2) for r in state if float(r["time_s"]) > end - 4 and r["tick"] in targets]
+        print("after resuming: worst |distance - 1.2| = %.3f m" % max(tail))
+        self.assertLess(max(tail), 0.15)
+
+    def test_sensors_and_avoidance_killed_target_frozen_in_the_obstacle_world(self):
+        work = harness.scratch("kill-obstacles")
+        out = os.path.join(work, "run")
+        run = RealtimeRun(scenario(work, "scenario3_heuristics", 34.0), out, restart_delay=2)
+        for role, t in (("sensors", 7.0), ("avoidance", 13.0)):
+            run.wait_sim(t)
+            os.kill(run.pids[role], signal.SIGKILL)
+            time.sleep(0.3)
+        run.wait_sim(19.0)
+        # The planner: frozen, then resumed (same process).
+        os.kill(run.pids["target"], signal.SIGSTOP)
+        time.sleep(2.5)
+        os.kill(run.pids["target"], signal.SIGCONT)
+        run.wait_sim(25.0)
+        # ... and killed: the restarted planner must get the latched map again.
+        os.kill(run.pids["target"], signal.SIGKILL)
+        code, stdout, stderr = run.finish()
+        for role in ("sensors", "avoidance", "target"):
+            self.assertIn("%s restarted" % role, stderr)
+        seq = stages(out)
+        lost, back = gap_start(out, "sensors_proximity.csv", 6.0)
+        blind = first_after(seq, lost, "blind_hold")
+        print("sensors lost at %.2f s: blind_hold after %.3f s" % (lost, blind - lost))
+        self.assertLessEqual(blind - lost, LEASE_S + 0.1)
+        lost, back = gap_start(out, "avoidance_command.csv", 12.0)
+        blind = first_after(seq, lost, "blind_hold")
+        print("avoidance lost at %.2f s: blind_hold after %.3f s" % (lost, blind - lost))
+        self.assertLessEqual(blind - lost, LEASE_S + 0.1)
+        lost, back = gap_start(out, "target_state.csv", 18.0)
+        predict = first_after(seq, lost, "predict")
+        print("target frozen at %.2f s: predict after %.3f s" % (lost, predict - lost))
+        self.assertLessEqual(predict - lost, LEASE_S + 0.1)
+        with open(os.path.join(out, "logs", "target.log")) as f:
+            self.assertEqual(f.read().count("RRT-Connect (seed"), 2,
+                             "the restarted planner did not plan on the latched map")
+        m = harness.metrics(out)
+        print("metrics:", {k: m[k] for k in ("collisions", "min_clearance_m", "distance_peak_m")})
+        self.assertEqual(m["collisions"], 0)
+        self.assertEqual(seq[-1][1], "follow")
+
+    def test_lockstep_fails_loudly_naming_a_missing_service(self):
+        work = harness.scratch("lockstep-missing")
+        out = os.path.join(work, "run")
+        s = harness.derived_scenario("scenario1_sine", os.path.join(work, "s.yaml"),
+                                     [("settle_s: 5.0", "settle_s: 5.0\n  step_timeout_s: 2.0")])
+        p = subprocess.Popen([harness.RUN_SH, s, "--out", out, "--domain", str(harness.domain()),
+                              "--no-build"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, start_new_session=True)
+        pids = {}
+        while len(pids) < 4:
+            m = re.match(r"\s+(\w+): \S+ \(pid (\d+)\)", p.stdout.readline())
+            if m:
+                pids[m.group(1)] = int(m.group(2))
+        while progress_time(out) < 3.0:
+            time.sleep(0.01)
+        os.kill(pids["target"], signal.SIGSTOP)  # silent, not dead: only the timeout sees it
+        start = time.time()
+        stdout, stderr = p.communicate(timeout=60)
+        try:
+            os.kill(pids["target"], signal.SIGKILL)  # run.sh should have done it already
+        except ProcessLookupError:
+            pass
+        self.assertNotEqual(p.returncode, 0)
+        self.assertLess(time.time() - start, 20)
+        with open(os.path.join(out, "logs", "dynamics.log")) as f:
+            log = f.read()
+        self.assertIn("not answered within", log)
+        self.assertIn("target (uav_target_scripted)", log)
+
+
+if __name__ == "__main__":
+    unittest.main(argv=sys.argv[:1], verbosity=2)
