@@ -110,6 +110,7 @@ mkdir -p "$out/logs"
 out=$(cd "$out" && pwd)
 cp "$scenario" "$out/scenario.yaml"
 rm -f "$out/progress" "$out/metrics.json"
+rm -rf "$out/counts"
 
 declare -A pid=()
 stop_all() {

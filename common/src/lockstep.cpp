@@ -1,5 +1,7 @@
 #include "uav/lockstep.hpp"
 
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <sstream>
 
@@ -46,6 +48,14 @@ bool topic_written(const std::string& topic, const ServicesConfig& services) {
   const auto it = topology().find(topic);
   if (it == topology().end()) return false;
   return it->second.writer.empty() || services.has(it->second.writer);
+}
+
+void write_counts(const std::string& out_dir, const std::string& role,
+                  const std::vector<std::pair<std::string, std::uint64_t>>& counts) {
+  std::error_code ignored;
+  std::filesystem::create_directories(out_dir + "/counts", ignored);
+  std::ofstream f(out_dir + "/counts/" + role + ".txt", std::ios::app);
+  for (const auto& [topic, n] : counts) f << topic << " " << n << "\n";
 }
 
 void Readiness::add(const std::string& what, int expected, std::function<int()> matched) {

@@ -28,6 +28,9 @@ class Scenario1(unittest.TestCase):
         for topic in ("vehicle/state", "control/motors", "control/debug", "target/state"):
             self.assertEqual(m["samples_received"][topic], 3000, topic)
         self.assertEqual(m["samples_received"]["sim/clock"], 3001)
+        # ... and every sample a writer counted was received (lockstep: no loss at all).
+        self.assertEqual(m["samples_written"], m["samples_received"])
+        self.assertEqual(m["samples_lost_total"], 0)
         return m
 
     def test_sine(self):

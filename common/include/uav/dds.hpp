@@ -107,7 +107,9 @@ class Writer {
     if (!writer_->write(&sample)) {
       throw DdsError(participant_.name() + ": write on " + Topic<Msg>::kName + " failed");
     }
+    ++written_;
   }
+  std::uint64_t written() const { return written_; }
   int matched() const {
     fdds::PublicationMatchedStatus s;
     writer_->get_publication_matched_status(s);
@@ -125,6 +127,7 @@ class Writer {
  private:
   Participant& participant_;
   fdds::DataWriter* writer_ = nullptr;
+  std::uint64_t written_ = 0;
 };
 
 // A typed reader: its listener takes every sample into an inbox (or hands it to a callback)

@@ -84,11 +84,21 @@ class Acknowledger {
 
 namespace uav::lockstep {
 
-// Waits until every matched reader acknowledged what each writer wrote (the end of a run), so
-// the recorder has every sample before this process exits.
+void write_counts(const std::string& out_dir, const std::string& role,
+                  const std::vector<std::pair<std::string, std::uint64_t>>& counts);
+
+// The end of a service's run: waits until every matched reader acknowledged what each writer
+// wrote, so the recorder has every sample before this process exits; then appends the number of
+// samples each writer wrote to RUN_DIR/counts/ROLE.txt ("topic count" lines, one block per
+// process, so a restarted service adds its own), which the recorder compares with what it
+// received.
 template <typename... W>
-void flush_all(double timeout_s, W&... writers) {
+void finish(const std::string& out_dir, const std::string& role, double timeout_s,
+            W&... writers) {
   (writers.flush(timeout_s), ...);
+  std::vector<std::pair<std::string, std::uint64_t>> counts;
+  (counts.emplace_back(writers.topic_name(), writers.written()), ...);
+  write_counts(out_dir, role, counts);
 }
 
 // True once a sim/clock sample in `samples` marks the end of the run.

@@ -91,7 +91,7 @@ void run_node(const ServiceOptions& o) {
     command.write(m);
     if (lockstep) ack.send(next++);
   }
-  lockstep::flush_all(2.0, command, ack.writer());
+  lockstep::finish(o.out_dir, "avoidance", 2.0, command, ack.writer());
 }
 
 }  // namespace uav::avoidance

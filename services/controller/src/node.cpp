@@ -134,7 +134,7 @@ void run_node(const ServiceOptions& o) {
       ++next;
     }
   }
-  lockstep::flush_all(2.0, motors, debug, status, ack.writer());
+  lockstep::finish(o.out_dir, "controller", 2.0, motors, debug, status, ack.writer());
 }
 
 }  // namespace uav::controller

@@ -171,7 +171,7 @@ class Node {
 
   void publish_end(std::int64_t k) {
     publish(k, true);
-    lockstep::flush_all(3.0, clock_, state_, events_);
+    lockstep::finish(o_.out_dir, "dynamics", 3.0, clock_, state_, events_);
   }
 
   void event(std::int64_t k, const std::string& kind, const std::string& text) {

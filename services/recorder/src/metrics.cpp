@@ -110,7 +110,25 @@ std::string to_json(const Metrics& m) {
     s << (first ? "\n" : ",\n") << "    " << quoted(topic) << ": " << n;
     first = false;
   }
-  s << (first ? "}" : "\n  }") << "\n}\n";
+  s << (first ? "}" : "\n  }") << ",\n  \"samples_written\": {";
+  first = true;
+  for (const auto& [topic, n] : m.samples_written) {
+    s << (first ? "\n" : ",\n") << "    " << quoted(topic) << ": " << n;
+    first = false;
+  }
+  // Lost = written - received, per topic the recorder subscribes to; nothing is hidden.
+  std::int64_t lost_total = 0;
+  s << (first ? "}" : "\n  }") << ",\n  \"samples_lost\": {";
+  first = true;
+  for (const auto& [topic, n] : m.samples_written) {
+    const auto it = m.samples_received.find(topic);
+    const std::int64_t lost = static_cast<std::int64_t>(n) -
+                              static_cast<std::int64_t>(it == m.samples_received.end() ? 0 : it->second);
+    lost_total += lost;
+    s << (first ? "\n" : ",\n") << "    " << quoted(topic) << ": " << lost;
+    first = false;
+  }
+  s << (first ? "}" : "\n  }") << ",\n  \"samples_lost_total\": " << lost_total << "\n}\n";
   return s.str();
 }
 

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -136,6 +137,7 @@ class Recorder {
              0;
     };
     if (!dds::stop_requested()) dds::wait_until(others_gone, std::chrono::seconds(10));
+    lockstep::write_counts(dir_, "recorder", {{ack.writer().topic_name(), ack.writer().written()}});
     write_metrics();
   }
 
@@ -323,12 +325,26 @@ class Recorder {
     const std::int64_t steps = end_tick_.value_or(ticks_.empty() ? 0 : ticks_.rbegin()->first);
     Metrics m = compute_metrics(ticks_, c, steps, last_time_s_, wall);
     m.samples_received = received_;
+    m.samples_written = read_counts(dir_ + "/counts");
     std::ofstream f(dir_ + "/metrics.json.tmp");
     f << to_json(m);
     f.close();
     std::rename((dir_ + "/metrics.json.tmp").c_str(), (dir_ + "/metrics.json").c_str());
     mcap_.close();
     if (!end_tick_) std::cerr << "uav_recorder: the run did not reach its end marker\n";
+  }
+
+  // Samples each writer wrote, summed over the services' count files (lockstep::finish).
+  static std::map<std::string, std::uint64_t> read_counts(const std::string& dir) {
+    std::map<std::string, std::uint64_t> written;
+    std::error_code ignored;
+    for (const auto& f : std::filesystem::directory_iterator(dir, ignored)) {
+      std::ifstream in(f.path());
+      std::string topic;
+      std::uint64_t n = 0;
+      while (in >> topic >> n) written[topic] += n;
+    }
+    return written;
   }
 
   // Ground truth from the map, not from the beams: the clearance of the vehicle's surface

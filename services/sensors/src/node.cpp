@@ -98,7 +98,7 @@ void run_node(const ServiceOptions& o) {
     proximity.write(m);
     if (lockstep) ack.send(next++);
   }
-  lockstep::flush_all(2.0, proximity, octomap_writer, ack.writer());
+  lockstep::finish(o.out_dir, "sensors", 2.0, proximity, octomap_writer, ack.writer());
 }
 
 }  // namespace uav::sensors

@@ -59,7 +59,7 @@ void serve(const ServiceOptions& o, dds::Participant& participant,
       if (lockstep) ack.send(c.tick());
     }
   }
-  lockstep::flush_all(2.0, state, path_writer, ack.writer());
+  lockstep::finish(o.out_dir, "target", 2.0, state, path_writer, ack.writer());
 }
 
 }  // namespace uav::target

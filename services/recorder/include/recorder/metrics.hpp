@@ -48,6 +48,8 @@ struct Metrics {
   std::uint32_t seed = 0;
   std::int64_t evaluated_ticks = 0;       // ticks after settle with vehicle and target
   std::map<std::string, std::uint64_t> samples_received;  // per topic
+  // Per topic, as the writers counted them (services that exited cleanly report theirs).
+  std::map<std::string, std::uint64_t> samples_written;
 };
 
 // Horizontal distance vehicle-target: the report's 2D distance (section 5.1).
