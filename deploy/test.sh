@@ -1,9 +1,17 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds, and runs every test (unit and integration) with ctest.
+# Installs what is missing, builds, and runs every test with ctest: unit and integration tests
+# (labels unit, integration) in build/, then a short run of each libFuzzer target (label fuzz,
+# about 10 s each) in build-fuzz/, a clang build with the fuzzer and sanitizers.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+jobs=$(nproc)
 "$root/deploy/install-deps.sh"
+
 cmake -S "$root" -B "$root/build" -G Ninja -DCMAKE_BUILD_TYPE=Release
-cmake --build "$root/build" -- -j"$(nproc)"
-cd "$root/build"
-ctest --output-on-failure -j"$(nproc)" --timeout 600 "$@"
+cmake --build "$root/build" -- -j"$jobs"
+(cd "$root/build" && ctest --output-on-failure -j"$jobs" --timeout 600 "$@")
+
+cmake -S "$root" -B "$root/build-fuzz" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_CXX_COMPILER=clang++ -DUAV_FUZZ=ON >/dev/null
+cmake --build "$root/build-fuzz" --target fuzz_scenario fuzz_idl -- -j"$jobs"
+(cd "$root/build-fuzz" && ctest --output-on-failure -j"$jobs" -L fuzz)

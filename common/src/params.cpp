@@ -171,7 +171,11 @@ void Schema::apply(const YAML::Node& node, const std::string& file) const {
                      scalar_text(node));
   }
   for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
+    if (!kv.first.IsScalar()) {
+      throw ParamError(where_of(file, section_, "?", kv.first) + ": a key must be a name, got " +
+                       scalar_text(kv.first));
+    }
+    const std::string key = kv.first.Scalar();
     const Entry* entry = nullptr;
     for (const auto& e : entries_) {
       if (e.key == key) entry = &e;

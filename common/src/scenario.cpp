@@ -240,7 +240,8 @@ void load_services(const YAML::Node& node, const std::string& file, ServicesConf
                             "sensors, target, avoidance, controller, recorder)");
   }
   for (const auto& kv : node) {
-    const std::string role = kv.first.as<std::string>();
+    if (!kv.first.IsScalar()) throw ParamError(file + ": services: a role must be a name");
+    const std::string role = kv.first.Scalar();
     bool known = false;
     for (const auto& r : known_roles()) known = known || r == role;
     if (!known) {
@@ -304,6 +305,16 @@ const std::vector<std::string>& known_roles() {
 }
 
 Scenario Scenario::parse(const std::string& text, const std::string& file) {
+  // Anything yaml-cpp throws beyond the syntax (a conversion the checks above missed) is still a
+  // refusal naming the file, never an escaping exception (found by tests/fuzz/fuzz_scenario).
+  try {
+    return parse_checked(text, file);
+  } catch (const YAML::Exception& e) {
+    throw ParamError(file + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+Scenario Scenario::parse_checked(const std::string& text, const std::string& file) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -317,7 +328,8 @@ Scenario Scenario::parse(const std::string& text, const std::string& file) {
   const std::set<std::string> sections = {"run",      "vehicle",   "target", "controller",
                                           "sensors",  "avoidance", "world",  "services"};
   for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
+    if (!kv.first.IsScalar()) throw ParamError(file + ": a section name must be a name");
+    const std::string key = kv.first.Scalar();
     if (!sections.count(key)) {
       throw ParamError(file + ":" + std::to_string(kv.first.Mark().line + 1) + ": " + key +
                        ": unknown section (sections: run, vehicle, target, controller, sensors, "

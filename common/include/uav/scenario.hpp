@@ -197,6 +197,9 @@ struct Scenario {
   // Loads and validates; throws ParamError naming the file, key, value and allowed range.
   static Scenario load(const std::string& path);
   static Scenario parse(const std::string& yaml_text, const std::string& file_label);
+
+ private:
+  static Scenario parse_checked(const std::string& yaml_text, const std::string& file_label);
 };
 
 // Every role a run may name, in start order.

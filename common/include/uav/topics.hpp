@@ -6,13 +6,29 @@
 
 namespace uav {
 
+// The generated type support, made safe for untrusted bytes: the generated deserialize() lets
+// Fast CDR exceptions (a bad encapsulation, a sequence longer than its bound) escape, and in a
+// reader they would reach Fast DDS's receive thread and end the process. Here a malformed
+// payload is just a sample that does not decode. (Found by the fuzz target tests/fuzz/fuzz_idl.)
+template <typename Generated>
+class SafeType : public Generated {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    try {
+      return Generated::deserialize(payload, data);
+    } catch (...) {
+      return false;
+    }
+  }
+};
+
 template <typename Msg>
 struct Topic;
 
 #define UAV_TOPIC(MSG, NAME)                     \
   template <>                                    \
   struct Topic<msg::MSG> {                       \
-    using PubSub = msg::MSG##PubSubType;         \
+    using PubSub = SafeType<msg::MSG##PubSubType>; \
     static constexpr const char* kName = NAME;   \
   }
 

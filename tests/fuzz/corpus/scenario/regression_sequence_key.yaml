@@ -1,0 +1,2 @@
+services: {dynamics: a, controller: b}
+world: {obstacles: [{type: wall, from: [0, 0], [0, 0]}]}
