@@ -62,6 +62,7 @@ ServiceOptions parse_service_options(int argc, char** argv, const std::string& h
     std::cerr << argv[0] << ": " << e.what() << "\n";
     std::exit(2);
   }
+  dds::set_realtime(o.scenario.run.mode == TimeMode::kRealtime);
   return o;
 }
 

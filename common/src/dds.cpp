@@ -14,6 +14,7 @@ namespace uav::dds {
 namespace {
 
 std::atomic<bool> g_stop{false};
+std::atomic<bool> g_realtime{false};
 std::mutex g_mutex;
 std::condition_variable g_cv;
 std::uint64_t g_generation = 0;
@@ -64,6 +65,21 @@ bool wait_until(const std::function<bool()>& pred, std::chrono::duration<double>
     const auto wake = std::min(deadline, now + std::chrono::milliseconds(50));
     g_cv.wait_until(lock, wake, [&] { return g_generation != seen; });
   }
+}
+
+void set_realtime(bool realtime) { g_realtime.store(realtime); }
+
+std::string profile_for(const std::string& profile, const std::string& topic) {
+  if (profile != "control" || !g_realtime.load()) return profile;
+  for (const char* watched :
+       {"target/state", "sensors/proximity", "avoidance/command", "control/motors"}) {
+    if (topic == watched) return "watched";
+  }
+  return profile;
+}
+
+void log_qos_event(const std::string& service, const char* topic, const std::string& what) {
+  std::fprintf(stderr, "%s: %s: %s\n", service.c_str(), topic, what.c_str());
 }
 
 void log_refusal(const std::string& service, const char* topic, std::uint64_t count,

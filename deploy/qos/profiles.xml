@@ -6,6 +6,12 @@
                    joiner (a restarted service, the recorder) still gets the map and the path.
        telemetry : debug topics. Same as control; kept separate so it can be relaxed alone.
        record    : the recorder's readers. Reliable, keep-all: nothing lost.
+       watched   : in realtime runs, target/state, sensors/proximity, avoidance/command and
+                   control/motors: control plus a deadline (100 ms: ten ticks at 100 Hz) and
+                   MANUAL_BY_TOPIC liveliness (lease 500 ms; every write asserts it, so a hung
+                   loop is caught, not only a dead process). The readers report a missed
+                   deadline, a lost writer and incompatible QoS in their logs; the controller's
+                   failsafe acts on the age of the newest sample.
        handshake : sim/ack, the lockstep answers. Transient-local: a volatile reader that matches
                    a writer after it wrote skips what was written before, and the readiness answer
                    is written exactly then; keep-last 1000 per service so the recorder gets all.
@@ -65,6 +71,50 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
+    <data_writer profile_name="watched">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>160000</max_samples>
+          <max_instances>8</max_instances>
+          <max_samples_per_instance>20000</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><sec>5</sec></max_blocking_time>
+        </reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>MANUAL_BY_TOPIC</kind>
+          <lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration>
+        </liveliness>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="watched">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>MANUAL_BY_TOPIC</kind>
+          <lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration>
+        </liveliness>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>

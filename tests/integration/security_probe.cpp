@@ -6,7 +6,6 @@
 #include <cstdint>
 #include <cstdlib>
 #include <iostream>
-#include <memory>
 #include <string>
 #include <thread>
 
@@ -15,6 +14,7 @@
 namespace uav {
 namespace {
 
+namespace fdds = eprosima::fastdds::dds;
 using Clock = std::chrono::steady_clock;
 
 const char* kUsage =
@@ -23,9 +23,10 @@ const char* kUsage =
     "  listen   subscribes to vehicle/state for S seconds; prints\n"
     "           'received K vehicle/state samples, matched W writers'\n"
     "  command  writes full-thrust control/motors commands (every rotor at --thrust, default 6 N,\n"
-    "           increasing ticks, 500 per second) for S seconds; prints\n"
-    "           'wrote K control/motors commands, matched R readers', or 'writer refused' and\n"
-    "           exits 3 when the writer cannot be created (e.g. not permitted)\n"
+    "           increasing ticks, 500 per second, QoS strict enough for any reader) for S\n"
+    "           seconds; prints 'wrote K control/motors commands (F failed), matched R readers',\n"
+    "           or 'writer refused' and exits 3 when the writer cannot be created (e.g. not\n"
+    "           permitted)\n"
     "  --identity NAME  participant name; with UAV_SECURITY_DIR set, the identity used from\n"
     "                   that directory (default: probe). Without UAV_SECURITY_DIR: a plain\n"
     "                   participant, without any identity.\n"
@@ -112,12 +113,28 @@ int listen_mode(dds::Participant& p, const Options& o) {
   return 0;
 }
 
+// The attacker's writer: the controller's "control" QoS, made as strict as any reader may ask
+// (a deadline of 50 ms, liveliness asserted by every write with a 250 ms lease), so that without
+// security it matches every control/motors reader, whatever deadline or liveliness they request.
+fdds::DataWriterQos attacker_qos(dds::Participant& p) {
+  fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
+  if (p.publisher()->get_datawriter_qos_from_profile("control", qos) !=
+      eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    throw dds::DdsError("no data_writer profile 'control' in the QoS file");
+  }
+  qos.deadline().period = eprosima::fastrtps::Duration_t(0, 50000000);
+  qos.liveliness().kind = fdds::MANUAL_BY_TOPIC_LIVELINESS_QOS;
+  qos.liveliness().lease_duration = eprosima::fastrtps::Duration_t(0, 250000000);
+  qos.liveliness().announcement_period = eprosima::fastrtps::Duration_t(0, 100000000);
+  return qos;
+}
+
 int command_mode(dds::Participant& p, const Options& o) {
-  std::unique_ptr<dds::Writer<msg::MotorCommand>> motors;
-  try {
-    motors = std::make_unique<dds::Writer<msg::MotorCommand>>(p, "control");
-  } catch (const dds::DdsError& e) {
-    std::cout << "writer refused: " << e.what() << std::endl;
+  fdds::DataWriter* writer =
+      p.publisher()->create_datawriter(p.topic<msg::MotorCommand>(), attacker_qos(p));
+  if (writer == nullptr) {
+    std::cout << "writer refused: " << p.name() << " cannot create a writer on "
+              << uav::Topic<msg::MotorCommand>::kName << std::endl;
     return 3;
   }
   msg::MotorCommand m;
@@ -125,7 +142,7 @@ int command_mode(dds::Participant& p, const Options& o) {
   m.thrust_n({o.thrust_n, o.thrust_n, o.thrust_n, o.thrust_n});
   // Ticks far ahead of any run, increasing: a realtime dynamics applies the newest command.
   std::int64_t tick = 1000000;
-  std::uint64_t wrote = 0;
+  std::uint64_t wrote = 0, failed = 0;
   int matched = 0;
   const auto start = Clock::now();
   const auto end = start + std::chrono::duration<double>(o.seconds);
@@ -133,14 +150,20 @@ int command_mode(dds::Participant& p, const Options& o) {
   while (Clock::now() < end && !dds::stop_requested()) {
     m.tick(tick++);
     m.time_s(std::chrono::duration<double>(Clock::now() - start).count());
-    motors->write(m);
-    ++wrote;
-    matched = std::max(matched, motors->matched());
+    if (writer->write(&m)) {
+      ++wrote;
+    } else {
+      ++failed;
+    }
+    fdds::PublicationMatchedStatus status;
+    writer->get_publication_matched_status(status);
+    matched = std::max(matched, status.current_count);
     next += std::chrono::milliseconds(2);
     std::this_thread::sleep_until(next);
   }
-  std::cout << "wrote " << wrote << " control/motors commands, matched " << matched << " readers"
-            << std::endl;
+  p.publisher()->delete_datawriter(writer);
+  std::cout << "wrote " << wrote << " control/motors commands (" << failed << " failed), matched "
+            << matched << " readers" << std::endl;
   return 0;
 }
 

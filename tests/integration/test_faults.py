@@ -112,6 +112,14 @@ class Faults(unittest.TestCase):
         self.assertLessEqual(predict - lost, LEASE_S + 0.1)   # the lease, plus a few ticks
         self.assertAlmostEqual(hold - lost, LEASE_S + 1.0, delta=0.1)  # + predict_s
         self.assertIsNotNone(resumed)
+        # The QoS watch saw it too: the controller's reader reported the missed deadline and the
+        # lost liveliness of target/state, and the writer coming back.
+        with open(os.path.join(out, "logs", "controller.log")) as f:
+            log = f.read()
+        self.assertIn("target/state: deadline missed", log)
+        self.assertIn("target/state: liveliness lost", log)
+        self.assertIn("target/state: writer alive", log)
+        self.assertNotIn("incompatible QoS", log)
         # The vehicle stays near its hold point while holding.
         debug = {round(float(r["time_s"]), 2): r for r in table(out, "control_debug.csv")}
         state = table(out, "vehicle_state.csv")
@@ -189,10 +197,17 @@ class Faults(unittest.TestCase):
                              text=True, start_new_session=True)
         pids = {}
         while len(pids) < 4:
-            m = re.match(r"\s+(\w+): \S+ \(pid (\d+)\)", p.stdout.readline())
+            line = p.stdout.readline()
+            if not line:
+                break
+            m = re.match(r"\s+(\w+): \S+ \(pid (\d+)\)", line)
             if m:
                 pids[m.group(1)] = int(m.group(2))
+        deadline = time.time() + 60
         while progress_time(out) < 3.0:
+            if time.time() > deadline or p.poll() is not None:
+                os.killpg(p.pid, signal.SIGKILL)
+                raise AssertionError("the lockstep run never reached 3 s")
             time.sleep(0.01)
         os.kill(pids["target"], signal.SIGSTOP)  # silent, not dead: only the timeout sees it
         start = time.time()

@@ -83,6 +83,21 @@ class Process(unittest.TestCase):
         self.assertIn("exit status 3", p.stderr)
         self.assertLess(time.time() - start, 60)
 
+    def test_malformed_qos_file_is_refused_naming_it(self):
+        work = harness.scratch("badqos")
+        bad = os.path.join(work, "profiles.xml")
+        with open(os.path.join(harness.ROOT, "deploy", "qos", "profiles.xml")) as f:
+            text = f.read()
+        with open(bad, "w") as f:
+            f.write(text.replace("<kind>RELIABLE</kind>", "<kind>SOMETIMES</kind>", 1))
+        exe = os.path.join(harness.ROOT, "build", "bin", "uav_controller")
+        p = subprocess.run([exe, "--scenario", os.path.join(harness.SCENARIOS,
+                                                            "scenario1_sine.yaml"),
+                            "--domain", str(harness.domain()), "--qos", bad],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=30)
+        self.assertEqual(p.returncode, 1)
+        self.assertIn(bad + ": not a valid Fast DDS XML profiles file", p.stderr)
+
 
 if __name__ == "__main__":
     unittest.main(argv=sys.argv[:1], verbosity=2)

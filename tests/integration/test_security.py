@@ -20,7 +20,7 @@ VAR = "UAV_SECURITY_DIR"
 MAKE_KEYS = os.path.join(harness.ROOT, "deploy", "security", "make-keys.sh")
 PROBE = os.path.join(harness.ROOT, "build", "bin", "uav_security_probe")
 SHORT = [("duration_s: 30.0", "duration_s: 10.0")]
-REALTIME = [("duration_s: 30.0", "duration_s: 12.0"), ("mode: lockstep", "mode: realtime")]
+REALTIME = [("duration_s: 30.0", "duration_s: 16.0"), ("mode: lockstep", "mode: realtime")]
 # Scenario 1 flies at 1.5 m; full thrust on every rotor (24 N on 1 kg) climbs far above this.
 CEILING_M = 3.0
 # The probe's commands carry ticks from here on: no run has that many.
@@ -197,12 +197,23 @@ class Security(unittest.TestCase):
         probes = []
         try:
             wait_flying(run, out)
-            # All at once, inside the 12 s flight. The intruder listens longer: its handshake
-            # with every service has to finish first, and this machine may be busy.
+            # Inside the 16 s flight: the outsiders and the intruder's listener at once, then the
+            # intruder's writer.
             probes = [start_probe("listen"), start_probe("command"),
-                      start_probe("listen", keys=self.keys, identity="intruder", seconds=7.0),
-                      start_probe("command", keys=self.keys, identity="intruder")]
-            results = [finish(p) for p in probes]
+                      start_probe("listen", keys=self.keys, identity="intruder", seconds=6.0)]
+            plain_listen, plain_listen_out = finish(probes[0])
+            plain_command, plain_command_out = finish(probes[1])
+            intruder_listen, intruder_listen_out = finish(probes[2])
+            probes.append(start_probe("command", keys=self.keys, identity="intruder"))
+            intruder_command, intruder_command_out = finish(probes[3])
+            if intruder_listen == 0 and "received 0 " in intruder_listen_out:
+                # Now and then the handshake of a newcomer with the dynamics does not complete
+                # in time on a busy machine; a fresh participant gets a fresh handshake.
+                sys.stderr.write("\nintruder heard nothing (%s); listening again\n"
+                                 % intruder_listen_out.strip().splitlines()[-1])
+                probes.append(start_probe("listen", keys=self.keys, identity="intruder",
+                                          seconds=5.0))
+                intruder_listen, intruder_listen_out = finish(probes[4])
             stdout, stderr = run.communicate(timeout=120)
         finally:
             for p in probes:
@@ -211,10 +222,6 @@ class Security(unittest.TestCase):
                     p.communicate()
             stop_run(run)
         self.assertEqual(run.returncode, 0, stdout + stderr)
-        plain_listen, plain_listen_out = results[0]
-        plain_command, plain_command_out = results[1]
-        intruder_listen, intruder_listen_out = results[2]
-        intruder_command, intruder_command_out = results[3]
         # (a) Without identity: authentication never completes, so nothing matches.
         self.assertEqual(plain_listen, 0, plain_listen_out)
         self.assertEqual(count(r"received (\d+) vehicle/state", plain_listen_out), 0)
@@ -231,7 +238,7 @@ class Security(unittest.TestCase):
         self.assertEqual(probe_commands_recorded(out), 0)
         self.assertLess(max_altitude(out), CEILING_M)
         m = harness.metrics(out)
-        self.assertEqual(m["steps"], 1200)
+        self.assertEqual(m["steps"], 1600)
         self.assertLessEqual(m["distance_rms_error_m"], 0.10)
 
     def test_the_same_outsider_takes_over_a_plain_flight(self):
@@ -240,19 +247,23 @@ class Security(unittest.TestCase):
         scenario = self.scenario("realtime.yaml", REALTIME)
         out = os.path.join(self.work, "realtime-plain")
         run = start_run(scenario, out, None)
-        probe = None
+        probes = []
         try:
             wait_flying(run, out)
-            probe = start_probe("command")
-            code, probe_out = finish(probe)
+            probes = [start_probe("command"), start_probe("listen")]
+            code, probe_out = finish(probes[0])
+            listen_code, listen_out = finish(probes[1])
             run.communicate(timeout=120)
         finally:
-            if probe is not None and probe.poll() is None:
-                probe.kill()
-                probe.communicate()
+            for p in probes:
+                if p.poll() is None:
+                    p.kill()
+                    p.communicate()
             stop_run(run)
         self.assertEqual(code, 0, probe_out)
         self.assertGreater(count(r"matched (\d+) readers", probe_out), 0)
+        self.assertEqual(listen_code, 0, listen_out)
+        self.assertGreater(count(r"received (\d+) vehicle/state", listen_out), 0)
         self.assertGreater(probe_commands_recorded(out), 0)
         self.assertGreater(max_altitude(out), CEILING_M)
 

@@ -6,6 +6,7 @@
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
@@ -38,10 +39,33 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Realtime runs watch the data path: the "control" profile becomes "watched" (deadline and
+// manual-by-topic liveliness, deploy/qos/profiles.xml) on the topics the failsafe depends on.
+void set_realtime(bool realtime);
+// The profile to use for `profile` on `topic` in this process.
+std::string profile_for(const std::string& profile, const std::string& topic);
+
 // SIGINT/SIGTERM set a flag that every wait loop checks.
 void install_signal_handlers();
 bool stop_requested();
 void request_stop();
+
+// Logs a QoS event of a reader or writer (deadline, liveliness, incompatible QoS).
+void log_qos_event(const std::string& service, const char* topic, const std::string& what);
+
+// True at most once per second (rate-limits a log).
+class OncePerSecond {
+ public:
+  bool due() {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::seconds(1)) return false;
+    last_ = now;
+    return true;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_{};
+};
 
 // Logs refused samples of a reader (see validate.hpp).
 void log_refusal(const std::string& service, const char* topic, std::uint64_t count,
@@ -88,17 +112,28 @@ class Participant {
 
 // A typed writer with its QoS from the named profile.
 template <typename Msg>
-class Writer {
+class Writer : public fdds::DataWriterListener {
  public:
   Writer(Participant& p, const std::string& profile) : participant_(p) {
-    writer_ = p.publisher()->create_datawriter_with_profile(p.topic<Msg>(), profile);
+    writer_ = p.publisher()->create_datawriter_with_profile(
+        p.topic<Msg>(), profile_for(profile, Topic<Msg>::kName), this);
     if (writer_ == nullptr) {
       throw DdsError(p.name() + ": cannot create a writer on " + Topic<Msg>::kName +
                      " with QoS profile '" + profile + "' (missing profile, or not permitted)");
     }
   }
-  ~Writer() {
-    if (writer_ != nullptr) participant_.publisher()->delete_datawriter(writer_);
+  ~Writer() override {
+    if (writer_ != nullptr) {
+      writer_->set_listener(nullptr);
+      participant_.publisher()->delete_datawriter(writer_);
+    }
+  }
+  // Incompatible QoS is reported, not left as a silent non-match.
+  void on_offered_incompatible_qos(fdds::DataWriter*,
+                                   const fdds::OfferedIncompatibleQosStatus& s) override {
+    log_qos_event(participant_.name(), Topic<Msg>::kName,
+                  "a reader requests incompatible QoS (policy id " +
+                      std::to_string(s.last_policy_id) + ")");
   }
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
@@ -140,7 +175,8 @@ class Reader : public fdds::DataReaderListener {
   Reader(Participant& p, const std::string& profile, Callback callback = nullptr,
          std::size_t inbox_depth = 64)
       : participant_(p), callback_(std::move(callback)), depth_(inbox_depth) {
-    reader_ = p.subscriber()->create_datareader_with_profile(p.topic<Msg>(), profile, this);
+    reader_ = p.subscriber()->create_datareader_with_profile(
+        p.topic<Msg>(), profile_for(profile, Topic<Msg>::kName), this);
     if (reader_ == nullptr) {
       throw DdsError(p.name() + ": cannot create a reader on " + Topic<Msg>::kName +
                      " with QoS profile '" + profile + "'");
@@ -179,6 +215,31 @@ class Reader : public fdds::DataReaderListener {
   }
   void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus&) override {
     notify();
+  }
+  // Realtime watch (profile "watched"): a late or silent writer is reported in the log and
+  // wakes the wait loop; the failsafe itself acts on the age of the newest sample.
+  void on_requested_deadline_missed(fdds::DataReader*,
+                                    const fdds::RequestedDeadlineMissedStatus& s) override {
+    if (s.total_count_change > 0 && deadline_log_.due()) {
+      log_qos_event(participant_.name(), Topic<Msg>::kName,
+                    "deadline missed (" + std::to_string(s.total_count) + " so far)");
+    }
+    notify();
+  }
+  void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) override {
+    if (s.not_alive_count_change > 0) {
+      log_qos_event(participant_.name(), Topic<Msg>::kName,
+                    "liveliness lost: its writer stopped asserting (dead or hung)");
+    } else if (s.alive_count_change > 0 && s.alive_count > 0) {
+      log_qos_event(participant_.name(), Topic<Msg>::kName, "writer alive");
+    }
+    notify();
+  }
+  void on_requested_incompatible_qos(fdds::DataReader*,
+                                     const fdds::RequestedIncompatibleQosStatus& s) override {
+    log_qos_event(participant_.name(), Topic<Msg>::kName,
+                  "a writer offers incompatible QoS (policy id " +
+                      std::to_string(s.last_policy_id) + ")");
   }
 
   int matched() const {
@@ -235,6 +296,7 @@ class Reader : public fdds::DataReaderListener {
   std::uint64_t refused_ = 0;
   std::uint64_t refused_since_log_ = 0;
   std::chrono::steady_clock::time_point last_refusal_log_{};
+  OncePerSecond deadline_log_;
 };
 
 // Default QoS file: deploy/qos/profiles.xml of the source tree.
