@@ -5,7 +5,7 @@
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-default_scenario=scenario1_sine
+default_scenario=scenario3_heuristics
 
 usage() {
   cat <<USAGE
