@@ -100,7 +100,7 @@ class Recorder {
         clock_(participant_, "record", [this](const msg::SimClock& m) { on(m); }),
         state_(participant_, "record", [this](const msg::VehicleState& m) { on(m); }),
         events_(participant_, "record", [this](const msg::SimEvent& m) { on(m); }),
-        acks_(participant_, "record", [this](const msg::LockstepAck& m) { on(m); }),
+        acks_(participant_, "handshake", [this](const msg::LockstepAck& m) { on(m); }),
         octomap_(participant_, "record_latched", [this](const msg::OctomapMsg& m) { on(m); }),
         proximity_(participant_, "record", [this](const msg::Proximity& m) { on(m); }),
         path_(participant_, "record_latched", [this](const msg::TargetPath& m) { on(m); }),
