@@ -1,14 +1,13 @@
 #include "uav/dds.hpp"
 
-#include <cstdlib>
-
-#include "uav/security.hpp"
-
 #include <atomic>
 #include <condition_variable>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
+
+#include "uav/security.hpp"
 
 namespace uav::dds {
 namespace {

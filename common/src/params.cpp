@@ -42,7 +42,8 @@ double parse_number(const YAML::Node& node, const std::string& where) {
 }
 
 std::string range_text(double min, double max, const std::string& unit) {
-  return "[" + format_number(min) + ", " + format_number(max) + "]" + (unit.empty() ? "" : " " + unit);
+  return "[" + format_number(min) + ", " + format_number(max) + "]" +
+         (unit.empty() ? "" : " " + unit);
 }
 
 void check_range(double v, double min, double max, const std::string& unit,
@@ -103,8 +104,7 @@ Schema& Schema::flag(const std::string& key, bool* field, const std::string& mea
                             return;
                           }
                         }
-                        throw ParamError(where + ": expected true or false, got " +
-                                         scalar_text(n));
+                        throw ParamError(where + ": expected true or false, got " + scalar_text(n));
                       },
                       [=]() { return std::string(*field ? "true" : "false"); }});
   return *this;
@@ -156,8 +156,8 @@ Schema& Schema::choice_impl(const std::string& key, const std::vector<std::strin
   entries_.push_back({key, options, meaning,
                       [=](const YAML::Node& n, const std::string& where) {
                         if (!n.IsScalar() || !set(n.Scalar())) {
-                          throw ParamError(where + " = " + scalar_text(n) +
-                                           " is not one of " + options);
+                          throw ParamError(where + " = " + scalar_text(n) + " is not one of " +
+                                           options);
                         }
                       },
                       get});
@@ -183,8 +183,8 @@ void Schema::apply(const YAML::Node& node, const std::string& file) const {
     if (entry == nullptr) {
       std::string known;
       for (const auto& e : entries_) known += (known.empty() ? "" : ", ") + e.key;
-      throw ParamError(where_of(file, section_, key, kv.first) + ": unknown key (known keys: " +
-                       known + ")");
+      throw ParamError(where_of(file, section_, key, kv.first) +
+                       ": unknown key (known keys: " + known + ")");
     }
     entry->assign(kv.second, where_of(file, section_, key, kv.second));
   }

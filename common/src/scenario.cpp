@@ -20,7 +20,8 @@ Schema run_schema(RunConfig& c) {
   s.text("name", &c.name, "scenario name written to metrics.json (default: the file's stem)")
       .number("duration_s", &c.duration_s, 0.1, 3600.0, "s", "simulated time of the run")
       .number("rate_hz", &c.rate_hz, 10.0, 1000.0, "Hz", "tick rate of dynamics and services")
-      .choice("mode", &c.mode, {{"lockstep", TimeMode::kLockstep}, {"realtime", TimeMode::kRealtime}},
+      .choice("mode", &c.mode,
+              {{"lockstep", TimeMode::kLockstep}, {"realtime", TimeMode::kRealtime}},
               "lockstep: deterministic, as fast as possible; realtime: wall-clock paced")
       .number("settle_s", &c.settle_s, 0.0, 3600.0, "s", "metrics ignore the first settle_s")
       .integer("vehicle_id", &c.vehicle_id, 0, 1e9, "DDS key of the vehicle")
@@ -55,7 +56,8 @@ Schema vehicle_schema(VehicleConfig& c) {
 Schema target_schema(TargetConfig& c) {
   Schema s("target");
   s.choice("type", &c.kind,
-           {{"line", TargetKind::kLine}, {"sine", TargetKind::kSine},
+           {{"line", TargetKind::kLine},
+            {"sine", TargetKind::kSine},
             {"planner", TargetKind::kPlanner}},
            "scripted line or sine, or the OMPL RRT-Connect planner")
       .vector("start", &c.start_m, -1e4, 1e4, "m", "start point, world frame")
@@ -169,7 +171,8 @@ Schema world_schema(WorldConfig& c) {
 Schema obstacle_schema(Obstacle& o, const std::string& where) {
   Schema s(where);
   s.choice("type", &o.kind,
-           {{"box", Obstacle::Kind::kBox}, {"cylinder", Obstacle::Kind::kCylinder},
+           {{"box", Obstacle::Kind::kBox},
+            {"cylinder", Obstacle::Kind::kCylinder},
             {"wall", Obstacle::Kind::kWall}},
            "primitive kind");
   switch (o.kind) {
@@ -223,7 +226,8 @@ void load_world(const YAML::Node& node, const std::string& file, WorldConfig& wo
     // The type decides which keys exist: read it first, then validate the whole entry.
     Schema just_type(where);
     just_type.choice("type", &obstacle.kind,
-                     {{"box", Obstacle::Kind::kBox}, {"cylinder", Obstacle::Kind::kCylinder},
+                     {{"box", Obstacle::Kind::kBox},
+                      {"cylinder", Obstacle::Kind::kCylinder},
                       {"wall", Obstacle::Kind::kWall}},
                      "primitive kind");
     YAML::Node type_only;
@@ -236,8 +240,9 @@ void load_world(const YAML::Node& node, const std::string& file, WorldConfig& wo
 
 void load_services(const YAML::Node& node, const std::string& file, ServicesConfig& services) {
   if (!node || !node.IsMap()) {
-    throw ParamError(file + ": services: expected a map of role: executable (roles: dynamics, "
-                            "sensors, target, avoidance, controller, recorder)");
+    throw ParamError(file +
+                     ": services: expected a map of role: executable (roles: dynamics, "
+                     "sensors, target, avoidance, controller, recorder)");
   }
   for (const auto& kv : node) {
     if (!kv.first.IsScalar()) throw ParamError(file + ": services: a role must be a name");
@@ -246,8 +251,9 @@ void load_services(const YAML::Node& node, const std::string& file, ServicesConf
     for (const auto& r : known_roles()) known = known || r == role;
     if (!known) {
       throw ParamError(file + ":" + std::to_string(kv.first.Mark().line + 1) + ": services." +
-                       role + ": unknown role (roles: dynamics, sensors, target, avoidance, "
-                              "controller, recorder)");
+                       role +
+                       ": unknown role (roles: dynamics, sensors, target, avoidance, "
+                       "controller, recorder)");
     }
     if (!kv.second.IsScalar() || kv.second.Scalar().empty()) {
       throw ParamError(file + ": services." + role + ": expected an executable name or path");
@@ -256,8 +262,9 @@ void load_services(const YAML::Node& node, const std::string& file, ServicesConf
   }
   for (const char* required : {"dynamics", "controller"}) {
     if (!services.has(required)) {
-      throw ParamError(file + ": services." + required + ": missing (a run needs dynamics and "
-                              "controller)");
+      throw ParamError(file + ": services." + required +
+                       ": missing (a run needs dynamics and "
+                       "controller)");
     }
   }
 }
@@ -269,9 +276,9 @@ void check_consistency(const Scenario& s) {
                      " must be greater than avoidance.d_on = " + format_number(s.avoidance.d_on));
   }
   if (s.avoidance.min_distance_m >= s.avoidance.influence_m) {
-    throw ParamError(f + ": avoidance.min_distance = " + format_number(s.avoidance.min_distance_m) +
-                     " must be less than avoidance.influence = " +
-                     format_number(s.avoidance.influence_m));
+    throw ParamError(
+        f + ": avoidance.min_distance = " + format_number(s.avoidance.min_distance_m) +
+        " must be less than avoidance.influence = " + format_number(s.avoidance.influence_m));
   }
   const auto& b = s.target.bounds_m;
   if (b[0] >= b[1] || b[2] >= b[3]) {
@@ -281,10 +288,10 @@ void check_consistency(const Scenario& s) {
   }
   const double hover_n = s.vehicle.mass_kg * math::kGravity;
   if (4.0 * s.vehicle.max_motor_thrust_n < 1.2 * hover_n) {
-    throw ParamError(f + ": vehicle.max_motor_thrust_n = " +
-                     format_number(s.vehicle.max_motor_thrust_n) +
-                     " cannot lift vehicle.mass_kg = " + format_number(s.vehicle.mass_kg) +
-                     " (4 rotors need at least 1.2 m g = " + format_number(1.2 * hover_n) + " N)");
+    throw ParamError(
+        f + ": vehicle.max_motor_thrust_n = " + format_number(s.vehicle.max_motor_thrust_n) +
+        " cannot lift vehicle.mass_kg = " + format_number(s.vehicle.mass_kg) +
+        " (4 rotors need at least 1.2 m g = " + format_number(1.2 * hover_n) + " N)");
   }
   if (s.services.has("sensors") && s.world.empty()) {
     throw ParamError(f + ": services.sensors is named but the world has no obstacles or map_file");
@@ -299,7 +306,7 @@ void check_consistency(const Scenario& s) {
 std::int64_t RunConfig::ticks() const { return std::llround(duration_s * rate_hz); }
 
 const std::vector<std::string>& known_roles() {
-  static const std::vector<std::string> roles = {"recorder", "sensors",    "target",
+  static const std::vector<std::string> roles = {"recorder",  "sensors",    "target",
                                                  "avoidance", "controller", "dynamics"};
   return roles;
 }
@@ -325,8 +332,8 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
   Scenario s;
   s.file = file;
   s.run.name = stem_of(file);
-  const std::set<std::string> sections = {"run",      "vehicle",   "target", "controller",
-                                          "sensors",  "avoidance", "world",  "services"};
+  const std::set<std::string> sections = {"run",     "vehicle",   "target", "controller",
+                                          "sensors", "avoidance", "world",  "services"};
   for (const auto& kv : root) {
     if (!kv.first.IsScalar()) throw ParamError(file + ": a section name must be a name");
     const std::string key = kv.first.Scalar();

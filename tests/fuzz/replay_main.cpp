@@ -2,9 +2,9 @@
 // ctest replays every input that ever mattered, including any crash the fuzzers found.
 #include <cstdint>
 #include <cstdio>
-#include <string>
 #include <fstream>
 #include <iterator>
+#include <string>
 #include <vector>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);

@@ -87,8 +87,7 @@ TEST(Params, DefaultsLoad) {
 }
 
 TEST(Params, OutOfRangeNamesFileKeyValueAndRange) {
-  const std::string e =
-      expect_refused(std::string(kMinimal) + "controller: {max_tilt: 2.5}\n");
+  const std::string e = expect_refused(std::string(kMinimal) + "controller: {max_tilt: 2.5}\n");
   EXPECT_NE(e.find("bad.yaml"), std::string::npos) << e;
   EXPECT_NE(e.find("controller.max_tilt"), std::string::npos) << e;
   EXPECT_NE(e.find("2.5"), std::string::npos) << e;
@@ -109,11 +108,11 @@ TEST(Params, EachKindOfBadValueIsRefusedWithItsKey) {
       {"vehicle: {inertia_kgm2: [1, 2]}", "vehicle.inertia_kgm2"},  // wrong length
       {"vehicle: {inertia_kgm2: [0.01, -1, 0.01]}", "vehicle.inertia_kgm2[1]"},
       {"controller: {velocity_feedforward: maybe}", "controller.velocity_feedforward"},
-      {"avoidance: {d_on: 2.0, d_off: 1.0}", "avoidance.d_off"},    // inconsistent pair
+      {"avoidance: {d_on: 2.0, d_off: 1.0}", "avoidance.d_off"},  // inconsistent pair
       {"world: {obstacles: [{type: cone}]}", "world.obstacles[0].type"},
       {"world: {obstacles: [{type: box, radius: 1}]}", "world.obstacles[0].radius"},
-      {"vehicle: {mass_kg: 10}", "vehicle.max_motor_thrust_n"},     // cannot lift
-      {"targett: {}", "targett"},                                   // unknown section
+      {"vehicle: {mass_kg: 10}", "vehicle.max_motor_thrust_n"},  // cannot lift
+      {"targett: {}", "targett"},                                // unknown section
   };
   for (const auto& c : cases) {
     const std::string e = expect_refused(std::string(kMinimal) + c.yaml + "\n");
@@ -151,8 +150,8 @@ TEST(Params, ShippedScenariosLoad) {
 TEST(Lockstep, TopologyCountsOnlyServicesOfTheRun) {
   ServicesConfig s;
   s.executables = {{"dynamics", "a"}, {"controller", "b"}, {"recorder", "c"}, {"target", "d"}};
-  EXPECT_EQ(lockstep::expected_readers("vehicle/state", s), 2);  // controller, recorder
-  EXPECT_EQ(lockstep::expected_readers("control/motors", s), 2); // dynamics, recorder
+  EXPECT_EQ(lockstep::expected_readers("vehicle/state", s), 2);   // controller, recorder
+  EXPECT_EQ(lockstep::expected_readers("control/motors", s), 2);  // dynamics, recorder
   EXPECT_FALSE(lockstep::topic_written("avoidance/command", s));
   EXPECT_TRUE(lockstep::topic_written("target/state", s));
 }

@@ -2,12 +2,11 @@
 // test-only rigid-body plant (the real simulator is a separate service).
 #include <gtest/gtest.h>
 
-#include <map>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 

@@ -463,7 +463,8 @@ TEST(PathWalker, WalksAtConstantSpeedAlongThePath) {
   const PathWalker walker(bend(), kSpeed, kDelay);
   // WHEN positions 10 ms apart are differenced while walking
   // Constant speed until the braking ramp before the goal.
-  const double end = kDelay + (walker.length_m() - kSpeed * kSpeed / (2 * kStopDecel_mps2)) / kSpeed;
+  const double end =
+      kDelay + (walker.length_m() - kSpeed * kSpeed / (2 * kStopDecel_mps2)) / kSpeed;
   for (double t = kDelay; t + 0.01 < end; t += 0.01) {
     const TargetSample a = walker.at(t), b = walker.at(t + 0.01);
     // THEN the person moves at the configured speed (arc length, not x, advances at speed) ...
@@ -482,7 +483,8 @@ TEST(PathWalker, WalksAtConstantSpeedAlongThePath) {
 TEST(PathWalker, HeadingIsTangentAndYawRateMatchesItsChange) {
   const PathWalker walker(bend(), kSpeed, kDelay);
   // Constant speed until the braking ramp before the goal.
-  const double end = kDelay + (walker.length_m() - kSpeed * kSpeed / (2 * kStopDecel_mps2)) / kSpeed;
+  const double end =
+      kDelay + (walker.length_m() - kSpeed * kSpeed / (2 * kStopDecel_mps2)) / kSpeed;
   double largest_rate = 0.0;
   for (double t = kDelay + 0.05; t + 0.05 < end; t += 0.01) {
     const TargetSample a = walker.at(t), b = walker.at(t + 1e-3);

@@ -1,9 +1,9 @@
 // Conversions between the plain samples of the libraries and the DDS messages (nodes only).
 #pragma once
 
-#include <array>
-
 #include <uav_msgs/uav_msgs.h>
+
+#include <array>
 
 #include "uav/types.hpp"
 

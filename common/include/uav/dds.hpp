@@ -3,6 +3,9 @@
 // wakes when a sample arrives or a signal asks the process to stop.
 #pragma once
 
+#include <chrono>
+#include <cstdint>
+#include <deque>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -14,10 +17,6 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-
-#include <chrono>
-#include <cstdint>
-#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -91,7 +90,8 @@ class Participant {
     if (it != topics_.end()) return it->second;
     fdds::TypeSupport type(new typename Topic<Msg>::PubSub());
     if (participant_->find_type(type.get_type_name()).empty()) type.register_type(participant_);
-    fdds::Topic* t = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    fdds::Topic* t =
+        participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     if (t == nullptr) throw DdsError("cannot create topic " + name);
     topics_[name] = t;
     return t;
@@ -131,9 +131,9 @@ class Writer : public fdds::DataWriterListener {
   // Incompatible QoS is reported, not left as a silent non-match.
   void on_offered_incompatible_qos(fdds::DataWriter*,
                                    const fdds::OfferedIncompatibleQosStatus& s) override {
-    log_qos_event(participant_.name(), Topic<Msg>::kName,
-                  "a reader requests incompatible QoS (policy id " +
-                      std::to_string(s.last_policy_id) + ")");
+    log_qos_event(
+        participant_.name(), Topic<Msg>::kName,
+        "a reader requests incompatible QoS (policy id " + std::to_string(s.last_policy_id) + ")");
   }
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
@@ -237,9 +237,9 @@ class Reader : public fdds::DataReaderListener {
   }
   void on_requested_incompatible_qos(fdds::DataReader*,
                                      const fdds::RequestedIncompatibleQosStatus& s) override {
-    log_qos_event(participant_.name(), Topic<Msg>::kName,
-                  "a writer offers incompatible QoS (policy id " +
-                      std::to_string(s.last_policy_id) + ")");
+    log_qos_event(
+        participant_.name(), Topic<Msg>::kName,
+        "a writer offers incompatible QoS (policy id " + std::to_string(s.last_policy_id) + ")");
   }
 
   int matched() const {

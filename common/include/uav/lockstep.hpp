@@ -93,8 +93,7 @@ void write_counts(const std::string& out_dir, const std::string& role,
 // process, so a restarted service adds its own), which the recorder compares with what it
 // received.
 template <typename... W>
-void finish(const std::string& out_dir, const std::string& role, double timeout_s,
-            W&... writers) {
+void finish(const std::string& out_dir, const std::string& role, double timeout_s, W&... writers) {
   (writers.flush(timeout_s), ...);
   std::vector<std::pair<std::string, std::uint64_t>> counts;
   (counts.emplace_back(writers.topic_name(), writers.written()), ...);

@@ -82,8 +82,8 @@ class Schema {
   Schema& vector_impl(const std::string& key, double* data, std::size_t n, double min, double max,
                       const std::string& unit, const std::string& meaning);
   Schema& choice_impl(const std::string& key, const std::vector<std::string>& spelled,
-                      std::function<bool(const std::string&)> set,
-                      std::function<std::string()> get, const std::string& meaning);
+                      std::function<bool(const std::string&)> set, std::function<std::string()> get,
+                      const std::string& meaning);
   std::string section_;
   std::vector<Entry> entries_;
 };

@@ -8,10 +8,9 @@
 // torque -spin_i * c * T_i about body z, where c = k_tau / k_f [m] (report section 2.4).
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <cmath>
-
-#include <Eigen/Core>
 
 namespace uav {
 
@@ -22,8 +21,8 @@ struct RotorGeometry {
   static RotorGeometry x_configuration(double arm_length_m) {
     const double a = arm_length_m / std::sqrt(2.0);
     RotorGeometry g;
-    g.position_m = {Eigen::Vector3d(a, -a, 0), Eigen::Vector3d(-a, a, 0),
-                    Eigen::Vector3d(a, a, 0), Eigen::Vector3d(-a, -a, 0)};
+    g.position_m = {Eigen::Vector3d(a, -a, 0), Eigen::Vector3d(-a, a, 0), Eigen::Vector3d(a, a, 0),
+                    Eigen::Vector3d(-a, -a, 0)};
     g.spin = {+1, +1, -1, -1};
     return g;
   }

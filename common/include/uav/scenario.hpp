@@ -16,17 +16,17 @@ namespace uav {
 enum class TimeMode { kLockstep, kRealtime };
 
 struct RunConfig {
-  std::string name;              // scenario name (file stem unless run.name is given)
-  double duration_s = 30.0;      // [s] simulated time of the run
-  double rate_hz = 100.0;        // [Hz] tick rate of dynamics and every service
+  std::string name;          // scenario name (file stem unless run.name is given)
+  double duration_s = 30.0;  // [s] simulated time of the run
+  double rate_hz = 100.0;    // [Hz] tick rate of dynamics and every service
   TimeMode mode = TimeMode::kLockstep;
-  double settle_s = 5.0;         // [s] metrics ignore the first settle_s seconds
-  std::uint32_t vehicle_id = 1;  // [-] DDS key of the vehicle
-  std::uint32_t seed = 5678;     // [-] seed for anything random in the run
-  double step_timeout_s = 10.0;  // [s] lockstep: a tick not answered within this fails the run
-  double ready_timeout_s = 30.0; // [s] services must be matched within this
+  double settle_s = 5.0;          // [s] metrics ignore the first settle_s seconds
+  std::uint32_t vehicle_id = 1;   // [-] DDS key of the vehicle
+  std::uint32_t seed = 5678;      // [-] seed for anything random in the run
+  double step_timeout_s = 10.0;   // [s] lockstep: a tick not answered within this fails the run
+  double ready_timeout_s = 30.0;  // [s] services must be matched within this
   double dt() const { return 1.0 / rate_hz; }
-  std::int64_t ticks() const;    // number of integration steps
+  std::int64_t ticks() const;  // number of integration steps
 };
 
 struct VehicleConfig {
@@ -49,19 +49,19 @@ enum class TargetKind { kLine, kSine, kPlanner };
 struct TargetConfig {
   TargetKind kind = TargetKind::kSine;
   std::array<double, 2> start_m = {0.0, 0.0};  // [m] world frame
-  double heading_rad = 0.0;  // [rad] line/sine: direction of travel
-  double speed_mps = 0.8;    // [m/s] walking speed along the path
-  double amplitude_m = 1.0;  // [m] sine: lateral amplitude
-  double wavelength_m = 8.0; // [m] sine: distance travelled per period
+  double heading_rad = 0.0;                    // [rad] line/sine: direction of travel
+  double speed_mps = 0.8;                      // [m/s] walking speed along the path
+  double amplitude_m = 1.0;                    // [m] sine: lateral amplitude
+  double wavelength_m = 8.0;                   // [m] sine: distance travelled per period
   double start_delay_s = 0.0;  // [s] the target stands still this long before walking
   // planner
   std::array<double, 2> goal_m = {10.0, 0.0};
-  std::uint32_t seed = 5678;          // OMPL seed (report section 3.6)
-  double radius_m = 0.3;              // [m] target's bounding radius checked against voxels
-  double plan_time_s = 5.0;           // [s] RRT-Connect time limit
-  double bezier_strength = 0.25;      // [-] quadratic Bezier corner strength (section 3.7)
+  std::uint32_t seed = 5678;      // OMPL seed (report section 3.6)
+  double radius_m = 0.3;          // [m] target's bounding radius checked against voxels
+  double plan_time_s = 5.0;       // [s] RRT-Connect time limit
+  double bezier_strength = 0.25;  // [-] quadratic Bezier corner strength (section 3.7)
   std::array<double, 4> bounds_m = {-5.0, 25.0, -10.0, 10.0};  // [m] xmin xmax ymin ymax
-  double map_timeout_s = 30.0;        // [s] waiting for world/octomap
+  double map_timeout_s = 30.0;                                 // [s] waiting for world/octomap
 };
 
 struct ControllerConfig {
@@ -122,10 +122,10 @@ struct ControllerConfig {
 };
 
 struct SensorsConfig {
-  double range_m = 1.5;           // d0: beam range and field influence radius
-  double self_radius_m = 0.35;    // [m] voxels closer than this to the centre are the vehicle
+  double range_m = 1.5;         // d0: beam range and field influence radius
+  double self_radius_m = 0.35;  // [m] voxels closer than this to the centre are the vehicle
   double noise_range_sigma_m = 0.0;
-  double noise_dropout = 0.0;     // [-] probability a beam reports nothing
+  double noise_dropout = 0.0;  // [-] probability a beam reports nothing
   std::uint32_t noise_seed = 1;
 };
 
@@ -135,15 +135,15 @@ struct AvoidanceConfig {
   enum class Combine { kClosest, kSum };
   bool enabled = true;
   Combine combine = Combine::kClosest;
-  double repulsive_gain = 0.8;    // k_rep
-  double vortex_gain = 0.4;       // k_vor
-  double influence_m = 1.5;       // d0
+  double repulsive_gain = 0.8;  // k_rep
+  double vortex_gain = 0.4;     // k_vor
+  double influence_m = 1.5;     // d0
   double drone_radius_m = 0.35;
   // true: sigma(d)^3 on the surface clearance, floored at d_min (section 4.3, the heuristic);
   // false: the classical law of section 4.1, (1/d - 1/d0) / d^2 on the centre distance, which
   // grows without bound near an obstacle (scenario 2, no heuristics).
   bool shaping = true;
-  double min_distance_m = 0.25;   // d_min, distance shaping lower bound
+  double min_distance_m = 0.25;  // d_min, distance shaping lower bound
   bool smoothing = true;
   double smoothing_factor = 0.2;  // alpha
   bool saturation = true;
@@ -151,9 +151,9 @@ struct AvoidanceConfig {
   bool damping = true;
   double damping_gain = 0.7;
   bool blending = true;
-  double d_on = 0.6;              // [m]
-  double d_off = 1.2;             // [m]
-  double d_soft = 0.4;            // [m]
+  double d_on = 0.6;    // [m]
+  double d_off = 1.2;   // [m]
+  double d_soft = 0.4;  // [m]
   bool hysteresis = true;
 };
 

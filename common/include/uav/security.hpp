@@ -2,9 +2,8 @@
 // AES-GCM-GMAC encryption, with the files deploy/security/make-keys.sh creates.
 #pragma once
 
-#include <string>
-
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <string>
 
 namespace uav::security {
 

@@ -25,11 +25,11 @@ class SafeType : public Generated {
 template <typename Msg>
 struct Topic;
 
-#define UAV_TOPIC(MSG, NAME)                     \
-  template <>                                    \
-  struct Topic<msg::MSG> {                       \
+#define UAV_TOPIC(MSG, NAME)                       \
+  template <>                                      \
+  struct Topic<msg::MSG> {                         \
     using PubSub = SafeType<msg::MSG##PubSubType>; \
-    static constexpr const char* kName = NAME;   \
+    static constexpr const char* kName = NAME;     \
   }
 
 UAV_TOPIC(SimClock, "sim/clock");

@@ -4,10 +4,10 @@
 // second. Ranges are physical sanity bounds, far outside any valid flight.
 #pragma once
 
+#include <uav_msgs/uav_msgs.h>
+
 #include <cmath>
 #include <string>
-
-#include <uav_msgs/uav_msgs.h>
 
 namespace uav::validate {
 

@@ -84,9 +84,9 @@ void run_node(const ServiceOptions& o) {
     out.time_s = in.vehicle.time_s;
     // Beams older than the sensing timeout (sensors dead or hung) make the command blind: the
     // controller then holds position instead of flying on into what it cannot see.
-    out.sensing_ok = !has_sensors ||
-                     (last_proximity && in.vehicle.time_s - last_proximity->time_s() <=
-                                            s.controller.sensing_timeout_s);
+    out.sensing_ok =
+        !has_sensors || (last_proximity && in.vehicle.time_s - last_proximity->time_s() <=
+                                               s.controller.sensing_timeout_s);
     msg::AvoidanceCommand m = to_msg(out, id);
     command.write(m);
     if (lockstep) ack.send(next++);

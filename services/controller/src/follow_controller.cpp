@@ -79,12 +79,18 @@ void FollowController::reset() {
 
 const char* stage_name(Stage stage) {
   switch (stage) {
-    case Stage::kWait: return "wait";
-    case Stage::kFollow: return "follow";
-    case Stage::kPredict: return "predict";
-    case Stage::kHold: return "hold";
-    case Stage::kLand: return "land";
-    case Stage::kBlindHold: return "blind_hold";
+    case Stage::kWait:
+      return "wait";
+    case Stage::kFollow:
+      return "follow";
+    case Stage::kPredict:
+      return "predict";
+    case Stage::kHold:
+      return "hold";
+    case Stage::kLand:
+      return "land";
+    case Stage::kBlindHold:
+      return "blind_hold";
   }
   return "?";
 }
@@ -205,8 +211,8 @@ Output FollowController::step(const Input& in, double dt_s) {
     hold_.reset();
     const TargetSample& t = predicted;
     const TrailPoint point = trail_point(t);
-    setpoint = math::Vec3(point.position_m.x(), point.position_m.y(),
-                          t.position_m.z() + config_.height_m);
+    setpoint =
+        math::Vec3(point.position_m.x(), point.position_m.y(), t.position_m.z() + config_.height_m);
     // Face the person: on a straight walk this is the target's heading, as in the report.
     const math::Vec2 to_target = t.position_m.head<2>() - point.position_m;
     yaw_setpoint = to_target.norm() > 1e-6 ? std::atan2(to_target.y(), to_target.x()) : t.yaw_rad;

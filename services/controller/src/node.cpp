@@ -94,8 +94,7 @@ void run_node(const ServiceOptions& o) {
           if (auto t = target.take_tick(next - 1)) last_target = t;
           if (!(last_target && last_target->tick() == next - 1)) return false;
         }
-        if (next > 0 && has_avoidance &&
-            !(last_avoidance && last_avoidance->tick() == next - 1)) {
+        if (next > 0 && has_avoidance && !(last_avoidance && last_avoidance->tick() == next - 1)) {
           if (auto a = avoidance.take_tick(next - 1)) last_avoidance = a;
           if (!(last_avoidance && last_avoidance->tick() == next - 1)) return false;
         }

@@ -62,8 +62,9 @@ class Node {
     const bool lockstep = s_.run.mode == TimeMode::kLockstep;
     const double dt = s_.run.dt();
     const std::int64_t ticks = s_.run.ticks();
-    event(0, "start", std::string(lockstep ? "lockstep" : "realtime") + " run of " +
-                          std::to_string(ticks) + " ticks");
+    event(0, "start",
+          std::string(lockstep ? "lockstep" : "realtime") + " run of " + std::to_string(ticks) +
+              " ticks");
     wall_start_ = Clock::now();
     auto last_command = Clock::now();
     bool have_command = false;
@@ -85,7 +86,8 @@ class Node {
         if (!answered) {
           if (dds::stop_requested()) continue;  // handled at the top of the loop
           std::string who = missing(k, tick_roles_);
-          if (!command) who += (who.empty() ? "" : ", ") + std::string("controller (control/motors)");
+          if (!command)
+            who += (who.empty() ? "" : ", ") + std::string("controller (control/motors)");
           return fail(k, "tick " + std::to_string(k) + " not answered within " +
                              std::to_string(s_.run.step_timeout_s) + " s by: " + who);
         }
@@ -107,8 +109,9 @@ class Node {
       }
       body_.step(dt);
       if (!lockstep) {
-        std::this_thread::sleep_until(wall_start_ + std::chrono::duration_cast<Clock::duration>(
-                                                        std::chrono::duration<double>((k + 1) * dt)));
+        std::this_thread::sleep_until(wall_start_ +
+                                      std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>((k + 1) * dt)));
       }
       progress(k + 1, ticks, false);
     }

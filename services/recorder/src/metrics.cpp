@@ -93,8 +93,7 @@ std::string to_json(const Metrics& m) {
     << "  \"distance_mean_m\": " << num(m.distance_mean_m) << ",\n"
     << "  \"distance_rms_error_m\": " << num(m.distance_rms_error_m) << ",\n"
     << "  \"distance_peak_m\": " << num(m.distance_peak_m) << ",\n"
-    << "  \"min_clearance_m\": " << (m.min_clearance_m ? num(*m.min_clearance_m) : "null")
-    << ",\n"
+    << "  \"min_clearance_m\": " << (m.min_clearance_m ? num(*m.min_clearance_m) : "null") << ",\n"
     << "  \"collisions\": " << m.collisions << ",\n"
     << "  \"tilt_saturation_fraction\": " << num(m.tilt_saturation_fraction) << ",\n"
     << "  \"max_tilt_rad\": " << num(m.max_tilt_rad) << ",\n"
@@ -122,8 +121,9 @@ std::string to_json(const Metrics& m) {
   first = true;
   for (const auto& [topic, n] : m.samples_written) {
     const auto it = m.samples_received.find(topic);
-    const std::int64_t lost = static_cast<std::int64_t>(n) -
-                              static_cast<std::int64_t>(it == m.samples_received.end() ? 0 : it->second);
+    const std::int64_t lost =
+        static_cast<std::int64_t>(n) -
+        static_cast<std::int64_t>(it == m.samples_received.end() ? 0 : it->second);
     lost_total += lost;
     s << (first ? "\n" : ",\n") << "    " << quoted(topic) << ": " << lost;
     first = false;

@@ -8,15 +8,15 @@
 #include <map>
 #include <mutex>
 #include <set>
-#include <tuple>
 #include <sstream>
+#include <tuple>
+#include <uav_msgs/idl_text.hpp>
 
 #include "recorder/metrics.hpp"
-#include "uav/mcap.hpp"
-#include <uav_msgs/idl_text.hpp>
 #include "uav/convert.hpp"
 #include "uav/dds.hpp"
 #include "uav/lockstep.hpp"
+#include "uav/mcap.hpp"
 #include "uav/world.hpp"
 
 namespace uav::recorder {
@@ -89,7 +89,8 @@ class Recorder {
         avoidance_csv_(dir_ + "/avoidance_command.csv",
                        "tick,time_s,force_x,force_y,repulsive_x,repulsive_y,vortex_x,vortex_y,"
                        "blend_weight,avoid_mode,obstacle_found,closest_distance_m"),
-        motors_csv_(dir_ + "/control_motors.csv", "tick,time_s,thrust0_n,thrust1_n,thrust2_n,thrust3_n"),
+        motors_csv_(dir_ + "/control_motors.csv",
+                    "tick,time_s,thrust0_n,thrust1_n,thrust2_n,thrust3_n"),
         debug_csv_(dir_ + "/control_debug.csv",
                    "tick,time_s,setpoint_x_m,setpoint_y_m,setpoint_z_m,error_x_m,error_y_m,"
                    "collective_thrust_n,roll_cmd_rad,pitch_cmd_rad,yaw_cmd_rad,torque_x_nm,"
@@ -145,7 +146,8 @@ class Recorder {
   static std::string proximity_header() {
     std::string h = "tick,time_s,range_max_m";
     for (const char* b : {"n", "s", "e", "w", "ne", "nw", "se", "sw"}) {
-      h += std::string(",") + b + "_hit," + b + "_range_m," + b + "_x_m," + b + "_y_m," + b + "_z_m";
+      h +=
+          std::string(",") + b + "_hit," + b + "_range_m," + b + "_x_m," + b + "_y_m," + b + "_z_m";
     }
     return h;
   }
@@ -156,8 +158,8 @@ class Recorder {
   }
   void flush() {
     std::lock_guard<std::mutex> lock(mutex_);
-    for (Csv* c : {&clock_csv_, &state_csv_, &events_csv_, &ack_csv_, &target_csv_,
-                   &proximity_csv_, &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_}) {
+    for (Csv* c : {&clock_csv_, &state_csv_, &events_csv_, &ack_csv_, &target_csv_, &proximity_csv_,
+                   &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_}) {
       c->flush();
     }
     mcap_.flush();
@@ -174,8 +176,9 @@ class Recorder {
     auto it = mcap_channels_.find(topic);
     if (it == mcap_channels_.end()) {
       const std::uint16_t schema = mcap_.add_schema(type.getName(), "omgidl", msg::kIdlText);
-      it = mcap_channels_.emplace(topic, std::make_pair(mcap_.add_channel(schema, topic, "cdr"), 0u))
-               .first;
+      it =
+          mcap_channels_.emplace(topic, std::make_pair(mcap_.add_channel(schema, topic, "cdr"), 0u))
+              .first;
     }
     Msg copy = m;  // serialize() takes a non-const pointer
     eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
@@ -269,9 +272,8 @@ class Recorder {
     std::lock_guard<std::mutex> lock(mutex_);
     count("avoidance/command");
     to_mcap(m, m.time_s());
-    avoidance_csv_.row(m.tick(), m.time_s(), m.force(), m.repulsive(), m.vortex(),
-                       m.blend_weight(), m.avoid_mode(), m.obstacle_found(),
-                       m.closest_distance_m());
+    avoidance_csv_.row(m.tick(), m.time_s(), m.force(), m.repulsive(), m.vortex(), m.blend_weight(),
+                       m.avoid_mode(), m.obstacle_found(), m.closest_distance_m());
   }
   void on(const msg::MotorCommand& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -283,9 +285,9 @@ class Recorder {
     std::lock_guard<std::mutex> lock(mutex_);
     count("control/debug");
     to_mcap(m, m.time_s());
-    debug_csv_.row(m.tick(), m.time_s(), m.setpoint_m(), m.error_body_m(),
-                   m.collective_thrust_n(), m.roll_cmd_rad(), m.pitch_cmd_rad(), m.yaw_cmd_rad(),
-                   m.torque_nm(), m.max_tilt_rad(), m.tilt_saturated(), m.avoidance_weight());
+    debug_csv_.row(m.tick(), m.time_s(), m.setpoint_m(), m.error_body_m(), m.collective_thrust_n(),
+                   m.roll_cmd_rad(), m.pitch_cmd_rad(), m.yaw_cmd_rad(), m.torque_nm(),
+                   m.max_tilt_rad(), m.tilt_saturated(), m.avoidance_weight());
     TickRecord& r = ticks_[m.tick()];
     r.tick = m.tick();
     r.time_s = m.time_s();

@@ -566,8 +566,7 @@ TargetSample PathWalker::at(double time_s) const {
     const math::Vec2 v = speed * tangent.normalized();
     out.velocity_mps = math::Vec3(v.x(), v.y(), 0.0);
     // d(atan2(c_y, c_x))/ds = (c x dc/ds) / |c|^2, times ds/dt = speed.
-    out.yaw_rate_radps = speed *
-                         (tangent.x() * derivative.y() - tangent.y() * derivative.x()) /
+    out.yaw_rate_radps = speed * (tangent.x() * derivative.y() - tangent.y() * derivative.x()) /
                          tangent.squaredNorm();
   }
   out.path_length_m = s;

@@ -27,9 +27,9 @@ void run_planner_node(const ServiceOptions& o) {
     if (!dds::wait_until([&] { return map_reader.latest().has_value(); },
                          std::chrono::duration<double>(s.target.map_timeout_s))) {
       if (dds::stop_requested()) return;
-      throw std::runtime_error("no world/octomap within target.map_timeout = " +
-                               std::to_string(s.target.map_timeout_s) +
-                               " s (is the sensors service running?)");
+      throw std::runtime_error(
+          "no world/octomap within target.map_timeout = " + std::to_string(s.target.map_timeout_s) +
+          " s (is the sensors service running?)");
     }
     const msg::OctomapMsg m = *map_reader.latest();
     map = world::from_bytes(m.data());

@@ -79,7 +79,8 @@ TargetSample ScriptedTarget::at(double time_s) const {
 std::vector<math::Vec2> ScriptedTarget::path(double length_m, double spacing_m) const {
   std::vector<math::Vec2> out;
   const double end = std::min(length_m, max_arc_m_);
-  for (double s = 0.0; s <= end + 1e-9; s += spacing_m) out.push_back(point_at_along(along_at_arc(s)));
+  for (double s = 0.0; s <= end + 1e-9; s += spacing_m)
+    out.push_back(point_at_along(along_at_arc(s)));
   return out;
 }
 

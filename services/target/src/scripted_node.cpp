@@ -14,7 +14,8 @@ const char* kScriptedHelp =
 void run_scripted_node(const ServiceOptions& o) {
   const Scenario& s = o.scenario;
   if (s.target.kind == TargetKind::kPlanner) {
-    throw std::runtime_error(s.file + ": target.type = planner: uav_target_scripted walks a line "
+    throw std::runtime_error(s.file +
+                             ": target.type = planner: uav_target_scripted walks a line "
                              "or a sine only (use uav_target_planner)");
   }
   const double walk_m = s.target.speed_mps * s.run.duration_s + 10.0;

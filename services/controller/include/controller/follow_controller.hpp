@@ -197,13 +197,13 @@ class FollowController {
   VehicleConfig vehicle_;
   Mixer mixer_;
   Stage stage_ = Stage::kWait;
-  double stage_since_s_ = 0.0;                    // [s] when the current stage began
-  math::Vec3 last_setpoint_ = math::Vec3::Zero(); // the previous tick's setpoint ...
+  double stage_since_s_ = 0.0;                              // [s] when the current stage began
+  math::Vec3 last_setpoint_ = math::Vec3::Zero();           // the previous tick's setpoint ...
   math::Vec3 last_setpoint_velocity_ = math::Vec3::Zero();  // ... and its velocity
-  math::Vec3 blend_from_ = math::Vec3::Zero();    // setpoint and velocity at the stage change
+  math::Vec3 blend_from_ = math::Vec3::Zero();  // setpoint and velocity at the stage change
   math::Vec3 blend_from_velocity_ = math::Vec3::Zero();
   bool started_ = false;
-  std::deque<math::Vec2> trail_;  // target positions, oldest first, >= kTrailSpacing_m apart
+  std::deque<math::Vec2> trail_;    // target positions, oldest first, >= kTrailSpacing_m apart
   double altitude_integral_ = 0.0;  // [m s] I of the altitude law
   std::optional<Hold> hold_;        // latched when the target is lost
 };

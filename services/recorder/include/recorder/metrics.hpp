@@ -17,8 +17,8 @@ struct TickRecord {
   double time_s = 0.0;
   std::optional<VehicleSample> vehicle;
   std::optional<TargetSample> target;
-  std::optional<bool> tilt_saturated;   // from control/debug
-  std::optional<double> clearance_m;    // surface to nearest occupied voxel (obstacle worlds)
+  std::optional<bool> tilt_saturated;  // from control/debug
+  std::optional<double> clearance_m;   // surface to nearest occupied voxel (obstacle worlds)
 };
 
 struct MetricsConfig {
@@ -46,7 +46,7 @@ struct Metrics {
   double real_time_factor = 0.0;
   std::string scenario;
   std::uint32_t seed = 0;
-  std::int64_t evaluated_ticks = 0;       // ticks after settle with vehicle and target
+  std::int64_t evaluated_ticks = 0;  // ticks after settle with vehicle and target
   std::map<std::string, std::uint64_t> samples_received;  // per topic
   // Per topic, as the writers counted them (services that exited cleanly report theirs).
   std::map<std::string, std::uint64_t> samples_written;
