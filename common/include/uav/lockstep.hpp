@@ -14,6 +14,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -98,6 +99,15 @@ void finish(const std::string& out_dir, const std::string& role, double timeout_
   std::vector<std::pair<std::string, std::uint64_t>> counts;
   (counts.emplace_back(writers.topic_name(), writers.written()), ...);
   write_counts(out_dir, role, counts);
+}
+
+// Lockstep input of tick `tick` from another service: keeps it in `last` (taking it from the
+// reader unless it is there already) and says whether it has arrived.
+template <typename Msg>
+bool take_input(dds::Reader<Msg>& reader, std::optional<Msg>& last, std::int64_t tick) {
+  if (last && last->tick() == tick) return true;
+  if (auto m = reader.take_tick(tick)) last = m;
+  return last && last->tick() == tick;
 }
 
 // True once a sim/clock sample in `samples` marks the end of the run.

@@ -43,12 +43,6 @@ void run_node(const ServiceOptions& o) {
   std::optional<msg::TargetState> last_target;
   std::optional<msg::Proximity> last_proximity;
   bool done = false;
-  // Takes the sample of tick `want` into `last` unless it is there already.
-  const auto have = [](auto& reader, auto& last, std::int64_t want) {
-    if (last && last->tick() == want) return true;
-    if (auto m = reader.take_tick(want)) last = m;
-    return last && last->tick() == want;
-  };
   while (!done && !dds::stop_requested()) {
     std::optional<msg::VehicleState> v;
     const auto inputs_ready = [&] {
@@ -57,8 +51,10 @@ void run_node(const ServiceOptions& o) {
       if (lockstep) {
         if (!v) v = state.take_tick(next);
         if (!v) return false;
-        if (next > 0 && has_target && !have(target, last_target, next - 1)) return false;
-        if (next > 0 && has_sensors && !have(proximity, last_proximity, next - 1)) return false;
+        if (next > 0 && has_target && !lockstep::take_input(target, last_target, next - 1))
+          return false;
+        if (next > 0 && has_sensors && !lockstep::take_input(proximity, last_proximity, next - 1))
+          return false;
         return true;
       }
       auto all = state.take_all();

@@ -90,13 +90,12 @@ void run_node(const ServiceOptions& o) {
       if (lockstep) {
         if (!v) v = state.take_tick(next);
         if (!v) return false;
-        if (next > 0 && has_target && !(last_target && last_target->tick() == next - 1)) {
-          if (auto t = target.take_tick(next - 1)) last_target = t;
-          if (!(last_target && last_target->tick() == next - 1)) return false;
+        if (next > 0 && has_target && !lockstep::take_input(target, last_target, next - 1)) {
+          return false;
         }
-        if (next > 0 && has_avoidance && !(last_avoidance && last_avoidance->tick() == next - 1)) {
-          if (auto a = avoidance.take_tick(next - 1)) last_avoidance = a;
-          if (!(last_avoidance && last_avoidance->tick() == next - 1)) return false;
+        if (next > 0 && has_avoidance &&
+            !lockstep::take_input(avoidance, last_avoidance, next - 1)) {
+          return false;
         }
         return true;
       }
