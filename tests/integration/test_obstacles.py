@@ -97,6 +97,16 @@ class Obstacles(unittest.TestCase):
                         "scenario 2 neither parts (%.4f vs %.4f m) nor saturates (%.4f vs %.4f)" %
                         (p2, p3, m2["tilt_saturation_fraction"], m3["tilt_saturation_fraction"]))
 
+    def test_unplannable_goal_stops_the_run_naming_it(self):
+        # A goal inside an obstacle: the planner exits non-zero naming it, run.sh stops the run.
+        work = harness.scratch("badgoal")
+        scenario = harness.derived_scenario("scenario3_heuristics", os.path.join(work, "s.yaml"),
+                                            [("goal: [22.0, 0.0]", "goal: [9.2, 0.4]")])
+        p = harness.run(scenario, os.path.join(work, "run"), check=False)
+        self.assertEqual(p.returncode, 1)
+        self.assertIn("target (uav_target_planner) failed", p.stderr)
+        self.assertIn("goal (9.20, 0.40)", p.stderr)
+
 
 if __name__ == "__main__":
     unittest.main(argv=sys.argv[:1], verbosity=2)

@@ -2,6 +2,8 @@
 
 After settle_s = 5 s the horizontal distance to the target stays near 1.2 m
 (distance_rms_error_m <= 0.10) and the altitude within 0.10 m of 1.5 m above the target."""
+import os
+import subprocess
 import sys
 import unittest
 
@@ -11,6 +13,7 @@ import harness
 class Scenario1(unittest.TestCase):
     def fly(self, name):
         out = harness.scratch(name)
+        self.out = out
         harness.run(name, out)
         m = harness.metrics(out)
         print(name, {k: m[k] for k in ("distance_mean_m", "distance_rms_error_m",
@@ -31,6 +34,17 @@ class Scenario1(unittest.TestCase):
         # ... and every sample a writer counted was received (lockstep: no loss at all).
         self.assertEqual(m["samples_written"], m["samples_received"])
         self.assertEqual(m["samples_lost_total"], 0)
+        # The MCAP recording reads back: every channel with an omgidl schema, the counts of
+        # metrics.json, log times monotonic per channel (uav_mcap_info exits 1 otherwise).
+        info = subprocess.run([os.path.join(harness.ROOT, "build", "bin", "uav_mcap_info"),
+                               os.path.join(out, "run.mcap")], stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True)
+        self.assertEqual(info.returncode, 0, info.stdout)
+        self.assertIn("vehicle/state [cdr, schema uav::msg::VehicleState] 3000 messages",
+                      info.stdout)
+        self.assertIn("control/motors [cdr, schema uav::msg::MotorCommand] 3000 messages",
+                      info.stdout)
+        self.assertIn("footer present", info.stdout)
         return m
 
     def test_sine(self):
