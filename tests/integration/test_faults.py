@@ -61,6 +61,19 @@ class RealtimeRun:
         return self.proc.returncode, stdout, stderr
 
 
+def restarted_pid(out, role):
+    """The pid of the process now playing `role` (run.sh logs each restart)."""
+    out_pid = None
+    for line in subprocess.run(["pgrep", "-f", "uav_.* --out %s" % out], stdout=subprocess.PIPE,
+                               text=True).stdout.split():
+        with open("/proc/%s/cmdline" % line, "rb") as f:
+            if ("uav_" + role).encode() in f.read().split(b"\0")[0]:
+                out_pid = int(line)
+    if out_pid is None:
+        raise AssertionError("no %s process in the run" % role)
+    return out_pid
+
+
 def table(out, name):
     return harness.rows(out, name)
 
@@ -150,7 +163,7 @@ class Faults(unittest.TestCase):
     def test_sensors_and_avoidance_killed_target_frozen_in_the_obstacle_world(self):
         work = harness.scratch("kill-obstacles")
         out = os.path.join(work, "run")
-        run = RealtimeRun(scenario(work, "scenario3_heuristics", 34.0), out, restart_delay=2)
+        run = RealtimeRun(scenario(work, "scenario3_heuristics", 38.0), out, restart_delay=2)
         for role, t in (("sensors", 7.0), ("avoidance", 13.0)):
             run.wait_sim(t)
             os.kill(run.pids[role], signal.SIGKILL)
@@ -163,6 +176,12 @@ class Faults(unittest.TestCase):
         run.wait_sim(25.0)
         # ... and killed: the restarted planner must get the latched map again.
         os.kill(run.pids["target"], signal.SIGKILL)
+        run.wait_sim(30.0)
+        # The sensors: frozen (a hung process, not a dead one), then resumed.
+        sensors = restarted_pid(out, "sensors")
+        os.kill(sensors, signal.SIGSTOP)
+        time.sleep(2.0)
+        os.kill(sensors, signal.SIGCONT)
         code, stdout, stderr = run.finish()
         for role in ("sensors", "avoidance", "target"):
             self.assertIn("%s restarted" % role, stderr)
@@ -179,6 +198,10 @@ class Faults(unittest.TestCase):
         predict = first_after(seq, lost, "predict")
         print("target frozen at %.2f s: predict after %.3f s" % (lost, predict - lost))
         self.assertLessEqual(predict - lost, LEASE_S + 0.1)
+        lost, back = gap_start(out, "sensors_proximity.csv", 29.0)
+        blind = first_after(seq, lost, "blind_hold")
+        print("sensors frozen at %.2f s: blind_hold after %.3f s" % (lost, blind - lost))
+        self.assertLessEqual(blind - lost, LEASE_S + 0.1)
         with open(os.path.join(out, "logs", "target.log")) as f:
             self.assertEqual(f.read().count("RRT-Connect (seed"), 2,
                              "the restarted planner did not plan on the latched map")
