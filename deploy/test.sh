@@ -3,6 +3,11 @@
 # (labels unit, integration) in build/, then a short run of each libFuzzer target (label fuzz,
 # about 10 s each) in build-fuzz/, a clang build with the fuzzer and sanitizers.
 set -euo pipefail
+if [ "${1:-}" = --help ] || [ "${1:-}" = -h ]; then
+  echo "usage: deploy/test.sh [CTEST OPTIONS...]   e.g. -L unit, -R integration_faults"
+  echo "Installs what is missing, builds, runs every test (ctest), then the fuzz targets."
+  exit 0
+fi
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 jobs=$(nproc)
 "$root/deploy/install-deps.sh"

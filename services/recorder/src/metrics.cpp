@@ -85,14 +85,17 @@ std::string quoted(const std::string& s) {
 }  // namespace
 
 std::string to_json(const Metrics& m) {
+  const bool evaluated = m.evaluated_ticks > 0;
   std::ostringstream s;
   s << "{\n"
     << "  \"scenario\": " << quoted(m.scenario) << ",\n"
     << "  \"seed\": " << m.seed << ",\n"
     << "  \"follow_distance_m\": " << num(m.follow_distance_m) << ",\n"
-    << "  \"distance_mean_m\": " << num(m.distance_mean_m) << ",\n"
-    << "  \"distance_rms_error_m\": " << num(m.distance_rms_error_m) << ",\n"
-    << "  \"distance_peak_m\": " << num(m.distance_peak_m) << ",\n"
+    // No tick after settle (a run stopped early): the distance figures do not exist.
+    << "  \"distance_mean_m\": " << (evaluated ? num(m.distance_mean_m) : "null") << ",\n"
+    << "  \"distance_rms_error_m\": " << (evaluated ? num(m.distance_rms_error_m) : "null")
+    << ",\n"
+    << "  \"distance_peak_m\": " << (evaluated ? num(m.distance_peak_m) : "null") << ",\n"
     << "  \"min_clearance_m\": " << (m.min_clearance_m ? num(*m.min_clearance_m) : "null") << ",\n"
     << "  \"collisions\": " << m.collisions << ",\n"
     << "  \"tilt_saturation_fraction\": " << num(m.tilt_saturation_fraction) << ",\n"
