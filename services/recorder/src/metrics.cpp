@@ -90,11 +90,11 @@ std::string to_json(const Metrics& m) {
   s << "{\n"
     << "  \"scenario\": " << quoted(m.scenario) << ",\n"
     << "  \"seed\": " << m.seed << ",\n"
-    << "  \"follow_distance_m\": " << num(m.follow_distance_m) << ",\n"
+    << "  \"follow_distance_m\": " << num(m.follow_distance_m)
+    << ",\n"
     // No tick after settle (a run stopped early): the distance figures do not exist.
     << "  \"distance_mean_m\": " << (evaluated ? num(m.distance_mean_m) : "null") << ",\n"
-    << "  \"distance_rms_error_m\": " << (evaluated ? num(m.distance_rms_error_m) : "null")
-    << ",\n"
+    << "  \"distance_rms_error_m\": " << (evaluated ? num(m.distance_rms_error_m) : "null") << ",\n"
     << "  \"distance_peak_m\": " << (evaluated ? num(m.distance_peak_m) : "null") << ",\n"
     << "  \"min_clearance_m\": " << (m.min_clearance_m ? num(*m.min_clearance_m) : "null") << ",\n"
     << "  \"collisions\": " << m.collisions << ",\n"
