@@ -20,3 +20,8 @@ uav_add_integration_test(integration_viewer test_viewer.py)
 include(security.cmake)
 uav_add_integration_test(integration_faults test_faults.py)
 uav_add_integration_test(integration_security test_security.py)
+
+# The realtime runs (wall-clock paced, with timing assertions) run alone, so a parallel lockstep
+# test cannot starve them of the machine's two cores.
+set_tests_properties(integration_faults integration_viewer integration_security
+                     PROPERTIES RUN_SERIAL TRUE)
