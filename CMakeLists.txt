@@ -42,6 +42,21 @@ function(uav_add_unit_test name source)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endfunction()
 
+# uav_add_service(NAME LIB SOURCES... LINK DEPS... [TEST]): a service's DDS-free library
+# NAME_lib from SOURCES (include/ public), its unit test tests/unit/NAME_test.cpp, and the
+# executable uav_NAME from src/main.cpp and src/node.cpp.
+function(uav_add_service name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
+  add_library(${name}_lib STATIC ${ARG_SOURCES})
+  target_include_directories(${name}_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_compile_options(${name}_lib PRIVATE ${UAV_WARNINGS})
+  target_link_libraries(${name}_lib PUBLIC ${ARG_LINK})
+  uav_add_unit_test(${name}_test ${PROJECT_SOURCE_DIR}/tests/unit/${name}_test.cpp ${name}_lib)
+  add_executable(uav_${name} src/main.cpp src/node.cpp)
+  target_compile_options(uav_${name} PRIVATE ${UAV_WARNINGS})
+  target_link_libraries(uav_${name} PRIVATE ${name}_lib)
+endfunction()
+
 enable_testing()
 add_subdirectory(idl)
 add_subdirectory(common)
