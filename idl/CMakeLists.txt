@@ -16,7 +16,20 @@ foreach(idl ${UAV_IDL_FILES})
   list(APPEND GEN_SOURCES ${GEN_DIR}/${name}.cxx ${GEN_DIR}/${name}PubSubTypes.cxx)
 endforeach()
 
+# The type hashes of sim/hello's type check, for C++ (type_hashes.hpp) and C (type_hashes.h).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_custom_command(
+  OUTPUT ${GEN_DIR}/type_hashes.hpp ${GEN_DIR}/type_hashes.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${GEN_DIR}
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/type_hashes.py
+          ${CMAKE_CURRENT_SOURCE_DIR}/uav_msgs.idl ${GEN_DIR}/type_hashes.hpp ${GEN_DIR}/type_hashes.h
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/uav_msgs.idl ${CMAKE_CURRENT_SOURCE_DIR}/type_hashes.py
+  COMMENT "type hashes of uav_msgs.idl"
+  VERBATIM)
+add_custom_target(uav_type_hashes DEPENDS ${GEN_DIR}/type_hashes.hpp ${GEN_DIR}/type_hashes.h)
+
 add_library(uav_msgs STATIC ${GEN_SOURCES})
+add_dependencies(uav_msgs uav_type_hashes)
 target_include_directories(uav_msgs PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(uav_msgs PUBLIC fastrtps fastcdr)
 set_target_properties(uav_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
