@@ -1,25 +1,35 @@
-# libuav_common: parameters and scenarios, math, DDS helpers, the lockstep protocol.
-add_library(uav_common STATIC
+# Two libraries, so the build enforces the split between logic and DDS:
+#  - uav_core: parameters and scenarios, math, the topic table, data paths. No DDS: the service
+#    logic libraries link only this (and uav_world), and cannot see the generated types or the
+#    DDS headers of common/dds/include.
+#  - uav_dds: participant, readers and writers, the service skeleton, the command line, DDS
+#    Security. The service executables link it.
+add_library(uav_core STATIC
   src/math.cpp
   src/params.cpp
   src/scenario.cpp
-  src/dds.cpp
-  src/lockstep.cpp
-  src/cli.cpp
-  src/security.cpp)
-target_include_directories(uav_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_options(uav_common PRIVATE ${UAV_WARNINGS})
-target_link_libraries(uav_common PUBLIC uav_msgs Eigen3::Eigen PRIVATE yaml-cpp)
-target_compile_definitions(uav_common PUBLIC UAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  src/topic_table.cpp
+  src/paths.cpp)
+target_include_directories(uav_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_options(uav_core PRIVATE ${UAV_WARNINGS})
+target_link_libraries(uav_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)
 
-uav_add_unit_test(common_test ${PROJECT_SOURCE_DIR}/tests/unit/common_test.cpp uav_common)
+add_library(uav_dds STATIC
+  dds/src/dds.cpp
+  dds/src/cli.cpp
+  dds/src/security.cpp
+  dds/src/service.cpp)
+target_include_directories(uav_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/dds/include)
+target_compile_options(uav_dds PRIVATE ${UAV_WARNINGS})
+find_package(Threads REQUIRED)
+target_link_libraries(uav_dds PUBLIC uav_core uav_msgs Threads::Threads)
+
+uav_add_unit_test(common_test ${PROJECT_SOURCE_DIR}/tests/unit/common_test.cpp uav_core)
+target_compile_definitions(common_test PRIVATE UAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+uav_add_unit_test(dds_test ${PROJECT_SOURCE_DIR}/tests/unit/dds_test.cpp uav_dds)
 
 # The obstacle world (OctoMap) and the MCAP writer are separate libraries: only the services that
 # need them link them.
 find_package(octomap REQUIRED)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/world.cmake)
-  include(world.cmake)
-endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/mcap.cmake)
-  include(mcap.cmake)
-endif()
+include(world.cmake)
+include(mcap.cmake)

@@ -8,6 +8,6 @@ target_include_directories(uav_world PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # directory, while services elsewhere in the tree link uav_world.
 target_include_directories(uav_world SYSTEM PUBLIC ${OCTOMAP_INCLUDE_DIRS})
 target_compile_options(uav_world PRIVATE ${UAV_WARNINGS})
-target_link_libraries(uav_world PUBLIC uav_common ${OCTOMAP_LIBRARIES})
+target_link_libraries(uav_world PUBLIC uav_core ${OCTOMAP_LIBRARIES})
 
 uav_add_unit_test(world_test ${PROJECT_SOURCE_DIR}/tests/unit/world_test.cpp uav_world)

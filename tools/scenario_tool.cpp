@@ -7,6 +7,7 @@
 #include <string>
 
 #include "uav/scenario.hpp"
+#include "uav/topic_table.hpp"
 
 namespace {
 
@@ -41,7 +42,8 @@ int main(int argc, char** argv) {
   if (command == "check") {
     return 0;
   } else if (command == "services") {
-    for (const auto& role : uav::known_roles()) {
+    for (const auto& row : uav::table::roles()) {
+      const std::string role(row.name);
       if (s.services.has(role)) std::cout << role << " " << s.services.executables.at(role) << "\n";
     }
   } else if (command == "info") {

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "uav/math.hpp"
+#include "uav/topic_table.hpp"
 
 namespace uav {
 namespace {
@@ -29,7 +30,9 @@ Schema run_schema(RunConfig& c) {
       .number("step_timeout_s", &c.step_timeout_s, 0.1, 600.0, "s",
               "lockstep: a tick not answered within this fails the run, naming the service")
       .number("ready_timeout_s", &c.ready_timeout_s, 1.0, 600.0, "s",
-              "every service must be matched on its topics within this");
+              "every service must be matched on its topics within this")
+      .integer("observers", &c.observers, 0, 16,
+               "observers (services named observer...) the run waits for before tick 0");
   return s;
 }
 
@@ -240,31 +243,25 @@ void load_world(const YAML::Node& node, const std::string& file, WorldConfig& wo
 
 void load_services(const YAML::Node& node, const std::string& file, ServicesConfig& services) {
   if (!node || !node.IsMap()) {
-    throw ParamError(file +
-                     ": services: expected a map of role: executable (roles: dynamics, "
-                     "sensors, target, avoidance, controller, recorder)");
+    throw ParamError(file + ": services: expected a map of role: executable (roles: " +
+                     table::role_list() + ")");
   }
   for (const auto& kv : node) {
     if (!kv.first.IsScalar()) throw ParamError(file + ": services: a role must be a name");
     const std::string role = kv.first.Scalar();
-    bool known = false;
-    for (const auto& r : known_roles()) known = known || r == role;
-    if (!known) {
+    if (table::role(role) == nullptr) {
       throw ParamError(file + ":" + std::to_string(kv.first.Mark().line + 1) + ": services." +
-                       role +
-                       ": unknown role (roles: dynamics, sensors, target, avoidance, "
-                       "controller, recorder)");
+                       role + ": unknown role (roles: " + table::role_list() + ")");
     }
     if (!kv.second.IsScalar() || kv.second.Scalar().empty()) {
       throw ParamError(file + ": services." + role + ": expected an executable name or path");
     }
     services.executables[role] = kv.second.Scalar();
   }
-  for (const char* required : {"dynamics", "controller"}) {
-    if (!services.has(required)) {
-      throw ParamError(file + ": services." + required +
-                       ": missing (a run needs dynamics and "
-                       "controller)");
+  for (const auto& r : table::roles()) {
+    if (r.required && !services.has(std::string(r.name))) {
+      throw ParamError(file + ": services." + std::string(r.name) + ": missing (every run has it: " +
+                       std::string(r.meaning) + ")");
     }
   }
 }
@@ -304,12 +301,6 @@ void check_consistency(const Scenario& s) {
 }  // namespace
 
 std::int64_t RunConfig::ticks() const { return std::llround(duration_s * rate_hz); }
-
-const std::vector<std::string>& known_roles() {
-  static const std::vector<std::string> roles = {"recorder",  "sensors",    "target",
-                                                 "avoidance", "controller", "dynamics"};
-  return roles;
-}
 
 Scenario Scenario::parse(const std::string& text, const std::string& file) {
   // Anything yaml-cpp throws beyond the syntax (a conversion the checks above missed) is still a

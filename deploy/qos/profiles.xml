@@ -12,6 +12,9 @@
                    loop is caught, not only a dead process). The readers report a missed
                    deadline, a lost writer and incompatible QoS in their logs; the controller's
                    failsafe acts on the age of the newest sample.
+       lifecycle : sim/hello, each service's ports and, at the end, its counts. Reliable,
+                   transient-local, keep-last 2 per service (hello and done) for late joiners.
+       view      : a passive viewer's readers: best effort, so no writer ever waits for it.
        handshake : sim/ack, the lockstep answers. Transient-local: a volatile reader that matches
                    a writer after it wrote skips what was written before, and the readiness answer
                    is written exactly then; keep-last 1000 per service so the recorder gets all.
@@ -198,6 +201,37 @@
       </qos>
     </data_reader>
 
+    <data_writer profile_name="lifecycle">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
+    <data_reader profile_name="lifecycle">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+    <data_reader profile_name="view">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
     <data_reader profile_name="record">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>

@@ -2,7 +2,7 @@
 # dependency: the public header hides it behind a pimpl.
 find_package(Simbody REQUIRED)
 
-uav_add_service(dynamics SOURCES src/rigid_body.cpp LINK uav_common)
+uav_add_service(dynamics SOURCES src/rigid_body.cpp LINK uav_core)
 target_link_libraries(dynamics_lib PRIVATE SimTKsimbody SimTKmath SimTKcommon)
 
 # Simbody's headers give its State classes extra bookkeeping members unless NDEBUG is defined, so

@@ -1,6 +1,6 @@
 # The live view: the scene as JSON and the loopback HTTP + WebSocket server (viewer_lib, testable
-# without DDS), the DDS node that feeds it (uav_viewer) and the page it serves (web/index.html,
-# read from the source tree at start-up, so editing the page needs no rebuild).
+# without DDS), the DDS service that feeds it (uav_viewer) and the page it serves (web/index.html,
+# read at start-up from share/uav-follow/web next to the executable's bin directory).
 find_package(websocketpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
@@ -14,10 +14,9 @@ target_compile_definitions(viewer_lib PRIVATE ASIO_STANDALONE)
 target_compile_options(viewer_lib PRIVATE ${UAV_WARNINGS})
 target_link_libraries(viewer_lib PRIVATE nlohmann_json::nlohmann_json PUBLIC Threads::Threads)
 
-add_executable(uav_viewer src/main.cpp src/node.cpp)
+add_executable(uav_viewer src/node.cpp)
 target_compile_options(uav_viewer PRIVATE ${UAV_WARNINGS})
-target_compile_definitions(uav_viewer PRIVATE UAV_VIEWER_WEB_DIR="${CMAKE_CURRENT_SOURCE_DIR}/web")
-target_link_libraries(uav_viewer PRIVATE viewer_lib uav_common uav_world)
+target_link_libraries(uav_viewer PRIVATE viewer_lib uav_dds uav_world)
 
 uav_add_unit_test(viewer_test ${PROJECT_SOURCE_DIR}/tests/unit/viewer_test.cpp viewer_lib)
 target_link_libraries(viewer_test PRIVATE nlohmann_json::nlohmann_json)

@@ -2,4 +2,4 @@
 # to command the vehicle, started by test_security.py.
 add_executable(uav_security_probe ${CMAKE_CURRENT_LIST_DIR}/security_probe.cpp)
 target_compile_options(uav_security_probe PRIVATE ${UAV_WARNINGS})
-target_link_libraries(uav_security_probe PRIVATE uav_common uav_msgs)
+target_link_libraries(uav_security_probe PRIVATE uav_dds)

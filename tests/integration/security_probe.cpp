@@ -2,7 +2,9 @@
 // to vehicle/state, or tries to take over the vehicle by commanding full thrust on
 // control/motors, and reports what it achieved, so a test can check that security stops it.
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdint>
 #include <cstdlib>
 #include <iostream>
@@ -15,6 +17,11 @@ namespace uav {
 namespace {
 
 namespace fdds = eprosima::fastdds::dds;
+
+// The probe is a test program of its own: a plain signal flag is all it needs.
+std::atomic<bool> g_stop{false};
+void on_signal(int) { g_stop.store(true); }
+bool stop_requested() { return g_stop.load(); }
 using Clock = std::chrono::steady_clock;
 
 const char* kUsage =
@@ -99,7 +106,7 @@ int listen_mode(dds::Participant& p, const Options& o) {
   double first_s =
       -1;  // when the first sample arrived: how long discovery (and the handshake) took
   const auto end = start + std::chrono::duration<double>(o.seconds);
-  while (Clock::now() < end && !dds::stop_requested()) {
+  while (Clock::now() < end && !stop_requested()) {
     matched = std::max(matched, state.matched());
     if (first_s < 0 && state.received() > 0) {
       first_s = std::chrono::duration<double>(Clock::now() - start).count();
@@ -147,7 +154,7 @@ int command_mode(dds::Participant& p, const Options& o) {
   const auto start = Clock::now();
   const auto end = start + std::chrono::duration<double>(o.seconds);
   auto next = start;
-  while (Clock::now() < end && !dds::stop_requested()) {
+  while (Clock::now() < end && !stop_requested()) {
     m.tick(tick++);
     m.time_s(std::chrono::duration<double>(Clock::now() - start).count());
     if (writer->write(&m)) {
@@ -170,7 +177,8 @@ int command_mode(dds::Participant& p, const Options& o) {
 // Exit status as kUsage says.
 int run(int argc, char** argv) {
   const Options o = parse(argc, argv);
-  dds::install_signal_handlers();
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
   try {
     // Every DDS entity lives in this scope, so all are deleted before main returns.
     dds::Participant participant(o.domain, o.identity, o.qos_file);

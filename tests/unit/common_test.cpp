@@ -7,9 +7,9 @@
 #include <limits>
 #include <random>
 
-#include "uav/lockstep.hpp"
 #include "uav/math.hpp"
 #include "uav/scenario.hpp"
+#include "uav/topic_table.hpp"
 
 namespace uav {
 namespace {
@@ -147,52 +147,20 @@ TEST(Params, ShippedScenariosLoad) {
   EXPECT_GE(n, 2);
 }
 
-TEST(Lockstep, TopologyCountsOnlyServicesOfTheRun) {
-  ServicesConfig s;
-  s.executables = {{"dynamics", "a"}, {"controller", "b"}, {"recorder", "c"}, {"target", "d"}};
-  EXPECT_EQ(lockstep::expected_readers("vehicle/state", s), 2);   // controller, recorder
-  EXPECT_EQ(lockstep::expected_readers("control/motors", s), 2);  // dynamics, recorder
-  EXPECT_FALSE(lockstep::topic_written("avoidance/command", s));
-  EXPECT_TRUE(lockstep::topic_written("target/state", s));
+TEST(TopicTable, EveryTopicHasKnownProfilesAndEveryRoleADefault) {
+  for (const auto& t : table::topics()) {
+    EXPECT_FALSE(t.type.empty()) << t.name;
+    for (std::string_view p : {t.lockstep, t.realtime, t.record}) {
+      EXPECT_FALSE(p.empty()) << t.name;
+    }
+    EXPECT_EQ(&table::topic(t.name), &t);
+  }
+  EXPECT_THROW(table::topic("no/such"), std::out_of_range);
+  for (const auto& r : table::roles()) EXPECT_FALSE(r.executable.empty()) << r.name;
+  EXPECT_TRUE(table::is_observer("observer/cyclone"));
+  EXPECT_FALSE(table::is_observer("target"));
 }
 
 }  // namespace
 }  // namespace uav
 
-#include "uav/validate.hpp"
-
-namespace uav {
-namespace {
-
-TEST(Validate, RefusesNanInfAndOutOfRangeValues) {
-  msg::VehicleState v;
-  v.tick(3);
-  v.time_s(0.03);
-  EXPECT_EQ(validate::invalid_reason(v), "");
-  msg::VehicleState nan = v;
-  nan.position_m()[1] = std::nan("");
-  EXPECT_NE(validate::invalid_reason(nan), "");
-  msg::VehicleState pitch = v;
-  pitch.euler_rad()[1] = 2.0;  // beyond +-pi/2: not a ZYX angle
-  EXPECT_NE(validate::invalid_reason(pitch), "");
-
-  msg::MotorCommand m;
-  m.thrust_n({1.0, 2.0, 3.0, 4.0});
-  EXPECT_EQ(validate::invalid_reason(m), "");
-  m.thrust_n()[2] = -1.0;  // a rotor cannot pull
-  EXPECT_NE(validate::invalid_reason(m), "");
-  m.thrust_n()[2] = std::numeric_limits<double>::infinity();
-  EXPECT_NE(validate::invalid_reason(m), "");
-
-  msg::AvoidanceCommand a;
-  a.blend_weight(1.5);
-  EXPECT_NE(validate::invalid_reason(a), "");
-
-  msg::TargetPath p;
-  p.x_m({0.0, 1.0});
-  p.y_m({0.0});
-  EXPECT_NE(validate::invalid_reason(p), "");
-}
-
-}  // namespace
-}  // namespace uav

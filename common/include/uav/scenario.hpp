@@ -25,6 +25,7 @@ struct RunConfig {
   std::uint32_t seed = 5678;      // [-] seed for anything random in the run
   double step_timeout_s = 10.0;   // [s] lockstep: a tick not answered within this fails the run
   double ready_timeout_s = 30.0;  // [s] services must be matched within this
+  std::uint32_t observers = 0;    // [-] observers the run waits for before tick 0
   double dt() const { return 1.0 / rate_hz; }
   std::int64_t ticks() const;  // number of integration steps
 };
@@ -201,9 +202,6 @@ struct Scenario {
  private:
   static Scenario parse_checked(const std::string& yaml_text, const std::string& file_label);
 };
-
-// Every role a run may name, in start order.
-const std::vector<std::string>& known_roles();
 
 // Prints every declared parameter (key, default, range, unit, meaning) for --help output.
 std::string describe_parameters();

@@ -1,93 +1,59 @@
-#include "node.hpp"
-
+// uav_avoidance: the vortex field and its heuristics (report section 4) over the beams' hits.
 #include "avoidance/vortex_field.hpp"
 #include "uav/convert.hpp"
-#include "uav/dds.hpp"
-#include "uav/lockstep.hpp"
+#include "uav/service.hpp"
 
 namespace uav::avoidance {
+namespace {
 
-const char* kHelp =
+const char* kAbout =
     "uav_avoidance: repulsive + vortex potential field over the beams' hits, with smoothing,\n"
     "saturation, damping, blending and hysteresis (each switchable in the scenario).\n"
-    "  reads   vehicle/state (tick k), target/state, sensors/proximity (tick k-1), sim/clock\n"
-    "  writes  avoidance/command (tick k), sim/ack\n";
+    "Beams older than controller.sensing_timeout make the command blind (sensing_ok false).\n";
 
-void run_node(const ServiceOptions& o) {
-  const Scenario& s = o.scenario;
-  const std::uint32_t id = s.run.vehicle_id;
-  const bool lockstep = s.run.mode == TimeMode::kLockstep;
-  const bool has_target = s.services.has("target");
-  const bool has_sensors = s.services.has("sensors");
-  VortexField field(s.avoidance, s.controller);
+class AvoidanceService final : public service::Service {
+ public:
+  explicit AvoidanceService(const ServiceOptions& o)
+      : Service("avoidance", o, service::Kind::kTicking),
+        field_(scenario().avoidance, scenario().controller),
+        has_sensors_(scenario().services.has("sensors")) {}
 
-  dds::Participant participant(o.domain, "avoidance", o.qos_file);
-  dds::Reader<msg::SimClock> clock(participant, "control");
-  dds::Reader<msg::VehicleState> state(participant, "control");
-  dds::Reader<msg::TargetState> target(participant, "control");
-  dds::Reader<msg::Proximity> proximity(participant, "control");
-  dds::Writer<msg::AvoidanceCommand> command(participant, "control");
-  lockstep::Acknowledger ack(participant, "avoidance", id);
-
-  lockstep::Readiness ready("avoidance", s.services);
-  ready.reader(clock);
-  ready.reader(state);
-  ready.reader(target);
-  ready.reader(proximity);
-  ready.writer(command);
-  ready.writer(ack.writer());
-  ready.wait(s.run.ready_timeout_s);
-  ack.send(-1);
-
-  std::int64_t next = 0;
-  std::optional<msg::TargetState> last_target;
-  std::optional<msg::Proximity> last_proximity;
-  bool done = false;
-  while (!done && !dds::stop_requested()) {
-    std::optional<msg::VehicleState> v;
-    const auto inputs_ready = [&] {
-      if (lockstep::has_end_marker(clock.take_all())) done = true;
-      if (done) return true;
-      if (lockstep) {
-        if (!v) v = state.take_tick(next);
-        if (!v) return false;
-        if (next > 0 && has_target && !lockstep::take_input(target, last_target, next - 1))
-          return false;
-        if (next > 0 && has_sensors && !lockstep::take_input(proximity, last_proximity, next - 1))
-          return false;
-        return true;
-      }
-      auto all = state.take_all();
-      if (all.empty()) return false;
-      v = all.back();
-      if (auto t = target.latest()) last_target = t;
-      if (auto p = proximity.latest()) last_proximity = p;
-      return true;
-    };
-    if (!dds::wait_until(inputs_ready, std::chrono::seconds(1)) || done) continue;
-
+ private:
+  void step(const service::TickInfo&) override {
     Input in;
-    in.vehicle = from_msg(*v);
-    in.has_target = last_target.has_value();
-    if (in.has_target) in.target = from_msg(*last_target);
-    if (last_proximity) {
-      for (const auto& b : last_proximity->beams()) {
+    in.vehicle = from_msg(*state_);
+    in.has_target = static_cast<bool>(target_);
+    if (in.has_target) in.target = from_msg(*target_);
+    if (beams_) {
+      for (const auto& b : beams_->beams()) {
         if (b.hit()) in.hits_m.emplace_back(b.hit_point_m()[0], b.hit_point_m()[1]);
       }
     }
-    AvoidanceSample out = field.step(in, s.run.dt());
+    AvoidanceSample out = field_.step(in, scenario().run.dt());
     out.tick = in.vehicle.tick;
     out.time_s = in.vehicle.time_s;
     // Beams older than the sensing timeout (sensors dead or hung) make the command blind: the
     // controller then holds position instead of flying on into what it cannot see.
-    out.sensing_ok =
-        !has_sensors || (last_proximity && in.vehicle.time_s - last_proximity->time_s() <=
-                                               s.controller.sensing_timeout_s);
-    msg::AvoidanceCommand m = to_msg(out, id);
-    command.write(m);
-    if (lockstep) ack.send(next++);
+    out.sensing_ok = !has_sensors_ || (beams_ && in.vehicle.time_s - beams_->time_s() <=
+                                                     scenario().controller.sensing_timeout_s);
+    msg::AvoidanceCommand m = to_msg(out, vehicle_id());
+    command_.write(m);
   }
-  lockstep::finish(o.out_dir, "avoidance", 2.0, command, ack.writer());
-}
 
+  service::Input<msg::VehicleState>& state_ = input<msg::VehicleState>(service::Tick::kCurrent);
+  service::Input<msg::TargetState>& target_ =
+      input<msg::TargetState>(service::Tick::kPrevious, service::Need::kOptional,
+                              "the direction of the vortex");
+  service::Input<msg::Proximity>& beams_ = input<msg::Proximity>(
+      service::Tick::kPrevious, service::Need::kOptional, "the obstacle points");
+  service::Output<msg::AvoidanceCommand>& command_ = output<msg::AvoidanceCommand>("each tick");
+  VortexField field_;
+  bool has_sensors_;
+};
+
+}  // namespace
 }  // namespace uav::avoidance
+
+int main(int argc, char** argv) {
+  return uav::service::main<uav::avoidance::AvoidanceService>(argc, argv, uav::avoidance::kAbout);
+}

@@ -1,21 +1,16 @@
-#include "node.hpp"
-
+// uav_controller: the cascaded follow controller and the mixer (report sections 2.6, 3, 4.5).
 #include "controller/follow_controller.hpp"
 #include "uav/convert.hpp"
-#include "uav/dds.hpp"
-#include "uav/lockstep.hpp"
+#include "uav/service.hpp"
 
 namespace uav::controller {
-
-const char* kHelp =
-    "uav_controller: cascaded altitude / position / attitude / yaw control and the mixer.\n"
-    "  reads   vehicle/state (tick k), target/state and avoidance/command (tick k-1),\n"
-    "          sim/clock (end of run)\n"
-    "  writes  control/motors, control/debug, control/status (tick k), sim/ack\n"
-    "  Failsafe: target late -> predict, hold, land; avoidance or beams late -> hold\n"
-    "  position (controller.target_timeout, predict, hold, land_speed, sensing_timeout).\n";
-
 namespace {
+
+const char* kAbout =
+    "uav_controller: cascaded altitude / position / attitude / yaw control and the mixer.\n"
+    "Failsafe: target late -> predict, hold, land; avoidance or beams late -> hold position\n"
+    "(controller.target_timeout, predict, hold, land_speed, sensing_timeout). No target yet:\n"
+    "holds where it is; no avoidance service in the run: avoidance is zero.\n";
 
 msg::MotorCommand motors_msg(const Output& out, const VehicleSample& v, std::uint32_t id) {
   msg::MotorCommand m;
@@ -33,7 +28,7 @@ msg::ControlDebug debug_msg(const Output& out, const VehicleSample& v, std::uint
   d.tick(v.tick);
   d.time_s(v.time_s);
   d.setpoint_m(to_array(out.setpoint_m));
-  d.error_body_m(to_array(out.error_heading_m));
+  d.error_heading_m(to_array(out.error_heading_m));
   d.collective_thrust_n(out.collective_thrust_n);
   d.roll_cmd_rad(out.roll_cmd_rad);
   d.pitch_cmd_rad(out.pitch_cmd_rad);
@@ -45,94 +40,54 @@ msg::ControlDebug debug_msg(const Output& out, const VehicleSample& v, std::uint
   return d;
 }
 
-}  // namespace
+class ControllerService final : public service::Service {
+ public:
+  explicit ControllerService(const ServiceOptions& o)
+      : Service("controller", o, service::Kind::kTicking),
+        controller_(scenario().controller, scenario().vehicle),
+        has_avoidance_(scenario().services.has("avoidance")) {}
 
-void run_node(const ServiceOptions& o) {
-  const Scenario& s = o.scenario;
-  const std::uint32_t id = s.run.vehicle_id;
-  const bool lockstep = s.run.mode == TimeMode::kLockstep;
-  const bool has_target = s.services.has("target");
-  const bool has_avoidance = s.services.has("avoidance");
-  FollowController controller(s.controller, s.vehicle);
-
-  dds::Participant participant(o.domain, "controller", o.qos_file);
-  dds::Reader<msg::SimClock> clock(participant, "control");
-  dds::Reader<msg::VehicleState> state(participant, "control");
-  dds::Reader<msg::TargetState> target(participant, "control");
-  dds::Reader<msg::AvoidanceCommand> avoidance(participant, "control");
-  dds::Writer<msg::MotorCommand> motors(participant, "control");
-  dds::Writer<msg::ControlDebug> debug(participant, "telemetry");
-  dds::Writer<msg::ControlStatus> status(participant, "telemetry");
-  lockstep::Acknowledger ack(participant, "controller", id);
-
-  lockstep::Readiness ready("controller", s.services);
-  ready.reader(clock);
-  ready.reader(state);
-  ready.reader(target);
-  ready.reader(avoidance);
-  ready.writer(motors);
-  ready.writer(debug);
-  ready.writer(status);
-  ready.writer(ack.writer());
-  ready.wait(s.run.ready_timeout_s);
-  ack.send(-1);
-
-  std::int64_t next = 0;  // lockstep: the tick to answer next
-  std::optional<msg::TargetState> last_target;
-  std::optional<msg::AvoidanceCommand> last_avoidance;
-  bool done = false;
-  while (!done && !dds::stop_requested()) {
-    std::optional<msg::VehicleState> v;
-    // Lockstep: state(k), and target(k-1), avoidance(k-1) when the run has them.
-    const auto inputs_ready = [&] {
-      if (lockstep::has_end_marker(clock.take_all())) done = true;
-      if (done) return true;
-      if (lockstep) {
-        if (!v) v = state.take_tick(next);
-        if (!v) return false;
-        if (next > 0 && has_target && !lockstep::take_input(target, last_target, next - 1)) {
-          return false;
-        }
-        if (next > 0 && has_avoidance &&
-            !lockstep::take_input(avoidance, last_avoidance, next - 1)) {
-          return false;
-        }
-        return true;
-      }
-      auto all = state.take_all();
-      if (all.empty()) return false;
-      v = all.back();
-      if (auto t = target.latest()) last_target = t;
-      if (auto a = avoidance.latest()) last_avoidance = a;
-      return true;
-    };
-    if (!dds::wait_until(inputs_ready, std::chrono::seconds(1)) || done) continue;
-
+ private:
+  void step(const service::TickInfo&) override {
+    const std::uint32_t id = vehicle_id();
     Input in;
-    in.vehicle = from_msg(*v);
-    in.has_target = last_target.has_value();
-    if (in.has_target) in.target = from_msg(*last_target);
-    in.avoidance_expected = has_avoidance;
-    in.has_avoidance = last_avoidance.has_value();
-    if (in.has_avoidance) in.avoidance = from_msg(*last_avoidance);
-    const Output out = controller.step(in, s.run.dt());
+    in.vehicle = from_msg(*state_);
+    in.has_target = static_cast<bool>(target_);
+    if (in.has_target) in.target = from_msg(*target_);
+    in.avoidance_expected = has_avoidance_;
+    in.has_avoidance = static_cast<bool>(avoidance_);
+    if (in.has_avoidance) in.avoidance = from_msg(*avoidance_);
+    const Output out = controller_.step(in, scenario().run.dt());
     msg::MotorCommand m = motors_msg(out, in.vehicle, id);
-    msg::ControlDebug d = debug_msg(out, in.vehicle, id, s.controller.max_tilt_rad);
+    msg::ControlDebug d = debug_msg(out, in.vehicle, id, scenario().controller.max_tilt_rad);
     msg::ControlStatus st;
     st.vehicle_id(id);
     st.tick(in.vehicle.tick);
     st.time_s(in.vehicle.time_s);
     st.stage(stage_name(out.stage));
     st.reason(out.reason);
-    debug.write(d);
-    status.write(st);
-    motors.write(m);
-    if (lockstep) {
-      ack.send(next);
-      ++next;
-    }
+    debug_.write(d);
+    status_.write(st);
+    motors_.write(m);
   }
-  lockstep::finish(o.out_dir, "controller", 2.0, motors, debug, status, ack.writer());
-}
 
+  service::Input<msg::VehicleState>& state_ = input<msg::VehicleState>(service::Tick::kCurrent);
+  service::Input<msg::TargetState>& target_ =
+      input<msg::TargetState>(service::Tick::kPrevious, service::Need::kOptional,
+                              "one tick of latency");
+  service::Input<msg::AvoidanceCommand>& avoidance_ = input<msg::AvoidanceCommand>(
+      service::Tick::kPrevious, service::Need::kOptional, "one tick of latency");
+  service::Output<msg::ControlDebug>& debug_ = output<msg::ControlDebug>("each tick");
+  service::Output<msg::ControlStatus>& status_ = output<msg::ControlStatus>("each tick");
+  service::Output<msg::MotorCommand>& motors_ = output<msg::MotorCommand>("each tick");
+  FollowController controller_;
+  bool has_avoidance_;
+};
+
+}  // namespace
 }  // namespace uav::controller
+
+int main(int argc, char** argv) {
+  return uav::service::main<uav::controller::ControllerService>(argc, argv,
+                                                                uav::controller::kAbout);
+}

@@ -1,5 +1,5 @@
-#include "node.hpp"
-
+// uav_dynamics: the lockstep master and the only source of ground truth. Simbody integrates the
+// quadrotor's rigid body under the four rotor thrusts.
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -9,53 +9,36 @@
 
 #include "dynamics/rigid_body.hpp"
 #include "uav/convert.hpp"
-#include "uav/dds.hpp"
-#include "uav/lockstep.hpp"
+#include "uav/service.hpp"
+#include "uav/topic_table.hpp"
 
 namespace uav::dynamics {
-
-const char* kHelp =
-    "uav_dynamics: Simbody integrates the quadrotor's rigid body; the lockstep master.\n"
-    "  reads   control/motors (rotor thrusts [N]), sim/ack (lockstep answers)\n"
-    "  writes  sim/clock, vehicle/state (each tick), sim/events\n"
-    "  lockstep: waits for every service's answer to tick k before integrating to k+1; a\n"
-    "  service silent for run.step_timeout_s fails the run, naming it.\n"
-    "  realtime: steps on the wall clock with the latest command; motors cut after\n"
-    "  vehicle.motor_timeout_s without one.\n";
-
 namespace {
+
+const char* kAbout =
+    "uav_dynamics: Simbody integrates the quadrotor's rigid body; the lockstep master.\n"
+    "lockstep: waits for every service's answer to tick k before integrating to k+1; a\n"
+    "service silent for run.step_timeout_s fails the run, naming it.\n"
+    "realtime: steps on the wall clock with the latest command; motors cut after\n"
+    "vehicle.motor_timeout_s without one.\n";
 
 using Clock = std::chrono::steady_clock;
 
-class Node {
+class DynamicsService final : public service::Service {
  public:
-  explicit Node(const ServiceOptions& o)
-      : o_(o),
-        s_(o.scenario),
-        body_(s_.vehicle),
-        participant_(o.domain, "dynamics", o.qos_file),
-        clock_(participant_, "control"),
-        state_(participant_, "control"),
-        events_(participant_, "control"),
-        motors_(participant_, "control"),
-        acks_(participant_, "handshake", [this](const msg::LockstepAck& a) { on_ack(a); }) {
-    for (const auto& [role, exe] : s_.services.executables) {
-      (void)exe;
-      if (role != "dynamics") ready_roles_.push_back(role);
-      if (lockstep::answers_ticks(role)) tick_roles_.push_back(role);
-    }
-  }
+  explicit DynamicsService(const ServiceOptions& o)
+      : Service("dynamics", o, service::Kind::kMaster), s_(scenario()), body_(s_.vehicle) {}
 
-  int run() {
-    lockstep::Readiness ready("dynamics", s_.services);
-    ready.writer(clock_);
-    ready.writer(state_);
-    ready.writer(events_);
-    ready.reader(motors_);
-    ready.add("sim/ack reader", static_cast<int>(ready_roles_.size()),
-              [this] { return acks_.matched(); });
-    ready.wait(s_.run.ready_timeout_s);
+ private:
+  int loop() override {
+    // Readiness: every other service of the run (and every observer) answers -1.
+    for (const auto& name : run_services()) {
+      if (name != role()) ready_roles_.push_back(name);
+      const table::RoleRow* r = table::role(name);
+      if (r != nullptr && r->answers_ticks) tick_roles_.push_back(name);
+    }
     if (!wait_answers(-1, s_.run.ready_timeout_s, ready_roles_)) {
+      if (stopping()) return 130;
       return fail(-1, "services not ready: " + missing(-1, ready_roles_));
     }
 
@@ -69,7 +52,7 @@ class Node {
     auto last_command = Clock::now();
     bool have_command = false;
     for (std::int64_t k = 0; k < ticks; ++k) {
-      if (dds::stop_requested()) {
+      if (stopping()) {
         event(k, "end", "stopped by signal");
         publish_end(k);
         return 130;
@@ -77,23 +60,24 @@ class Node {
       publish(k, false);
       if (lockstep) {
         std::optional<msg::MotorCommand> command;
-        const bool answered = dds::wait_until(
+        const bool answered = wait(
             [&] {
-              if (!command) command = motors_.take_tick(k);
+              if (!command) command = motors_.reader().take_tick(k);
               return command.has_value() && all_answered(k, tick_roles_);
             },
-            std::chrono::duration<double>(s_.run.step_timeout_s));
+            s_.run.step_timeout_s);
         if (!answered) {
-          if (dds::stop_requested()) continue;  // handled at the top of the loop
-          std::string who = missing(k, tick_roles_);
-          if (!command)
-            who += (who.empty() ? "" : ", ") + std::string("controller (control/motors)");
+          if (stopping()) continue;  // handled at the top of the loop
+          std::string late = missing(k, tick_roles_);
+          if (!command) {
+            late += (late.empty() ? "" : ", ") + who("controller") + " on control/motors";
+          }
           return fail(k, "tick " + std::to_string(k) + " not answered within " +
-                             std::to_string(s_.run.step_timeout_s) + " s by: " + who);
+                             format_number(s_.run.step_timeout_s) + " s by: " + late);
         }
         apply(*command);
       } else {
-        if (auto command = motors_.latest()) {
+        if (auto command = motors_.reader().latest()) {
           if (command->tick() != last_applied_tick_) {
             last_applied_tick_ = command->tick();
             last_command = Clock::now();
@@ -142,14 +126,13 @@ class Node {
     for (const auto& r : roles) {
       auto it = answered_.find(r);
       if (it == answered_.end() || it->second < k) {
-        out += (out.empty() ? "" : ", ") + r + " (" + s_.services.executables.at(r) + ")";
+        out += (out.empty() ? "" : ", ") + who(r);
       }
     }
     return out;
   }
   bool wait_answers(std::int64_t k, double timeout_s, const std::vector<std::string>& roles) {
-    return dds::wait_until([&] { return all_answered(k, roles); },
-                           std::chrono::duration<double>(timeout_s));
+    return wait([&] { return all_answered(k, roles); }, timeout_s);
   }
 
   void apply(const msg::MotorCommand& m) { body_.set_motor_thrusts(m.thrust_n()); }
@@ -172,10 +155,8 @@ class Node {
     clock_.write(c);
   }
 
-  void publish_end(std::int64_t k) {
-    publish(k, true);
-    lockstep::finish(o_.out_dir, "dynamics", 3.0, clock_, state_, events_);
-  }
+  // The end marker; the skeleton then flushes every writer and says done.
+  void publish_end(std::int64_t k) { publish(k, true); }
 
   void event(std::int64_t k, const std::string& kind, const std::string& text) {
     msg::SimEvent e;
@@ -201,7 +182,7 @@ class Node {
     last_progress_ = now;
     const double sim = static_cast<double>(k) * s_.run.dt();
     const double wall = std::chrono::duration<double>(now - wall_start_).count();
-    const std::string path = o_.out_dir + "/progress";
+    const std::string path = options().out_dir + "/progress";
     std::ofstream f(path + ".tmp");
     f << "sim " << sim << " s of " << s_.run.duration_s << " s, tick " << k << "/" << ticks
       << ", real-time factor " << (wall > 0 ? sim / wall : 0.0) << "\n";
@@ -209,18 +190,17 @@ class Node {
     std::rename((path + ".tmp").c_str(), path.c_str());
   }
 
-  const ServiceOptions& o_;
   const Scenario& s_;
-  // Before the DDS entities: the ack listener may run as soon as its reader exists.
   std::mutex mutex_;
   std::map<std::string, std::int64_t> answered_;
   RigidBody body_;
-  dds::Participant participant_;
-  dds::Writer<msg::SimClock> clock_;
-  dds::Writer<msg::VehicleState> state_;
-  dds::Writer<msg::SimEvent> events_;
-  dds::Reader<msg::MotorCommand> motors_;
-  dds::Reader<msg::LockstepAck> acks_;
+  service::Output<msg::SimClock>& clock_ = output<msg::SimClock>("each tick; end_of_run last");
+  service::Output<msg::VehicleState>& state_ = output<msg::VehicleState>("each tick");
+  service::Output<msg::SimEvent>& events_ = output<msg::SimEvent>("start, end, motors cut, faults");
+  service::Input<msg::MotorCommand>& motors_ = input<msg::MotorCommand>(
+      service::Tick::kCurrent, service::Need::kRequired, "the rotor thrusts for tick k");
+  service::Input<msg::LockstepAck>& acks_ = input<msg::LockstepAck>(
+      [this](const msg::LockstepAck& a) { on_ack(a); }, "every service's answers");
   std::vector<std::string> ready_roles_, tick_roles_;
   std::int64_t last_applied_tick_ = -2;
   Clock::time_point wall_start_ = Clock::now();
@@ -228,7 +208,8 @@ class Node {
 };
 
 }  // namespace
-
-int run_node(const ServiceOptions& options) { return Node(options).run(); }
-
 }  // namespace uav::dynamics
+
+int main(int argc, char** argv) {
+  return uav::service::main<uav::dynamics::DynamicsService>(argc, argv, uav::dynamics::kAbout);
+}

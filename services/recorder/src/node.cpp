@@ -1,5 +1,7 @@
-#include "node.hpp"
-
+// uav_recorder: every topic to the run directory, and metrics.json at the end (from ground truth).
+// It answers readiness, never a tick: it is not on the lockstep's critical path. After the
+// end-of-run marker it waits until every other service of the run said done on sim/hello (each
+// flushes to it first), then writes metrics.json; on SIGINT it writes what it has.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -14,27 +16,28 @@
 
 #include "recorder/metrics.hpp"
 #include "uav/convert.hpp"
-#include "uav/dds.hpp"
-#include "uav/lockstep.hpp"
 #include "uav/mcap.hpp"
+#include "uav/service.hpp"
 #include "uav/world.hpp"
 
 namespace uav::recorder {
 
-const char* kHelp =
-    "uav_recorder: records every topic of a run and computes metrics.json.\n"
-    "  reads   every topic (reliable, keep-all: nothing lost)\n"
-    "  writes  RUN_DIR/<topic>.csv, world_octomap.bt, target_path.csv, metrics.json\n"
-    "  Exits after the end-of-run marker once every other service has flushed and left.\n";
-
 namespace {
+
+const char* kAbout =
+    "uav_recorder: records every topic of a run and computes metrics.json.\n"
+    "Reads every topic reliably, keep-all (nothing lost); writes RUN_DIR/<topic>.csv,\n"
+    "run.mcap, world_octomap.bt, target_path.csv, services.csv and metrics.json. Exits after\n"
+    "the end-of-run marker once every other service of the run has flushed and said done.\n";
 
 // One CSV file per topic; rows at full double precision so two runs compare byte for byte.
 class Csv {
  public:
-  Csv(const std::string& path, const std::string& header) : out_(path) {
-    if (!out_) throw std::runtime_error(path + ": cannot write");
-    out_ << header << "\n";
+  Csv(std::string path, std::string header) : path_(std::move(path)), header_(std::move(header)) {}
+  void open() {
+    out_.open(path_);
+    if (!out_) throw std::runtime_error(path_ + ": cannot write");
+    out_ << header_ << "\n";
   }
   template <typename... T>
   void row(const T&... values) {
@@ -66,14 +69,15 @@ class Csv {
     for (std::size_t i = 0; i < N; ++i) s += (i ? "," : "") + format(a[i]);
     return s;
   }
+  std::string path_, header_;
   std::ofstream out_;
 };
 
-class Recorder {
+class Recorder final : public service::Service {
  public:
   explicit Recorder(const ServiceOptions& o)
-      : o_(o),
-        s_(o.scenario),
+      : Service("recorder", o, service::Kind::kListener, service::ReaderQos::kRecord),
+        s_(scenario()),
         dir_(o.out_dir),
         clock_csv_(dir_ + "/sim_clock.csv", "tick,time_s,dt_s,lockstep,end_of_run"),
         state_csv_(dir_ + "/vehicle_state.csv",
@@ -88,48 +92,29 @@ class Recorder {
         proximity_csv_(dir_ + "/sensors_proximity.csv", proximity_header()),
         avoidance_csv_(dir_ + "/avoidance_command.csv",
                        "tick,time_s,force_x,force_y,repulsive_x,repulsive_y,vortex_x,vortex_y,"
-                       "blend_weight,avoid_mode,obstacle_found,closest_distance_m"),
+                       "blend_weight,avoid_mode,obstacle_found,closest_distance_m,sensing_ok"),
         motors_csv_(dir_ + "/control_motors.csv",
                     "tick,time_s,thrust0_n,thrust1_n,thrust2_n,thrust3_n"),
         debug_csv_(dir_ + "/control_debug.csv",
                    "tick,time_s,setpoint_x_m,setpoint_y_m,setpoint_z_m,error_x_m,error_y_m,"
                    "collective_thrust_n,roll_cmd_rad,pitch_cmd_rad,yaw_cmd_rad,torque_x_nm,"
                    "torque_y_nm,torque_z_nm,max_tilt_rad,tilt_saturated,avoidance_weight"),
-        status_csv_(dir_ + "/control_status.csv", "tick,time_s,stage,reason"),
-        mcap_(dir_ + "/run.mcap"),
-        participant_(o.domain, "recorder", o.qos_file),
-        clock_(participant_, "record", [this](const msg::SimClock& m) { on(m); }),
-        state_(participant_, "record", [this](const msg::VehicleState& m) { on(m); }),
-        events_(participant_, "record", [this](const msg::SimEvent& m) { on(m); }),
-        acks_(participant_, "handshake", [this](const msg::LockstepAck& m) { on(m); }),
-        octomap_(participant_, "record_latched", [this](const msg::OctomapMsg& m) { on(m); }),
-        proximity_(participant_, "record", [this](const msg::Proximity& m) { on(m); }),
-        path_(participant_, "record_latched", [this](const msg::TargetPath& m) { on(m); }),
-        target_(participant_, "record", [this](const msg::TargetState& m) { on(m); }),
-        avoidance_(participant_, "record", [this](const msg::AvoidanceCommand& m) { on(m); }),
-        motors_(participant_, "record", [this](const msg::MotorCommand& m) { on(m); }),
-        debug_(participant_, "record", [this](const msg::ControlDebug& m) { on(m); }),
-        status_(participant_, "record", [this](const msg::ControlStatus& m) { on(m); }) {}
+        status_csv_(dir_ + "/control_status.csv", "tick,time_s,stage,reason") {}
 
-  void run() {
-    lockstep::Readiness ready("recorder", s_.services);
-    ready.reader(clock_);
-    ready.reader(state_);
-    ready.reader(events_);
-    ready.reader(proximity_);
-    ready.reader(target_);
-    ready.reader(avoidance_);
-    ready.reader(motors_);
-    ready.reader(debug_);
-    ready.reader(status_);
-    lockstep::Acknowledger ack(participant_, "recorder", s_.run.vehicle_id);
-    ready.writer(ack.writer());
-    ready.wait(s_.run.ready_timeout_s);
-    ack.send(-1);
+ private:
+  void before_open() override {
+    for (Csv* c : {&clock_csv_, &state_csv_, &events_csv_, &ack_csv_, &target_csv_, &proximity_csv_,
+                   &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_}) {
+      c->open();
+    }
+    mcap_.emplace(dir_ + "/run.mcap");
+  }
 
-    // Until the end marker, then until every other service has flushed and left.
-    while (!dds::stop_requested() && !ended()) {
-      dds::wait_until([this] { return ended(); }, std::chrono::milliseconds(500));
+  int loop() override {
+    // Until the end marker, then until every other service has flushed and said done (or, for
+    // one that died, left).
+    while (!stopping() && !ended()) {
+      wait([this] { return ended(); }, 0.5);
       flush();
     }
     const auto others_gone = [&] {
@@ -137,12 +122,11 @@ class Recorder {
                  debug_.matched() + proximity_.matched() + avoidance_.matched() ==
              0;
     };
-    if (!dds::stop_requested()) dds::wait_until(others_gone, std::chrono::seconds(10));
-    lockstep::write_counts(dir_, "recorder", {{ack.writer().topic_name(), ack.writer().written()}});
+    if (!stopping()) wait([&] { return all_done() || others_gone(); }, 10.0);
     write_metrics();
+    return 0;
   }
 
- private:
   static std::string proximity_header() {
     std::string h = "tick,time_s,range_max_m";
     for (const char* b : {"n", "s", "e", "w", "ne", "nw", "se", "sw"}) {
@@ -152,17 +136,13 @@ class Recorder {
     return h;
   }
 
-  bool ended() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return end_tick_.has_value();
-  }
   void flush() {
     std::lock_guard<std::mutex> lock(mutex_);
     for (Csv* c : {&clock_csv_, &state_csv_, &events_csv_, &ack_csv_, &target_csv_, &proximity_csv_,
                    &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_}) {
       c->flush();
     }
-    mcap_.flush();
+    mcap_->flush();
   }
   void count(const char* topic) { ++received_[topic]; }
 
@@ -175,16 +155,16 @@ class Recorder {
     const std::string topic = Topic<Msg>::kName;
     auto it = mcap_channels_.find(topic);
     if (it == mcap_channels_.end()) {
-      const std::uint16_t schema = mcap_.add_schema(type.getName(), "omgidl", msg::kIdlText);
-      it =
-          mcap_channels_.emplace(topic, std::make_pair(mcap_.add_channel(schema, topic, "cdr"), 0u))
-              .first;
+      const std::uint16_t schema = mcap_->add_schema(type.getName(), "omgidl", msg::kIdlText);
+      it = mcap_channels_
+               .emplace(topic, std::make_pair(mcap_->add_channel(schema, topic, "cdr"), 0u))
+               .first;
     }
     Msg copy = m;  // serialize() takes a non-const pointer
     eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
     if (!type.serialize(&copy, &payload)) return;
     const auto ns = static_cast<std::uint64_t>(std::llround(std::max(0.0, time_s) * 1e9));
-    mcap_.write(it->second.first, it->second.second++, ns, ns, payload.data, payload.length);
+    mcap_->write(it->second.first, it->second.second++, ns, ns, payload.data, payload.length);
   }
 
   void on(const msg::SimClock& m) {
@@ -198,7 +178,6 @@ class Recorder {
       end_tick_ = m.tick();
       wall_end_ = std::chrono::steady_clock::now();
     }
-    dds::notify();
   }
   void on(const msg::VehicleState& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -253,6 +232,7 @@ class Recorder {
     count("target/path");
     to_mcap(m, 0.0);
     Csv path(dir_ + "/target_path.csv", "x_m,y_m");
+    path.open();
     for (std::size_t i = 0; i < m.x_m().size() && i < m.y_m().size(); ++i) {
       path.row(m.x_m()[i], m.y_m()[i]);
     }
@@ -273,7 +253,7 @@ class Recorder {
     count("avoidance/command");
     to_mcap(m, m.time_s());
     avoidance_csv_.row(m.tick(), m.time_s(), m.force(), m.repulsive(), m.vortex(), m.blend_weight(),
-                       m.avoid_mode(), m.obstacle_found(), m.closest_distance_m());
+                       m.avoid_mode(), m.obstacle_found(), m.closest_distance_m(), m.sensing_ok());
   }
   void on(const msg::MotorCommand& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -285,7 +265,7 @@ class Recorder {
     std::lock_guard<std::mutex> lock(mutex_);
     count("control/debug");
     to_mcap(m, m.time_s());
-    debug_csv_.row(m.tick(), m.time_s(), m.setpoint_m(), m.error_body_m(), m.collective_thrust_n(),
+    debug_csv_.row(m.tick(), m.time_s(), m.setpoint_m(), m.error_heading_m(), m.collective_thrust_n(),
                    m.roll_cmd_rad(), m.pitch_cmd_rad(), m.yaw_cmd_rad(), m.torque_nm(),
                    m.max_tilt_rad(), m.tilt_saturated(), m.avoidance_weight());
     TickRecord& r = ticks_[m.tick()];
@@ -327,26 +307,22 @@ class Recorder {
     const std::int64_t steps = end_tick_.value_or(ticks_.empty() ? 0 : ticks_.rbegin()->first);
     Metrics m = compute_metrics(ticks_, c, steps, last_time_s_, wall);
     m.samples_received = received_;
-    m.samples_written = read_counts(dir_ + "/counts");
+    m.samples_written = reported_counts();
+    for (const auto& [topic, n] : own_counts()) m.samples_written[topic] += n;
     std::ofstream f(dir_ + "/metrics.json.tmp");
     f << to_json(m);
     f.close();
     std::rename((dir_ + "/metrics.json.tmp").c_str(), (dir_ + "/metrics.json").c_str());
-    mcap_.close();
+    mcap_->close();
+    write_services();
     if (!end_tick_) std::cerr << "uav_recorder: the run did not reach its end marker\n";
   }
 
-  // Samples each writer wrote, summed over the services' count files (lockstep::finish).
-  static std::map<std::string, std::uint64_t> read_counts(const std::string& dir) {
-    std::map<std::string, std::uint64_t> written;
-    std::error_code ignored;
-    for (const auto& f : std::filesystem::directory_iterator(dir, ignored)) {
-      std::ifstream in(f.path());
-      std::string topic;
-      std::uint64_t n = 0;
-      while (in >> topic >> n) written[topic] += n;
-    }
-    return written;
+  // Who played each part of the run, as their hellos said (a swapped executable shows here).
+  void write_services() {
+    Csv out(dir_ + "/services.csv", "service,executable,done");
+    out.open();
+    for (const auto& [name, peer] : peers()) out.row(name, peer.executable, peer.done);
   }
 
   // Ground truth from the map, not from the beams: the clearance of the vehicle's surface
@@ -355,6 +331,7 @@ class Recorder {
     const std::unique_ptr<octomap::OcTree> map = world::from_bytes(map_bytes_);
     const world::Clearance clearance(*map);
     Csv out(dir_ + "/vehicle_clearance.csv", "tick,time_s,clearance_m");
+    out.open();
     for (auto& [tick, r] : ticks_) {
       if (!r.vehicle) continue;
       r.clearance_m = clearance.clearance(r.vehicle->position_m, s_.vehicle.radius_m);
@@ -366,10 +343,10 @@ class Recorder {
       if (map->isNodeOccupied(*it)) cells.emplace(it.getX(), it.getY(), it.getSize());
     }
     Csv footprint(dir_ + "/world_footprint.csv", "x_m,y_m,size_m");
+    footprint.open();
     for (const auto& [x, y, size] : cells) footprint.row(x, y, size);
   }
 
-  const ServiceOptions& o_;
   const Scenario& s_;
   std::string dir_;
   std::vector<std::uint8_t> map_bytes_;
@@ -382,25 +359,29 @@ class Recorder {
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
   Csv clock_csv_, state_csv_, events_csv_, ack_csv_, target_csv_, proximity_csv_, avoidance_csv_,
       motors_csv_, debug_csv_, status_csv_;
-  mcap::Writer mcap_;
+  std::optional<mcap::Writer> mcap_;
   std::map<std::string, std::pair<std::uint16_t, std::uint32_t>> mcap_channels_;  // id, sequence
-  dds::Participant participant_;
-  dds::Reader<msg::SimClock> clock_;
-  dds::Reader<msg::VehicleState> state_;
-  dds::Reader<msg::SimEvent> events_;
-  dds::Reader<msg::LockstepAck> acks_;
-  dds::Reader<msg::OctomapMsg> octomap_;
-  dds::Reader<msg::Proximity> proximity_;
-  dds::Reader<msg::TargetPath> path_;
-  dds::Reader<msg::TargetState> target_;
-  dds::Reader<msg::AvoidanceCommand> avoidance_;
-  dds::Reader<msg::MotorCommand> motors_;
-  dds::Reader<msg::ControlDebug> debug_;
-  dds::Reader<msg::ControlStatus> status_;
+  template <typename Msg>
+  service::Input<Msg>& record() {
+    return input<Msg>([this](const Msg& m) { on(m); });
+  }
+  service::Input<msg::SimClock>& clock_ = record<msg::SimClock>();
+  service::Input<msg::VehicleState>& state_ = record<msg::VehicleState>();
+  service::Input<msg::SimEvent>& events_ = record<msg::SimEvent>();
+  service::Input<msg::LockstepAck>& acks_ = record<msg::LockstepAck>();
+  service::Input<msg::OctomapMsg>& octomap_ = record<msg::OctomapMsg>();
+  service::Input<msg::Proximity>& proximity_ = record<msg::Proximity>();
+  service::Input<msg::TargetPath>& path_ = record<msg::TargetPath>();
+  service::Input<msg::TargetState>& target_ = record<msg::TargetState>();
+  service::Input<msg::AvoidanceCommand>& avoidance_ = record<msg::AvoidanceCommand>();
+  service::Input<msg::MotorCommand>& motors_ = record<msg::MotorCommand>();
+  service::Input<msg::ControlDebug>& debug_ = record<msg::ControlDebug>();
+  service::Input<msg::ControlStatus>& status_ = record<msg::ControlStatus>();
 };
 
 }  // namespace
-
-void run_node(const ServiceOptions& options) { Recorder(options).run(); }
-
 }  // namespace uav::recorder
+
+int main(int argc, char** argv) {
+  return uav::service::main<uav::recorder::Recorder>(argc, argv, uav::recorder::kAbout);
+}

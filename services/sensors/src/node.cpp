@@ -1,22 +1,20 @@
-#include "node.hpp"
-
+// uav_sensors: the scenario's world rasterised into an OctoMap, and the eight proximity beams
+// (report section 2.5) cast over it from the vehicle's state of each tick.
 #include <iostream>
+#include <memory>
+#include <optional>
 
 #include "sensors/proximity.hpp"
 #include "uav/convert.hpp"
-#include "uav/dds.hpp"
-#include "uav/lockstep.hpp"
+#include "uav/service.hpp"
 #include "uav/world.hpp"
 
 namespace uav::sensors {
-
-const char* kHelp =
-    "uav_sensors: rasterises the scenario's world into an OctoMap and casts the eight\n"
-    "proximity beams N, S, E, W, NE, NW, SE, SW (fixed to the body) over it.\n"
-    "  reads   vehicle/state (tick k), sim/clock (end of run)\n"
-    "  writes  world/octomap (latched), sensors/proximity (tick k), sim/ack\n";
-
 namespace {
+
+const char* kAbout =
+    "uav_sensors: rasterises the scenario's world into an OctoMap and casts the eight\n"
+    "proximity beams N, S, E, W, NE, NW, SE, SW (fixed to the body) over it.\n";
 
 constexpr std::size_t kMaxMapBytes = 4194304;  // the IDL bound of OctomapMsg::data
 
@@ -38,67 +36,52 @@ msg::Proximity to_proximity(const std::array<BeamReading, 8>& beams, const Vehic
   return m;
 }
 
+class SensorsService final : public service::Service {
+ public:
+  explicit SensorsService(const ServiceOptions& o)
+      : Service("sensors", o, service::Kind::kTicking) {}
+
+ private:
+  // The map goes out before readiness: the planner plans in it while the others get ready.
+  void on_open() override {
+    const Scenario& s = scenario();
+    map_ = world::build_map(s.world);
+    sensors_.emplace(*map_, s.sensors);
+    msg::OctomapMsg m;
+    m.vehicle_id(vehicle_id());
+    m.tick(-1);
+    m.resolution_m(map_->getResolution());
+    m.format("bt");
+    std::vector<std::uint8_t> bytes = world::to_bytes(*map_);
+    if (bytes.size() > kMaxMapBytes) {
+      throw std::runtime_error("the map of " + s.file + " takes " + std::to_string(bytes.size()) +
+                               " bytes, more than world/octomap carries (" +
+                               std::to_string(kMaxMapBytes) + "): use a coarser world.resolution");
+    }
+    m.data(std::move(bytes));
+    map_out_.write(m);
+    std::cerr << "uav_sensors: map of " << map_->getNumLeafNodes() << " leaves at "
+              << map_->getResolution() << " m, " << m.data().size() << " bytes\n";
+  }
+
+  void step(const service::TickInfo&) override {
+    const VehicleSample vehicle = from_msg(*state_);
+    msg::Proximity m =
+        to_proximity(sensors_->cast(vehicle), vehicle, vehicle_id(), scenario().sensors.range_m);
+    beams_.write(m);
+  }
+
+  service::Input<msg::VehicleState>& state_ =
+      input<msg::VehicleState>(service::Tick::kCurrent, service::Need::kRequired, "beam origins");
+  service::Output<msg::OctomapMsg>& map_out_ = output<msg::OctomapMsg>("latched, once");
+  service::Output<msg::Proximity>& beams_ = output<msg::Proximity>("each tick");
+  std::unique_ptr<octomap::OcTree> map_;
+  std::optional<ProximitySensors> sensors_;
+};
+
 }  // namespace
-
-void run_node(const ServiceOptions& o) {
-  const Scenario& s = o.scenario;
-  const std::uint32_t id = s.run.vehicle_id;
-  const bool lockstep = s.run.mode == TimeMode::kLockstep;
-  const std::unique_ptr<octomap::OcTree> map = world::build_map(s.world);
-  ProximitySensors sensors(*map, s.sensors);
-
-  dds::Participant participant(o.domain, "sensors", o.qos_file);
-  dds::Reader<msg::SimClock> clock(participant, "control");
-  dds::Reader<msg::VehicleState> state(participant, "control");
-  dds::Writer<msg::OctomapMsg> octomap_writer(participant, "latched");
-  dds::Writer<msg::Proximity> proximity(participant, "control");
-  lockstep::Acknowledger ack(participant, "sensors", id);
-
-  msg::OctomapMsg map_msg;
-  map_msg.vehicle_id(id);
-  map_msg.tick(-1);
-  map_msg.resolution_m(map->getResolution());
-  map_msg.format("bt");
-  std::vector<std::uint8_t> bytes = world::to_bytes(*map);
-  if (bytes.size() > kMaxMapBytes) {
-    throw std::runtime_error("the map of " + s.file + " takes " + std::to_string(bytes.size()) +
-                             " bytes, more than world/octomap carries (" +
-                             std::to_string(kMaxMapBytes) + "): use a coarser world.resolution");
-  }
-  map_msg.data(std::move(bytes));
-  octomap_writer.write(map_msg);
-  std::cerr << "uav_sensors: map of " << map->getNumLeafNodes() << " leaves at "
-            << map->getResolution() << " m, " << map_msg.data().size() << " bytes\n";
-
-  lockstep::Readiness ready("sensors", s.services);
-  ready.reader(clock);
-  ready.reader(state);
-  ready.writer(proximity);
-  ready.writer(ack.writer());
-  ready.wait(s.run.ready_timeout_s);
-  ack.send(-1);
-
-  std::int64_t next = 0;
-  bool done = false;
-  while (!done && !dds::stop_requested()) {
-    std::optional<msg::VehicleState> v;
-    const auto have_input = [&] {
-      if (lockstep::has_end_marker(clock.take_all())) done = true;
-      if (done) return true;
-      if (lockstep) {
-        v = state.take_tick(next);
-      } else if (auto all = state.take_all(); !all.empty()) {
-        v = all.back();
-      }
-      return v.has_value();
-    };
-    if (!dds::wait_until(have_input, std::chrono::seconds(1)) || done) continue;
-    const VehicleSample vehicle = from_msg(*v);
-    msg::Proximity m = to_proximity(sensors.cast(vehicle), vehicle, id, s.sensors.range_m);
-    proximity.write(m);
-    if (lockstep) ack.send(next++);
-  }
-  lockstep::finish(o.out_dir, "sensors", 2.0, proximity, octomap_writer, ack.writer());
-}
-
 }  // namespace uav::sensors
+
+int main(int argc, char** argv) {
+  return uav::service::main<uav::sensors::SensorsService>(argc, argv, uav::sensors::kAbout);
+}

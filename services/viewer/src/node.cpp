@@ -1,5 +1,4 @@
-#include "node.hpp"
-
+// uav_viewer: the live view, a local web page drawing the run from above as it goes.
 #include <chrono>
 #include <condition_variable>
 #include <fstream>
@@ -11,28 +10,28 @@
 #include <thread>
 #include <vector>
 
-#include "uav/dds.hpp"
+#include "uav/paths.hpp"
+#include "uav/service.hpp"
 #include "uav/world.hpp"
 #include "viewer.hpp"
 
 namespace uav::viewer {
-
-const char* kHelp =
-    "uav_viewer: the live view, a local web page drawing the run from above as it goes.\n"
-    "  reads   sim/clock, vehicle/state, target/state, sensors/proximity, avoidance/command,\n"
-    "          control/debug, control/status (each tick; telemetry: reliable, keep-last),\n"
-    "          world/octomap, target/path (latched)\n"
-    "  writes  nothing on DDS; serves on 127.0.0.1 only:\n"
-    "            http://127.0.0.1:PORT/    the page (a 2D top view)\n"
-    "            ws://127.0.0.1:PORT/ws    the scene as JSON, at most 20 pushes per second\n"
-    "            http://127.0.0.1:PORT/state  the current scene as JSON, once\n"
-    "  Not a role of the scenario: it answers no readiness nor tick, so it never slows the\n"
-    "  lockstep. Prints 'viewer: http://127.0.0.1:PORT/' once listening. Waits for data when\n"
-    "  started before a run; exits after the end-of-run marker (final state pushed) or on\n"
-    "  SIGINT/SIGTERM.\n"
-    "  --port N         HTTP and WebSocket port on 127.0.0.1 (default 8765; 0: a free one)\n";
-
 namespace {
+
+constexpr std::uint16_t kDefaultPort = 8765;
+
+const char* kAbout =
+    "uav_viewer: the live view, a local web page drawing the run from above as it goes.\n"
+    "Writes nothing on DDS; serves on 127.0.0.1 only:\n"
+    "  http://127.0.0.1:PORT/       the page (a 2D top view)\n"
+    "  ws://127.0.0.1:PORT/ws       the scene as JSON, at most 20 pushes per second\n"
+    "  http://127.0.0.1:PORT/state  the current scene as JSON, once\n"
+    "Not a role of the scenario: it announces nothing and answers no readiness nor tick, and its\n"
+    "readers are best effort (QoS profile 'view'), so no writer ever waits for it. Prints\n"
+    "'viewer: http://127.0.0.1:PORT/' once listening. Waits for data when started before a run;\n"
+    "exits after the end-of-run marker (final state pushed) or on SIGINT/SIGTERM.\n";
+const char* kPortHelp =
+    "  --port N         HTTP and WebSocket port on 127.0.0.1 (default 8765; 0: a free one)\n";
 
 using Clock = std::chrono::steady_clock;
 
@@ -43,7 +42,7 @@ constexpr auto kPushPeriod = std::chrono::milliseconds(50);
 constexpr auto kEndGrace = std::chrono::milliseconds(200);
 
 std::string read_page() {
-  const std::string path = std::string(UAV_VIEWER_WEB_DIR) + "/index.html";
+  const std::string path = paths::data_file("web/index.html");
   std::ifstream f(path, std::ios::binary);
   if (!f) throw std::runtime_error(path + ": cannot read the viewer page");
   std::ostringstream s;
@@ -65,31 +64,28 @@ std::array<double, 2> xy(const std::array<double, N>& a) {
   return {a[0], a[1]};
 }
 
-class Node {
+class ViewerService final : public service::Service {
  public:
-  Node(const ServiceOptions& o, std::uint16_t port)
-      : id_(o.scenario.run.vehicle_id),
+  ViewerService(const ServiceOptions& o, std::uint16_t port)
+      : Service("viewer", o, service::Kind::kPassive, service::ReaderQos::kView),
+        id_(o.scenario.run.vehicle_id),
         scene_(id_),
-        participant_(o.domain, "viewer", o.qos_file),
-        clock_(participant_, "telemetry", [this](const msg::SimClock& m) { on(m); }),
-        state_(participant_, "telemetry", [this](const msg::VehicleState& m) { on(m); }),
-        target_(participant_, "telemetry", [this](const msg::TargetState& m) { on(m); }),
-        proximity_(participant_, "telemetry", [this](const msg::Proximity& m) { on(m); }),
-        avoidance_(participant_, "telemetry", [this](const msg::AvoidanceCommand& m) { on(m); }),
-        debug_(participant_, "telemetry", [this](const msg::ControlDebug& m) { on(m); }),
-        status_(participant_, "telemetry", [this](const msg::ControlStatus& m) { on(m); }),
-        octomap_(participant_, "latched", [this](const msg::OctomapMsg& m) { on(m); }),
-        path_(participant_, "latched", [this](const msg::TargetPath& m) { on(m); }),
-        server_(read_page(), port, [this] { return scene_.snapshot_json(); }) {}
+        port_(port) {}
 
-  void run() {
-    std::cout << "viewer: http://127.0.0.1:" << server_.port() << "/" << std::endl;
+ private:
+  void before_open() override {
+    server_.emplace(read_page(), port_, [this] { return scene_.snapshot_json(); });
+  }
+
+  int loop() override {
+    Server& server = *server_;
+    std::cout << "viewer: http://127.0.0.1:" << server.port() << "/" << std::endl;
     Throttle throttle(kPushPeriod);
     std::uint64_t pushed = 0, pushed_static = 0;
     std::optional<Clock::time_point> ended_at;
     while (true) {
       decode_map();
-      const bool stop = dds::stop_requested();
+      const bool stop = stopping();
       if (!ended_at && scene_.ended()) ended_at = Clock::now();
       const bool final_push = stop || (ended_at && Clock::now() - *ended_at >= kEndGrace);
       const Clock::time_point now = Clock::now();
@@ -97,7 +93,7 @@ class Node {
         pushed = scene_.version();
         const std::uint64_t statics = scene_.static_version();
         // The obstacles and the path go out again only when they changed.
-        server_.broadcast(statics != pushed_static ? scene_.snapshot_json() : scene_.state_json());
+        server.broadcast(statics != pushed_static ? scene_.snapshot_json() : scene_.state_json());
         pushed_static = statics;
       }
       if (final_push) break;
@@ -108,7 +104,8 @@ class Node {
       wake_.wait_until(lock, next > now ? next : now + kPushPeriod, [&] { return woken_; });
       woken_ = false;
     }
-    server_.stop();
+    server.stop();
+    return 0;
   }
 
  private:
@@ -231,22 +228,48 @@ class Node {
   std::mutex wake_mutex_;
   std::condition_variable wake_;
   bool woken_ = false;
-  dds::Participant participant_;
-  dds::Reader<msg::SimClock> clock_;
-  dds::Reader<msg::VehicleState> state_;
-  dds::Reader<msg::TargetState> target_;
-  dds::Reader<msg::Proximity> proximity_;
-  dds::Reader<msg::AvoidanceCommand> avoidance_;
-  dds::Reader<msg::ControlDebug> debug_;
-  dds::Reader<msg::ControlStatus> status_;
-  dds::Reader<msg::OctomapMsg> octomap_;
-  dds::Reader<msg::TargetPath> path_;
-  // Last, so it stops (and no page asks for a snapshot) before the readers go.
-  Server server_;
+  std::uint16_t port_;
+  std::optional<Server> server_;
+  template <typename Msg>
+  service::Input<Msg>& view() {
+    return input<Msg>([this](const Msg& m) { on(m); });
+  }
+  service::Input<msg::SimClock>& clock_ = view<msg::SimClock>();
+  service::Input<msg::VehicleState>& state_ = view<msg::VehicleState>();
+  service::Input<msg::TargetState>& target_ = view<msg::TargetState>();
+  service::Input<msg::Proximity>& proximity_ = view<msg::Proximity>();
+  service::Input<msg::AvoidanceCommand>& avoidance_ = view<msg::AvoidanceCommand>();
+  service::Input<msg::ControlDebug>& debug_ = view<msg::ControlDebug>();
+  service::Input<msg::ControlStatus>& status_ = view<msg::ControlStatus>();
+  service::Input<msg::OctomapMsg>& octomap_ = view<msg::OctomapMsg>();
+  service::Input<msg::TargetPath>& path_ = view<msg::TargetPath>();
 };
 
 }  // namespace
-
-void run_node(const ServiceOptions& options, std::uint16_t port) { Node(options, port).run(); }
-
 }  // namespace uav::viewer
+
+int main(int argc, char** argv) {
+  std::uint16_t port = uav::viewer::kDefaultPort;
+  const auto extra = [&port](int& i, int argc, char** argv) {
+    if (std::string(argv[i]) != "--port") return false;
+    if (i + 1 >= argc) {
+      std::cerr << argv[0] << ": --port needs a value\n";
+      std::exit(2);
+    }
+    const std::string v = argv[++i];
+    char* end = nullptr;
+    const long p = std::strtol(v.c_str(), &end, 10);
+    if (v.empty() || *end != '\0' || p < 0 || p > 65535) {
+      std::cerr << argv[0] << ": --port " << v << " is not a port in [0, 65535]\n";
+      std::exit(2);
+    }
+    port = static_cast<std::uint16_t>(p);
+    return true;
+  };
+  return uav::service::main(
+      argc, argv, uav::viewer::kAbout,
+      [&port](const uav::ServiceOptions& o) {
+        return std::make_unique<uav::viewer::ViewerService>(o, port);
+      },
+      extra, uav::viewer::kPortHelp);
+}

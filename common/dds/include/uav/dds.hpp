@@ -1,9 +1,11 @@
-// DDS helpers: a participant built from deploy/qos/profiles.xml, RAII typed writers and readers
-// whose QoS is named by role (control, latched, telemetry, record), a process-wide wait loop that
-// wakes when a sample arrives or a signal asks the process to stop.
+// DDS helpers: a participant built from the QoS profiles file, RAII typed writers and readers
+// whose QoS is named by profile (control, latched, telemetry, record, ...), and the waker a
+// service's loop sleeps on. The service skeleton (uav/service.hpp) is built on these.
 #pragma once
 
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -38,17 +40,6 @@ class DdsError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Realtime runs watch the data path: the "control" profile becomes "watched" (deadline and
-// manual-by-topic liveliness, deploy/qos/profiles.xml) on the topics the failsafe depends on.
-void set_realtime(bool realtime);
-// The profile to use for `profile` on `topic` in this process.
-std::string profile_for(const std::string& profile, const std::string& topic);
-
-// SIGINT/SIGTERM set a flag that every wait loop checks.
-void install_signal_handlers();
-bool stop_requested();
-void request_stop();
-
 // Logs a QoS event of a reader or writer (deadline, liveliness, incompatible QoS).
 void log_qos_event(const std::string& service, const char* topic, const std::string& what);
 
@@ -70,14 +61,27 @@ class OncePerSecond {
 void log_refusal(const std::string& service, const char* topic, std::uint64_t count,
                  const std::string& why);
 
-// Wakes every waiter: called by reader listeners when a sample arrives.
-void notify();
-// Waits until pred() holds, stop is requested, or the timeout passes. Returns pred().
-bool wait_until(const std::function<bool()>& pred, std::chrono::duration<double> timeout);
+// What a service's wait loop sleeps on: readers notify it when a sample arrives, and a stop
+// request (a signal, through the service's main) wakes it for good. One per participant, so
+// several services can live in one process.
+class Waker {
+ public:
+  void notify();
+  void request_stop();
+  bool stop_requested() const { return stop_.load(); }
+  // Waits until pred() holds, stop is requested, or the timeout passes. Returns pred().
+  bool wait_until(const std::function<bool()>& pred, std::chrono::duration<double> timeout);
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::uint64_t generation_ = 0;
+  std::atomic<bool> stop_{false};
+};
 
 class Participant {
  public:
-  // Loads the XML profiles (once per process) and joins `domain` with profile "uav_participant".
+  // Loads the XML profiles (once per file) and joins `domain` with profile "uav_participant".
   Participant(int domain, const std::string& name, const std::string& qos_file);
   ~Participant();
   Participant(const Participant&) = delete;
@@ -88,7 +92,7 @@ class Participant {
     const std::string name = Topic<Msg>::kName;
     auto it = topics_.find(name);
     if (it != topics_.end()) return it->second;
-    fdds::TypeSupport type(new typename Topic<Msg>::PubSub());
+    fdds::TypeSupport type(new typename Topic<Msg>::PubSub(name_, name));
     if (participant_->find_type(type.get_type_name()).empty()) type.register_type(participant_);
     fdds::Topic* t =
         participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
@@ -101,9 +105,11 @@ class Participant {
   fdds::Publisher* publisher() { return publisher_; }
   fdds::Subscriber* subscriber() { return subscriber_; }
   const std::string& name() const { return name_; }
+  Waker& waker() { return waker_; }
 
  private:
   std::string name_;
+  Waker waker_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
@@ -115,8 +121,7 @@ template <typename Msg>
 class Writer : public fdds::DataWriterListener {
  public:
   Writer(Participant& p, const std::string& profile) : participant_(p) {
-    writer_ = p.publisher()->create_datawriter_with_profile(
-        p.topic<Msg>(), profile_for(profile, Topic<Msg>::kName), this);
+    writer_ = p.publisher()->create_datawriter_with_profile(p.topic<Msg>(), profile, this);
     if (writer_ == nullptr) {
       throw DdsError(p.name() + ": cannot create a writer on " + Topic<Msg>::kName +
                      " with QoS profile '" + profile + "' (missing profile, or not permitted)");
@@ -171,12 +176,16 @@ template <typename Msg>
 class Reader : public fdds::DataReaderListener {
  public:
   using Callback = std::function<void(const Msg&)>;
+  // Sees every accepted sample first; returning false keeps it out of the inbox.
+  using Filter = std::function<bool(const Msg&)>;
 
   Reader(Participant& p, const std::string& profile, Callback callback = nullptr,
-         std::size_t inbox_depth = 64)
-      : participant_(p), callback_(std::move(callback)), depth_(inbox_depth) {
-    reader_ = p.subscriber()->create_datareader_with_profile(
-        p.topic<Msg>(), profile_for(profile, Topic<Msg>::kName), this);
+         std::size_t inbox_depth = 64, Filter filter = nullptr)
+      : participant_(p),
+        callback_(std::move(callback)),
+        filter_(std::move(filter)),
+        depth_(inbox_depth) {
+    reader_ = p.subscriber()->create_datareader_with_profile(p.topic<Msg>(), profile, this);
     if (reader_ == nullptr) {
       throw DdsError(p.name() + ": cannot create a reader on " + Topic<Msg>::kName +
                      " with QoS profile '" + profile + "'");
@@ -203,6 +212,7 @@ class Reader : public fdds::DataReaderListener {
       }
       any = true;
       ++received_;
+      if (filter_ && !filter_(sample)) continue;
       if (callback_) {
         callback_(sample);
       } else {
@@ -211,10 +221,10 @@ class Reader : public fdds::DataReaderListener {
         if (inbox_.size() > depth_) inbox_.pop_front();
       }
     }
-    if (any) notify();
+    if (any) participant_.waker().notify();
   }
   void on_subscription_matched(fdds::DataReader*, const fdds::SubscriptionMatchedStatus&) override {
-    notify();
+    participant_.waker().notify();
   }
   // Realtime watch (profile "watched"): a late or silent writer is reported in the log and
   // wakes the wait loop; the failsafe itself acts on the age of the newest sample.
@@ -224,7 +234,7 @@ class Reader : public fdds::DataReaderListener {
       log_qos_event(participant_.name(), Topic<Msg>::kName,
                     "deadline missed (" + std::to_string(s.total_count) + " so far)");
     }
-    notify();
+    participant_.waker().notify();
   }
   void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) override {
     if (s.not_alive_count_change > 0) {
@@ -233,7 +243,7 @@ class Reader : public fdds::DataReaderListener {
     } else if (s.alive_count_change > 0 && s.alive_count > 0) {
       log_qos_event(participant_.name(), Topic<Msg>::kName, "writer alive");
     }
-    notify();
+    participant_.waker().notify();
   }
   void on_requested_incompatible_qos(fdds::DataReader*,
                                      const fdds::RequestedIncompatibleQosStatus& s) override {
@@ -288,6 +298,7 @@ class Reader : public fdds::DataReaderListener {
   using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
   Participant& participant_;
   Callback callback_;
+  Filter filter_;
   std::size_t depth_;
   fdds::DataReader* reader_ = nullptr;
   mutable std::mutex mutex_;
@@ -299,7 +310,7 @@ class Reader : public fdds::DataReaderListener {
   OncePerSecond deadline_log_;
 };
 
-// Default QoS file: deploy/qos/profiles.xml of the source tree.
+// Default QoS file: share/uav-follow/qos/profiles.xml next to the executable's bin directory.
 std::string default_qos_file();
 
 }  // namespace uav::dds

@@ -7,74 +7,40 @@
 #include <cstdlib>
 #include <fstream>
 
+#include "uav/paths.hpp"
 #include "uav/security.hpp"
 
 namespace uav::dds {
-namespace {
 
-std::atomic<bool> g_stop{false};
-std::atomic<bool> g_realtime{false};
-std::mutex g_mutex;
-std::condition_variable g_cv;
-std::uint64_t g_generation = 0;
-
-void on_signal(int) { g_stop.store(true); }
-
-}  // namespace
-
-void install_signal_handlers() {
-  struct sigaction action {};
-  action.sa_handler = on_signal;
-  sigemptyset(&action.sa_mask);
-  sigaction(SIGINT, &action, nullptr);
-  sigaction(SIGTERM, &action, nullptr);
+void Waker::notify() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++generation_;
+  }
+  cv_.notify_all();
 }
 
-bool stop_requested() { return g_stop.load(); }
-
-void request_stop() {
-  g_stop.store(true);
+void Waker::request_stop() {
+  stop_.store(true);
   notify();
 }
 
-void notify() {
-  {
-    std::lock_guard<std::mutex> lock(g_mutex);
-    ++g_generation;
-  }
-  g_cv.notify_all();
-}
-
-bool wait_until(const std::function<bool()>& pred, std::chrono::duration<double> timeout) {
+bool Waker::wait_until(const std::function<bool()>& pred, std::chrono::duration<double> timeout) {
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::duration_cast<std::chrono::steady_clock::duration>(timeout);
-  std::unique_lock<std::mutex> lock(g_mutex);
+  std::unique_lock<std::mutex> lock(mutex_);
   while (true) {
-    const std::uint64_t seen = g_generation;
+    const std::uint64_t seen = generation_;
     lock.unlock();
     if (pred()) return true;
     if (stop_requested()) return false;
     lock.lock();
-    const auto now = std::chrono::steady_clock::now();
-    if (now >= deadline) {
+    if (std::chrono::steady_clock::now() >= deadline) {
       lock.unlock();
       return pred();
     }
-    // A signal cannot notify the condition variable, so wake at least every 50 ms to see it.
-    const auto wake = std::min(deadline, now + std::chrono::milliseconds(50));
-    g_cv.wait_until(lock, wake, [&] { return g_generation != seen; });
+    cv_.wait_until(lock, deadline, [&] { return generation_ != seen || stop_requested(); });
   }
-}
-
-void set_realtime(bool realtime) { g_realtime.store(realtime); }
-
-std::string profile_for(const std::string& profile, const std::string& topic) {
-  if (profile != "control" || !g_realtime.load()) return profile;
-  for (const char* watched :
-       {"target/state", "sensors/proximity", "avoidance/command", "control/motors"}) {
-    if (topic == watched) return "watched";
-  }
-  return profile;
 }
 
 void log_qos_event(const std::string& service, const char* topic, const std::string& what) {
@@ -87,23 +53,29 @@ void log_refusal(const std::string& service, const char* topic, std::uint64_t co
                static_cast<unsigned long long>(count), topic, why.c_str());
 }
 
-std::string default_qos_file() { return std::string(UAV_SOURCE_DIR) + "/deploy/qos/profiles.xml"; }
+std::string default_qos_file() { return paths::data_dir() + "/qos/profiles.xml"; }
 
 Participant::Participant(int domain, const std::string& name, const std::string& qos_file)
     : name_(name) {
-  static std::once_flag loaded;
-  static std::string load_error;
-  std::call_once(loaded, [&] {
-    if (!std::ifstream(qos_file)) {
-      load_error = qos_file + ": cannot open the QoS profiles file";
-      return;
+  {
+    // The factory is Fast DDS's own process-wide singleton: a profiles file is loaded into it
+    // once, whichever service of the process comes first.
+    static std::mutex mutex;
+    static std::map<std::string, std::string> loaded;  // file -> error ("" when loaded)
+    std::lock_guard<std::mutex> lock(mutex);
+    auto it = loaded.find(qos_file);
+    if (it == loaded.end()) {
+      std::string error;
+      if (!std::ifstream(qos_file)) {
+        error = qos_file + ": cannot open the QoS profiles file";
+      } else if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(qos_file) !=
+                 eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        error = qos_file + ": not a valid Fast DDS XML profiles file";
+      }
+      it = loaded.emplace(qos_file, error).first;
     }
-    if (fdds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(qos_file) !=
-        eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      load_error = qos_file + ": not a valid Fast DDS XML profiles file";
-    }
-  });
-  if (!load_error.empty()) throw DdsError(load_error);
+    if (!it->second.empty()) throw DdsError(it->second);
+  }
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos qos;
   if (factory->get_participant_qos_from_profile("uav_participant", qos) !=

@@ -112,6 +112,9 @@ inline std::string invalid_reason(const msg::SimEvent& m) {
 inline std::string invalid_reason(const msg::LockstepAck& m) {
   return m.tick() < -1 ? "tick < -1" : "";
 }
+inline std::string invalid_reason(const msg::ServiceHello& m) {
+  return m.service().size() == 0 ? "no service name" : "";
+}
 inline std::string invalid_reason(const msg::OctomapMsg& m) {
   return detail::in(m.resolution_m(), 1e-4, 100.0) ? "" : "resolution_m out of range";
 }

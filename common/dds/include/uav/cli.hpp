@@ -2,8 +2,9 @@
 //   --scenario FILE   the scenario (required)
 //   --domain N        DDS domain id (default: $UAV_DOMAIN, else 0)
 //   --out DIR         the run directory (default: .)
-//   --qos FILE        Fast DDS XML profiles (default: deploy/qos/profiles.xml)
-//   --help            the service's ports and these options
+//   --qos FILE        Fast DDS XML profiles (default: share/uav-follow/qos/profiles.xml next to
+//                     the executable's bin directory)
+// (uav::service::main adds --help and --ports.)
 #pragma once
 
 #include <functional>
@@ -21,14 +22,11 @@ struct ServiceOptions {
   Scenario scenario;
 };
 
-// Parses argv; prints `help` (the service's ports block) for --help and exits 0; prints a clear
-// error and exits 2 on a bad option or scenario. `extra` may consume service-specific options
-// (return true when it took argv[i], advancing i past any value).
+// Parses argv; prints a clear error followed by `help` and exits 2 on a bad option or scenario.
+// `extra` may consume service-specific options (return true when it took argv[i], advancing i
+// past any value).
 ServiceOptions parse_service_options(
     int argc, char** argv, const std::string& help,
     const std::function<bool(int& i, int argc, char** argv)>& extra = nullptr);
-
-// Runs `body` and turns any exception into a message on stderr and exit code 1.
-int run_service(const std::string& name, const std::function<void()>& body);
 
 }  // namespace uav

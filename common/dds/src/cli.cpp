@@ -11,15 +11,8 @@ ServiceOptions parse_service_options(int argc, char** argv, const std::string& h
                                      const std::function<bool(int&, int, char**)>& extra) {
   ServiceOptions o;
   if (const char* d = std::getenv("UAV_DOMAIN")) o.domain = std::atoi(d);
-  o.qos_file = dds::default_qos_file();
-  const std::string usage =
-      help +
-      "\nOptions:\n"
-      "  --scenario FILE  scenario YAML (required)\n"
-      "  --domain N       DDS domain id (default: $UAV_DOMAIN, else 0)\n"
-      "  --out DIR        run directory for outputs (default: .)\n"
-      "  --qos FILE       Fast DDS XML QoS profiles (default: deploy/qos/profiles.xml)\n"
-      "  --help           this text\n";
+  bool qos_given = false;
+  const std::string& usage = help;
   auto value = [&](int& i) -> std::string {
     if (i + 1 >= argc) {
       std::cerr << argv[0] << ": " << argv[i] << " needs a value\n" << usage;
@@ -47,6 +40,7 @@ ServiceOptions parse_service_options(int argc, char** argv, const std::string& h
       o.out_dir = value(i);
     } else if (a == "--qos") {
       o.qos_file = value(i);
+      qos_given = true;
     } else if (!(extra && extra(i, argc, argv))) {
       std::cerr << argv[0] << ": unknown option " << a << "\n" << usage;
       std::exit(2);
@@ -62,19 +56,8 @@ ServiceOptions parse_service_options(int argc, char** argv, const std::string& h
     std::cerr << argv[0] << ": " << e.what() << "\n";
     std::exit(2);
   }
-  dds::set_realtime(o.scenario.run.mode == TimeMode::kRealtime);
+  if (!qos_given) o.qos_file = dds::default_qos_file();
   return o;
-}
-
-int run_service(const std::string& name, const std::function<void()>& body) {
-  dds::install_signal_handlers();
-  try {
-    body();
-  } catch (const std::exception& e) {
-    std::cerr << name << ": error: " << e.what() << std::endl;
-    return 1;
-  }
-  return 0;
 }
 
 }  // namespace uav

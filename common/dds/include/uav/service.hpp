@@ -1,0 +1,363 @@
+// The service skeleton: a service is a class that declares its ports and a step function; the
+// skeleton does the rest, the same way for every service (docs/ARCHITECTURE.md):
+//  - ports: each input names its topic (by message type), which sample a tick uses (this tick,
+//    the previous tick, the newest, or every sample to a callback) and whether it is required;
+//    each output names its topic. QoS comes from the topic table (uav/topic_table.hpp) per time
+//    mode. --help, --ports (read by the docs' topic table) and sim/hello list the same ports.
+//  - life: create the DDS entities, announce the ports on sim/hello, wait for the hellos of every
+//    role of the run (and run.observers observers), check their type hashes, wait until every
+//    endpoint matched as many peers as the hellos announce (readiness), answer tick -1, run the
+//    ticks, and at the end flush every writer and announce done with the sample counts.
+//  - ticks: lockstep: tick k runs when every kCurrent input has its sample of tick k and every
+//    required kPrevious input its sample of k-1, then the service answers k on sim/ack. Realtime:
+//    a tick runs on each new kCurrent sample, with the newest sample of every other input.
+// No process-wide state: each service owns its participant and waker, so several services can
+// live in one process.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "uav/cli.hpp"
+#include "uav/dds.hpp"
+#include "uav/topic_table.hpp"
+
+namespace uav::service {
+
+// Which sample of an input a tick uses.
+enum class Tick {
+  kCurrent,   // the sample of this tick (lockstep waits for it; realtime: each new one is a tick)
+  kPrevious,  // the sample of the previous tick (one tick of latency; none at tick 0)
+  kNewest,    // the newest sample, never waited for (latched data, end-of-run marker)
+  kEvery,     // every sample, handed to a callback as it arrives (recorder, viewer, acks)
+};
+enum class Need {
+  kRequired,  // the run must have a writer of it
+  kOptional,  // absent when no service of the run writes it
+};
+
+// How a service's readers get their QoS.
+enum class ReaderQos { kData, kRecord, kView };
+
+// How a service takes part in a run.
+enum class Kind {
+  kTicking,   // answers readiness and every tick (sensors, target, avoidance, controller)
+  kMaster,    // publishes the ticks and waits for the answers (dynamics)
+  kListener,  // answers readiness only (recorder)
+  kPassive,   // announces nothing and waits for nobody: a viewer
+};
+
+// A declared port, as --help, --ports and sim/hello show it.
+struct Port {
+  std::string topic;
+  std::string type;
+  std::string hash;  // the type's IDL hash (idl/type_hashes.py)
+  bool writes = false;
+  Tick tick = Tick::kNewest;
+  Need need = Need::kRequired;
+  std::string note;
+};
+
+// The tick a step runs for.
+struct TickInfo {
+  std::int64_t tick = 0;
+  double time_s = 0.0;  // [s] simulation time of the tick
+  double dt_s = 0.0;    // [s] tick length (run.rate_hz)
+};
+
+// What a service learnt of another from its sim/hello.
+struct Peer {
+  std::string service;
+  std::string executable;
+  std::vector<Port> ports;
+  bool done = false;
+};
+
+class Service;
+
+namespace detail {
+
+class PortBase {
+ public:
+  explicit PortBase(Port port) : port_(std::move(port)) {}
+  virtual ~PortBase() = default;
+  PortBase(const PortBase&) = delete;
+  PortBase& operator=(const PortBase&) = delete;
+  const Port& port() const { return port_; }
+  virtual void open(dds::Participant& participant, const std::string& profile) = 0;
+  virtual void close() = 0;
+  virtual int matched() const = 0;
+
+ private:
+  Port port_;
+};
+
+class InputBase : public PortBase {
+ public:
+  using PortBase::PortBase;
+  // Lockstep: takes this input's sample for `tick` (kCurrent) or `tick` - 1 (kPrevious), or its
+  // newest (kNewest). True when the sample the tick needs is there.
+  virtual bool gather(std::int64_t tick) = 0;
+  // Realtime: a trigger takes its newest new sample (false when there is none); any other input
+  // keeps its newest.
+  virtual bool gather_realtime(bool trigger) = 0;
+  // Forgets the sample (an optional input whose writer is absent).
+  virtual void clear() = 0;
+  // Tick and time of the sample held (kCurrent inputs stamp the step).
+  virtual std::optional<TickInfo> stamp() const = 0;
+};
+
+class OutputBase : public PortBase {
+ public:
+  using PortBase::PortBase;
+  virtual bool flush(double timeout_s) = 0;
+  virtual std::uint64_t written() const = 0;
+};
+
+}  // namespace detail
+
+// An input port: the sample of the current tick per its timing (get()), or every sample to a
+// callback (Tick::kEvery).
+template <typename Msg>
+class Input final : public detail::InputBase {
+ public:
+  using Callback = std::function<void(const Msg&)>;
+  Input(Port port, Callback callback, std::function<void(const Msg&)> watch)
+      : InputBase(std::move(port)), callback_(std::move(callback)), watch_(std::move(watch)) {}
+
+  // The sample this tick uses, or nullptr (none yet, tick 0 of a kPrevious input, or absent).
+  const Msg* get() const { return value_ ? &*value_ : nullptr; }
+  const Msg* operator->() const { return get(); }
+  const Msg& operator*() const { return *value_; }
+  explicit operator bool() const { return value_.has_value(); }
+  // The reader itself, for services with their own loop (dynamics, the target's planner).
+  dds::Reader<Msg>& reader() { return *reader_; }
+
+  void open(dds::Participant& participant, const std::string& profile) override {
+    typename dds::Reader<Msg>::Filter filter = [this](const Msg& m) {
+      if (watch_) watch_(m);
+      if constexpr (std::is_same_v<Msg, msg::SimClock>) {
+        // The end marker is never a tick to step (a callback still gets it, to record it).
+        return callback_ || !m.end_of_run();
+      }
+      return true;
+    };
+    reader_ = std::make_unique<dds::Reader<Msg>>(participant, profile, callback_, 64, filter);
+  }
+  void close() override { reader_.reset(); }
+  int matched() const override { return reader_ ? reader_->matched() : 0; }
+
+  bool gather(std::int64_t tick) override {
+    const Tick t = port().tick;
+    if (t == Tick::kEvery) return true;
+    if (t == Tick::kNewest) return gather_realtime(false);
+    const std::int64_t want = t == Tick::kCurrent ? tick : tick - 1;
+    if (want < 0) return true;
+    if (value_ && value_->tick() == want) return true;
+    if (auto m = reader_->take_tick(want)) value_ = m;
+    return value_ && value_->tick() == want;
+  }
+  bool gather_realtime(bool trigger) override {
+    if (trigger) {
+      auto all = reader_->take_all();
+      if (all.empty()) return false;
+      value_ = all.back();
+      return true;
+    }
+    if (auto m = reader_->latest()) value_ = m;
+    return true;
+  }
+  void clear() override { value_.reset(); }
+  std::optional<TickInfo> stamp() const override {
+    if constexpr (std::is_same_v<Msg, msg::SimClock> || std::is_same_v<Msg, msg::VehicleState>) {
+      if (value_) return TickInfo{value_->tick(), value_->time_s(), 0.0};
+    }
+    return std::nullopt;
+  }
+
+ private:
+  Callback callback_;
+  std::function<void(const Msg&)> watch_;
+  std::unique_ptr<dds::Reader<Msg>> reader_;
+  std::optional<Msg> value_;
+};
+
+// An output port.
+template <typename Msg>
+class Output final : public detail::OutputBase {
+ public:
+  using OutputBase::OutputBase;
+  void write(Msg& sample) { writer_->write(sample); }
+  void open(dds::Participant& participant, const std::string& profile) override {
+    writer_ = std::make_unique<dds::Writer<Msg>>(participant, profile);
+  }
+  void close() override { writer_.reset(); }
+  int matched() const override { return writer_ ? writer_->matched() : 0; }
+  bool flush(double timeout_s) override { return writer_ && writer_->flush(timeout_s); }
+  std::uint64_t written() const override { return writer_ ? writer_->written() : 0; }
+
+ private:
+  std::unique_ptr<dds::Writer<Msg>> writer_;
+};
+
+class Service {
+ public:
+  Service(std::string role, const ServiceOptions& options, Kind kind,
+          ReaderQos reader_qos = ReaderQos::kData);
+  virtual ~Service();
+  Service(const Service&) = delete;
+  Service& operator=(const Service&) = delete;
+
+  // The whole life of the service; returns the process exit status. Throws dds::DdsError (or
+  // what a step throws) on failure.
+  int run();
+  // Ends the run at the next wake-up; safe from any thread.
+  void request_stop();
+
+  const std::string& role() const { return role_; }
+  // Every port, in declaration order (the skeleton's own included).
+  std::vector<Port> ports();
+  // The ports block of --help.
+  std::string ports_help();
+  // One line per port for --ports: "reads|writes TOPIC TYPE TICK NEED NOTE".
+  std::string ports_table();
+
+ protected:
+  template <typename Msg>
+  Input<Msg>& input(Tick tick, Need need = Need::kRequired, std::string note = {}) {
+    return add_input<Msg>(tick, need, std::move(note), nullptr);
+  }
+  // Every sample of `Msg` to `each`, from the listener thread (lock what it touches).
+  template <typename Msg>
+  Input<Msg>& input(std::function<void(const Msg&)> each, std::string note = {}) {
+    return add_input<Msg>(Tick::kEvery, Need::kOptional, std::move(note), std::move(each));
+  }
+  template <typename Msg>
+  Output<Msg>& output(std::string note = {}) {
+    auto out = std::make_unique<Output<Msg>>(make_port<Msg>(true, Tick::kNewest, Need::kOptional,
+                                                            std::move(note)));
+    Output<Msg>& ref = *out;
+    outputs_.push_back(std::move(out));
+    return ref;
+  }
+
+  // Before any DDS entity exists (listeners may call back as soon as they do): open files.
+  virtual void before_open() {}
+  // After the ports are open and announced, before readiness: publish latched data, plan.
+  virtual void on_open() {}
+  // One tick (Kind::kTicking).
+  virtual void step(const TickInfo&) {}
+  // The run after readiness. The default runs the ticks (Kind::kTicking) or waits for the end
+  // marker (Kind::kListener, Kind::kPassive); the master overrides it. Returns the exit status.
+  virtual int loop();
+
+  // For loops.
+  bool wait(const std::function<bool()>& pred, double timeout_s);
+  bool stopping() const;
+  bool ended() const { return end_tick_.load() >= 0; }  // the end-of-run marker arrived
+  const Scenario& scenario() const { return options_.scenario; }
+  const ServiceOptions& options() const { return options_; }
+  bool lockstep() const { return options_.scenario.run.mode == TimeMode::kLockstep; }
+  std::uint32_t vehicle_id() const { return options_.scenario.run.vehicle_id; }
+  dds::Participant& participant() { return *participant_; }
+  // Answers `tick` on sim/ack.
+  void ack(std::int64_t tick);
+  // The executable playing `service`, as its hello says (else the scenario's, else "?").
+  std::string executable_of(const std::string& service) const;
+  // "role (executable)".
+  std::string who(const std::string& service) const;
+  // The services whose hellos this one waits for before readiness: the run's roles, then the
+  // observers that said hello.
+  std::vector<std::string> run_services() const;
+  // Services of the run (other than this one) that have announced done.
+  bool all_done() const;
+  // Samples written per topic, summed over every done hello received.
+  std::map<std::string, std::uint64_t> reported_counts() const;
+  // Samples this service's own writers wrote so far, per topic.
+  std::map<std::string, std::uint64_t> own_counts() const;
+  // What the hellos said, by service name.
+  std::map<std::string, Peer> peers() const;
+
+ private:
+  template <typename Msg>
+  Port make_port(bool writes, Tick tick, Need need, std::string note) const {
+    Port p;
+    p.topic = Topic<Msg>::kName;
+    p.type = Topic<Msg>::kType;
+    p.hash = std::string(msg::type_hash(p.type));
+    p.writes = writes;
+    p.tick = tick;
+    p.need = need;
+    p.note = std::move(note);
+    return p;
+  }
+  template <typename Msg>
+  Input<Msg>& add_input(Tick tick, Need need, std::string note,
+                        std::function<void(const Msg&)> each) {
+    std::function<void(const Msg&)> watch;
+    if constexpr (std::is_same_v<Msg, msg::SimClock>) {
+      watch = [this](const msg::SimClock& c) { on_clock(c); };
+    }
+    auto in = std::make_unique<Input<Msg>>(make_port<Msg>(false, tick, need, std::move(note)),
+                                           std::move(each), std::move(watch));
+    Input<Msg>& ref = *in;
+    inputs_.push_back(std::move(in));
+    return ref;
+  }
+  void complete_ports();
+  std::string profile_for(const Port& port) const;
+  void open();
+  void close();
+  void announce(bool done);
+  void on_hello(const msg::ServiceHello& h);
+  void on_clock(const msg::SimClock& c);
+  void wait_for_hellos();
+  void check_types();
+  void wait_matched();
+  void finish();
+  bool gather(std::int64_t tick, TickInfo& info);
+  int tick_loop();
+
+  std::string role_;
+  ServiceOptions options_;
+  Kind kind_;
+  ReaderQos reader_qos_;
+  std::string executable_;
+  bool ports_complete_ = false;
+  std::vector<std::unique_ptr<detail::InputBase>> inputs_;
+  std::vector<std::unique_ptr<detail::OutputBase>> outputs_;
+  std::vector<int> input_writers_;  // writers the hellos announce, per input
+  Output<msg::LockstepAck>* ack_ = nullptr;
+  std::atomic<std::int64_t> end_tick_{-1};
+  std::atomic<bool> stop_{false};
+  mutable std::mutex peers_mutex_;
+  std::map<std::string, Peer> peers_;
+  std::map<std::string, std::uint64_t> counts_;
+  // Declared last among the DDS parts so it goes first: the ports' entities belong to it.
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::Writer<msg::ServiceHello>> hello_writer_;
+  std::unique_ptr<dds::Reader<msg::ServiceHello>> hello_reader_;
+};
+
+// The whole main() of a service executable: --help (about + ports + options), --ports, the
+// common options, SIGINT/SIGTERM to request_stop(), errors to stderr with exit status 1.
+// `make` builds the service from the parsed options.
+int main(int argc, char** argv, const std::string& about,
+         const std::function<std::unique_ptr<Service>(const ServiceOptions&)>& make,
+         const std::function<bool(int&, int, char**)>& extra = nullptr,
+         const std::string& extra_help = {});
+
+template <typename S>
+int main(int argc, char** argv, const std::string& about) {
+  return main(argc, argv, about,
+              [](const ServiceOptions& o) { return std::make_unique<S>(o); });
+}
+
+}  // namespace uav::service

@@ -1,0 +1,572 @@
+#include "uav/service.hpp"
+
+#include <pthread.h>
+
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <thread>
+
+#include "uav/paths.hpp"
+
+namespace uav::service {
+namespace {
+
+const char* tick_name(Tick t) {
+  switch (t) {
+    case Tick::kCurrent:
+      return "current";
+    case Tick::kPrevious:
+      return "previous";
+    case Tick::kNewest:
+      return "newest";
+    case Tick::kEvery:
+      return "every";
+  }
+  return "?";
+}
+
+const char* tick_help(Tick t) {
+  switch (t) {
+    case Tick::kCurrent:
+      return "tick k";
+    case Tick::kPrevious:
+      return "tick k-1";
+    case Tick::kNewest:
+      return "newest";
+    case Tick::kEvery:
+      return "every sample";
+  }
+  return "?";
+}
+
+std::string lower_bound_text(int n, const char* what) {
+  return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
+}
+
+}  // namespace
+
+Service::Service(std::string role, const ServiceOptions& options, Kind kind, ReaderQos reader_qos)
+    : role_(std::move(role)), options_(options), kind_(kind), reader_qos_(reader_qos) {
+  try {
+    executable_ = paths::program_name();
+  } catch (const std::exception&) {
+    executable_ = "?";
+  }
+}
+
+Service::~Service() { close(); }
+
+void Service::close() {
+  // Entities before their participant (Fast DDS refuses to delete a participant that has any).
+  for (auto& in : inputs_) in->close();
+  for (auto& out : outputs_) out->close();
+  hello_reader_.reset();
+  hello_writer_.reset();
+  participant_.reset();
+}
+
+void Service::request_stop() {
+  stop_.store(true);
+  if (participant_) participant_->waker().request_stop();
+}
+
+bool Service::stopping() const {
+  return stop_.load() || (participant_ && participant_->waker().stop_requested());
+}
+
+bool Service::wait(const std::function<bool()>& pred, double timeout_s) {
+  return participant_->waker().wait_until(pred, std::chrono::duration<double>(timeout_s));
+}
+
+void Service::complete_ports() {
+  if (ports_complete_) return;
+  ports_complete_ = true;
+  bool has_clock = false;
+  for (const auto& in : inputs_) has_clock = has_clock || in->port().topic == "sim/clock";
+  for (const auto& out : outputs_) has_clock = has_clock || out->port().topic == "sim/clock";
+  if (!has_clock) input<msg::SimClock>(Tick::kNewest, Need::kOptional, "end of run");
+  if (kind_ == Kind::kTicking || kind_ == Kind::kListener) {
+    ack_ = &output<msg::LockstepAck>(kind_ == Kind::kTicking ? "ready (-1), then every tick"
+                                                             : "ready (-1)");
+  }
+}
+
+std::vector<Port> Service::ports() {
+  complete_ports();
+  std::vector<Port> out;
+  for (const auto& in : inputs_) out.push_back(in->port());
+  for (const auto& o : outputs_) out.push_back(o->port());
+  return out;
+}
+
+std::string Service::ports_help() {
+  std::ostringstream s;
+  for (const Port& p : ports()) {
+    s << "  " << (p.writes ? "writes " : "reads  ") << p.topic;
+    if (!p.writes) {
+      s << " (" << tick_help(p.tick) << (p.need == Need::kOptional ? ", optional" : "") << ")";
+    }
+    if (!p.note.empty()) s << ": " << p.note;
+    s << "\n";
+  }
+  return s.str();
+}
+
+std::string Service::ports_table() {
+  std::ostringstream s;
+  for (const Port& p : ports()) {
+    s << (p.writes ? "writes" : "reads") << " " << p.topic << " " << p.type << " "
+      << (p.writes ? "-" : tick_name(p.tick)) << " "
+      << (p.writes ? "-" : (p.need == Need::kRequired ? "required" : "optional")) << " " << p.note
+      << "\n";
+  }
+  return s.str();
+}
+
+std::string Service::profile_for(const Port& port) const {
+  const table::TopicRow& row = table::topic(port.topic);
+  if (!port.writes && reader_qos_ == ReaderQos::kRecord) return std::string(row.record);
+  if (!port.writes && reader_qos_ == ReaderQos::kView) return std::string(table::view_profile(row));
+  return std::string(table::profile(row, !lockstep()));
+}
+
+void Service::open() {
+  participant_ = std::make_unique<dds::Participant>(options_.domain, role_, options_.qos_file);
+  if (stop_.load()) participant_->waker().request_stop();
+  if (kind_ != Kind::kPassive) {
+    const table::TopicRow& hello = table::topic("sim/hello");
+    hello_reader_ = std::make_unique<dds::Reader<msg::ServiceHello>>(
+        *participant_, std::string(hello.lockstep),
+        [this](const msg::ServiceHello& h) { on_hello(h); });
+    hello_writer_ =
+        std::make_unique<dds::Writer<msg::ServiceHello>>(*participant_, std::string(hello.lockstep));
+  }
+  for (auto& in : inputs_) in->open(*participant_, profile_for(in->port()));
+  for (auto& out : outputs_) out->open(*participant_, profile_for(out->port()));
+}
+
+void Service::announce(bool done) {
+  msg::ServiceHello h;
+  h.vehicle_id(vehicle_id());
+  h.service(role_);
+  h.executable(executable_.substr(0, 64));
+  h.done(done);
+  for (const Port& p : ports()) {
+    msg::PortInfo info;
+    info.topic(p.topic);
+    info.type_name(p.type);
+    info.type_hash(p.hash);
+    info.writes(p.writes);
+    h.ports().push_back(info);
+  }
+  if (done) {
+    for (const auto& out : outputs_) {
+      msg::TopicCount c;
+      c.topic(out->port().topic);
+      c.samples(out->written());
+      h.counts().push_back(c);
+    }
+  }
+  hello_writer_->write(h);
+}
+
+void Service::on_hello(const msg::ServiceHello& h) {
+  if (h.vehicle_id() != vehicle_id()) return;
+  {
+    std::lock_guard<std::mutex> lock(peers_mutex_);
+    Peer& peer = peers_[h.service().to_string()];
+    peer.service = h.service().to_string();
+    peer.executable = h.executable().to_string();
+    peer.done = h.done();
+    peer.ports.clear();
+    for (const auto& p : h.ports()) {
+      Port port;
+      port.topic = p.topic().to_string();
+      port.type = p.type_name().to_string();
+      port.hash = p.type_hash().to_string();
+      port.writes = p.writes();
+      peer.ports.push_back(port);
+    }
+    if (h.done()) {
+      for (const auto& c : h.counts()) counts_[c.topic().to_string()] += c.samples();
+    }
+  }
+  participant_->waker().notify();
+}
+
+void Service::on_clock(const msg::SimClock& c) {
+  if (c.end_of_run()) {
+    end_tick_.store(std::max<std::int64_t>(c.tick(), 0));
+    if (participant_) participant_->waker().notify();
+  }
+}
+
+std::vector<std::string> Service::run_services() const {
+  std::vector<std::string> out;
+  for (const auto& r : table::roles()) {
+    if (scenario().services.has(std::string(r.name))) out.emplace_back(r.name);
+  }
+  std::lock_guard<std::mutex> lock(peers_mutex_);
+  for (const auto& [name, peer] : peers_) {
+    if (table::is_observer(name)) out.push_back(name);
+  }
+  return out;
+}
+
+std::string Service::executable_of(const std::string& service) const {
+  {
+    std::lock_guard<std::mutex> lock(peers_mutex_);
+    auto it = peers_.find(service);
+    if (it != peers_.end() && !it->second.executable.empty()) return it->second.executable;
+  }
+  auto it = scenario().services.executables.find(service);
+  if (it != scenario().services.executables.end()) {
+    const std::string& e = it->second;
+    return e.substr(e.find_last_of('/') + 1);
+  }
+  return "?";
+}
+
+std::string Service::who(const std::string& service) const {
+  return service + " (" + executable_of(service) + ")";
+}
+
+void Service::wait_for_hellos() {
+  std::vector<std::string> roles;
+  for (const auto& r : table::roles()) {
+    if (scenario().services.has(std::string(r.name))) roles.emplace_back(r.name);
+  }
+  const std::size_t observers = scenario().run.observers;
+  const auto missing = [&] {
+    std::vector<std::string> out;
+    std::lock_guard<std::mutex> lock(peers_mutex_);
+    for (const auto& r : roles) {
+      if (peers_.count(r) == 0) out.push_back(r);
+    }
+    std::size_t seen = 0;
+    for (const auto& [name, peer] : peers_) seen += table::is_observer(name) ? 1 : 0;
+    if (seen < observers) {
+      out.push_back(std::to_string(observers - seen) + " observer(s) (run.observers = " +
+                    std::to_string(observers) + ")");
+    }
+    return out;
+  };
+  if (wait([&] { return missing().empty(); }, scenario().run.ready_timeout_s)) return;
+  if (stopping()) throw dds::DdsError(role_ + ": stopped before the run started");
+  std::string list;
+  for (const auto& m : missing()) {
+    list += (list.empty() ? "" : ", ") +
+            (table::role(m) != nullptr ? who(m) : m);
+  }
+  throw dds::DdsError(role_ + ": no hello on sim/hello within run.ready_timeout_s = " +
+                      format_number(scenario().run.ready_timeout_s) + " s from: " + list +
+                      " (not started, crashed, or on another DDS domain)");
+}
+
+void Service::check_types() {
+  std::lock_guard<std::mutex> lock(peers_mutex_);
+  for (const auto& [name, peer] : peers_) {
+    for (const Port& p : peer.ports) {
+      const table::TopicRow* row = nullptr;
+      for (const auto& r : table::topics()) {
+        if (r.name == p.topic) row = &r;
+      }
+      if (row == nullptr) continue;  // a topic this build does not know: not ours to check
+      const std::string hash(msg::type_hash(row->type));
+      if (p.type == row->type && p.hash == hash) continue;
+      throw dds::DdsError(
+          role_ + ": type mismatch on " + p.topic + ": " + name + " (" + peer.executable + ") " +
+          (p.writes ? "writes" : "reads") + " it as " + p.type + " with IDL hash " + p.hash +
+          ", but this build has " + std::string(row->type) + " with IDL hash " + hash +
+          ": the two were built from different versions of idl/uav_msgs.idl");
+    }
+  }
+}
+
+void Service::wait_matched() {
+  struct Condition {
+    detail::PortBase* port;
+    int expected;
+    std::string peers;
+  };
+  std::vector<Condition> conditions;
+  input_writers_.assign(inputs_.size(), 0);
+  {
+    std::lock_guard<std::mutex> lock(peers_mutex_);
+    const auto count = [&](const std::string& topic, bool writes, std::string& names) {
+      int n = 0;
+      for (const auto& [name, peer] : peers_) {
+        if (peer.done) continue;
+        for (const Port& p : peer.ports) {
+          if (p.topic == topic && p.writes == writes) {
+            ++n;
+            names += (names.empty() ? "" : ", ") + name + " (" + peer.executable + ")";
+            break;
+          }
+        }
+      }
+      return n;
+    };
+    for (std::size_t i = 0; i < inputs_.size(); ++i) {
+      const Port& p = inputs_[i]->port();
+      std::string names;
+      const int writers = count(p.topic, true, names);
+      input_writers_[i] = writers;
+      if (writers == 0 && p.need == Need::kRequired &&
+          (p.tick == Tick::kCurrent || p.tick == Tick::kPrevious)) {
+        throw dds::DdsError(role_ + " reads " + p.topic +
+                            " (required) but no service of the run writes it");
+      }
+      if (!table::topic(p.topic).latched && writers > 0) {
+        conditions.push_back({inputs_[i].get(), writers, names});
+      }
+    }
+    for (auto& out : outputs_) {
+      const Port& p = out->port();
+      std::string names;
+      const int readers = count(p.topic, false, names);
+      if (!table::topic(p.topic).latched && readers > 0) {
+        conditions.push_back({out.get(), readers, names});
+      }
+    }
+  }
+  const auto all_matched = [&] {
+    for (const auto& c : conditions) {
+      if (c.port->matched() < c.expected) return false;
+    }
+    return true;
+  };
+  if (wait(all_matched, scenario().run.ready_timeout_s)) return;
+  if (stopping()) throw dds::DdsError(role_ + ": stopped before the run started");
+  std::ostringstream s;
+  s << role_ << ": not ready after run.ready_timeout_s = "
+    << format_number(scenario().run.ready_timeout_s) << " s:";
+  for (const auto& c : conditions) {
+    const int m = c.port->matched();
+    if (m >= c.expected) continue;
+    const Port& p = c.port->port();
+    s << " " << p.topic << (p.writes ? " writer" : " reader") << " matched " << m << " of "
+      << lower_bound_text(c.expected, p.writes ? "reader" : "writer") << " [" << c.peers
+      << "], QoS profile '" << profile_for(p) << "';";
+  }
+  s << " an endpoint that never matches has an incompatible QoS for this time mode or a "
+       "data representation other than XCDR1 (docs/ARCHITECTURE.md)";
+  throw dds::DdsError(s.str());
+}
+
+void Service::ack(std::int64_t tick) {
+  msg::LockstepAck a;
+  a.vehicle_id(vehicle_id());
+  a.service(role_);
+  a.tick(tick);
+  ack_->write(a);
+}
+
+bool Service::all_done() const {
+  std::lock_guard<std::mutex> lock(peers_mutex_);
+  for (const auto& [name, peer] : peers_) {
+    if (name == role_ || table::is_observer(name)) continue;
+    if (!peer.done) return false;
+  }
+  for (const auto& [role, exe] : scenario().services.executables) {
+    (void)exe;
+    if (role != role_ && peers_.count(role) == 0) return false;
+  }
+  return true;
+}
+
+std::map<std::string, std::uint64_t> Service::reported_counts() const {
+  std::lock_guard<std::mutex> lock(peers_mutex_);
+  return counts_;
+}
+
+std::map<std::string, std::uint64_t> Service::own_counts() const {
+  std::map<std::string, std::uint64_t> out;
+  for (const auto& o : outputs_) out[o->port().topic] += o->written();
+  return out;
+}
+
+std::map<std::string, Peer> Service::peers() const {
+  std::lock_guard<std::mutex> lock(peers_mutex_);
+  return peers_;
+}
+
+bool Service::gather(std::int64_t tick, TickInfo& info) {
+  const bool ls = lockstep();
+  bool ready = true;
+  bool trigger_seen = false;
+  std::optional<TickInfo> stamp;
+  for (std::size_t i = 0; i < inputs_.size(); ++i) {
+    auto& in = *inputs_[i];
+    const Tick t = in.port().tick;
+    if (t == Tick::kEvery) continue;
+    if (ls && t == Tick::kPrevious && input_writers_[i] == 0) continue;  // absent
+    // Realtime: the first kCurrent input is the trigger (a new sample of it is a tick); every
+    // other input contributes its newest sample.
+    const bool trigger = t == Tick::kCurrent && !trigger_seen;
+    if (t == Tick::kCurrent) trigger_seen = true;
+    const bool ok = ls ? in.gather(tick) : in.gather_realtime(trigger);
+    ready = ready && ok;
+    if (t == Tick::kCurrent && !stamp) stamp = in.stamp();
+  }
+  if (!ready || !stamp) return false;
+  info = *stamp;
+  info.dt_s = scenario().run.dt();
+  return true;
+}
+
+int Service::tick_loop() {
+  std::int64_t next = 0;
+  while (!stopping()) {
+    TickInfo t;
+    const bool got = wait([&] { return ended() || gather(next, t); }, 1.0);
+    if (ended()) break;
+    if (!got) continue;
+    step(t);
+    if (lockstep()) {
+      ack(t.tick);
+      next = t.tick + 1;
+    }
+  }
+  return 0;
+}
+
+int Service::loop() {
+  if (kind_ == Kind::kTicking) return tick_loop();
+  while (!stopping() && !ended()) wait([this] { return ended(); }, 1.0);
+  return 0;
+}
+
+void Service::finish() {
+  if (kind_ == Kind::kPassive) return;
+  // Every matched reader acknowledges what each writer wrote before the counts are final, so the
+  // recorder has every sample once it reads "done".
+  for (auto& out : outputs_) out->flush(kind_ == Kind::kMaster ? 3.0 : 2.0);
+  announce(true);
+  hello_writer_->flush(2.0);
+}
+
+int Service::run() {
+  // Whatever happens, no listener may call into the derived class once run() is left: its
+  // members are destroyed before this base class is.
+  struct Closer {
+    Service* service;
+    ~Closer() { service->close(); }
+  } closer{this};
+  complete_ports();
+  before_open();
+  open();
+  if (kind_ != Kind::kPassive) {
+    announce(false);
+    wait_for_hellos();
+    check_types();
+  }
+  on_open();
+  if (kind_ != Kind::kPassive) wait_matched();
+  if (ack_ != nullptr) ack(-1);
+  const int code = loop();
+  finish();
+  return code;
+}
+
+// ---- main ------------------------------------------------------------------------------------
+
+namespace {
+
+const char* kOptionsHelp =
+    "\nOptions:\n"
+    "  --scenario FILE  scenario YAML (required)\n"
+    "  --domain N       DDS domain id (default: $UAV_DOMAIN, else 0)\n"
+    "  --out DIR        run directory for outputs (default: .)\n"
+    "  --qos FILE       Fast DDS XML QoS profiles (default: share/uav-follow/qos/profiles.xml\n"
+    "                   next to this executable's bin directory)\n"
+    "  --ports          the ports, one per line: reads|writes TOPIC TYPE TICK NEED NOTE\n"
+    "  --help           this text\n";
+
+// Signals go to one thread that asks the service to stop; the service's loops see it at once.
+class SignalStop {
+ public:
+  SignalStop() {
+    sigemptyset(&set_);
+    sigaddset(&set_, SIGINT);
+    sigaddset(&set_, SIGTERM);
+    // Blocked before any other thread exists, so every Fast DDS thread inherits the mask.
+    pthread_sigmask(SIG_BLOCK, &set_, nullptr);
+    thread_ = std::thread([this] {
+      int signal = 0;
+      while (sigwait(&set_, &signal) == 0) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (done_) return;
+        if (service_ != nullptr) service_->request_stop();
+      }
+    });
+  }
+  ~SignalStop() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_ = true;
+      service_ = nullptr;
+    }
+    pthread_kill(thread_.native_handle(), SIGTERM);
+    thread_.join();
+  }
+  void attach(Service* s) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    service_ = s;
+  }
+
+ private:
+  sigset_t set_;
+  std::mutex mutex_;
+  Service* service_ = nullptr;
+  bool done_ = false;
+  std::thread thread_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv, const std::string& about,
+         const std::function<std::unique_ptr<Service>(const ServiceOptions&)>& make,
+         const std::function<bool(int&, int, char**)>& extra, const std::string& extra_help) {
+  const std::string name = argc > 0 ? std::string(argv[0]).substr(
+                                          std::string(argv[0]).find_last_of('/') + 1)
+                                    : "service";
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h" || a == "--ports") {
+      try {
+        const std::unique_ptr<Service> s = make(ServiceOptions{});
+        if (a == "--ports") {
+          std::cout << s->ports_table();
+        } else {
+          std::cout << about << "Ports (role " << s->role() << "):\n"
+                    << s->ports_help() << kOptionsHelp << extra_help;
+        }
+      } catch (const std::exception& e) {
+        std::cerr << name << ": error: " << e.what() << std::endl;
+        return 1;
+      }
+      return 0;
+    }
+  }
+  const ServiceOptions options =
+      parse_service_options(argc, argv, about + kOptionsHelp + extra_help, extra);
+  SignalStop signals;
+  std::unique_ptr<Service> s;
+  int code = 1;
+  try {
+    s = make(options);
+    signals.attach(s.get());
+    code = s->run();
+  } catch (const std::exception& e) {
+    std::cerr << name << ": error: " << e.what() << std::endl;
+    code = 1;
+  }
+  signals.attach(nullptr);
+  s.reset();
+  return code;
+}
+
+}  // namespace uav::service

@@ -1,0 +1,55 @@
+// The one table of the system's topics and roles (docs/ARCHITECTURE.md is generated from it and
+// from the services' port declarations). DDS-free: the scenario loader, the tools and the docs
+// read it too.
+//  - A topic: its name, IDL type, the QoS profile (deploy/qos/profiles.xml) its writers and
+//    readers use in each time mode, the recorder's profile, and whether it is latched.
+//  - A role: a part of a run a scenario names in `services:`, with its default executable and
+//    whether it answers every lockstep tick.
+// Who writes and who reads a topic is not in the table: each service declares its ports
+// (uav/service.hpp), announces them on sim/hello, and the run's topology follows from those.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace uav::table {
+
+struct TopicRow {
+  std::string_view name;      // e.g. "vehicle/state"
+  std::string_view type;      // IDL type, e.g. "uav::msg::VehicleState"
+  std::string_view lockstep;  // QoS profile of writers and readers in lockstep runs
+  std::string_view realtime;  // ... in realtime runs
+  std::string_view record;    // the recorder's reader profile (nothing lost)
+  bool latched;               // transient-local, last sample kept: not part of readiness
+  std::string_view meaning;   // one line for the docs
+};
+
+struct RoleRow {
+  std::string_view name;        // the key under `services:`
+  std::string_view executable;  // the default executable
+  bool required;                // every run names it
+  bool answers_ticks;           // answers every lockstep tick on sim/ack
+  std::string_view meaning;
+};
+
+// Every topic, in the order of the docs.
+const std::vector<TopicRow>& topics();
+// The row of `name`; throws std::out_of_range naming it.
+const TopicRow& topic(std::string_view name);
+// The profile of `row` in a realtime or lockstep run.
+std::string_view profile(const TopicRow& row, bool realtime);
+// The profile of a passive viewer's reader: best effort, so it never slows a writer.
+std::string_view view_profile(const TopicRow& row);
+
+// Every role, in start order (the master, dynamics, last: the others must be listening).
+const std::vector<RoleRow>& roles();
+// The row of `name`, or nullptr.
+const RoleRow* role(std::string_view name);
+// Role names joined by ", " (for messages).
+std::string role_list();
+// An observer is a service outside the roles (e.g. a logger in another DDS vendor) whose name
+// starts with "observer"; a run waits for run.observers of them (docs/ARCHITECTURE.md).
+bool is_observer(std::string_view service);
+
+}  // namespace uav::table

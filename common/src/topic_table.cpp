@@ -1,0 +1,87 @@
+#include "uav/topic_table.hpp"
+
+#include <stdexcept>
+
+namespace uav::table {
+
+const std::vector<TopicRow>& topics() {
+  // clang-format off
+  static const std::vector<TopicRow> rows = {
+    {"sim/clock", "uav::msg::SimClock", "control", "control", "record", false,
+     "the tick: index, simulation time, mode; end_of_run closes the run"},
+    {"vehicle/state", "uav::msg::VehicleState", "control", "control", "record", false,
+     "ground truth 12-state of the rigid body at the tick"},
+    {"sim/events", "uav::msg::SimEvent", "control", "control", "record", false,
+     "start, end, motors cut, faults"},
+    {"sim/ack", "uav::msg::LockstepAck", "handshake", "handshake", "handshake", false,
+     "lockstep answers: tick -1 is ready, tick k is done"},
+    {"sim/hello", "uav::msg::ServiceHello", "lifecycle", "lifecycle", "lifecycle", true,
+     "a service's ports and type hashes; at the end, its sample counts"},
+    {"world/octomap", "uav::msg::OctomapMsg", "latched", "latched", "record_latched", true,
+     "the obstacle map (OctoMap binary)"},
+    {"sensors/proximity", "uav::msg::Proximity", "control", "watched", "record", false,
+     "the eight beams cast from the state of the tick"},
+    {"target/path", "uav::msg::TargetPath", "latched", "latched", "record_latched", true,
+     "the path the person walks"},
+    {"target/state", "uav::msg::TargetState", "control", "watched", "record", false,
+     "the person at the tick"},
+    {"avoidance/command", "uav::msg::AvoidanceCommand", "control", "watched", "record", false,
+     "the vortex field's force and its parts"},
+    {"control/motors", "uav::msg::MotorCommand", "control", "watched", "record", false,
+     "the four rotor thrusts"},
+    {"control/debug", "uav::msg::ControlDebug", "telemetry", "telemetry", "record", false,
+     "setpoint, errors, attitude commands, torques"},
+    {"control/status", "uav::msg::ControlStatus", "telemetry", "telemetry", "record", false,
+     "the failsafe stage and why"},
+  };
+  // clang-format on
+  return rows;
+}
+
+const TopicRow& topic(std::string_view name) {
+  for (const auto& r : topics()) {
+    if (r.name == name) return r;
+  }
+  throw std::out_of_range("no topic '" + std::string(name) + "' in the topic table");
+}
+
+std::string_view profile(const TopicRow& row, bool realtime) {
+  return realtime ? row.realtime : row.lockstep;
+}
+
+std::string_view view_profile(const TopicRow& row) {
+  if (row.name == "sim/hello") return row.lockstep;
+  return row.latched ? "latched" : "view";
+}
+
+const std::vector<RoleRow>& roles() {
+  // clang-format off
+  static const std::vector<RoleRow> rows = {
+    {"recorder", "uav_recorder", false, false, "records every topic, computes metrics.json"},
+    {"sensors", "uav_sensors", false, true, "the OctoMap world and the eight proximity beams"},
+    {"target", "uav_target_scripted", false, true,
+     "the walking person: scripted line or sine, or OMPL's RRT-Connect (uav_target_planner)"},
+    {"avoidance", "uav_avoidance", false, true, "the vortex potential field and its heuristics"},
+    {"controller", "uav_controller", true, true, "cascaded follow controller and mixer"},
+    {"dynamics", "uav_dynamics", true, false, "Simbody rigid body; the lockstep master"},
+  };
+  // clang-format on
+  return rows;
+}
+
+const RoleRow* role(std::string_view name) {
+  for (const auto& r : roles()) {
+    if (r.name == name) return &r;
+  }
+  return nullptr;
+}
+
+std::string role_list() {
+  std::string s;
+  for (const auto& r : roles()) s += (s.empty() ? "" : ", ") + std::string(r.name);
+  return s;
+}
+
+bool is_observer(std::string_view service) { return service.substr(0, 8) == "observer"; }
+
+}  // namespace uav::table

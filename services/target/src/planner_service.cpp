@@ -1,0 +1,69 @@
+// uav_target_planner: the target role of scenarios 2-4. The person walks a path that OMPL's
+// RRT-Connect plans through the map (report sections 3.5-3.7).
+#include <iostream>
+#include <mutex>
+#include <optional>
+
+#include "target/planner.hpp"
+#include "target_service.hpp"
+#include "uav/world.hpp"
+
+namespace uav::target {
+namespace {
+
+const char* kAbout =
+    "uav_target_planner: the walking person of scenarios 2-4, on a path planned by OMPL's\n"
+    "RRT-Connect (seed target.seed) through the map, corners rounded by quadratic Bezier.\n"
+    "No map within target.map_timeout or no path within target.plan_time: exit status 1.\n";
+
+class PlannerService final : public TargetService {
+ public:
+  using TargetService::TargetService;
+
+ private:
+  void on_open() override {
+    const Scenario& s = scenario();
+    std::unique_ptr<octomap::OcTree> map;
+    if (s.world.empty()) {
+      // No world in this run (e.g. scenario 1 with the planner swapped in): plan in free space.
+      map = std::make_unique<octomap::OcTree>(s.world.resolution_m);
+    } else {
+      const auto have_map = [this] {
+        std::lock_guard<std::mutex> lock(map_mutex_);
+        return map_bytes_.has_value();
+      };
+      if (!wait(have_map, s.target.map_timeout_s)) {
+        if (stopping()) return;
+        throw std::runtime_error("no world/octomap within target.map_timeout = " +
+                                 std::to_string(s.target.map_timeout_s) + " s (is " +
+                                 who("sensors") + " running?)");
+      }
+      std::lock_guard<std::mutex> lock(map_mutex_);
+      map = world::from_bytes(*map_bytes_);
+      map_bytes_.reset();
+    }
+    const PlannedPath path = plan_path(*map, s.target);
+    std::cerr << "uav_target_planner: RRT-Connect (seed " << s.target.seed << ") found "
+              << path.waypoints.size() << " waypoints, " << path.length_m << " m\n";
+    walker_.emplace(path.smoothed, s.target.speed_mps, s.target.start_delay_s);
+    publish_path(path.smoothed, "rrt_connect");
+  }
+  TargetSample at(double time_s) const override { return walker_->at(time_s); }
+
+  std::mutex map_mutex_;
+  std::optional<std::vector<std::uint8_t>> map_bytes_;
+  service::Input<msg::OctomapMsg>& map_ = input<msg::OctomapMsg>(
+      [this](const msg::OctomapMsg& m) {
+        std::lock_guard<std::mutex> lock(map_mutex_);
+        if (!walker_) map_bytes_ = m.data();
+      },
+      "latched: the map to plan in, waited for up to target.map_timeout");
+  std::optional<PathWalker> walker_;
+};
+
+}  // namespace
+}  // namespace uav::target
+
+int main(int argc, char** argv) {
+  return uav::service::main<uav::target::PlannerService>(argc, argv, uav::target::kAbout);
+}

@@ -1,0 +1,34 @@
+#include "target_service.hpp"
+
+namespace uav::target {
+namespace {
+constexpr std::size_t kMaxPathPoints = 8192;  // the IDL bound of TargetPath
+}
+
+void TargetService::publish_path(const std::vector<math::Vec2>& path, const std::string& planner) {
+  msg::TargetPath m;
+  m.vehicle_id(vehicle_id());
+  m.tick(-1);
+  m.planner(planner);
+  m.seed(scenario().target.seed);
+  const std::size_t stride = path.size() / kMaxPathPoints + 1;
+  for (std::size_t i = 0; i < path.size(); i += stride) {
+    m.x_m().push_back(path[i].x());
+    m.y_m().push_back(path[i].y());
+  }
+  if (!path.empty() && (path.size() - 1) % stride != 0 && m.x_m().size() < kMaxPathPoints) {
+    m.x_m().push_back(path.back().x());
+    m.y_m().push_back(path.back().y());
+  }
+  path_.write(m);
+}
+
+void TargetService::step(const service::TickInfo& t) {
+  TargetSample s = at(t.time_s);
+  s.tick = t.tick;
+  s.time_s = t.time_s;
+  msg::TargetState m = to_msg(s, vehicle_id());
+  state_.write(m);
+}
+
+}  // namespace uav::target

@@ -1,0 +1,35 @@
+// The target role's DDS side, shared by both target executables: once the path is known (on_open
+// of the subclass), publish it latched, then answer every sim/clock tick with the person's state
+// at that time. The target is a function of simulation time only: it never waits for anything
+// but the clock.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "uav/convert.hpp"
+#include "uav/service.hpp"
+
+namespace uav::target {
+
+class TargetService : public service::Service {
+ public:
+  explicit TargetService(const ServiceOptions& o)
+      : Service("target", o, service::Kind::kTicking) {}
+
+ protected:
+  // The person at simulation time t [s] (tick and time_s are set by the caller).
+  virtual TargetSample at(double time_s) const = 0;
+  // Publishes the path (latched); a longer path is decimated evenly to the IDL bound, ends kept.
+  void publish_path(const std::vector<math::Vec2>& path, const std::string& planner);
+
+ private:
+  void step(const service::TickInfo& t) override;
+
+  service::Input<msg::SimClock>& clock_ =
+      input<msg::SimClock>(service::Tick::kCurrent, service::Need::kRequired, "each tick");
+  service::Output<msg::TargetState>& state_ = output<msg::TargetState>("each tick");
+  service::Output<msg::TargetPath>& path_ = output<msg::TargetPath>("latched, once");
+};
+
+}  // namespace uav::target
