@@ -42,9 +42,10 @@ function(uav_add_unit_test name source)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endfunction()
 
-# uav_add_service(NAME LIB SOURCES... LINK DEPS... [TEST]): a service's DDS-free library
-# NAME_lib from SOURCES (include/ public), its unit test tests/unit/NAME_test.cpp, and the
-# executable uav_NAME from src/main.cpp and src/node.cpp.
+# uav_add_service(NAME SOURCES... LINK DEPS...): a service's DDS-free library NAME_lib from
+# SOURCES (include/ public) linking DEPS (uav_core, uav_world: never DDS), its unit test
+# tests/unit/NAME_test.cpp, and the executable uav_NAME from src/node.cpp (the service class and
+# its main), which alone links the DDS library.
 function(uav_add_service name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
   add_library(${name}_lib STATIC ${ARG_SOURCES})
@@ -52,9 +53,9 @@ function(uav_add_service name)
   target_compile_options(${name}_lib PRIVATE ${UAV_WARNINGS})
   target_link_libraries(${name}_lib PUBLIC ${ARG_LINK})
   uav_add_unit_test(${name}_test ${PROJECT_SOURCE_DIR}/tests/unit/${name}_test.cpp ${name}_lib)
-  add_executable(uav_${name} src/main.cpp src/node.cpp)
+  add_executable(uav_${name} src/node.cpp)
   target_compile_options(uav_${name} PRIVATE ${UAV_WARNINGS})
-  target_link_libraries(uav_${name} PRIVATE ${name}_lib)
+  target_link_libraries(uav_${name} PRIVATE ${name}_lib uav_dds)
 endfunction()
 
 enable_testing()
