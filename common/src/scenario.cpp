@@ -290,6 +290,18 @@ void check_consistency(const Scenario& s) {
         " cannot lift vehicle.mass_kg = " + format_number(s.vehicle.mass_kg) +
         " (4 rotors need at least 1.2 m g = " + format_number(1.2 * hover_n) + " N)");
   }
+  // One vehicle, one radius: the metrics' clearance, the field's and the self-filter's agree.
+  if (s.avoidance.drone_radius_m != s.vehicle.radius_m) {
+    throw ParamError(f + ": avoidance.drone_radius = " + format_number(s.avoidance.drone_radius_m) +
+                     " differs from vehicle.radius_m = " + format_number(s.vehicle.radius_m) +
+                     ": both are the vehicle's radius (a safety margin belongs in "
+                     "avoidance.influence or avoidance.d_on)");
+  }
+  if (s.sensors.self_radius_m > s.vehicle.radius_m) {
+    throw ParamError(f + ": sensors.self_radius = " + format_number(s.sensors.self_radius_m) +
+                     " is larger than vehicle.radius_m = " + format_number(s.vehicle.radius_m) +
+                     ": the self-filter would hide obstacles touching the vehicle");
+  }
   if (s.services.has("sensors") && s.world.empty()) {
     throw ParamError(f + ": services.sensors is named but the world has no obstacles or map_file");
   }

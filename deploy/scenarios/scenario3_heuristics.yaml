@@ -38,7 +38,7 @@ controller:
   tracking_attenuation: 0.5
 
 sensors:
-  range: 1.6          # [m] d0 from the centre: influence + drone radius
+  range: 1.6          # [m] beam length from the centre: influence + drone radius = 1.55, +5 cm
   self_radius: 0.35
 
 avoidance:

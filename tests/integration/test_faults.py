@@ -113,6 +113,8 @@ class Faults(unittest.TestCase):
         run.wait_sim(8.0)
         os.kill(run.pids["target"], signal.SIGKILL)
         code, stdout, stderr = run.finish()
+        # Every service was restarted and ended well: the run as a whole succeeded.
+        self.assertEqual(code, 0, stderr)
         self.assertIn("target died", stderr)
         self.assertIn("target restarted", stderr)
         lost, back = gap_start(out, "target_state.csv", 7.0)
@@ -183,6 +185,8 @@ class Faults(unittest.TestCase):
         time.sleep(2.0)
         os.kill(sensors, signal.SIGCONT)
         code, stdout, stderr = run.finish()
+        # Every service was restarted and ended well: the run as a whole succeeded.
+        self.assertEqual(code, 0, stderr)
         for role in ("sensors", "avoidance", "target"):
             self.assertIn("%s restarted" % role, stderr)
         seq = stages(out)

@@ -79,7 +79,11 @@ class Obstacles(unittest.TestCase):
         print("scenario4 worst |distance - 1.2| after the corridor: %.3f m" % worst)
         self.assertLessEqual(worst, 0.1)
 
-    def test_scenario2_is_sensitive_where_scenario3_is_not(self):
+    def test_scenario2_is_impulsive_where_scenario3_is_not(self):
+        # The report's scenario 2 diverges between two runs; ours does not: the closed loop
+        # contracts, so two runs 1 cm apart stay 1 cm apart (printed, not asserted as a
+        # sensitivity). What does show is the report's impulsive avoidance (section 5.2): the
+        # unbounded classical field saturates the tilt and tilts far more than scenario 3.
         moved = [("initial_position_m: [-1.6, 0.3, 0.2]", "initial_position_m: [-1.6, 0.31, 0.2]")]
         a2, m2 = fly("scenario2_no_heuristics", "s2a")
         b2, _ = fly("scenario2_no_heuristics", "s2b", moved)
@@ -88,14 +92,12 @@ class Obstacles(unittest.TestCase):
         p2, p3 = parting(a2, b2), parting(a3, b3)
         print("scenario2", summary(m2))
         print("parting of two runs 1 cm apart: scenario 2 %.4f m, scenario 3 %.4f m" % (p2, p3))
-        print("tilt saturation: scenario 2 %.4f, scenario 3 %.4f" %
-              (m2["tilt_saturation_fraction"], m3["tilt_saturation_fraction"]))
-        # The measure: the largest horizontal distance between the two vehicles at one tick.
-        parts_more = p2 > 10.0 * max(p3, 0.01)
-        saturates = m2["tilt_saturation_fraction"] > 0.01 and m3["tilt_saturation_fraction"] == 0
-        self.assertTrue(parts_more or saturates,
-                        "scenario 2 neither parts (%.4f vs %.4f m) nor saturates (%.4f vs %.4f)" %
-                        (p2, p3, m2["tilt_saturation_fraction"], m3["tilt_saturation_fraction"]))
+        print("tilt saturation: scenario 2 %.4f, scenario 3 %.4f; max tilt %.3f vs %.3f rad" %
+              (m2["tilt_saturation_fraction"], m3["tilt_saturation_fraction"],
+               m2["max_tilt_rad"], m3["max_tilt_rad"]))
+        self.assertGreater(m2["tilt_saturation_fraction"], 0.01)
+        self.assertEqual(m3["tilt_saturation_fraction"], 0)
+        self.assertGreater(m2["max_tilt_rad"], 2.0 * m3["max_tilt_rad"])
 
     def test_unplannable_goal_stops_the_run_naming_it(self):
         # A goal inside an obstacle: the planner exits non-zero naming it, run.sh stops the run.

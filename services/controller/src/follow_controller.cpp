@@ -185,10 +185,9 @@ Output FollowController::step(const Input& in, double dt_s) {
     stage_since_s_ = v.time_s;
     if (stage == Stage::kHold || stage == Stage::kLand || stage == Stage::kBlindHold ||
         stage == Stage::kWait) {
-      // Hold where the vehicle is, never below 0.5 m unless landing (the blend below moves the
-      // setpoint there smoothly).
-      // Hold where a vehicle braking evenly over the blend stops: p + v resume_s / 2
-      // (horizontally), not where it was, which it would overshoot.
+      // Hold where a vehicle braking evenly over the blend stops, p + v resume_s / 2
+      // horizontally (where it was, it would overshoot), never below 0.5 m unless landing; the
+      // blend below moves the setpoint there smoothly.
       math::Vec3 p = v.position_m;
       if (started_) p.head<2>() += 0.5 * config_.resume_s * v.velocity_mps.head<2>();
       if (stage != Stage::kLand) p.z() = std::max(p.z(), kMinHoldAltitude);

@@ -32,8 +32,10 @@
 //     psi_t) (section 2.6, follow_distance_m and lateral_offset_m of the ControllerConfig). The
 //     vortex then turns the vehicle toward the side of the obstacle on which the target lies, with
 //     a component along to_target: it goes around, not back.
-//   The section 4.1/4.2 law (k (1/d - 1/d0) / d^3) is not used: the report's implementation, and
-//   its tables, are the bounded sigma^3 shaping of sections 4.3/4.4.
+//   shaping: false (scenario 2, no heuristics) uses the classical law of sections 4.1/4.2 instead:
+//   strength (1/d - 1/d0) / d^2 on the centre distance d in place of sigma^3. The report writes
+//   (1/d - 1/d0) / d^3 times (p - p_o), whose length is d: the same force as ours times the
+//   unit vector u_obs. Unbounded near an obstacle; the heuristics' sigma^3 is bounded.
 //
 // Raw force (combine):
 //   closest  the hit with the smallest clearance alone (the report's "best obstacle", section
@@ -101,28 +103,22 @@ constexpr double kMinDirectionSpeed_mps = 0.05;
 // [m] A hit closer than this to the vehicle centre has no direction and is ignored.
 constexpr double kMinHitRange_m = 1e-6;
 
-// One beam hit: world x, y of the point where the beam met an obstacle. Input carries only the
-// positions (hits_m); this names what they are.
-struct ObstaclePoint {
-  math::Vec2 position_m = math::Vec2::Zero();
-};
-
 struct Input {
   VehicleSample vehicle;
   bool has_target = false;
   TargetSample target;
-  std::vector<math::Vec2> hits_m;  // world x, y of the beams that hit, this tick
+  std::vector<math::Vec2> hits_m;  // world x, y of the points where beams met an obstacle
 };
 
 // sigma(d) of section 4.3 for a surface clearance d [m]: in [0, 1], 0 at and beyond
 // influence_m, 1 at and below min_distance_m, linear in between (the field uses its cube).
 double activation(double clearance_m, const AvoidanceConfig& config);
 
-// w of section 4.5 for the closest clearance [m], cubic shaping included, ignoring the avoid mode
-// and the blending switch.
 // Strength of the classical field of section 4.1 (shaping off): (1/d - 1/d0) / d^2, unbounded.
 double classical_strength(double range_m, const AvoidanceConfig& config);
 
+// w of section 4.5 for the closest clearance [m], cubic shaping included, ignoring the avoid mode
+// and the blending switch.
 double blending_weight(double closest_clearance_m, const AvoidanceConfig& config);
 
 // rho of section 4.4: +1 when the target direction is counter-clockwise of the obstacle
