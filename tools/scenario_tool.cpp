@@ -3,6 +3,10 @@
 //   uav_scenario services FILE   "role executable" per line, in start order
 //   uav_scenario info FILE       name, duration_s, mode, vehicle_id as key=value lines
 //   uav_scenario params          every declared parameter with default, range, unit, meaning
+//   uav_scenario topics          the topic table, tab-separated: name, type, lockstep QoS,
+//                                realtime QoS, recorder QoS, latched, meaning
+//   uav_scenario roles           the role table, tab-separated: name, default executable,
+//                                required, answers ticks, meaning
 #include <iostream>
 #include <string>
 
@@ -13,7 +17,7 @@ namespace {
 
 const char* kUsage =
     "usage: uav_scenario check|services|info FILE\n"
-    "       uav_scenario params\n"
+    "       uav_scenario params|topics|roles\n"
     "Validates a uav-follow scenario file and prints what deploy/run.sh needs from it.\n";
 
 }  // namespace
@@ -25,6 +29,21 @@ int main(int argc, char** argv) {
   }
   if (argc == 2 && std::string(argv[1]) == "params") {
     std::cout << uav::describe_parameters();
+    return 0;
+  }
+  if (argc == 2 && std::string(argv[1]) == "topics") {
+    for (const auto& t : uav::table::topics()) {
+      std::cout << t.name << "\t" << t.type << "\t" << t.lockstep << "\t" << t.realtime << "\t"
+                << t.record << "\t" << (t.latched ? "latched" : "per-tick") << "\t" << t.meaning
+                << "\n";
+    }
+    return 0;
+  }
+  if (argc == 2 && std::string(argv[1]) == "roles") {
+    for (const auto& r : uav::table::roles()) {
+      std::cout << r.name << "\t" << r.executable << "\t" << (r.required ? "required" : "optional")
+                << "\t" << (r.answers_ticks ? "ticks" : "-") << "\t" << r.meaning << "\n";
+    }
     return 0;
   }
   if (argc != 3) {

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8" ?>
-<!-- uav-follow QoS, named by role (DESIGN.md "QoS"). Call sites name a profile, never numbers.
+<!-- uav-follow QoS, named by role (docs/ARCHITECTURE.md, "Topics and QoS"). Call sites name a profile, never numbers.
        control   : the lockstep/realtime data path. Reliable; writers keep all (bounded) so the
                    recorder loses nothing, readers keep the last 64.
        latched   : world/octomap, target/path. Reliable, transient-local, keep-last 1: a late

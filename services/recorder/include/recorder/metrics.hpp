@@ -1,5 +1,5 @@
-// The metrics of a run (DESIGN.md "metrics.json"), from ground truth: vehicle/state and
-// target/state of the same tick, control/debug for the tilt saturation. Plain inputs, no DDS.
+// The metrics of a run (docs/ARCHITECTURE.md, "metrics.json"), from ground truth: vehicle/state
+// and target/state of the same tick, control/debug for the tilt saturation. Plain inputs, no DDS.
 #pragma once
 
 #include <cstdint>
