@@ -64,4 +64,9 @@ add_subdirectory(common)
 add_subdirectory(services)
 add_subdirectory(tools)
 
+add_subdirectory(interop/cyclone)
 add_subdirectory(tests)
+
+# The build tree mirrors the install layout (bin/, share/uav-follow/); then the install rules.
+include(cmake/data.cmake)
+include(cmake/install.cmake)

@@ -13,6 +13,7 @@ packages=(
   libwebsocketpp-dev libasio-dev nlohmann-json3-dev chromium
   clang libclang-rt-14-dev openssl
   procps
+  cyclonedds-dev cyclonedds-tools libyaml-dev
 )
 
 missing=()

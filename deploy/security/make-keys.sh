@@ -9,29 +9,42 @@ set -euo pipefail
 services=(dynamics sensors target avoidance controller recorder viewer)
 test_identities=(intruder)
 
-# Who may publish and subscribe what: the topic table of the lockstep topology. Only the
-# controller publishes control/motors. Names are fnmatch patterns in Fast DDS ('*' also matches
-# '/'); exact names are used wherever the role's topics are known.
-declare -A publish=(
-  [dynamics]="sim/clock vehicle/state sim/events"
-  [sensors]="world/octomap sensors/proximity sim/ack"
-  [target]="target/path target/state sim/ack"
-  [avoidance]="avoidance/command sim/ack"
-  [controller]="control/motors control/debug control/status sim/ack"
-  [recorder]="sim/ack"
-  [viewer]=""
-  [intruder]="sim/ack"
+# Who may publish and subscribe what: each role's declared ports (EXE --ports), so the
+# permissions cannot drift from the services; every announcing service also has sim/hello. Only
+# the controller publishes control/motors. Names are fnmatch patterns in Fast DDS ('*' also
+# matches '/'). The executables are found next to this script's layout (source tree: build/bin;
+# build tree or install: share/uav-follow/security/../../../bin), or in $UAV_BIN.
+bin="${UAV_BIN:-}"
+if [ -z "$bin" ]; then
+  here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+  for candidate in "$here/../../build/bin" "$here/../../../bin"; do
+    if [ -x "$candidate/uav_dynamics" ]; then bin=$(cd "$candidate" && pwd); break; fi
+  done
+fi
+if [ ! -x "${bin:-.}/uav_dynamics" ]; then
+  echo "make-keys.sh: no uav-follow executables found (build first, or set UAV_BIN)" >&2
+  exit 1
+fi
+declare -A executables=(
+  [dynamics]=uav_dynamics [sensors]=uav_sensors [target]="uav_target_scripted uav_target_planner"
+  [avoidance]=uav_avoidance [controller]=uav_controller [recorder]=uav_recorder
+  [viewer]=uav_viewer
 )
-declare -A subscribe=(
-  [dynamics]="control/motors sim/ack"
-  [sensors]="sim/clock vehicle/state"
-  [target]="sim/clock world/octomap"
-  [avoidance]="sim/clock vehicle/state target/state sensors/proximity"
-  [controller]="sim/clock vehicle/state target/state avoidance/command"
-  [recorder]="*"
-  [viewer]="*"
-  [intruder]="*"
-)
+declare -A publish=([intruder]="sim/ack") subscribe=([intruder]="*")
+for role in "${services[@]}"; do
+  pub="" sub=""
+  for exe in ${executables[$role]}; do
+    while read -r direction topic _; do
+      case "$direction" in
+        writes) pub="$pub $topic" ;;
+        reads) sub="$sub $topic" ;;
+      esac
+    done < <("$bin/$exe" --ports)
+  done
+  if [ "$role" != viewer ]; then pub="$pub sim/hello" sub="$sub sim/hello"; fi
+  publish[$role]=$(printf '%s\n' $pub | sort -u | tr '\n' ' ')
+  subscribe[$role]=$(printf '%s\n' $sub | sort -u | tr '\n' ' ')
+done
 
 domain_min=0 domain_max=232
 cert_days=7300  # 20 years: the certificates should outlive any checkout of the project

@@ -6,7 +6,7 @@ function(uav_add_integration_test name script)
   set(UAV_INTEGRATION_DOMAIN ${domain} PARENT_SCOPE)
   add_test(NAME ${name} COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/${script} ${ARGN})
   set_tests_properties(${name} PROPERTIES
-    ENVIRONMENT "UAV_TEST_DOMAIN=${domain}"
+    ENVIRONMENT "UAV_TEST_DOMAIN=${domain};UAV_BIN=${CMAKE_BINARY_DIR}/bin"
     LABELS integration
     TIMEOUT 600)
 endfunction()
@@ -20,6 +20,8 @@ uav_add_integration_test(integration_viewer test_viewer.py)
 include(security.cmake)
 uav_add_integration_test(integration_faults test_faults.py)
 uav_add_integration_test(integration_security test_security.py)
+uav_add_integration_test(integration_install test_install.py)
+uav_add_integration_test(integration_interop test_interop.py)
 
 # The realtime runs (wall-clock paced, with timing assertions) run alone, so a parallel lockstep
 # test cannot starve them of the machine's two cores.

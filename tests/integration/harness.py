@@ -9,6 +9,8 @@ import tempfile
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 RUN_SH = os.path.join(ROOT, "deploy", "run.sh")
 SCENARIOS = os.path.join(ROOT, "deploy", "scenarios")
+# The directory of the executables under test: ctest sets UAV_BIN to the build tree's bin/.
+BIN = os.path.abspath(os.environ.get("UAV_BIN") or os.path.join(ROOT, "build", "bin"))
 
 
 def domain():
@@ -34,8 +36,10 @@ def derived_scenario(base, path, replace):
 
 
 def run(scenario, out, *extra, timeout=600, check=True):
-    """deploy/run.sh SCENARIO --out OUT --domain D --no-build EXTRA...; returns CompletedProcess."""
-    cmd = [RUN_SH, scenario, "--out", out, "--domain", str(domain()), "--no-build", *extra]
+    """deploy/run.sh SCENARIO --out OUT --domain D --bin BIN --no-build EXTRA...; returns
+    CompletedProcess."""
+    cmd = [RUN_SH, scenario, "--out", out, "--domain", str(domain()), "--bin", BIN, "--no-build",
+           *extra]
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                        timeout=timeout)
     if check and p.returncode != 0:

@@ -42,7 +42,7 @@ class Lockstep(unittest.TestCase):
         scenario = harness.derived_scenario("scenario1_sine", os.path.join(work, "s.yaml"), SHORT)
         marker = os.path.join(work, "swapped-target-ran")
         wrapper = os.path.join(work, "my_target")
-        real = os.path.join(harness.ROOT, "build", "bin", "uav_target_scripted")
+        real = os.path.join(harness.BIN, "uav_target_scripted")
         with open(wrapper, "w") as f:
             f.write("#!/bin/sh\necho \"$@\" > '%s'\nexec '%s' \"$@\"\n" % (marker, real))
         os.chmod(wrapper, os.stat(wrapper).st_mode | stat.S_IEXEC)

@@ -90,7 +90,7 @@ class Process(unittest.TestCase):
             text = f.read()
         with open(bad, "w") as f:
             f.write(text.replace("<kind>RELIABLE</kind>", "<kind>SOMETIMES</kind>", 1))
-        exe = os.path.join(harness.ROOT, "build", "bin", "uav_controller")
+        exe = os.path.join(harness.BIN, "uav_controller")
         p = subprocess.run([exe, "--scenario", os.path.join(harness.SCENARIOS,
                                                             "scenario1_sine.yaml"),
                             "--domain", str(harness.domain()), "--qos", bad],

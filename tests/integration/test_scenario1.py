@@ -36,7 +36,7 @@ class Scenario1(unittest.TestCase):
         self.assertEqual(m["samples_lost_total"], 0)
         # The MCAP recording reads back: every channel with an omgidl schema, the counts of
         # metrics.json, log times monotonic per channel (uav_mcap_info exits 1 otherwise).
-        info = subprocess.run([os.path.join(harness.ROOT, "build", "bin", "uav_mcap_info"),
+        info = subprocess.run([os.path.join(harness.BIN, "uav_mcap_info"),
                                os.path.join(out, "run.mcap")], stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT, text=True)
         self.assertEqual(info.returncode, 0, info.stdout)

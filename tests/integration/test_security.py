@@ -18,7 +18,7 @@ import harness
 
 VAR = "UAV_SECURITY_DIR"
 MAKE_KEYS = os.path.join(harness.ROOT, "deploy", "security", "make-keys.sh")
-PROBE = os.path.join(harness.ROOT, "build", "bin", "uav_security_probe")
+PROBE = os.path.join(harness.BIN, "uav_security_probe")
 SHORT = [("duration_s: 30.0", "duration_s: 10.0")]
 REALTIME = [("duration_s: 30.0", "duration_s: 16.0"), ("mode: lockstep", "mode: realtime")]
 # Scenario 1 flies at 1.5 m; full thrust on every rotor (24 N on 1 kg) climbs far above this.

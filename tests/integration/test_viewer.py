@@ -29,7 +29,7 @@ import urllib.request
 import harness
 
 CHROMIUM = os.environ.get("UAV_CHROMIUM", "/usr/bin/chromium")
-VIEWER = os.path.join(harness.ROOT, "build", "bin", "uav_viewer")
+VIEWER = os.path.join(harness.BIN, "uav_viewer")
 
 
 class WebSocket:
