@@ -260,8 +260,8 @@ void load_services(const YAML::Node& node, const std::string& file, ServicesConf
   }
   for (const auto& r : table::roles()) {
     if (r.required && !services.has(std::string(r.name))) {
-      throw ParamError(file + ": services." + std::string(r.name) + ": missing (every run has it: " +
-                       std::string(r.meaning) + ")");
+      throw ParamError(file + ": services." + std::string(r.name) +
+                       ": missing (every run has it: " + std::string(r.meaning) + ")");
     }
   }
 }

@@ -163,4 +163,3 @@ TEST(TopicTable, EveryTopicHasKnownProfilesAndEveryRoleADefault) {
 
 }  // namespace
 }  // namespace uav
-

@@ -2,10 +2,15 @@
 // values, and the logging of payloads that do not decode.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <mutex>
 #include <set>
 #include <string>
+#include <thread>
+#include <vector>
 
+#include "uav/service.hpp"
 #include "uav/topic_table.hpp"
 #include "uav/topics.hpp"
 #include "uav/validate.hpp"
@@ -39,7 +44,8 @@ TEST(TopicTable, EveryMessageTypeIsInTheTableAndEveryRowHasAType) {
   expect_in_table<msg::MotorCommand>(seen);
   expect_in_table<msg::ControlDebug>(seen);
   expect_in_table<msg::ControlStatus>(seen);
-  for (const auto& row : table::topics()) EXPECT_EQ(seen.count(std::string(row.name)), 1u) << row.name;
+  for (const auto& row : table::topics())
+    EXPECT_EQ(seen.count(std::string(row.name)), 1u) << row.name;
 }
 
 TEST(TypeHash, DiffersBetweenTypesAndIsStable) {
@@ -78,6 +84,118 @@ TEST(Validate, RefusesNanInfAndOutOfRangeValues) {
   msg::MotorCommand m;
   m.thrust_n({1.0, 2.0, 3.0, 4.0});
   EXPECT_EQ(validate::invalid_reason(m), "");
+}
+
+// Two services of the skeleton in one process: a minimal master (the dynamics role) and a ticking
+// service (the controller role) that answers each tick with a motor command.
+class Master final : public service::Service {
+ public:
+  Master(const ServiceOptions& o, int ticks)
+      : Service("dynamics", o, service::Kind::kMaster), ticks_(ticks) {}
+  std::vector<std::int64_t> commands;
+
+ private:
+  int loop() override {
+    const auto acked = [this](std::int64_t k) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      return answered_ >= k;
+    };
+    if (!wait([&] { return acked(-1); }, 10.0)) return 1;
+    for (int k = 0; k < ticks_; ++k) {
+      msg::VehicleState v;
+      v.vehicle_id(vehicle_id());
+      v.tick(k);
+      v.time_s(0.01 * k);
+      state_.write(v);
+      msg::SimClock c;
+      c.vehicle_id(vehicle_id());
+      c.tick(k);
+      c.time_s(0.01 * k);
+      c.dt_s(0.01);
+      c.lockstep(true);
+      clock_.write(c);
+      std::optional<msg::MotorCommand> m;
+      const bool ok = wait(
+          [&] {
+            if (!m) m = motors_.reader().take_tick(k);
+            return m.has_value() && acked(k);
+          },
+          10.0);
+      if (!ok) return 1;
+      commands.push_back(m->tick());
+    }
+    msg::SimClock end;
+    end.vehicle_id(vehicle_id());
+    end.tick(ticks_);
+    end.time_s(0.01 * ticks_);
+    end.dt_s(0.01);
+    end.lockstep(true);
+    end.end_of_run(true);
+    clock_.write(end);
+    return 0;
+  }
+
+  int ticks_;
+  std::mutex mutex_;
+  std::int64_t answered_ = -2;
+  service::Output<msg::SimClock>& clock_ = output<msg::SimClock>();
+  service::Output<msg::VehicleState>& state_ = output<msg::VehicleState>();
+  service::Input<msg::MotorCommand>& motors_ = input<msg::MotorCommand>(service::Tick::kCurrent);
+  service::Input<msg::LockstepAck>& acks_ =
+      input<msg::LockstepAck>([this](const msg::LockstepAck& a) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        answered_ = std::max<std::int64_t>(answered_, a.tick());
+      });
+};
+
+class Echo final : public service::Service {
+ public:
+  explicit Echo(const ServiceOptions& o) : Service("controller", o, service::Kind::kTicking) {}
+  std::vector<std::int64_t> steps;
+
+ private:
+  void step(const service::TickInfo& t) override {
+    steps.push_back(t.tick);
+    msg::MotorCommand m;
+    m.vehicle_id(vehicle_id());
+    m.tick(state_->tick());
+    m.time_s(t.time_s);
+    motors_.write(m);
+  }
+  service::Input<msg::VehicleState>& state_ = input<msg::VehicleState>(service::Tick::kCurrent);
+  service::Output<msg::MotorCommand>& motors_ = output<msg::MotorCommand>();
+};
+
+TEST(Service, TwoServicesInOneProcessRunALockstepFromTheirHellos) {
+  // GIVEN a run of two roles in one process (no process-wide state), on a domain of its own
+  ServiceOptions o;
+  o.domain = 201;
+  o.qos_file = dds::default_qos_file();
+  o.scenario.services.executables = {{"dynamics", "test"}, {"controller", "test"}};
+  o.scenario.run.ready_timeout_s = 20.0;
+  Master master(o, 50);
+  Echo echo(o);
+  // WHEN both run: readiness comes from their hellos alone (nothing lists who reads what)
+  int master_code = -1, echo_code = -1;
+  std::thread a([&] { master_code = master.run(); });
+  std::thread b([&] { echo_code = echo.run(); });
+  a.join();
+  if (master_code != 0) echo.request_stop();  // never hang the test on a failed master
+  b.join();
+  // THEN every tick ran once, in order, and the master got every command of its tick
+  EXPECT_EQ(master_code, 0);
+  EXPECT_EQ(echo_code, 0);
+  std::vector<std::int64_t> expected;
+  for (int k = 0; k < 50; ++k) expected.push_back(k);
+  EXPECT_EQ(echo.steps, expected);
+  EXPECT_EQ(master.commands, expected);
+  // and the ports it declared are what --ports shows, the skeleton's own included
+  const std::string ports = echo.ports_table();
+  EXPECT_NE(ports.find("reads vehicle/state uav::msg::VehicleState current required"),
+            std::string::npos);
+  EXPECT_NE(ports.find("writes sim/ack"), std::string::npos);
+  EXPECT_NE(ports.find("reads sim/clock uav::msg::SimClock newest optional end of run"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -140,8 +140,8 @@ void Service::open() {
     hello_reader_ = std::make_unique<dds::Reader<msg::ServiceHello>>(
         *participant_, std::string(hello.lockstep),
         [this](const msg::ServiceHello& h) { on_hello(h); });
-    hello_writer_ =
-        std::make_unique<dds::Writer<msg::ServiceHello>>(*participant_, std::string(hello.lockstep));
+    hello_writer_ = std::make_unique<dds::Writer<msg::ServiceHello>>(*participant_,
+                                                                     std::string(hello.lockstep));
   }
   for (auto& in : inputs_) in->open(*participant_, profile_for(in->port()));
   for (auto& out : outputs_) out->open(*participant_, profile_for(out->port()));
@@ -248,8 +248,8 @@ void Service::wait_for_hellos() {
     std::size_t seen = 0;
     for (const auto& [name, peer] : peers_) seen += table::is_observer(name) ? 1 : 0;
     if (seen < observers) {
-      out.push_back(std::to_string(observers - seen) + " observer(s) (run.observers = " +
-                    std::to_string(observers) + ")");
+      out.push_back(std::to_string(observers - seen) +
+                    " observer(s) (run.observers = " + std::to_string(observers) + ")");
     }
     return out;
   };
@@ -257,8 +257,7 @@ void Service::wait_for_hellos() {
   if (stopping()) throw dds::DdsError(role_ + ": stopped before the run started");
   std::string list;
   for (const auto& m : missing()) {
-    list += (list.empty() ? "" : ", ") +
-            (table::role(m) != nullptr ? who(m) : m);
+    list += (list.empty() ? "" : ", ") + (table::role(m) != nullptr ? who(m) : m);
   }
   throw dds::DdsError(role_ + ": no hello on sim/hello within run.ready_timeout_s = " +
                       format_number(scenario().run.ready_timeout_s) + " s from: " + list +
@@ -276,11 +275,11 @@ void Service::check_types() {
       if (row == nullptr) continue;  // a topic this build does not know: not ours to check
       const std::string hash(msg::type_hash(row->type));
       if (p.type == row->type && p.hash == hash) continue;
-      throw dds::DdsError(
-          role_ + ": type mismatch on " + p.topic + ": " + name + " (" + peer.executable + ") " +
-          (p.writes ? "writes" : "reads") + " it as " + p.type + " with IDL hash " + p.hash +
-          ", but this build has " + std::string(row->type) + " with IDL hash " + hash +
-          ": the two were built from different versions of idl/uav_msgs.idl");
+      throw dds::DdsError(role_ + ": type mismatch on " + p.topic + ": " + name + " (" +
+                          peer.executable + ") " + (p.writes ? "writes" : "reads") + " it as " +
+                          p.type + " with IDL hash " + p.hash + ", but this build has " +
+                          std::string(row->type) + " with IDL hash " + hash +
+                          ": the two were built from different versions of idl/uav_msgs.idl");
     }
   }
 }
@@ -341,8 +340,9 @@ void Service::wait_matched() {
   if (wait(all_matched, scenario().run.ready_timeout_s)) return;
   if (stopping()) throw dds::DdsError(role_ + ": stopped before the run started");
   std::ostringstream s;
-  s << role_ << ": not ready after run.ready_timeout_s = "
-    << format_number(scenario().run.ready_timeout_s) << " s:";
+  s << role_
+    << ": not ready after run.ready_timeout_s = " << format_number(scenario().run.ready_timeout_s)
+    << " s:";
   for (const auto& c : conditions) {
     const int m = c.port->matched();
     if (m >= c.expected) continue;
@@ -530,9 +530,9 @@ class SignalStop {
 int main(int argc, char** argv, const std::string& about,
          const std::function<std::unique_ptr<Service>(const ServiceOptions&)>& make,
          const std::function<bool(int&, int, char**)>& extra, const std::string& extra_help) {
-  const std::string name = argc > 0 ? std::string(argv[0]).substr(
-                                          std::string(argv[0]).find_last_of('/') + 1)
-                                    : "service";
+  const std::string name =
+      argc > 0 ? std::string(argv[0]).substr(std::string(argv[0]).find_last_of('/') + 1)
+               : "service";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h" || a == "--ports") {

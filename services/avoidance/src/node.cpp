@@ -41,9 +41,8 @@ class AvoidanceService final : public service::Service {
   }
 
   service::Input<msg::VehicleState>& state_ = input<msg::VehicleState>(service::Tick::kCurrent);
-  service::Input<msg::TargetState>& target_ =
-      input<msg::TargetState>(service::Tick::kPrevious, service::Need::kOptional,
-                              "the direction of the vortex");
+  service::Input<msg::TargetState>& target_ = input<msg::TargetState>(
+      service::Tick::kPrevious, service::Need::kOptional, "the direction of the vortex");
   service::Input<msg::Proximity>& beams_ = input<msg::Proximity>(
       service::Tick::kPrevious, service::Need::kOptional, "the obstacle points");
   service::Output<msg::AvoidanceCommand>& command_ = output<msg::AvoidanceCommand>("each tick");

@@ -72,9 +72,8 @@ class ControllerService final : public service::Service {
   }
 
   service::Input<msg::VehicleState>& state_ = input<msg::VehicleState>(service::Tick::kCurrent);
-  service::Input<msg::TargetState>& target_ =
-      input<msg::TargetState>(service::Tick::kPrevious, service::Need::kOptional,
-                              "one tick of latency");
+  service::Input<msg::TargetState>& target_ = input<msg::TargetState>(
+      service::Tick::kPrevious, service::Need::kOptional, "one tick of latency");
   service::Input<msg::AvoidanceCommand>& avoidance_ = input<msg::AvoidanceCommand>(
       service::Tick::kPrevious, service::Need::kOptional, "one tick of latency");
   service::Output<msg::ControlDebug>& debug_ = output<msg::ControlDebug>("each tick");

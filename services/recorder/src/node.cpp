@@ -265,9 +265,9 @@ class Recorder final : public service::Service {
     std::lock_guard<std::mutex> lock(mutex_);
     count("control/debug");
     to_mcap(m, m.time_s());
-    debug_csv_.row(m.tick(), m.time_s(), m.setpoint_m(), m.error_heading_m(), m.collective_thrust_n(),
-                   m.roll_cmd_rad(), m.pitch_cmd_rad(), m.yaw_cmd_rad(), m.torque_nm(),
-                   m.max_tilt_rad(), m.tilt_saturated(), m.avoidance_weight());
+    debug_csv_.row(m.tick(), m.time_s(), m.setpoint_m(), m.error_heading_m(),
+                   m.collective_thrust_n(), m.roll_cmd_rad(), m.pitch_cmd_rad(), m.yaw_cmd_rad(),
+                   m.torque_nm(), m.max_tilt_rad(), m.tilt_saturated(), m.avoidance_weight());
     TickRecord& r = ticks_[m.tick()];
     r.tick = m.tick();
     r.time_s = m.time_s();

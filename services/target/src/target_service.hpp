@@ -14,8 +14,7 @@ namespace uav::target {
 
 class TargetService : public service::Service {
  public:
-  explicit TargetService(const ServiceOptions& o)
-      : Service("target", o, service::Kind::kTicking) {}
+  explicit TargetService(const ServiceOptions& o) : Service("target", o, service::Kind::kTicking) {}
 
  protected:
   // The person at simulation time t [s] (tick and time_s are set by the caller).

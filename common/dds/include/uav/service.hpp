@@ -241,8 +241,8 @@ class Service {
   }
   template <typename Msg>
   Output<Msg>& output(std::string note = {}) {
-    auto out = std::make_unique<Output<Msg>>(make_port<Msg>(true, Tick::kNewest, Need::kOptional,
-                                                            std::move(note)));
+    auto out = std::make_unique<Output<Msg>>(
+        make_port<Msg>(true, Tick::kNewest, Need::kOptional, std::move(note)));
     Output<Msg>& ref = *out;
     outputs_.push_back(std::move(out));
     return ref;
@@ -356,8 +356,7 @@ int main(int argc, char** argv, const std::string& about,
 
 template <typename S>
 int main(int argc, char** argv, const std::string& about) {
-  return main(argc, argv, about,
-              [](const ServiceOptions& o) { return std::make_unique<S>(o); });
+  return main(argc, argv, about, [](const ServiceOptions& o) { return std::make_unique<S>(o); });
 }
 
 }  // namespace uav::service

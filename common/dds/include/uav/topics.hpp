@@ -3,7 +3,6 @@
 // support.
 #pragma once
 
-#include <uav_msgs/type_hashes.hpp>
 #include <uav_msgs/uav_msgsPubSubTypes.h>
 
 #include <atomic>
@@ -12,6 +11,7 @@
 #include <cstdio>
 #include <mutex>
 #include <string>
+#include <uav_msgs/type_hashes.hpp>
 
 namespace uav {
 
@@ -62,11 +62,11 @@ class SafeType : public Generated {
 template <typename Msg>
 struct Topic;
 
-#define UAV_TOPIC(MSG, NAME)                       \
-  template <>                                      \
-  struct Topic<msg::MSG> {                         \
-    using PubSub = SafeType<msg::MSG##PubSubType>; \
-    static constexpr const char* kName = NAME;     \
+#define UAV_TOPIC(MSG, NAME)                                \
+  template <>                                               \
+  struct Topic<msg::MSG> {                                  \
+    using PubSub = SafeType<msg::MSG##PubSubType>;          \
+    static constexpr const char* kName = NAME;              \
     static constexpr const char* kType = "uav::msg::" #MSG; \
   }
 
