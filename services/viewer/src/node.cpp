@@ -27,7 +27,8 @@ const char* kAbout =
     "  ws://127.0.0.1:PORT/ws       the scene as JSON, at most 20 pushes per second\n"
     "  http://127.0.0.1:PORT/state  the current scene as JSON, once\n"
     "Not a role of the scenario: it announces nothing and answers no readiness nor tick, and its\n"
-    "readers are best effort (QoS profile 'view'), so no writer ever waits for it. Prints\n"
+    "readers are best effort (QoS profile 'view'), so no writer ever waits for it; its process\n"
+    "still takes CPU (on 2 cores a lockstep run went about 9 % slower beside it). Prints\n"
     "'viewer: http://127.0.0.1:PORT/' once listening. Waits for data when started before a run;\n"
     "exits after the end-of-run marker (final state pushed) or on SIGINT/SIGTERM.\n";
 const char* kPortHelp =
