@@ -13,33 +13,11 @@
 namespace uav::service {
 namespace {
 
-const char* tick_name(Tick t) {
-  switch (t) {
-    case Tick::kCurrent:
-      return "current";
-    case Tick::kPrevious:
-      return "previous";
-    case Tick::kNewest:
-      return "newest";
-    case Tick::kEvery:
-      return "every";
-  }
-  return "?";
-}
-
-const char* tick_help(Tick t) {
-  switch (t) {
-    case Tick::kCurrent:
-      return "tick k";
-    case Tick::kPrevious:
-      return "tick k-1";
-    case Tick::kNewest:
-      return "newest";
-    case Tick::kEvery:
-      return "every sample";
-  }
-  return "?";
-}
+// By Tick: the word of --ports and the words of --help.
+constexpr const char* kTickName[] = {"current", "previous", "newest", "every"};
+constexpr const char* kTickHelp[] = {"tick k", "tick k-1", "newest", "every sample"};
+const char* tick_name(Tick t) { return kTickName[static_cast<int>(t)]; }
+const char* tick_help(Tick t) { return kTickHelp[static_cast<int>(t)]; }
 
 std::string lower_bound_text(int n, const char* what) {
   return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
