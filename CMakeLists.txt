@@ -42,10 +42,24 @@ function(uav_add_unit_test name source)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endfunction()
 
+# uav_service_executable(EXE NAMESPACE FACTORY LIB): the executable EXE whose main() runs the
+# service that NAMESPACE::FACTORY() makes, from the service library LIB (the class, in
+# src/node.cpp). The composed process (services/composed) links the same libraries.
+function(uav_service_executable exe ns factory lib)
+  set(EXE ${exe})
+  set(NS ${ns})
+  set(FN ${factory})
+  configure_file(${PROJECT_SOURCE_DIR}/common/dds/service_main.cpp.in
+                 ${CMAKE_CURRENT_BINARY_DIR}/${exe}_main.cpp @ONLY)
+  add_executable(${exe} ${CMAKE_CURRENT_BINARY_DIR}/${exe}_main.cpp)
+  target_link_libraries(${exe} PRIVATE ${lib})
+  set_property(GLOBAL APPEND PROPERTY UAV_SERVICE_LIBRARIES ${lib})
+endfunction()
+
 # uav_add_service(NAME SOURCES... LINK DEPS...): a service's DDS-free library NAME_lib from
 # SOURCES (include/ public) linking DEPS (uav_core, uav_world: never DDS), its unit test
-# tests/unit/NAME_test.cpp, and the executable uav_NAME from src/node.cpp (the service class and
-# its main), which alone links the DDS library.
+# tests/unit/NAME_test.cpp, the service library NAME_service from src/node.cpp (the service
+# class and its factory), which alone links the DDS library, and the executable uav_NAME.
 function(uav_add_service name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
   add_library(${name}_lib STATIC ${ARG_SOURCES})
@@ -53,9 +67,10 @@ function(uav_add_service name)
   target_compile_options(${name}_lib PRIVATE ${UAV_WARNINGS})
   target_link_libraries(${name}_lib PUBLIC ${ARG_LINK})
   uav_add_unit_test(${name}_test ${PROJECT_SOURCE_DIR}/tests/unit/${name}_test.cpp ${name}_lib)
-  add_executable(uav_${name} src/node.cpp)
-  target_compile_options(uav_${name} PRIVATE ${UAV_WARNINGS})
-  target_link_libraries(uav_${name} PRIVATE ${name}_lib uav_dds)
+  add_library(${name}_service STATIC src/node.cpp)
+  target_compile_options(${name}_service PRIVATE ${UAV_WARNINGS})
+  target_link_libraries(${name}_service PUBLIC ${name}_lib uav_dds)
+  uav_service_executable(uav_${name} uav::${name} factory ${name}_service)
 endfunction()
 
 enable_testing()

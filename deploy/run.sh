@@ -23,7 +23,7 @@ default_scenario=scenario3_heuristics
 usage() {
   cat <<USAGE
 usage: $prog [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--view]
-       $(printf '%*s' ${#prog} '') [--secure] [--bin DIR] [--no-build]
+       $(printf '%*s' ${#prog} '') [--composed] [--secure] [--bin DIR] [--no-build]
 
   SCENARIO   a scenario file, or a name under the scenarios directory (deploy/scenarios/ in the
              source tree, share/uav-follow/scenarios/ installed; default: $default_scenario)
@@ -34,6 +34,8 @@ usage: $prog [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--
              executable: a name in the binary directory or a path
   --domain N DDS domain id (default: \$UAV_DOMAIN, else 0)
   --view     also start the live view (uav_viewer) and print its address (loopback only)
+  --composed run every service of ours in one process (uav_composed), one thread each; a
+             swapped role still runs on its own (also: the scenario key run.composed: true)
   --secure   DDS Security: authentication, access control and encryption, with the keys of
              make-keys.sh (made in \$UAV_SECURITY_DIR, else build/security in a build tree, else
              \${XDG_DATA_HOME:-~/.local/share}/uav-follow/security, if missing)
@@ -45,7 +47,7 @@ Exit status: 0 when every service succeeded, 2 for a bad scenario or option, 1 o
 USAGE
 }
 
-scenario="" out="" domain="${UAV_DOMAIN:-0}" build=1 view=0 secure=0 bin="${UAV_BIN:-}"
+scenario="" out="" domain="${UAV_DOMAIN:-0}" build=1 view=0 secure=0 bin="${UAV_BIN:-}" composed=0
 [ "$layout" = source ] || build=0
 declare -a swaps=()
 while [ $# -gt 0 ]; do
@@ -57,6 +59,7 @@ while [ $# -gt 0 ]; do
     --bin) bin="${2:?--bin needs a directory}"; shift 2 ;;
     --no-build) build=0; shift ;;
     --view) view=1; shift ;;
+    --composed) composed=1; shift ;;
     --secure) secure=1; shift ;;
     -*) echo "run.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
     *) [ -z "$scenario" ] || { echo "run.sh: one scenario only ($scenario, $1)" >&2; exit 2; }
@@ -143,8 +146,9 @@ fi
 if ! "$bin/uav_scenario" check "$scenario"; then exit 2; fi
 name=$("$bin/uav_scenario" info "$scenario" | sed -n 's/^name=//p')
 mode=$("$bin/uav_scenario" info "$scenario" | sed -n 's/^mode=//p')
+[ "$("$bin/uav_scenario" info "$scenario" | sed -n 's/^composed=//p')" = 1 ] && composed=1
 
-declare -A exe=()
+declare -A exe=() swapped=()
 declare -a roles=()
 while read -r role executable; do
   roles+=("$role"); exe[$role]="$executable"
@@ -155,8 +159,21 @@ for swap in "${swaps[@]}"; do
     echo "run.sh: --swap $swap: the scenario has no role '$role' (roles: ${roles[*]})" >&2
     exit 2
   fi
-  exe[$role]="$executable"
+  exe[$role]="$executable" swapped[$role]=1
 done
+# Composed: the roles not swapped become one process, "composed", started last; the master of the
+# run (whose end ends the run) is then that process when it hosts dynamics.
+master=dynamics composed_roles=""
+if [ "$composed" -eq 1 ]; then
+  declare -a separate=()
+  for role in "${roles[@]}"; do
+    if [ -n "${swapped[$role]+x}" ]; then separate+=("$role")
+    else composed_roles="${composed_roles:+$composed_roles,}$role"; fi
+  done
+  [ -n "${swapped[dynamics]+x}" ] || master=composed
+  roles=("${separate[@]}" composed)
+  exe[composed]=uav_composed
+fi
 for role in "${roles[@]}"; do
   e="${exe[$role]}"
   case "$e" in */*) ;; *) e="$bin/$e" ;; esac
@@ -242,14 +259,21 @@ trap on_signal INT TERM
 trap stop_all EXIT
 
 start_service() {  # role; the log is appended to, so a restart keeps what came before
-  "${exe[$1]}" --scenario "$scenario" --domain "$domain" --out "$out" >>"$out/logs/$1.log" 2>&1 &
+  local -a extra=()
+  [ "$1" = composed ] && extra=(--roles "$composed_roles")
+  "${exe[$1]}" --scenario "$scenario" --domain "$domain" --out "$out" "${extra[@]}" \
+    >>"$out/logs/$1.log" 2>&1 &
   pid[$1]=$!
 }
 echo "run.sh: $name on DDS domain $domain -> $out"
 for role in "${roles[@]}"; do
   : >"$out/logs/$role.log"
   start_service "$role"
-  echo "  $role: $(basename "${exe[$role]}") (pid ${pid[$role]})"
+  if [ "$role" = composed ]; then
+    echo "  $composed_roles: $(basename "${exe[$role]}") (pid ${pid[$role]})"
+  else
+    echo "  $role: $(basename "${exe[$role]}") (pid ${pid[$role]})"
+  fi
 done
 if [ "$view" -eq 1 ]; then
   "$bin/uav_viewer" --scenario "$scenario" --domain "$domain" --out "$out" --port "${UAV_VIEW_PORT:-0}" \
@@ -276,7 +300,8 @@ reap() {  # records the exit code of every service that has stopped
       # after UAV_RESTART_DELAY s (at most 3 times), and the others fly on. Lockstep cannot
       # go on without it: the run fails.
       if [ "$c" -ne 0 ] && [ "$mode" = realtime ] && [ "$ended" -eq 0 ] && [ "$role" != dynamics ] \
-         && [ "$role" != recorder ] && [ "${restarts[$role]:-0}" -lt "$max_restarts" ]; then
+         && [ "$role" != recorder ] && [ "$role" != composed ] \
+         && [ "${restarts[$role]:-0}" -lt "$max_restarts" ]; then
         unset "code[$role]"
         died[$role]=$c
         restarts[$role]=$(( ${restarts[$role]:-0} + 1 ))
@@ -302,7 +327,7 @@ reap() {  # records the exit code of every service that has stopped
 }
 interactive=0; [ -t 2 ] && interactive=1
 last_print=0
-while [ -z "${code[dynamics]+x}" ]; do
+while [ -z "${code[$master]+x}" ]; do
   sleep 0.2
   reap
   [ -n "$failed" ] && break

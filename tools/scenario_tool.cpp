@@ -1,7 +1,7 @@
 // uav_scenario: validates a scenario file and prints what deploy/run.sh needs from it.
 //   uav_scenario check FILE      exit 0 if valid; else the error (file, key, value, range), exit 2
 //   uav_scenario services FILE   "role executable" per line, in start order
-//   uav_scenario info FILE       name, duration_s, mode, vehicle_id as key=value lines
+//   uav_scenario info FILE       name, duration_s, mode, vehicle_id, composed as key=value lines
 //   uav_scenario params          every declared parameter with default, range, unit, meaning
 //   uav_scenario topics          the topic table, tab-separated: name, type, lockstep QoS,
 //                                realtime QoS, recorder QoS, latched, meaning
@@ -68,7 +68,8 @@ int main(int argc, char** argv) {
   } else if (command == "info") {
     std::cout << "name=" << s.run.name << "\nduration_s=" << s.run.duration_s
               << "\nmode=" << (s.run.mode == uav::TimeMode::kLockstep ? "lockstep" : "realtime")
-              << "\nvehicle_id=" << s.run.vehicle_id << "\n";
+              << "\nvehicle_id=" << s.run.vehicle_id << "\ncomposed=" << (s.run.composed ? 1 : 0)
+              << "\n";
   } else {
     std::cerr << kUsage;
     return 2;

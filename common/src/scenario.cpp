@@ -32,7 +32,9 @@ Schema run_schema(RunConfig& c) {
       .number("ready_timeout_s", &c.ready_timeout_s, 1.0, 600.0, "s",
               "every service must be matched on its topics within this")
       .integer("observers", &c.observers, 0, 16,
-               "observers (services named observer...) the run waits for before tick 0");
+               "observers (services named observer...) the run waits for before tick 0")
+      .flag("composed", &c.composed,
+            "deploy/run.sh runs every service of ours in one process (as --composed)");
   return s;
 }
 

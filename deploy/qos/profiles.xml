@@ -29,11 +29,27 @@
         <transport_id>uav_udp</transport_id>
         <type>UDPv4</type>
       </transport_descriptor>
+      <transport_descriptor>
+        <transport_id>uav_shm</transport_id>
+        <type>SHM</type>
+      </transport_descriptor>
     </transport_descriptors>
 
     <participant profile_name="uav_participant">
       <rtps>
         <userTransports><transport_id>uav_udp</transport_id></userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+    <participant profile_name="uav_participant_lockstep">
+      <rtps>
+        <userTransports><transport_id>uav_shm</transport_id><transport_id>uav_udp</transport_id></userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
           <discovery_config>

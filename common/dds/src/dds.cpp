@@ -25,6 +25,19 @@ void Waker::request_stop() {
   notify();
 }
 
+void Waker::fail(const std::string& why) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (failure_.empty()) failure_ = why;
+  }
+  request_stop();
+}
+
+std::string Waker::failure() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return failure_;
+}
+
 bool Waker::wait_until(const std::function<bool()>& pred, std::chrono::duration<double> timeout) {
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::duration_cast<std::chrono::steady_clock::duration>(timeout);
@@ -55,7 +68,8 @@ void log_refusal(const std::string& service, const char* topic, std::uint64_t co
 
 std::string default_qos_file() { return paths::data_dir() + "/qos/profiles.xml"; }
 
-Participant::Participant(int domain, const std::string& name, const std::string& qos_file)
+Participant::Participant(int domain, const std::string& name, const std::string& qos_file,
+                         const std::string& profile)
     : name_(name) {
   {
     // The factory is Fast DDS's own process-wide singleton: a profiles file is loaded into it
@@ -78,9 +92,9 @@ Participant::Participant(int domain, const std::string& name, const std::string&
   }
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   fdds::DomainParticipantQos qos;
-  if (factory->get_participant_qos_from_profile("uav_participant", qos) !=
+  if (factory->get_participant_qos_from_profile(profile, qos) !=
       eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-    throw DdsError(qos_file + ": no participant profile named 'uav_participant'");
+    throw DdsError(qos_file + ": no participant profile named '" + profile + "'");
   }
   qos.name(name);
   // DDS Security (deploy/run.sh --secure): identity, permissions and encryption per service.

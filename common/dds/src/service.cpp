@@ -111,7 +111,9 @@ std::string Service::profile_for(const Port& port) const {
 }
 
 void Service::open() {
-  participant_ = std::make_unique<dds::Participant>(options_.domain, role_, options_.qos_file);
+  participant_ = std::make_unique<dds::Participant>(
+      options_.domain, role_, options_.qos_file,
+      lockstep() ? "uav_participant_lockstep" : "uav_participant");
   if (stop_.load()) participant_->waker().request_stop();
   if (kind_ != Kind::kPassive) {
     const table::TopicRow& hello = table::topic("sim/hello");
@@ -140,6 +142,9 @@ void Service::announce(bool done) {
     h.ports().push_back(info);
   }
   if (done) {
+    h.steps(timing_.steps);
+    h.step_s(timing_.step_s);
+    h.wait_s(timing_.wait_s);
     for (const auto& out : outputs_) {
       msg::TopicCount c;
       c.topic(out->port().topic);
@@ -169,6 +174,9 @@ void Service::on_hello(const msg::ServiceHello& h) {
     }
     if (h.done()) {
       for (const auto& c : h.counts()) counts_[c.topic().to_string()] += c.samples();
+      peer.timing.steps += h.steps();
+      peer.timing.step_s += h.step_s();
+      peer.timing.wait_s += h.wait_s();
     }
   }
   participant_->waker().notify();
@@ -396,13 +404,21 @@ bool Service::gather(std::int64_t tick, TickInfo& info) {
 }
 
 int Service::tick_loop() {
+  using Clock = std::chrono::steady_clock;
   std::int64_t next = 0;
+  auto waiting_since = Clock::now();
   while (!stopping()) {
     TickInfo t;
     const bool got = wait([&] { return ended() || gather(next, t); }, 1.0);
     if (ended()) break;
     if (!got) continue;
+    const auto start = Clock::now();
+    // Waiting before tick 0 is the start of the run, not the cost of a tick.
+    if (timing_.steps > 0) timing_.wait_s += std::chrono::duration<double>(start - waiting_since).count();
     step(t);
+    waiting_since = Clock::now();
+    timing_.step_s += std::chrono::duration<double>(waiting_since - start).count();
+    ++timing_.steps;
     if (lockstep()) {
       ack(t.tick);
       next = t.tick + 1;
@@ -445,6 +461,9 @@ int Service::run() {
   if (kind_ != Kind::kPassive) wait_matched();
   if (ack_ != nullptr) ack(-1);
   const int code = loop();
+  if (const std::string why = participant_->waker().failure(); !why.empty()) {
+    throw dds::DdsError(role_ + ": " + why);
+  }
   finish();
   return code;
 }
@@ -463,7 +482,7 @@ const char* kOptionsHelp =
     "  --ports          the ports, one per line: reads|writes TOPIC TYPE TICK NEED NOTE\n"
     "  --help           this text\n";
 
-// Signals go to one thread that asks the service to stop; the service's loops see it at once.
+// Signals go to one thread that asks the services to stop; their loops see it at once.
 class SignalStop {
  public:
   SignalStop() {
@@ -477,7 +496,7 @@ class SignalStop {
       while (sigwait(&set_, &signal) == 0) {
         std::lock_guard<std::mutex> lock(mutex_);
         if (done_) return;
-        if (service_ != nullptr) service_->request_stop();
+        for (Service* s : services_) s->request_stop();
       }
     });
   }
@@ -485,20 +504,20 @@ class SignalStop {
     {
       std::lock_guard<std::mutex> lock(mutex_);
       done_ = true;
-      service_ = nullptr;
+      services_.clear();
     }
     pthread_kill(thread_.native_handle(), SIGTERM);
     thread_.join();
   }
-  void attach(Service* s) {
+  void attach(std::vector<Service*> services) {
     std::lock_guard<std::mutex> lock(mutex_);
-    service_ = s;
+    services_ = std::move(services);
   }
 
  private:
   sigset_t set_;
   std::mutex mutex_;
-  Service* service_ = nullptr;
+  std::vector<Service*> services_;
   bool done_ = false;
   std::thread thread_;
 };
@@ -536,14 +555,60 @@ int main(int argc, char** argv, const std::string& about,
   int code = 1;
   try {
     s = make(options);
-    signals.attach(s.get());
+    signals.attach({s.get()});
     code = s->run();
   } catch (const std::exception& e) {
     std::cerr << name << ": error: " << e.what() << std::endl;
     code = 1;
   }
-  signals.attach(nullptr);
+  signals.attach({});
   s.reset();
+  return code;
+}
+
+int run_together(const ServiceOptions& options, const std::vector<Factory>& factories) {
+  SignalStop signals;
+  std::vector<std::unique_ptr<Service>> services;
+  try {
+    for (const Factory& f : factories) {
+      services.push_back(f.make(options));
+      services.back()->set_executable(f.executable);
+    }
+  } catch (const std::exception& e) {
+    std::cerr << "uav_composed: error: " << e.what() << std::endl;
+    return 1;
+  }
+  std::vector<Service*> all;
+  for (auto& s : services) all.push_back(s.get());
+  signals.attach(all);
+  std::vector<int> codes(services.size(), 1);
+  std::vector<std::thread> threads;
+  for (std::size_t i = 0; i < services.size(); ++i) {
+    threads.emplace_back([&, i] {
+      try {
+        codes[i] = services[i]->run();
+      } catch (const std::exception& e) {
+        std::cerr << factories[i].executable << " (" << services[i]->role()
+                  << "): error: " << e.what() << std::endl;
+        codes[i] = 1;
+      }
+      // As run.sh stops every process when one fails, a failed service stops the others.
+      if (codes[i] != 0) {
+        for (Service* s : all) s->request_stop();
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  signals.attach({});
+  int code = 0;
+  for (std::size_t i = 0; i < codes.size(); ++i) {
+    if (codes[i] != 0) {
+      std::cerr << "uav_composed: " << services[i]->role() << " (" << factories[i].executable
+                << ") ended with status " << codes[i] << std::endl;
+      if (code == 0) code = codes[i];
+    }
+  }
+  services.clear();
   return code;
 }
 

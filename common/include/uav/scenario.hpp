@@ -26,6 +26,7 @@ struct RunConfig {
   double step_timeout_s = 10.0;   // [s] lockstep: a tick not answered within this fails the run
   double ready_timeout_s = 30.0;  // [s] services must be matched within this
   std::uint32_t observers = 0;    // [-] observers the run waits for before tick 0
+  bool composed = false;          // deploy/run.sh: every service of ours in one process
   double dt() const { return 1.0 / rate_hz; }
   std::int64_t ticks() const;  // number of integration steps
 };

@@ -53,6 +53,6 @@ class AvoidanceService final : public service::Service {
 }  // namespace
 }  // namespace uav::avoidance
 
-int main(int argc, char** argv) {
-  return uav::service::main<uav::avoidance::AvoidanceService>(argc, argv, uav::avoidance::kAbout);
-}
+namespace uav::avoidance {
+service::Factory factory() { return service::factory_of<AvoidanceService>("uav_avoidance", kAbout); }
+}  // namespace uav::avoidance

@@ -86,7 +86,6 @@ class ControllerService final : public service::Service {
 }  // namespace
 }  // namespace uav::controller
 
-int main(int argc, char** argv) {
-  return uav::service::main<uav::controller::ControllerService>(argc, argv,
-                                                                uav::controller::kAbout);
-}
+namespace uav::controller {
+service::Factory factory() { return service::factory_of<ControllerService>("uav_controller", kAbout); }
+}  // namespace uav::controller

@@ -57,15 +57,21 @@ class DynamicsService final : public service::Service {
         publish_end(k);
         return 130;
       }
+      const auto tick_start = Clock::now();
+      auto wait_start = tick_start;
+      double waited_s = 0.0;
       publish(k, false);
       if (lockstep) {
         std::optional<msg::MotorCommand> command;
+        wait_start = Clock::now();
         const bool answered = wait(
             [&] {
               if (!command) command = motors_.reader().take_tick(k);
               return command.has_value() && all_answered(k, tick_roles_);
             },
             s_.run.step_timeout_s);
+        waited_s = std::chrono::duration<double>(Clock::now() - wait_start).count();
+        timing().wait_s += waited_s;
         if (!answered) {
           if (stopping()) continue;  // handled at the top of the loop
           std::string late = missing(k, tick_roles_);
@@ -92,6 +98,10 @@ class DynamicsService final : public service::Service {
         }
       }
       body_.step(dt);
+      // The master's step: publishing the tick and integrating it, waiting excluded.
+      timing().step_s +=
+          std::chrono::duration<double>(Clock::now() - tick_start).count() - waited_s;
+      ++timing().steps;
       if (!lockstep) {
         std::this_thread::sleep_until(wall_start_ +
                                       std::chrono::duration_cast<Clock::duration>(
@@ -210,6 +220,6 @@ class DynamicsService final : public service::Service {
 }  // namespace
 }  // namespace uav::dynamics
 
-int main(int argc, char** argv) {
-  return uav::service::main<uav::dynamics::DynamicsService>(argc, argv, uav::dynamics::kAbout);
-}
+namespace uav::dynamics {
+service::Factory factory() { return service::factory_of<DynamicsService>("uav_dynamics", kAbout); }
+}  // namespace uav::dynamics

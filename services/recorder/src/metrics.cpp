@@ -131,7 +131,15 @@ std::string to_json(const Metrics& m) {
     s << (first ? "\n" : ",\n") << "    " << quoted(topic) << ": " << lost;
     first = false;
   }
-  s << (first ? "}" : "\n  }") << ",\n  \"samples_lost_total\": " << lost_total << "\n}\n";
+  s << (first ? "}" : "\n  }") << ",\n  \"samples_lost_total\": " << lost_total;
+  s << ",\n  \"service_time_us_per_tick\": {";
+  first = true;
+  for (const auto& [service, t] : m.service_time) {
+    s << (first ? "\n" : ",\n") << "    " << quoted(service) << ": {\"step\": "
+      << num(t.step_us_per_tick) << ", \"wait\": " << num(t.wait_us_per_tick) << "}";
+    first = false;
+  }
+  s << (first ? "}" : "\n  }") << "\n}\n";
   return s.str();
 }
 

@@ -169,6 +169,7 @@ class Recorder final : public service::Service {
 
   void on(const msg::SimClock& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("sim/clock");
     to_mcap(m, m.time_s());
     clock_csv_.row(m.tick(), m.time_s(), m.dt_s(), m.lockstep(), m.end_of_run());
@@ -181,6 +182,7 @@ class Recorder final : public service::Service {
   }
   void on(const msg::VehicleState& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("vehicle/state");
     to_mcap(m, m.time_s());
     state_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.euler_rad(),
@@ -192,12 +194,14 @@ class Recorder final : public service::Service {
   }
   void on(const msg::SimEvent& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("sim/events");
     to_mcap(m, m.time_s());
     events_csv_.row(m.tick(), m.time_s(), m.kind().to_string(), m.text().to_string());
   }
   void on(const msg::LockstepAck& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("sim/ack");
     // Answers of different services arrive in any order: kept and written sorted at the end,
     // so two lockstep runs record the same bytes.
@@ -205,6 +209,7 @@ class Recorder final : public service::Service {
   }
   void on(const msg::OctomapMsg& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("world/octomap");
     to_mcap(m, 0.0);
     map_bytes_ = m.data();
@@ -215,6 +220,7 @@ class Recorder final : public service::Service {
   }
   void on(const msg::Proximity& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("sensors/proximity");
     to_mcap(m, m.time_s());
     proximity_csv_.row(m.tick(), m.time_s(), m.range_max_m(), m.beams()[0].hit(),
@@ -229,6 +235,7 @@ class Recorder final : public service::Service {
   }
   void on(const msg::TargetPath& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("target/path");
     to_mcap(m, 0.0);
     Csv path(dir_ + "/target_path.csv", "x_m,y_m");
@@ -239,6 +246,7 @@ class Recorder final : public service::Service {
   }
   void on(const msg::TargetState& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("target/state");
     to_mcap(m, m.time_s());
     target_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.yaw_rad(),
@@ -250,6 +258,7 @@ class Recorder final : public service::Service {
   }
   void on(const msg::AvoidanceCommand& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("avoidance/command");
     to_mcap(m, m.time_s());
     avoidance_csv_.row(m.tick(), m.time_s(), m.force(), m.repulsive(), m.vortex(), m.blend_weight(),
@@ -257,12 +266,14 @@ class Recorder final : public service::Service {
   }
   void on(const msg::MotorCommand& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("control/motors");
     to_mcap(m, m.time_s());
     motors_csv_.row(m.tick(), m.time_s(), m.thrust_n());
   }
   void on(const msg::ControlDebug& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("control/debug");
     to_mcap(m, m.time_s());
     debug_csv_.row(m.tick(), m.time_s(), m.setpoint_m(), m.error_heading_m(),
@@ -275,6 +286,7 @@ class Recorder final : public service::Service {
   }
   void on(const msg::ControlStatus& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("control/status");
     to_mcap(m, m.time_s());
     status_csv_.row(m.tick(), m.time_s(), m.stage().to_string(), m.reason().to_string());
@@ -309,11 +321,17 @@ class Recorder final : public service::Service {
     m.samples_received = received_;
     m.samples_written = reported_counts();
     for (const auto& [topic, n] : own_counts()) m.samples_written[topic] += n;
+    for (const auto& [name, peer] : peers()) {
+      if (peer.timing.steps == 0) continue;
+      const double n = static_cast<double>(peer.timing.steps);
+      m.service_time[name] = {1e6 * peer.timing.step_s / n, 1e6 * peer.timing.wait_s / n};
+    }
     std::ofstream f(dir_ + "/metrics.json.tmp");
     f << to_json(m);
     f.close();
     std::rename((dir_ + "/metrics.json.tmp").c_str(), (dir_ + "/metrics.json").c_str());
     mcap_->close();
+    closed_ = true;
     write_services();
     if (!end_tick_) std::cerr << "uav_recorder: the run did not reach its end marker\n";
   }
@@ -355,6 +373,7 @@ class Recorder final : public service::Service {
   std::map<std::string, std::uint64_t> received_;
   std::set<std::pair<std::int64_t, std::string>> acks_seen_;
   std::optional<std::int64_t> end_tick_;
+  bool closed_ = false;  // metrics.json written: the files take no more rows
   double last_time_s_ = 0.0;
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
   Csv clock_csv_, state_csv_, events_csv_, ack_csv_, target_csv_, proximity_csv_, avoidance_csv_,
@@ -382,6 +401,6 @@ class Recorder final : public service::Service {
 }  // namespace
 }  // namespace uav::recorder
 
-int main(int argc, char** argv) {
-  return uav::service::main<uav::recorder::Recorder>(argc, argv, uav::recorder::kAbout);
-}
+namespace uav::recorder {
+service::Factory factory() { return service::factory_of<Recorder>("uav_recorder", kAbout); }
+}  // namespace uav::recorder

@@ -82,6 +82,6 @@ class SensorsService final : public service::Service {
 }  // namespace
 }  // namespace uav::sensors
 
-int main(int argc, char** argv) {
-  return uav::service::main<uav::sensors::SensorsService>(argc, argv, uav::sensors::kAbout);
-}
+namespace uav::sensors {
+service::Factory factory() { return service::factory_of<SensorsService>("uav_sensors", kAbout); }
+}  // namespace uav::sensors

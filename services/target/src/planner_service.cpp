@@ -64,6 +64,6 @@ class PlannerService final : public TargetService {
 }  // namespace
 }  // namespace uav::target
 
-int main(int argc, char** argv) {
-  return uav::service::main<uav::target::PlannerService>(argc, argv, uav::target::kAbout);
-}
+namespace uav::target {
+service::Factory planner_factory() { return service::factory_of<PlannerService>("uav_target_planner", kAbout); }
+}  // namespace uav::target

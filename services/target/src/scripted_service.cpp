@@ -37,6 +37,6 @@ class ScriptedService final : public TargetService {
 }  // namespace
 }  // namespace uav::target
 
-int main(int argc, char** argv) {
-  return uav::service::main<uav::target::ScriptedService>(argc, argv, uav::target::kAbout);
-}
+namespace uav::target {
+service::Factory scripted_factory() { return service::factory_of<ScriptedService>("uav_target_scripted", kAbout); }
+}  // namespace uav::target

@@ -69,20 +69,26 @@ class Waker {
   void notify();
   void request_stop();
   bool stop_requested() const { return stop_.load(); }
+  // A listener's handler failed: remembers the first reason and stops the service.
+  void fail(const std::string& why);
+  std::string failure() const;
   // Waits until pred() holds, stop is requested, or the timeout passes. Returns pred().
   bool wait_until(const std::function<bool()>& pred, std::chrono::duration<double> timeout);
 
  private:
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::condition_variable cv_;
   std::uint64_t generation_ = 0;
   std::atomic<bool> stop_{false};
+  std::string failure_;
 };
 
 class Participant {
  public:
-  // Loads the XML profiles (once per file) and joins `domain` with profile "uav_participant".
-  Participant(int domain, const std::string& name, const std::string& qos_file);
+  // Loads the XML profiles (once per file) and joins `domain` with the participant profile
+  // `profile` of that file.
+  Participant(int domain, const std::string& name, const std::string& qos_file,
+              const std::string& profile = "uav_participant");
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -214,7 +220,14 @@ class Reader : public fdds::DataReaderListener {
       ++received_;
       if (filter_ && !filter_(sample)) continue;
       if (callback_) {
-        callback_(sample);
+        // A handler's exception must not reach the writer: in one process, DDS runs this
+        // listener in the writing service's thread.
+        try {
+          callback_(sample);
+        } catch (const std::exception& e) {
+          participant_.waker().fail(std::string("handling ") + Topic<Msg>::kName + ": " +
+                                    e.what());
+        }
       } else {
         std::lock_guard<std::mutex> lock(mutex_);
         inbox_.push_back(sample);

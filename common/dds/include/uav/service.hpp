@@ -72,12 +72,20 @@ struct TickInfo {
   double dt_s = 0.0;    // [s] tick length (run.rate_hz)
 };
 
+// Where a service's wall time went, over the ticks it stepped.
+struct Timing {
+  std::uint64_t steps = 0;
+  double step_s = 0.0;  // [s] in step()
+  double wait_s = 0.0;  // [s] waiting for the inputs of a tick (or, for the master, the answers)
+};
+
 // What a service learnt of another from its sim/hello.
 struct Peer {
   std::string service;
   std::string executable;
   std::vector<Port> ports;
   bool done = false;
+  Timing timing;  // from the done hello
 };
 
 class Service;
@@ -222,6 +230,9 @@ class Service {
   void request_stop();
 
   const std::string& role() const { return role_; }
+  // The program its hello names (default: this process's executable; the composed process names
+  // the executable whose service it hosts).
+  void set_executable(std::string name) { executable_ = std::move(name); }
   // Every port, in declaration order (the skeleton's own included).
   std::vector<Port> ports();
   // The ports block of --help.
@@ -284,6 +295,8 @@ class Service {
   std::map<std::string, std::uint64_t> own_counts() const;
   // What the hellos said, by service name.
   std::map<std::string, Peer> peers() const;
+  // This service's own timing (the tick loop keeps it; a master with its own loop adds to it).
+  Timing& timing() { return timing_; }
 
  private:
   template <typename Msg>
@@ -335,6 +348,7 @@ class Service {
   std::vector<std::unique_ptr<detail::OutputBase>> outputs_;
   std::vector<int> input_writers_;  // writers the hellos announce, per input
   Output<msg::LockstepAck>* ack_ = nullptr;
+  Timing timing_;
   std::atomic<std::int64_t> end_tick_{-1};
   std::atomic<bool> stop_{false};
   mutable std::mutex peers_mutex_;
@@ -346,6 +360,20 @@ class Service {
   std::unique_ptr<dds::Reader<msg::ServiceHello>> hello_reader_;
 };
 
+// What makes a service: its executable's name, the --help text above the ports, and the
+// constructor. Each service library exports one (NAMESPACE::factory()); an executable's main()
+// and the composed process (all services in one process, one thread each) use them.
+struct Factory {
+  const char* executable;
+  const char* about;
+  std::function<std::unique_ptr<Service>(const ServiceOptions&)> make;
+};
+
+template <typename S>
+Factory factory_of(const char* executable, const char* about) {
+  return {executable, about, [](const ServiceOptions& o) { return std::make_unique<S>(o); }};
+}
+
 // The whole main() of a service executable: --help (about + ports + options), --ports, the
 // common options, SIGINT/SIGTERM to request_stop(), errors to stderr with exit status 1.
 // `make` builds the service from the parsed options.
@@ -353,6 +381,10 @@ int main(int argc, char** argv, const std::string& about,
          const std::function<std::unique_ptr<Service>(const ServiceOptions&)>& make,
          const std::function<bool(int&, int, char**)>& extra = nullptr,
          const std::string& extra_help = {});
+
+// Runs every service `factories` makes in this process, one thread each (DDS delivers between them
+// in-process), until all are done; a failure stops the others. Returns the first non-zero status.
+int run_together(const ServiceOptions& options, const std::vector<Factory>& factories);
 
 template <typename S>
 int main(int argc, char** argv, const std::string& about) {

@@ -50,6 +50,13 @@ struct Metrics {
   std::map<std::string, std::uint64_t> samples_received;  // per topic
   // Per topic, as the writers counted them (services that exited cleanly report theirs).
   std::map<std::string, std::uint64_t> samples_written;
+  // Per service: wall microseconds per stepped tick in its step and waiting for its inputs
+  // (from the done hellos; the cost of each part of the run, for tools/bench).
+  struct ServiceTime {
+    double step_us_per_tick = 0.0;
+    double wait_us_per_tick = 0.0;
+  };
+  std::map<std::string, ServiceTime> service_time;
 };
 
 // Horizontal distance vehicle-target: the report's 2D distance (section 5.1).
