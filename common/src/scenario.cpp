@@ -54,12 +54,20 @@ Schema vehicle_schema(VehicleConfig& c) {
               "start position, world frame")
       .number("initial_yaw_rad", &c.initial_yaw_rad, -math::kPi, math::kPi, "rad", "start yaw")
       .number("motor_timeout_s", &c.motor_timeout_s, 0.01, 60.0, "s",
-              "realtime: no control/motors for this long cuts the motors");
+              "realtime: no control/motors for this long cuts the motors")
+      .choice("integrator", &c.integrator,
+              {{"fast", VehicleConfig::Integrator::kFast},
+               {"reference", VehicleConfig::Integrator::kReference}},
+              "fast: fixed-step RK4; reference: error-controlled RK-Merson 1e-8, ~7x the cost")
+      .integer("physics_substeps", &c.physics_substeps, 1, 1000,
+               "fast: RK4 steps per tick (error ~1/substeps^4; more below ~100 Hz)");
   return s;
 }
 
 Schema target_schema(TargetConfig& c) {
   Schema s("target");
+  s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
+           "its tick rate: 0 is run.rate_hz; else run.rate_hz must be a multiple of it");
   s.choice("type", &c.kind,
            {{"line", TargetKind::kLine},
             {"sine", TargetKind::kSine},
@@ -86,6 +94,8 @@ Schema target_schema(TargetConfig& c) {
 
 Schema controller_schema(ControllerConfig& c) {
   Schema s("controller");
+  s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
+           "its tick rate: 0 is run.rate_hz; else run.rate_hz must be a multiple of it");
   s.number("follow_distance", &c.follow_distance_m, 0.0, 20.0, "m",
            "d_f: desired distance behind the target (section 2.6)")
       .number("height", &c.height_m, 0.2, 50.0, "m", "h: height above the target's ground point")
@@ -129,6 +139,8 @@ Schema controller_schema(ControllerConfig& c) {
 
 Schema sensors_schema(SensorsConfig& c) {
   Schema s("sensors");
+  s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
+           "its tick rate: 0 is run.rate_hz; else run.rate_hz must be a multiple of it");
   s.number("range", &c.range_m, 0.05, 50.0, "m", "d0: beam range")
       .number("self_radius", &c.self_radius_m, 0.0, 5.0, "m",
               "voxels closer than this to the centre are the vehicle itself (self-filter)")
@@ -140,6 +152,8 @@ Schema sensors_schema(SensorsConfig& c) {
 
 Schema avoidance_schema(AvoidanceConfig& c) {
   Schema s("avoidance");
+  s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
+           "its tick rate: 0 is run.rate_hz; else run.rate_hz must be a multiple of it");
   s.flag("enabled", &c.enabled, "false: the field outputs zero")
       .choice("combine", &c.combine,
               {{"closest", AvoidanceConfig::Combine::kClosest},
@@ -292,6 +306,16 @@ void check_consistency(const Scenario& s) {
         " cannot lift vehicle.mass_kg = " + format_number(s.vehicle.mass_kg) +
         " (4 rotors need at least 1.2 m g = " + format_number(1.2 * hover_n) + " N)");
   }
+  // Multi-rate: each service steps every period_ticks ticks, a whole number.
+  for (const char* role : {"sensors", "target", "avoidance", "controller"}) {
+    const double rate = s.rate_hz(role);
+    const double ratio = s.run.rate_hz / rate;
+    if (std::abs(ratio - std::round(ratio)) > 1e-9 || ratio < 1.0) {
+      throw ParamError(f + ": " + role + ".rate_hz = " + format_number(rate) +
+                       " does not divide run.rate_hz = " + format_number(s.run.rate_hz) +
+                       " into a whole number of ticks");
+    }
+  }
   // One vehicle, one radius: the metrics' clearance, the field's and the self-filter's agree.
   if (s.avoidance.drone_radius_m != s.vehicle.radius_m) {
     throw ParamError(f + ": avoidance.drone_radius = " + format_number(s.avoidance.drone_radius_m) +
@@ -315,6 +339,19 @@ void check_consistency(const Scenario& s) {
 }  // namespace
 
 std::int64_t RunConfig::ticks() const { return std::llround(duration_s * rate_hz); }
+
+double Scenario::rate_hz(const std::string& role) const {
+  double rate = 0.0;
+  if (role == "sensors") rate = sensors.rate_hz;
+  if (role == "target") rate = target.rate_hz;
+  if (role == "avoidance") rate = avoidance.rate_hz;
+  if (role == "controller") rate = controller.rate_hz;
+  return rate > 0.0 ? rate : run.rate_hz;
+}
+
+std::uint32_t Scenario::period_ticks(const std::string& role) const {
+  return static_cast<std::uint32_t>(std::llround(run.rate_hz / rate_hz(role)));
+}
 
 Scenario Scenario::parse(const std::string& text, const std::string& file) {
   // Anything yaml-cpp throws beyond the syntax (a conversion the checks above missed) is still a

@@ -16,3 +16,6 @@ if(_simbody_configs MATCHES "RELEASE|RELWITHDEBINFO|MINSIZEREL")
 else()
   target_compile_options(dynamics_lib PRIVATE -UNDEBUG)
 endif()
+
+# The replay test reads its recorded flight from tests/unit/fixtures.
+target_compile_definitions(dynamics_test PRIVATE UAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -26,7 +26,7 @@ class Lockstep(unittest.TestCase):
             self.assertTrue(filecmp.cmp(os.path.join(a, f), os.path.join(b, f), shallow=False),
                             "%s differs between two lockstep runs" % f)
         ma, mb = harness.metrics(a), harness.metrics(b)
-        for key in ("wall_time_s", "real_time_factor"):
+        for key in ("wall_time_s", "real_time_factor", "service_time_us_per_tick"):
             ma.pop(key), mb.pop(key)
         self.assertEqual(ma, mb)
         # A changed initial condition must change the data (the comparison can fail).

@@ -1,14 +1,20 @@
 // Unit tests of the quadrotor rigid-body dynamics (uav::dynamics::RigidBody): kinematic
 // conventions (ZYX Euler, W(eta), body rates), equilibrium and free fall, the conservation laws of
-// a torque-free body, the rotor geometry's signs, clamping of commands, and determinism.
+// a torque-free body, the rotor geometry's signs, clamping of commands, determinism, and the fast
+// integrator against the reference one over a recorded flight.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <iostream>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
+#include <string>
 #include <utility>
+#include <vector>
 
 #include "dynamics/rigid_body.hpp"
 #include "uav/math.hpp"
@@ -444,6 +450,138 @@ TEST(RigidBodyTest, MovedBodyKeepsIntegrating) {
   run(moved, 50, 0.01);
   // THEN the trajectory continues unbroken: 1 s of free fall in total
   EXPECT_NEAR(moved.state().position_m.z(), c.initial_position_m[2] - 0.5 * kGravity, 1e-9);
+}
+
+// One row of tests/unit/fixtures/scenario3_replay.csv: a recorded vehicle state and the rotor
+// thrusts the controller commanded at that tick.
+struct ReplayRow {
+  long tick = 0;
+  VehicleSample state;
+  MotorThrusts thrust_n = {0.0, 0.0, 0.0, 0.0};
+};
+
+std::vector<ReplayRow> load_replay(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot open " + path);
+  std::vector<ReplayRow> rows;
+  std::string line;
+  bool header_seen = false;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (!header_seen) {  // tick, x, y, z, vx, vy, vz, roll, pitch, yaw, p, q, r, thrust0..3
+      header_seen = true;
+      continue;
+    }
+    std::stringstream cells(line);
+    std::string cell;
+    std::vector<double> v;
+    while (std::getline(cells, cell, ',')) v.push_back(std::stod(cell));
+    if (v.size() != 17) throw std::runtime_error(path + ": a row without 17 columns: " + line);
+    ReplayRow r;
+    r.tick = static_cast<long>(v[0]);
+    r.state.position_m = Vec3(v[1], v[2], v[3]);
+    r.state.velocity_mps = Vec3(v[4], v[5], v[6]);
+    r.state.euler_rad = Vec3(v[7], v[8], v[9]);
+    r.state.body_rates_radps = Vec3(v[10], v[11], v[12]);
+    r.thrust_n = {v[13], v[14], v[15], v[16]};
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+// The angle of the rotation that takes one attitude to the other: free of the ZYX convention's
+// wrap-around and of its 1/cos(pitch) amplification.
+double attitude_difference_rad(const Vec3& euler_a, const Vec3& euler_b) {
+  const math::Mat3 r =
+      math::rotation_from_euler(euler_a).transpose() * math::rotation_from_euler(euler_b);
+  // acos of (trace - 1) / 2 loses half the digits near zero; the skew part keeps them.
+  const Vec3 skew(r(2, 1) - r(1, 2), r(0, 2) - r(2, 0), r(1, 0) - r(0, 1));
+  return std::atan2(0.5 * skew.norm(), 0.5 * (r.trace() - 1.0));
+}
+
+TEST(RigidBodyTest, FastIntegratorMatchesReferenceOverARecordedFlight) {
+  // GIVEN every 10th tick of a recorded scenario 3 flight (take-off, following the person
+  // through the pillars, tilts up to the 0.6 rad limit), and one body of each integrator
+  const std::vector<ReplayRow> rows =
+      load_replay(std::string(UAV_SOURCE_DIR) + "/tests/unit/fixtures/scenario3_replay.csv");
+  ASSERT_GE(rows.size(), 300u);
+  VehicleConfig c;  // the vehicle of scenario 3 is the default one
+  VehicleConfig reference_config = c;
+  reference_config.integrator = VehicleConfig::Integrator::kReference;
+  RigidBody fast(c);
+  RigidBody reference(reference_config);
+  // WHEN each is set to every recorded state with its recorded thrusts and stepped one tick
+  constexpr double kDt = 0.01;
+  double worst_position_m = 0.0, worst_attitude_rad = 0.0, worst_velocity_mps = 0.0;
+  double largest_rate_radps = 0.0;
+  long worst_tick = -1;
+  for (const ReplayRow& r : rows) {
+    fast.set_state(r.state);
+    reference.set_state(r.state);
+    fast.set_motor_thrusts(r.thrust_n);
+    reference.set_motor_thrusts(r.thrust_n);
+    fast.step(kDt);
+    reference.step(kDt);
+    const VehicleSample f = fast.state();
+    const VehicleSample ref = reference.state();
+    const double dp = (f.position_m - ref.position_m).norm();
+    const double da = attitude_difference_rad(f.euler_rad, ref.euler_rad);
+    if (da > worst_attitude_rad) worst_tick = r.tick;
+    worst_position_m = std::max(worst_position_m, dp);
+    worst_attitude_rad = std::max(worst_attitude_rad, da);
+    worst_velocity_mps = std::max(worst_velocity_mps, (f.velocity_mps - ref.velocity_mps).norm());
+    largest_rate_radps = std::max(largest_rate_radps, r.state.body_rates_radps.norm());
+  }
+  // THEN one step of the fast integrator lands within 1e-9 m and 1e-9 rad of the reference's
+  // (measured: ~9e-11 m and ~7.5e-10 rad, RK4's truncation error at the fastest attitude
+  // manoeuvres; the reference itself is ~1e-10 m from the exact solution)
+  EXPECT_LE(worst_position_m, 1e-9);
+  EXPECT_LE(worst_attitude_rad, 1e-9) << "worst at tick " << worst_tick;
+  EXPECT_LE(worst_velocity_mps, 1e-8);
+  // and the flight did manoeuvre (the comparison is not between two hovering bodies)
+  EXPECT_GT(largest_rate_radps, 0.5);
+  RecordProperty("worst_position_m", std::to_string(worst_position_m));
+  RecordProperty("worst_attitude_rad", std::to_string(worst_attitude_rad));
+  std::cout << "one-step fast - reference: position " << worst_position_m << " m, attitude "
+            << worst_attitude_rad << " rad, velocity " << worst_velocity_mps << " m/s\n";
+}
+
+TEST(RigidBodyTest, SubstepsConvergeOnTheReference) {
+  // GIVEN a body tumbling at several rad/s under uneven thrust
+  VehicleConfig c = asymmetric_vehicle();
+  VehicleSample init;
+  init.position_m = Vec3(0.0, 0.0, 5.0);
+  init.euler_rad = Vec3(0.3, -0.2, 1.0);
+  init.body_rates_radps = Vec3(2.0, -3.0, 1.0);
+  const MotorThrusts thrust = {1.0, 4.0, 2.0, 3.0};
+  auto one_step = [&](VehicleConfig::Integrator integrator, std::uint32_t substeps, double dt_s) {
+    VehicleConfig v = c;
+    v.integrator = integrator;
+    v.physics_substeps = substeps;
+    RigidBody body(v);
+    body.set_state(init);
+    body.set_motor_thrusts(thrust);
+    body.step(dt_s);
+    return body.state();
+  };
+  // WHEN a long tick (0.05 s, a 20 Hz scenario) is taken in 1, 2, 4 and 8 RK4 substeps
+  const double dt = 0.05;
+  const VehicleSample ref = one_step(VehicleConfig::Integrator::kReference, 1, dt);
+  double previous = 0.0;
+  for (std::uint32_t n : {1u, 2u, 4u, 8u}) {
+    const VehicleSample f = one_step(VehicleConfig::Integrator::kFast, n, dt);
+    const double error = attitude_difference_rad(f.euler_rad, ref.euler_rad);
+    // THEN the error falls as 1/n^4 (a factor 16 per halving; at least 8 leaves room for the
+    // reference's own error), until it reaches the reference's accuracy
+    if (n > 1) {
+      EXPECT_TRUE(error < previous / 8.0 || error < 1e-10) << n << " substeps";
+    }
+    previous = error;
+    // and the time lands exactly on dt whatever the number of substeps
+    EXPECT_EQ(f.time_s, dt);
+  }
+  // (measured 3.7e-5, 2.2e-6, 1.4e-7 and 8.5e-9 rad)
+  EXPECT_LT(previous, 1e-8);
 }
 
 }  // namespace

@@ -26,7 +26,11 @@ std::string lower_bound_text(int n, const char* what) {
 }  // namespace
 
 Service::Service(std::string role, const ServiceOptions& options, Kind kind, ReaderQos reader_qos)
-    : role_(std::move(role)), options_(options), kind_(kind), reader_qos_(reader_qos) {
+    : role_(std::move(role)),
+      options_(options),
+      kind_(kind),
+      reader_qos_(reader_qos),
+      period_(options.scenario.period_ticks(role_)) {
   try {
     executable_ = paths::program_name();
   } catch (const std::exception&) {
@@ -133,6 +137,7 @@ void Service::announce(bool done) {
   h.service(role_);
   h.executable(executable_.substr(0, 64));
   h.done(done);
+  h.period_ticks(period_);
   for (const Port& p : ports()) {
     msg::PortInfo info;
     info.topic(p.topic);
@@ -163,6 +168,7 @@ void Service::on_hello(const msg::ServiceHello& h) {
     peer.service = h.service().to_string();
     peer.executable = h.executable().to_string();
     peer.done = h.done();
+    peer.period_ticks = std::max<std::uint32_t>(1, h.period_ticks());
     peer.ports.clear();
     for (const auto& p : h.ports()) {
       Port port;
@@ -278,8 +284,10 @@ void Service::wait_matched() {
   };
   std::vector<Condition> conditions;
   input_writers_.assign(inputs_.size(), 0);
+  input_periods_.assign(inputs_.size(), 1);
   {
     std::lock_guard<std::mutex> lock(peers_mutex_);
+    std::uint32_t period = 1;  // of the (last) writer counted
     const auto count = [&](const std::string& topic, bool writes, std::string& names) {
       int n = 0;
       for (const auto& [name, peer] : peers_) {
@@ -287,6 +295,7 @@ void Service::wait_matched() {
         for (const Port& p : peer.ports) {
           if (p.topic == topic && p.writes == writes) {
             ++n;
+            period = peer.period_ticks;
             names += (names.empty() ? "" : ", ") + name + " (" + peer.executable + ")";
             break;
           }
@@ -297,8 +306,10 @@ void Service::wait_matched() {
     for (std::size_t i = 0; i < inputs_.size(); ++i) {
       const Port& p = inputs_[i]->port();
       std::string names;
+      period = 1;
       const int writers = count(p.topic, true, names);
       input_writers_[i] = writers;
+      input_periods_[i] = period;
       if (writers == 0 && p.need == Need::kRequired &&
           (p.tick == Tick::kCurrent || p.tick == Tick::kPrevious)) {
         throw dds::DdsError(role_ + " reads " + p.topic +
@@ -379,6 +390,12 @@ std::map<std::string, Peer> Service::peers() const {
   return peers_;
 }
 
+std::uint32_t Service::period_of(const std::string& service) const {
+  std::lock_guard<std::mutex> lock(peers_mutex_);
+  auto it = peers_.find(service);
+  return it == peers_.end() ? 1 : it->second.period_ticks;
+}
+
 bool Service::gather(std::int64_t tick, TickInfo& info) {
   const bool ls = lockstep();
   bool ready = true;
@@ -393,13 +410,21 @@ bool Service::gather(std::int64_t tick, TickInfo& info) {
     // other input contributes its newest sample.
     const bool trigger = t == Tick::kCurrent && !trigger_seen;
     if (t == Tick::kCurrent) trigger_seen = true;
-    const bool ok = ls ? in.gather(tick) : in.gather_realtime(trigger);
+    // The sample a tick uses: the writer's newest at or before tick (kCurrent) or before it
+    // (kPrevious), on the writer's own period.
+    const std::int64_t q = input_periods_.empty() ? 1 : input_periods_[i];
+    const std::int64_t want = t == Tick::kCurrent ? (tick / q) * q
+                              : tick > 0          ? ((tick - 1) / q) * q
+                                                  : -1;
+    const bool ok = ls ? in.gather(want) : in.gather_realtime(trigger);
     ready = ready && ok;
     if (t == Tick::kCurrent && !stamp) stamp = in.stamp();
   }
   if (!ready || !stamp) return false;
   info = *stamp;
-  info.dt_s = scenario().run.dt();
+  // Realtime: a service of a slower rate steps on the trigger samples of its own ticks only.
+  if (!ls && info.tick % period_ != 0) return false;
+  info.dt_s = scenario().run.dt() * period_;
   return true;
 }
 
@@ -414,14 +439,15 @@ int Service::tick_loop() {
     if (!got) continue;
     const auto start = Clock::now();
     // Waiting before tick 0 is the start of the run, not the cost of a tick.
-    if (timing_.steps > 0) timing_.wait_s += std::chrono::duration<double>(start - waiting_since).count();
+    if (timing_.steps > 0)
+      timing_.wait_s += std::chrono::duration<double>(start - waiting_since).count();
     step(t);
     waiting_since = Clock::now();
     timing_.step_s += std::chrono::duration<double>(waiting_since - start).count();
     ++timing_.steps;
     if (lockstep()) {
       ack(t.tick);
-      next = t.tick + 1;
+      next = t.tick + period_;
     }
   }
   return 0;

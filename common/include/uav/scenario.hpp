@@ -42,6 +42,12 @@ struct VehicleConfig {
   std::array<double, 3> initial_position_m = {-2.0, 0.5, 0.2};  // [m] world frame
   double initial_yaw_rad = 0.0;                                 // [rad]
   double motor_timeout_s = 0.5;  // [s] realtime: no motor command for this long cuts the motors
+  // fast: fixed-step Runge-Kutta 4 on Simbody's equations of motion, physics_substeps per tick;
+  // reference: Simbody's error-controlled Runge-Kutta-Merson (1e-8) restarted every tick, the
+  // yardstick of fast (one-step difference ~1e-10 at 100 Hz) at about seven times the cost.
+  enum class Integrator { kFast, kReference };
+  Integrator integrator = Integrator::kFast;
+  std::uint32_t physics_substeps = 1;  // [-] fast: RK4 steps per tick
   // Reaction torque per newton of thrust [m]: k_tau / k_f.
   double torque_per_thrust_m() const { return torque_coefficient / thrust_coefficient; }
 };
@@ -49,6 +55,7 @@ struct VehicleConfig {
 enum class TargetKind { kLine, kSine, kPlanner };
 
 struct TargetConfig {
+  double rate_hz = 0.0;  // [Hz] the service's tick rate; 0: run.rate_hz
   TargetKind kind = TargetKind::kSine;
   std::array<double, 2> start_m = {0.0, 0.0};  // [m] world frame
   double heading_rad = 0.0;                    // [rad] line/sine: direction of travel
@@ -67,6 +74,7 @@ struct TargetConfig {
 };
 
 struct ControllerConfig {
+  double rate_hz = 0.0;  // [Hz] the service's tick rate; 0: run.rate_hz
   // Gains are SI at the control rate; "report" is the value of the report's tables (section 5),
   // which acts per 50 ms simulation step, and its SI equivalent on our vehicle (mapping in
   // services/controller/include/controller/follow_controller.hpp).
@@ -124,6 +132,7 @@ struct ControllerConfig {
 };
 
 struct SensorsConfig {
+  double rate_hz = 0.0;         // [Hz] the service's tick rate; 0: run.rate_hz
   double range_m = 1.5;         // d0: beam range and field influence radius
   double self_radius_m = 0.35;  // [m] voxels closer than this to the centre are the vehicle
   double noise_range_sigma_m = 0.0;
@@ -132,6 +141,7 @@ struct SensorsConfig {
 };
 
 struct AvoidanceConfig {
+  double rate_hz = 0.0;  // [Hz] the service's tick rate; 0: run.rate_hz
   // How the beam hits make the raw force: the closest hit alone (the report's "best obstacle",
   // section 4.6) or the sum over every hit.
   enum class Combine { kClosest, kSum };
@@ -195,6 +205,11 @@ struct Scenario {
   AvoidanceConfig avoidance;
   WorldConfig world;
   ServicesConfig services;
+
+  // The tick rate of a role [Hz] (run.rate_hz unless its section sets rate_hz), and its period
+  // in ticks: it steps at the ticks that are multiples of it.
+  double rate_hz(const std::string& role) const;
+  std::uint32_t period_ticks(const std::string& role) const;
 
   // Loads and validates; throws ParamError naming the file, key, value and allowed range.
   static Scenario load(const std::string& path);

@@ -19,7 +19,7 @@ class AvoidanceService final : public service::Service {
         has_sensors_(scenario().services.has("sensors")) {}
 
  private:
-  void step(const service::TickInfo&) override {
+  void step(const service::TickInfo& t) override {
     Input in;
     in.vehicle = from_msg(*state_);
     in.has_target = static_cast<bool>(target_);
@@ -29,7 +29,7 @@ class AvoidanceService final : public service::Service {
         if (b.hit()) in.hits_m.emplace_back(b.hit_point_m()[0], b.hit_point_m()[1]);
       }
     }
-    AvoidanceSample out = field_.step(in, scenario().run.dt());
+    AvoidanceSample out = field_.step(in, t.dt_s);
     out.tick = in.vehicle.tick;
     out.time_s = in.vehicle.time_s;
     // Beams older than the sensing timeout (sensors dead or hung) make the command blind: the
@@ -54,5 +54,7 @@ class AvoidanceService final : public service::Service {
 }  // namespace uav::avoidance
 
 namespace uav::avoidance {
-service::Factory factory() { return service::factory_of<AvoidanceService>("uav_avoidance", kAbout); }
+service::Factory factory() {
+  return service::factory_of<AvoidanceService>("uav_avoidance", kAbout);
+}
 }  // namespace uav::avoidance

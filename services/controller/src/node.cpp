@@ -48,7 +48,7 @@ class ControllerService final : public service::Service {
         has_avoidance_(scenario().services.has("avoidance")) {}
 
  private:
-  void step(const service::TickInfo&) override {
+  void step(const service::TickInfo& t) override {
     const std::uint32_t id = vehicle_id();
     Input in;
     in.vehicle = from_msg(*state_);
@@ -57,7 +57,7 @@ class ControllerService final : public service::Service {
     in.avoidance_expected = has_avoidance_;
     in.has_avoidance = static_cast<bool>(avoidance_);
     if (in.has_avoidance) in.avoidance = from_msg(*avoidance_);
-    const Output out = controller_.step(in, scenario().run.dt());
+    const Output out = controller_.step(in, t.dt_s);
     msg::MotorCommand m = motors_msg(out, in.vehicle, id);
     msg::ControlDebug d = debug_msg(out, in.vehicle, id, scenario().controller.max_tilt_rad);
     msg::ControlStatus st;
@@ -87,5 +87,7 @@ class ControllerService final : public service::Service {
 }  // namespace uav::controller
 
 namespace uav::controller {
-service::Factory factory() { return service::factory_of<ControllerService>("uav_controller", kAbout); }
+service::Factory factory() {
+  return service::factory_of<ControllerService>("uav_controller", kAbout);
+}
 }  // namespace uav::controller

@@ -36,7 +36,11 @@ class DynamicsService final : public service::Service {
       if (name != role()) ready_roles_.push_back(name);
       const table::RoleRow* r = table::role(name);
       if (r != nullptr && r->answers_ticks) tick_roles_.push_back(name);
+      periods_[name] = period_of(name);
     }
+    // Multi-rate: a tick waits only for the services due on it, and for a motor command only on
+    // the controller's ticks (between them the last one is held, as an ESC holds it).
+    const std::int64_t motor_period = period_of("controller");
     if (!wait_answers(-1, s_.run.ready_timeout_s, ready_roles_)) {
       if (stopping()) return 130;
       return fail(-1, "services not ready: " + missing(-1, ready_roles_));
@@ -63,11 +67,12 @@ class DynamicsService final : public service::Service {
       publish(k, false);
       if (lockstep) {
         std::optional<msg::MotorCommand> command;
+        const bool motors_due = k % motor_period == 0;
         wait_start = Clock::now();
         const bool answered = wait(
             [&] {
-              if (!command) command = motors_.reader().take_tick(k);
-              return command.has_value() && all_answered(k, tick_roles_);
+              if (!command && motors_due) command = motors_.reader().take_tick(k);
+              return (command.has_value() || !motors_due) && all_answered(k, tick_roles_);
             },
             s_.run.step_timeout_s);
         waited_s = std::chrono::duration<double>(Clock::now() - wait_start).count();
@@ -75,13 +80,13 @@ class DynamicsService final : public service::Service {
         if (!answered) {
           if (stopping()) continue;  // handled at the top of the loop
           std::string late = missing(k, tick_roles_);
-          if (!command) {
+          if (!command && motors_due) {
             late += (late.empty() ? "" : ", ") + who("controller") + " on control/motors";
           }
           return fail(k, "tick " + std::to_string(k) + " not answered within " +
                              format_number(s_.run.step_timeout_s) + " s by: " + late);
         }
-        apply(*command);
+        if (command) apply(*command);
       } else {
         if (auto command = motors_.reader().latest()) {
           if (command->tick() != last_applied_tick_) {
@@ -122,11 +127,17 @@ class DynamicsService final : public service::Service {
     auto it = answered_.find(role);
     if (it == answered_.end() || it->second < a.tick()) answered_[role] = a.tick();
   }
+  // The tick `role` must have answered for tick k to go on: its last due tick (k < 0: k).
+  std::int64_t due(const std::string& role, std::int64_t k) const {
+    const auto it = periods_.find(role);
+    const std::int64_t p = it == periods_.end() ? 1 : it->second;
+    return k < 0 ? k : (k / p) * p;
+  }
   bool all_answered(std::int64_t k, const std::vector<std::string>& roles) {
     std::lock_guard<std::mutex> lock(mutex_);
     for (const auto& r : roles) {
       auto it = answered_.find(r);
-      if (it == answered_.end() || it->second < k) return false;
+      if (it == answered_.end() || it->second < due(r, k)) return false;
     }
     return true;
   }
@@ -135,7 +146,7 @@ class DynamicsService final : public service::Service {
     std::string out;
     for (const auto& r : roles) {
       auto it = answered_.find(r);
-      if (it == answered_.end() || it->second < k) {
+      if (it == answered_.end() || it->second < due(r, k)) {
         out += (out.empty() ? "" : ", ") + who(r);
       }
     }
@@ -212,6 +223,7 @@ class DynamicsService final : public service::Service {
   service::Input<msg::LockstepAck>& acks_ = input<msg::LockstepAck>(
       [this](const msg::LockstepAck& a) { on_ack(a); }, "every service's answers");
   std::vector<std::string> ready_roles_, tick_roles_;
+  std::map<std::string, std::int64_t> periods_;  // period in ticks of each role (hellos)
   std::int64_t last_applied_tick_ = -2;
   Clock::time_point wall_start_ = Clock::now();
   Clock::time_point last_progress_{};

@@ -146,7 +146,7 @@ void validate(const VehicleConfig& c) {
 struct RigidBody::Impl {
   explicit Impl(const VehicleConfig& c) : config(c), matter(system), forces(system) {
     validate(c);
-    const SimTK::Force::Gravity gravity(forces, matter, SimTK::UnitVec3(0, 0, -1), math::kGravity);
+    gravity = SimTK::Force::Gravity(forces, matter, SimTK::UnitVec3(0, 0, -1), math::kGravity);
 
     const SimTK::Body::Rigid body_info(SimTK::MassProperties(
         c.mass_kg, SimTK::Vec3(0),
@@ -162,15 +162,28 @@ struct RigidBody::Impl {
 
     state = system.realizeTopology();
 
-    // Runge-Kutta-Merson (4th order, embedded error estimate) with error control rather than a
-    // fixed step: the accuracy of the trajectory then does not depend on the tick rate a
-    // scenario chooses, and fast attitude manoeuvres get smaller internal steps automatically.
-    // It is deterministic: the internal step sizes are a pure function of the state and the
-    // inputs, and it uses no threads or random numbers. Interpolation is disabled so that every
-    // step() lands exactly on t + dt with a fully integrated (not interpolated) state.
-    integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(system);
-    integrator->setAccuracy(1e-8);
-    integrator->setAllowInterpolation(false);
+    if (c.integrator == VehicleConfig::Integrator::kReference) {
+      // Runge-Kutta-Merson (4th order, embedded error estimate) with error control rather than
+      // a fixed step, restarted on every step(): the accuracy does not depend on the tick rate,
+      // and it is deterministic (the internal step sizes are a pure function of the state and
+      // the inputs). Interpolation is disabled so that every step() lands exactly on t + dt
+      // with a fully integrated state. About 0.15-0.3 ms per step: the yardstick of kFast.
+      integrator = std::make_unique<SimTK::RungeKuttaMersonIntegrator>(system);
+      integrator->setAccuracy(1e-8);
+      integrator->setAllowInterpolation(false);
+    } else {
+      if (c.physics_substeps < 1 || c.physics_substeps > 1000) {
+        throw std::invalid_argument("RigidBody: physics_substeps must be in [1, 1000]");
+      }
+      const int nq = state.getNQ(), nu = state.getNU();
+      y0.resize(nq + nu);
+      for (SimTK::Vector& k : k_stage) k.resize(nq + nu);
+      body_forces.resize(matter.getNumBodies());
+      particle_forces.resize(matter.getNumParticles());
+      mobility_forces.resize(nu);
+      zero_udot.resize(nu);
+      zero_udot.setToZero();
+    }
 
     const double yaw = c.initial_yaw_rad;
     body.setQToFitRotation(state, SimTK::Rotation(yaw, SimTK::ZAxis));
@@ -179,18 +192,85 @@ struct RigidBody::Impl {
     system.realize(state, SimTK::Stage::Velocity);
   }
 
+  // The derivative of the state vector y = (q, u) under the held inputs into ydot, by Simbody:
+  // the force elements evaluated as the force subsystem would (gravity, then the rotors), the
+  // velocity-dependent inertial forces and the mass matrix solve of the free body, and
+  // qdot = N(q) u. Operators instead of realize(Acceleration): the same equations with a fifth
+  // less stage bookkeeping, which is most of the cost of an evaluation.
+  void derivative(SimTK::Vector& ydot) {
+    system.realize(state, SimTK::Stage::Velocity);
+    gravity.calcForceContribution(state, body_forces, particle_forces, mobility_forces);
+    rotors->calcForce(state, body_forces, particle_forces, mobility_forces);
+    // With udot = 0 the residual is the inertial minus the applied generalised force, so
+    // M udot = -residual.
+    matter.calcResidualForceIgnoringConstraints(state, mobility_forces, body_forces, zero_udot,
+                                                residual);
+    residual.negateInPlace();
+    matter.multiplyByMInv(state, residual, udot);
+    matter.multiplyByN(state, false, state.getU(), qdot);
+    const int nq = qdot.size();
+    for (int i = 0; i < nq; ++i) ydot[i] = qdot[i];
+    for (int i = 0; i < udot.size(); ++i) ydot[nq + i] = udot[i];
+  }
+
+  // Classical 4th-order Runge-Kutta in config.physics_substeps equal steps, then the quaternion
+  // normalised (the one constraint of a free body). The step sizes are fixed, so a step depends
+  // on nothing but the state, the held inputs and dt, like the reference's restart does.
+  // Returns false, with the state as it was, when the result is not finite.
+  bool fast_step(double dt_s) {
+    const int substeps = static_cast<int>(config.physics_substeps);
+    const double h = dt_s / substeps;
+    const double t0 = state.getTime();
+    const int n = y0.size();
+    y_start = state.getY();
+    for (int sub = 0; sub < substeps; ++sub) {
+      y0 = state.getY();
+      derivative(k_stage[0]);  // realized kinematics of the previous step are reused here
+      const double stage_weight[3] = {0.5 * h, 0.5 * h, h};
+      for (int stage = 1; stage < 4; ++stage) {
+        SimTK::Vector& y = state.updY();
+        const SimTK::Vector& k = k_stage[stage - 1];
+        for (int i = 0; i < n; ++i) y[i] = y0[i] + stage_weight[stage - 1] * k[i];
+        derivative(k_stage[stage]);
+      }
+      SimTK::Vector& y = state.updY();
+      for (int i = 0; i < n; ++i) {
+        y[i] = y0[i] +
+               (h / 6.0) * (k_stage[0][i] + 2.0 * (k_stage[1][i] + k_stage[2][i]) + k_stage[3][i]);
+      }
+      // The last substep lands exactly on t0 + dt, as the reference does.
+      state.updTime() = sub + 1 == substeps ? t0 + dt_s : t0 + (sub + 1) * h;
+      system.realize(state, SimTK::Stage::Time);
+      matter.normalizeQuaternions(state);
+    }
+    const SimTK::Vector& y = state.getY();
+    for (int i = 0; i < n; ++i) {
+      if (!std::isfinite(y[i])) {
+        state.updY() = y_start;
+        state.updTime() = t0;
+        return false;
+      }
+    }
+    return true;
+  }
+
   VehicleConfig config;
   SimTK::MultibodySystem system;
   SimTK::SimbodyMatterSubsystem matter;
   SimTK::GeneralForceSubsystem forces;
+  SimTK::Force::Gravity gravity;
   SimTK::MobilizedBody::Free body;
   const RotorForces* rotors = nullptr;  // owned by the force subsystem
+  // Reference only. The integrator is restarted from `state` on every step(): the inputs held in
+  // it may have changed, and a step then depends on nothing but this state and dt.
   std::unique_ptr<SimTK::Integrator> integrator;
-  // The authoritative state between steps. The integrator is restarted from it on every step():
-  // the inputs held in it may have changed, and a step then depends on nothing but this state
-  // and dt (not on the integrator's step-size history), at the price of ~0.1 ms per step.
+  // The authoritative state between steps.
   SimTK::State state;
   bool motors_cut = false;
+  // Fast only: work space, allocated once.
+  SimTK::Vector y_start, y0, k_stage[4], mobility_forces, zero_udot, residual, udot, qdot;
+  SimTK::Vector_<SimTK::SpatialVec> body_forces;
+  SimTK::Vector_<SimTK::Vec3> particle_forces;
 };
 
 RigidBody::RigidBody(const VehicleConfig& config) : impl_(std::make_unique<Impl>(config)) {}
@@ -245,6 +325,16 @@ void RigidBody::step(double dt_s) {
                                 std::to_string(dt_s));
   }
   Impl& m = *impl_;
+  if (!m.integrator) {
+    const bool finite_result = m.fast_step(dt_s);
+    m.system.realize(m.state, SimTK::Stage::Velocity);
+    if (!finite_result) {
+      throw std::runtime_error(
+          "RigidBody::step failed at t = " + std::to_string(m.state.getTime()) +
+          ": the integrated state is not finite");
+    }
+    return;
+  }
   const double t_end = m.state.getTime() + dt_s;
   try {
     m.integrator->initialize(m.state);

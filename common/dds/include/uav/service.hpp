@@ -85,7 +85,8 @@ struct Peer {
   std::string executable;
   std::vector<Port> ports;
   bool done = false;
-  Timing timing;  // from the done hello
+  std::uint32_t period_ticks = 1;  // it steps at the multiples of this tick count
+  Timing timing;                   // from the done hello
 };
 
 class Service;
@@ -110,9 +111,9 @@ class PortBase {
 class InputBase : public PortBase {
  public:
   using PortBase::PortBase;
-  // Lockstep: takes this input's sample for `tick` (kCurrent) or `tick` - 1 (kPrevious), or its
-  // newest (kNewest). True when the sample the tick needs is there.
-  virtual bool gather(std::int64_t tick) = 0;
+  // Lockstep: takes this input's sample of tick `want` (kCurrent, kPrevious; none when `want` is
+  // negative), or its newest (kNewest). True when the sample the tick needs is there.
+  virtual bool gather(std::int64_t want) = 0;
   // Realtime: a trigger takes its newest new sample (false when there is none); any other input
   // keeps its newest.
   virtual bool gather_realtime(bool trigger) = 0;
@@ -162,11 +163,10 @@ class Input final : public detail::InputBase {
   void close() override { reader_.reset(); }
   int matched() const override { return reader_ ? reader_->matched() : 0; }
 
-  bool gather(std::int64_t tick) override {
+  bool gather(std::int64_t want) override {
     const Tick t = port().tick;
     if (t == Tick::kEvery) return true;
     if (t == Tick::kNewest) return gather_realtime(false);
-    const std::int64_t want = t == Tick::kCurrent ? tick : tick - 1;
     if (want < 0) return true;
     if (value_ && value_->tick() == want) return true;
     if (auto m = reader_->take_tick(want)) value_ = m;
@@ -274,6 +274,10 @@ class Service {
   bool stopping() const;
   bool ended() const { return end_tick_.load() >= 0; }  // the end-of-run marker arrived
   const Scenario& scenario() const { return options_.scenario; }
+  // This service steps at the ticks that are multiples of this (its section's rate_hz).
+  std::uint32_t period_ticks() const { return period_; }
+  // The period the hello of `service` announced (1 if unknown).
+  std::uint32_t period_of(const std::string& service) const;
   const ServiceOptions& options() const { return options_; }
   bool lockstep() const { return options_.scenario.run.mode == TimeMode::kLockstep; }
   std::uint32_t vehicle_id() const { return options_.scenario.run.vehicle_id; }
@@ -346,7 +350,9 @@ class Service {
   bool ports_complete_ = false;
   std::vector<std::unique_ptr<detail::InputBase>> inputs_;
   std::vector<std::unique_ptr<detail::OutputBase>> outputs_;
-  std::vector<int> input_writers_;  // writers the hellos announce, per input
+  std::vector<int> input_writers_;            // writers the hellos announce, per input
+  std::vector<std::uint32_t> input_periods_;  // the period of each input's writer
+  std::uint32_t period_ = 1;
   Output<msg::LockstepAck>* ack_ = nullptr;
   Timing timing_;
   std::atomic<std::int64_t> end_tick_{-1};

@@ -7,6 +7,13 @@
 // Rotor positions and spin directions come from uav/rotors.hpp. Each rotor pushes T_i along body
 // +z at its position and reacts on the body with -spin_i * (k_tau / k_f) * T_i about body z.
 // Inputs (thrusts, test wrench) are held constant over a step(), like a zero-order hold.
+//
+// config.integrator picks how a step() is integrated: kFast (default) takes
+// config.physics_substeps fixed Runge-Kutta 4 steps on the engine's equations of motion;
+// kReference restarts an error-controlled Runge-Kutta-Merson (accuracy 1e-8) on every step, about
+// seven times the cost. At 100 Hz one fast step lands within ~1e-10 m and ~1e-9 rad of the
+// reference's (tests/unit/dynamics_test.cpp replays a recorded flight). Both are deterministic:
+// a step depends only on the state, the held inputs and dt.
 #pragma once
 
 #include <memory>
@@ -21,8 +28,8 @@ class RigidBody {
  public:
   // Body at config.initial_position_m with yaw config.initial_yaw_rad, level, at rest, t = 0.
   // Throws std::invalid_argument for a non-positive mass, an inertia that no rigid body can have
-  // (non-positive or violating the triangle inequality), a negative maximum thrust or a
-  // non-finite initial pose.
+  // (non-positive or violating the triangle inequality), a negative maximum thrust, a
+  // non-finite initial pose or physics_substeps outside [1, 1000].
   explicit RigidBody(const VehicleConfig& config);
   ~RigidBody();
   // A moved-from body may only be destroyed or assigned to.
@@ -50,7 +57,8 @@ class RigidBody {
   void cut_motors();
 
   // Integrates from t to t + dt with the held inputs. Throws std::invalid_argument unless dt is
-  // positive and finite, std::runtime_error if the integrator fails (the state is then unchanged).
+  // positive and finite, std::runtime_error if the integrator fails or the result is not finite
+  // (the state is then unchanged).
   void step(double dt_s);
 
   // time_s, position, world velocity, ZYX Euler angles from the rotation matrix, body-frame
