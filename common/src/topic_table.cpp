@@ -13,7 +13,7 @@ const std::vector<TopicRow>& topics() {
      "ground truth 12-state of the rigid body at the tick"},
     {"sim/events", "uav::msg::SimEvent", "control", "control", "record", false,
      "start, end, motors cut, faults"},
-    {"sim/ack", "uav::msg::LockstepAck", "handshake", "handshake", "handshake", false,
+    {"sim/ack", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake", false,
      "lockstep answers: tick -1 is ready, tick k is done"},
     {"sim/hello", "uav::msg::ServiceHello", "lifecycle", "lifecycle", "lifecycle", true,
      "a service's ports and type hashes; at the end, its sample counts"},

@@ -5,7 +5,8 @@
        latched   : world/octomap, target/path. Reliable, transient-local, keep-last 1: a late
                    joiner (a restarted service, the recorder) still gets the map and the path.
        telemetry : debug topics. Same as control; kept separate so it can be relaxed alone.
-       record    : the recorder's readers. Reliable, keep-all: nothing lost.
+       record    : the recorder's readers. Reliable, keep-all: nothing lost (record_handshake:
+                   the same, transient-local, for sim/ack; record_latched for the latched ones).
        watched   : in realtime runs, target/state, sensors/proximity, avoidance/command and
                    control/motors: control plus a deadline (100 ms: ten ticks at 100 Hz) and
                    MANUAL_BY_TOPIC liveliness (lease 500 ms; every write asserts it, so a hung
@@ -261,6 +262,22 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
+    </data_reader>
+    <data_reader profile_name="record_handshake">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>160000</max_samples>
+          <max_instances>16</max_instances>
+          <max_samples_per_instance>10000</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
       <historyMemoryPolicy>DYNAMIC_REUSABLE</historyMemoryPolicy>
     </data_reader>

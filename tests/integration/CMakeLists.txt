@@ -22,6 +22,7 @@ uav_add_integration_test(integration_faults test_faults.py)
 uav_add_integration_test(integration_security test_security.py)
 uav_add_integration_test(integration_install test_install.py)
 uav_add_integration_test(integration_interop test_interop.py)
+uav_add_integration_test(integration_modes test_modes.py)
 
 # The realtime runs (wall-clock paced, with timing assertions) run alone, so a parallel lockstep
 # test cannot starve them of the machine's two cores.
