@@ -18,6 +18,7 @@ set(UAV_DATA_FILES
   tools/plot tools PROGRAMS
   tools/compare tools PROGRAMS
   tools/runplot.py tools FILES
+  tools/bench tools PROGRAMS
   deploy/security/make-keys.sh security PROGRAMS)
 foreach(scenario IN LISTS UAV_SCENARIO_FILES)
   file(RELATIVE_PATH scenario ${PROJECT_SOURCE_DIR} ${scenario})

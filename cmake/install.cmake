@@ -15,7 +15,7 @@ set(UAV_INSTALL_DATADIR ${UAV_DATA_SUBDIR})
 # directory, once every subdirectory has declared its targets.
 set(UAV_USER_EXECUTABLES
   uav_dynamics uav_sensors uav_target_scripted uav_target_planner uav_avoidance uav_controller
-  uav_recorder uav_viewer uav_scenario uav_mcap_info)
+  uav_recorder uav_viewer uav_scenario uav_mcap_info uav_composed uav_floor)
 set(UAV_OPTIONAL_EXECUTABLES uav_cyclone_target uav_cyclone_observer)
 
 function(uav_install_executables)

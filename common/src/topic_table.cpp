@@ -9,6 +9,8 @@ const std::vector<TopicRow>& topics() {
   static const std::vector<TopicRow> rows = {
     {"sim/clock", "uav::msg::SimClock", "control", "control", "record", false,
      "the tick: index, simulation time, mode; end_of_run closes the run"},
+    {"sim/end", "uav::msg::SimEnd", "latched", "latched", "record_latched", true,
+     "the end of the run, once (the services that need no per-tick clock read this)"},
     {"vehicle/state", "uav::msg::VehicleState", "control", "control", "record", false,
      "ground truth 12-state of the rigid body at the tick"},
     {"sim/events", "uav::msg::SimEvent", "control", "control", "record", false,

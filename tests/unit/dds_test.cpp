@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <future>
 #include <mutex>
 #include <set>
 #include <string>
@@ -32,6 +33,7 @@ void expect_in_table(std::set<std::string>& seen) {
 TEST(TopicTable, EveryMessageTypeIsInTheTableAndEveryRowHasAType) {
   std::set<std::string> seen;
   expect_in_table<msg::SimClock>(seen);
+  expect_in_table<msg::SimEnd>(seen);
   expect_in_table<msg::VehicleState>(seen);
   expect_in_table<msg::SimEvent>(seen);
   expect_in_table<msg::LockstepAck>(seen);
@@ -132,6 +134,12 @@ class Master final : public service::Service {
     end.lockstep(true);
     end.end_of_run(true);
     clock_.write(end);
+    msg::SimEnd e;
+    e.vehicle_id(vehicle_id());
+    e.tick(ticks_);
+    e.time_s(0.01 * ticks_);
+    e.reason("completed");
+    end_.write(e);
     return 0;
   }
 
@@ -140,6 +148,7 @@ class Master final : public service::Service {
   std::int64_t answered_ = -2;
   service::Output<msg::SimClock>& clock_ = output<msg::SimClock>();
   service::Output<msg::VehicleState>& state_ = output<msg::VehicleState>();
+  service::Output<msg::SimEnd>& end_ = output<msg::SimEnd>();
   service::Input<msg::MotorCommand>& motors_ = input<msg::MotorCommand>(service::Tick::kCurrent);
   service::Input<msg::LockstepAck>& acks_ =
       input<msg::LockstepAck>([this](const msg::LockstepAck& a) {
@@ -178,10 +187,13 @@ TEST(Service, TwoServicesInOneProcessRunALockstepFromTheirHellos) {
   // WHEN both run: readiness comes from their hellos alone (nothing lists who reads what)
   int master_code = -1, echo_code = -1;
   std::thread a([&] { master_code = master.run(); });
-  std::thread b([&] { echo_code = echo.run(); });
+  auto b = std::async(std::launch::async, [&] { echo_code = echo.run(); });
   a.join();
-  if (master_code != 0) echo.request_stop();  // never hang the test on a failed master
-  b.join();
+  // Never hang the test: a failed master, or an end the service misses, stops it.
+  if (master_code != 0 || b.wait_for(std::chrono::seconds(20)) != std::future_status::ready) {
+    echo.request_stop();
+  }
+  b.get();
   // THEN every tick ran once, in order, and the master got every command of its tick
   EXPECT_EQ(master_code, 0);
   EXPECT_EQ(echo_code, 0);
@@ -194,7 +206,7 @@ TEST(Service, TwoServicesInOneProcessRunALockstepFromTheirHellos) {
   EXPECT_NE(ports.find("reads vehicle/state uav::msg::VehicleState current required"),
             std::string::npos);
   EXPECT_NE(ports.find("writes sim/ack"), std::string::npos);
-  EXPECT_NE(ports.find("reads sim/clock uav::msg::SimClock newest optional end of run"),
+  EXPECT_NE(ports.find("reads sim/end uav::msg::SimEnd newest optional end of run"),
             std::string::npos);
 }
 

@@ -65,13 +65,19 @@ bool Service::wait(const std::function<bool()>& pred, double timeout_s) {
 void Service::complete_ports() {
   if (ports_complete_) return;
   ports_complete_ = true;
-  bool has_clock = false;
-  for (const auto& in : inputs_) has_clock = has_clock || in->port().topic == "sim/clock";
-  for (const auto& out : outputs_) has_clock = has_clock || out->port().topic == "sim/clock";
-  if (!has_clock) input<msg::SimClock>(Tick::kNewest, Need::kOptional, "end of run");
+  // The end of the run: from sim/end (latched, written once), unless the service reads sim/clock
+  // each tick anyway (its end_of_run sample) or is the one that writes them.
+  bool has_end = false;
+  for (const auto& in : inputs_) {
+    has_end = has_end || in->port().topic == "sim/clock" || in->port().topic == "sim/end";
+  }
+  for (const auto& out : outputs_) has_end = has_end || out->port().topic == "sim/end";
+  if (!has_end) input<msg::SimEnd>(Tick::kNewest, Need::kOptional, "end of run");
+  for (const auto& out : outputs_) answers_by_output_ = answers_by_output_ || out->port().answers;
   if (kind_ == Kind::kTicking || kind_ == Kind::kListener) {
-    ack_ = &output<msg::LockstepAck>(kind_ == Kind::kTicking ? "ready (-1), then every tick"
-                                                             : "ready (-1)");
+    ack_ = &output<msg::LockstepAck>(kind_ == Kind::kTicking && !answers_by_output_
+                                         ? "ready (-1), then every tick"
+                                         : "ready (-1)");
   }
 }
 
@@ -144,6 +150,7 @@ void Service::announce(bool done) {
     info.type_name(p.type);
     info.type_hash(p.hash);
     info.writes(p.writes);
+    info.answers(p.answers);
     h.ports().push_back(info);
   }
   if (done) {
@@ -176,6 +183,7 @@ void Service::on_hello(const msg::ServiceHello& h) {
       port.type = p.type_name().to_string();
       port.hash = p.type_hash().to_string();
       port.writes = p.writes();
+      port.answers = p.answers();
       peer.ports.push_back(port);
     }
     if (h.done()) {
@@ -188,11 +196,9 @@ void Service::on_hello(const msg::ServiceHello& h) {
   participant_->waker().notify();
 }
 
-void Service::on_clock(const msg::SimClock& c) {
-  if (c.end_of_run()) {
-    end_tick_.store(std::max<std::int64_t>(c.tick(), 0));
-    if (participant_) participant_->waker().notify();
-  }
+void Service::on_end(std::int64_t tick) {
+  end_tick_.store(std::max<std::int64_t>(tick, 0));
+  if (participant_) participant_->waker().notify();
 }
 
 std::vector<std::string> Service::run_services() const {
@@ -390,6 +396,16 @@ std::map<std::string, Peer> Service::peers() const {
   return peers_;
 }
 
+std::string Service::answer_topic_of(const std::string& service) const {
+  std::lock_guard<std::mutex> lock(peers_mutex_);
+  auto it = peers_.find(service);
+  if (it == peers_.end()) return {};
+  for (const Port& p : it->second.ports) {
+    if (p.writes && p.answers) return p.topic;
+  }
+  return {};
+}
+
 std::uint32_t Service::period_of(const std::string& service) const {
   std::lock_guard<std::mutex> lock(peers_mutex_);
   auto it = peers_.find(service);
@@ -442,13 +458,11 @@ int Service::tick_loop() {
     if (timing_.steps > 0)
       timing_.wait_s += std::chrono::duration<double>(start - waiting_since).count();
     step(t);
+    if (lockstep() && !answers_by_output_) ack(t.tick);
     waiting_since = Clock::now();
     timing_.step_s += std::chrono::duration<double>(waiting_since - start).count();
     ++timing_.steps;
-    if (lockstep()) {
-      ack(t.tick);
-      next = t.tick + period_;
-    }
+    if (lockstep()) next = t.tick + period_;
   }
   return 0;
 }

@@ -122,6 +122,7 @@ static void fill_port_info(uav_msg_PortInfo *info, const struct uav_port *p) {
   uav_copy_string(info->type_name, sizeof info->type_name, p->type_name);
   uav_copy_string(info->type_hash, sizeof info->type_hash, p->type_hash);
   info->writes = p->writes;
+  info->answers = p->answers;
 }
 
 bool uav_node_hello(struct uav_node *node, bool done) {

@@ -30,6 +30,7 @@ struct uav_port {
   const char *type_name; /* e.g. "uav::msg::TargetState" */
   const char *type_hash; /* UAV_TYPE_HASH_TargetState of the IDL this program was built from */
   bool writes;
+  bool answers;        /* a writer whose sample tagged k answers tick k (no sim/ack for k) */
   bool latched;        /* transient-local topics are not part of readiness */
   dds_entity_t entity; /* the reader or writer */
   uint64_t written;    /* [-] samples written (writers) */

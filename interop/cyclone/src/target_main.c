@@ -25,16 +25,18 @@ static const double k_flush_timeout_s = 2.0;
  * reads|writes TOPIC TYPE TICK NEED NOTE. */
 static const char *k_ports =
     "reads sim/clock uav::msg::SimClock current required each tick, and the end of the run\n"
-    "writes target/state uav::msg::TargetState - - each tick, tagged with the clock's tick\n"
+    "writes target/state uav::msg::TargetState - - each tick, tagged with the clock's tick: its "
+    "answer\n"
     "writes target/path uav::msg::TargetPath - - latched, once\n"
-    "writes sim/ack uav::msg::LockstepAck - - ready (-1), then every tick\n";
+    "writes sim/ack uav::msg::LockstepAck - - ready (-1)\n";
 
 static void usage(FILE *to) {
   fprintf(to,
           "%s: the walking person of scenario 1 on a line, on Cyclone DDS (C).\n"
           "  reads   sim/clock (each tick), sim/hello\n"
           "  writes  target/state (each tick, tagged with the clock's tick), target/path\n"
-          "          (latched, once), sim/ack (-1 when ready; each tick in lockstep), sim/hello\n"
+          "          (latched, once), sim/ack (-1 when ready), sim/hello; target/state of tick k\n"
+          "          answers tick k\n"
           "  The target is a function of simulation time only (services/target/src/scripted.cpp\n"
           "  for target.type = line); a sine or the planner is refused.\n"
           "  A sample that does not decode is dropped and logged by Cyclone DDS (topic, type);\n"
@@ -142,7 +144,7 @@ static bool write_state(struct uav_node *node, struct uav_port *writer,
 
 /* Answers every sim/clock sample until end_of_run. Returns false on a failure or a stop. */
 static bool serve(struct uav_node *node, struct uav_port *clock, struct uav_port *state,
-                  struct uav_port *ack, const struct uav_line_target *target) {
+                  const struct uav_line_target *target) {
   enum { kBatch = 64 };
   const dds_entity_t waitset = dds_create_waitset(node->participant);
   const dds_entity_t readable = dds_create_readcondition(clock->entity, DDS_ANY_STATE);
@@ -185,8 +187,8 @@ static bool serve(struct uav_node *node, struct uav_port *clock, struct uav_port
           done = true;
           break;
         }
+        /* Its target/state tagged k is its answer to tick k (announced in the hello). */
         ok = write_state(node, state, target, c);
-        if (ok && c->lockstep) ok = uav_node_ack(node, ack, c->tick);
       }
     }
     if (n < 0) {
@@ -270,6 +272,7 @@ int main(int argc, char **argv) {
                                          UAV_TYPE_HASH_SimClock, false, NULL);
   struct uav_port *state = uav_node_port(&node, "target/state", &uav_msg_TargetState_desc,
                                          UAV_TYPE_HASH_TargetState, true, NULL);
+  if (state != NULL) state->answers = true;
   struct uav_port *path = uav_node_port(&node, "target/path", &uav_msg_TargetPath_desc,
                                         UAV_TYPE_HASH_TargetPath, true, NULL);
   struct uav_port *ack = uav_node_port(&node, "sim/ack", &uav_msg_LockstepAck_desc,
@@ -281,7 +284,7 @@ int main(int argc, char **argv) {
     uav_node_abort(&node);
     return 1;
   }
-  if (!serve(&node, clock, state, ack, &target)) {
+  if (!serve(&node, clock, state, &target)) {
     uav_node_abort(&node);
     return 1;
   }

@@ -45,7 +45,8 @@ class AvoidanceService final : public service::Service {
       service::Tick::kPrevious, service::Need::kOptional, "the direction of the vortex");
   service::Input<msg::Proximity>& beams_ = input<msg::Proximity>(
       service::Tick::kPrevious, service::Need::kOptional, "the obstacle points");
-  service::Output<msg::AvoidanceCommand>& command_ = output<msg::AvoidanceCommand>("each tick");
+  service::Output<msg::AvoidanceCommand>& command_ =
+      answer<msg::AvoidanceCommand>("each tick: its answer");
   VortexField field_;
   bool has_sensors_;
 };

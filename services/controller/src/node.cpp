@@ -78,7 +78,8 @@ class ControllerService final : public service::Service {
       service::Tick::kPrevious, service::Need::kOptional, "one tick of latency");
   service::Output<msg::ControlDebug>& debug_ = output<msg::ControlDebug>("each tick");
   service::Output<msg::ControlStatus>& status_ = output<msg::ControlStatus>("each tick");
-  service::Output<msg::MotorCommand>& motors_ = output<msg::MotorCommand>("each tick");
+  service::Output<msg::MotorCommand>& motors_ =
+      answer<msg::MotorCommand>("each tick, last: its answer");
   FollowController controller_;
   bool has_avoidance_;
 };

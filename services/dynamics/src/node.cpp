@@ -37,6 +37,7 @@ class DynamicsService final : public service::Service {
       const table::RoleRow* r = table::role(name);
       if (r != nullptr && r->answers_ticks) tick_roles_.push_back(name);
       periods_[name] = period_of(name);
+      answer_topic_[name] = answer_topic_of(name);
     }
     // Multi-rate: a tick waits only for the services due on it, and for a motor command only on
     // the controller's ticks (between them the last one is held, as an ESC holds it).
@@ -58,7 +59,7 @@ class DynamicsService final : public service::Service {
     for (std::int64_t k = 0; k < ticks; ++k) {
       if (stopping()) {
         event(k, "end", "stopped by signal");
-        publish_end(k);
+        publish_end(k, "stopped by signal");
         return 130;
       }
       const auto tick_start = Clock::now();
@@ -115,7 +116,7 @@ class DynamicsService final : public service::Service {
       progress(k + 1, ticks, false);
     }
     event(ticks, "end", "completed " + std::to_string(ticks) + " ticks");
-    publish_end(ticks);
+    publish_end(ticks, "completed");
     progress(ticks, ticks, true);
     return 0;
   }
@@ -133,20 +134,40 @@ class DynamicsService final : public service::Service {
     const std::int64_t p = it == periods_.end() ? 1 : it->second;
     return k < 0 ? k : (k / p) * p;
   }
+  // Whether `role` answered tick k: by its answer output tagged k (control/motors is waited for
+  // on its own), else on sim/ack; readiness (k = -1) is always on sim/ack.
+  bool answered(const std::string& role, std::int64_t k) const {
+    const auto a = answer_topic_.find(role);
+    if (k >= 0 && a != answer_topic_.end() && !a->second.empty()) {
+      if (a->second == "control/motors") return true;
+      const auto it = answered_by_topic_.find(a->second);
+      return it != answered_by_topic_.end() && it->second >= due(role, k);
+    }
+    const auto it = answered_.find(role);
+    return it != answered_.end() && it->second >= due(role, k);
+  }
   bool all_answered(std::int64_t k, const std::vector<std::string>& roles) {
     std::lock_guard<std::mutex> lock(mutex_);
     for (const auto& r : roles) {
-      auto it = answered_.find(r);
-      if (it == answered_.end() || it->second < due(r, k)) return false;
+      if (!answered(r, k)) return false;
     }
     return true;
+  }
+  template <typename Msg>
+  service::Input<Msg>& answers() {
+    return input<Msg>(
+        [this](const Msg& m) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          std::int64_t& t = answered_by_topic_[Topic<Msg>::kName];
+          t = std::max<std::int64_t>(t, m.tick());
+        },
+        "answers of the ticks");
   }
   std::string missing(std::int64_t k, const std::vector<std::string>& roles) {
     std::lock_guard<std::mutex> lock(mutex_);
     std::string out;
     for (const auto& r : roles) {
-      auto it = answered_.find(r);
-      if (it == answered_.end() || it->second < due(r, k)) {
+      if (!answered(r, k)) {
         out += (out.empty() ? "" : ", ") + who(r);
       }
     }
@@ -177,7 +198,15 @@ class DynamicsService final : public service::Service {
   }
 
   // The end marker; the skeleton then flushes every writer and says done.
-  void publish_end(std::int64_t k) { publish(k, true); }
+  void publish_end(std::int64_t k, const std::string& reason) {
+    publish(k, true);
+    msg::SimEnd e;
+    e.vehicle_id(s_.run.vehicle_id);
+    e.tick(k);
+    e.time_s(static_cast<double>(k) * s_.run.dt());
+    e.reason(reason.substr(0, 128));
+    end_.write(e);
+  }
 
   void event(std::int64_t k, const std::string& kind, const std::string& text) {
     msg::SimEvent e;
@@ -192,7 +221,7 @@ class DynamicsService final : public service::Service {
   int fail(std::int64_t k, const std::string& why) {
     std::cerr << "uav_dynamics: error: " << why << std::endl;
     event(std::max<std::int64_t>(k, 0), "fault", why);
-    publish_end(std::max<std::int64_t>(k, 0));
+    publish_end(std::max<std::int64_t>(k, 0), why);
     return 1;
   }
 
@@ -218,12 +247,18 @@ class DynamicsService final : public service::Service {
   service::Output<msg::SimClock>& clock_ = output<msg::SimClock>("each tick; end_of_run last");
   service::Output<msg::VehicleState>& state_ = output<msg::VehicleState>("each tick");
   service::Output<msg::SimEvent>& events_ = output<msg::SimEvent>("start, end, motors cut, faults");
+  service::Output<msg::SimEnd>& end_ = output<msg::SimEnd>("latched, once at the end");
   service::Input<msg::MotorCommand>& motors_ = input<msg::MotorCommand>(
       service::Tick::kCurrent, service::Need::kRequired, "the rotor thrusts for tick k");
   service::Input<msg::LockstepAck>& acks_ = input<msg::LockstepAck>(
       [this](const msg::LockstepAck& a) { on_ack(a); }, "every service's answers");
   std::vector<std::string> ready_roles_, tick_roles_;
-  std::map<std::string, std::int64_t> periods_;  // period in ticks of each role (hellos)
+  std::map<std::string, std::int64_t> periods_;      // period in ticks of each role (hellos)
+  std::map<std::string, std::string> answer_topic_;  // of each role ("": it answers on sim/ack)
+  std::map<std::string, std::int64_t> answered_by_topic_;  // newest tick seen per answer topic
+  service::Input<msg::Proximity>& proximity_answers_ = answers<msg::Proximity>();
+  service::Input<msg::TargetState>& target_answers_ = answers<msg::TargetState>();
+  service::Input<msg::AvoidanceCommand>& avoidance_answers_ = answers<msg::AvoidanceCommand>();
   std::int64_t last_applied_tick_ = -2;
   Clock::time_point wall_start_ = Clock::now();
   Clock::time_point last_progress_{};

@@ -3,7 +3,9 @@
 // end-of-run marker it waits until every other service of the run said done on sim/hello (each
 // flushes to it first), then writes metrics.json; on SIGINT it writes what it has.
 #include <chrono>
+#include <condition_variable>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -11,6 +13,7 @@
 #include <mutex>
 #include <set>
 #include <sstream>
+#include <thread>
 #include <tuple>
 #include <uav_msgs/idl_text.hpp>
 
@@ -85,6 +88,7 @@ class Recorder final : public service::Service {
                    "p_radps,q_radps,r_radps,roll_rate_radps,pitch_rate_radps,yaw_rate_radps,"
                    "motors_cut"),
         events_csv_(dir_ + "/sim_events.csv", "tick,time_s,kind,text"),
+        end_csv_(dir_ + "/sim_end.csv", "tick,time_s,reason"),
         ack_csv_(dir_ + "/sim_ack.csv", "service,tick"),
         target_csv_(dir_ + "/target_state.csv",
                     "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,yaw_rad,yaw_rate_radps,"
@@ -100,14 +104,51 @@ class Recorder final : public service::Service {
                    "collective_thrust_n,roll_cmd_rad,pitch_cmd_rad,yaw_cmd_rad,torque_x_nm,"
                    "torque_y_nm,torque_z_nm,max_tilt_rad,tilt_saturated,avoidance_weight"),
         status_csv_(dir_ + "/control_status.csv", "tick,time_s,stage,reason") {}
+  ~Recorder() override { drain(); }  // a run that failed before its metrics: end the writer
 
  private:
   void before_open() override {
-    for (Csv* c : {&clock_csv_, &state_csv_, &events_csv_, &ack_csv_, &target_csv_, &proximity_csv_,
-                   &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_}) {
+    for (Csv* c : {&clock_csv_, &state_csv_, &events_csv_, &end_csv_, &ack_csv_, &target_csv_,
+                   &proximity_csv_, &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_}) {
       c->open();
     }
     mcap_.emplace(dir_ + "/run.mcap");
+    worker_ = std::thread([this] { work(); });
+  }
+
+  // The listeners only queue a copy of each sample; this thread writes the files, in arrival
+  // order (so each topic's rows keep their order). In one process DDS runs a listener in the
+  // writing service's thread: formatting rows there would put the recorder on the critical path.
+  void work() {
+    std::unique_lock<std::mutex> lock(queue_mutex_);
+    while (true) {
+      queue_cv_.wait(lock, [this] { return !queue_.empty() || quit_; });
+      if (queue_.empty() && quit_) return;
+      std::function<void()> job = std::move(queue_.front());
+      queue_.pop_front();
+      ++busy_;
+      lock.unlock();
+      job();
+      lock.lock();
+      --busy_;
+      if (queue_.empty() && busy_ == 0) drained_cv_.notify_all();
+    }
+  }
+  void enqueue(std::function<void()> job) {
+    {
+      std::lock_guard<std::mutex> lock(queue_mutex_);
+      queue_.push_back(std::move(job));
+    }
+    queue_cv_.notify_one();
+  }
+  // Waits until every queued sample is written, then ends the writing thread.
+  void drain() {
+    std::unique_lock<std::mutex> lock(queue_mutex_);
+    drained_cv_.wait(lock, [this] { return queue_.empty() && busy_ == 0; });
+    quit_ = true;
+    lock.unlock();
+    queue_cv_.notify_all();
+    if (worker_.joinable()) worker_.join();
   }
 
   int loop() override {
@@ -138,8 +179,8 @@ class Recorder final : public service::Service {
 
   void flush() {
     std::lock_guard<std::mutex> lock(mutex_);
-    for (Csv* c : {&clock_csv_, &state_csv_, &events_csv_, &ack_csv_, &target_csv_, &proximity_csv_,
-                   &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_}) {
+    for (Csv* c : {&clock_csv_, &state_csv_, &events_csv_, &end_csv_, &ack_csv_, &target_csv_,
+                   &proximity_csv_, &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_}) {
       c->flush();
     }
     mcap_->flush();
@@ -198,6 +239,13 @@ class Recorder final : public service::Service {
     count("sim/events");
     to_mcap(m, m.time_s());
     events_csv_.row(m.tick(), m.time_s(), m.kind().to_string(), m.text().to_string());
+  }
+  void on(const msg::SimEnd& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;
+    count("sim/end");
+    to_mcap(m, m.time_s());
+    end_csv_.row(m.tick(), m.time_s(), m.reason().to_string());
   }
   void on(const msg::LockstepAck& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -293,6 +341,7 @@ class Recorder final : public service::Service {
   }
 
   void write_metrics() {
+    drain();
     flush();
     std::lock_guard<std::mutex> lock(mutex_);
     for (const auto& [tick, service] : acks_seen_) {
@@ -376,17 +425,24 @@ class Recorder final : public service::Service {
   bool closed_ = false;  // metrics.json written: the files take no more rows
   double last_time_s_ = 0.0;
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
-  Csv clock_csv_, state_csv_, events_csv_, ack_csv_, target_csv_, proximity_csv_, avoidance_csv_,
-      motors_csv_, debug_csv_, status_csv_;
+  Csv clock_csv_, state_csv_, events_csv_, end_csv_, ack_csv_, target_csv_, proximity_csv_,
+      avoidance_csv_, motors_csv_, debug_csv_, status_csv_;
   std::optional<mcap::Writer> mcap_;
   std::map<std::string, std::pair<std::uint16_t, std::uint32_t>> mcap_channels_;  // id, sequence
   template <typename Msg>
   service::Input<Msg>& record() {
-    return input<Msg>([this](const Msg& m) { on(m); });
+    return input<Msg>([this](const Msg& m) { enqueue([this, m] { on(m); }); });
   }
+  std::mutex queue_mutex_;
+  std::condition_variable queue_cv_, drained_cv_;
+  std::deque<std::function<void()>> queue_;
+  int busy_ = 0;
+  bool quit_ = false;
+  std::thread worker_;
   service::Input<msg::SimClock>& clock_ = record<msg::SimClock>();
   service::Input<msg::VehicleState>& state_ = record<msg::VehicleState>();
   service::Input<msg::SimEvent>& events_ = record<msg::SimEvent>();
+  service::Input<msg::SimEnd>& end_ = record<msg::SimEnd>();
   service::Input<msg::LockstepAck>& acks_ = record<msg::LockstepAck>();
   service::Input<msg::OctomapMsg>& octomap_ = record<msg::OctomapMsg>();
   service::Input<msg::Proximity>& proximity_ = record<msg::Proximity>();

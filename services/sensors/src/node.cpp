@@ -74,7 +74,7 @@ class SensorsService final : public service::Service {
   service::Input<msg::VehicleState>& state_ =
       input<msg::VehicleState>(service::Tick::kCurrent, service::Need::kRequired, "beam origins");
   service::Output<msg::OctomapMsg>& map_out_ = output<msg::OctomapMsg>("latched, once");
-  service::Output<msg::Proximity>& beams_ = output<msg::Proximity>("each tick");
+  service::Output<msg::Proximity>& beams_ = answer<msg::Proximity>("each tick: its answer");
   std::unique_ptr<octomap::OcTree> map_;
   std::optional<ProximitySensors> sensors_;
 };

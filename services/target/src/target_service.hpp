@@ -27,7 +27,7 @@ class TargetService : public service::Service {
 
   service::Input<msg::SimClock>& clock_ =
       input<msg::SimClock>(service::Tick::kCurrent, service::Need::kRequired, "each tick");
-  service::Output<msg::TargetState>& state_ = output<msg::TargetState>("each tick");
+  service::Output<msg::TargetState>& state_ = answer<msg::TargetState>("each tick: its answer");
   service::Output<msg::TargetPath>& path_ = output<msg::TargetPath>("latched, once");
 };
 

@@ -60,6 +60,7 @@ struct Port {
   std::string type;
   std::string hash;  // the type's IDL hash (idl/type_hashes.py)
   bool writes = false;
+  bool answers = false;  // an output whose sample tagged k is the service's answer to tick k
   Tick tick = Tick::kNewest;
   Need need = Need::kRequired;
   std::string note;
@@ -258,6 +259,17 @@ class Service {
     outputs_.push_back(std::move(out));
     return ref;
   }
+  // The output whose sample tagged k answers tick k in lockstep, in place of sim/ack: write it
+  // last in step(). One message less per tick on the critical path.
+  template <typename Msg>
+  Output<Msg>& answer(std::string note = {}) {
+    Port port = make_port<Msg>(true, Tick::kNewest, Need::kOptional, std::move(note));
+    port.answers = true;
+    auto out = std::make_unique<Output<Msg>>(std::move(port));
+    Output<Msg>& ref = *out;
+    outputs_.push_back(std::move(out));
+    return ref;
+  }
 
   // Before any DDS entity exists (listeners may call back as soon as they do): open files.
   virtual void before_open() {}
@@ -278,6 +290,9 @@ class Service {
   std::uint32_t period_ticks() const { return period_; }
   // The period the hello of `service` announced (1 if unknown).
   std::uint32_t period_of(const std::string& service) const;
+  // The topic whose samples answer the ticks of `service` (its hello's answer port), or "" when
+  // it answers on sim/ack.
+  std::string answer_topic_of(const std::string& service) const;
   const ServiceOptions& options() const { return options_; }
   bool lockstep() const { return options_.scenario.run.mode == TimeMode::kLockstep; }
   std::uint32_t vehicle_id() const { return options_.scenario.run.vehicle_id; }
@@ -320,7 +335,12 @@ class Service {
                         std::function<void(const Msg&)> each) {
     std::function<void(const Msg&)> watch;
     if constexpr (std::is_same_v<Msg, msg::SimClock>) {
-      watch = [this](const msg::SimClock& c) { on_clock(c); };
+      watch = [this](const msg::SimClock& c) {
+        if (c.end_of_run()) on_end(c.tick());
+      };
+    }
+    if constexpr (std::is_same_v<Msg, msg::SimEnd>) {
+      watch = [this](const msg::SimEnd& e) { on_end(e.tick()); };
     }
     auto in = std::make_unique<Input<Msg>>(make_port<Msg>(false, tick, need, std::move(note)),
                                            std::move(each), std::move(watch));
@@ -334,7 +354,7 @@ class Service {
   void close();
   void announce(bool done);
   void on_hello(const msg::ServiceHello& h);
-  void on_clock(const msg::SimClock& c);
+  void on_end(std::int64_t tick);
   void wait_for_hellos();
   void check_types();
   void wait_matched();
@@ -354,6 +374,7 @@ class Service {
   std::vector<std::uint32_t> input_periods_;  // the period of each input's writer
   std::uint32_t period_ = 1;
   Output<msg::LockstepAck>* ack_ = nullptr;
+  bool answers_by_output_ = false;  // an answer() output replaces the per-tick acks
   Timing timing_;
   std::atomic<std::int64_t> end_tick_{-1};
   std::atomic<bool> stop_{false};

@@ -71,6 +71,7 @@ struct Topic;
   }
 
 UAV_TOPIC(SimClock, "sim/clock");
+UAV_TOPIC(SimEnd, "sim/end");
 UAV_TOPIC(VehicleState, "vehicle/state");
 UAV_TOPIC(SimEvent, "sim/events");
 UAV_TOPIC(LockstepAck, "sim/ack");

@@ -112,6 +112,7 @@ inline std::string invalid_reason(const msg::SimEvent& m) {
 inline std::string invalid_reason(const msg::LockstepAck& m) {
   return m.tick() < -1 ? "tick < -1" : "";
 }
+inline std::string invalid_reason(const msg::SimEnd& m) { return m.tick() < 0 ? "tick < 0" : ""; }
 inline std::string invalid_reason(const msg::ServiceHello& m) {
   return m.service().size() == 0 ? "no service name" : "";
 }
