@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <map>
 #include <sstream>
 
 namespace uav {
@@ -170,12 +171,18 @@ void Schema::apply(const YAML::Node& node, const std::string& file) const {
     throw ParamError(where_of(file, "", section_, node) + ": expected a map of parameters, got " +
                      scalar_text(node));
   }
+  std::map<std::string, int> seen;  // key -> line, to refuse a key given twice
   for (const auto& kv : node) {
     if (!kv.first.IsScalar()) {
       throw ParamError(where_of(file, section_, "?", kv.first) + ": a key must be a name, got " +
                        scalar_text(kv.first));
     }
     const std::string key = kv.first.Scalar();
+    const auto [first, fresh] = seen.emplace(key, kv.first.Mark().line + 1);
+    if (!fresh) {
+      throw ParamError(where_of(file, section_, key, kv.first) + ": duplicate key (first at line " +
+                       std::to_string(first->second) + "): only one of them could count");
+    }
     const Entry* entry = nullptr;
     for (const auto& e : entries_) {
       if (e.key == key) entry = &e;

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -270,9 +271,22 @@ void load_services(const YAML::Node& node, const std::string& file, ServicesConf
                        role + ": unknown role (roles: " + table::role_list() + ")");
     }
     if (!kv.second.IsScalar() || kv.second.Scalar().empty()) {
-      throw ParamError(file + ": services." + role + ": expected an executable name or path");
+      throw ParamError(file + ": services." + role + ": expected an executable name");
     }
-    services.executables[role] = kv.second.Scalar();
+    if (services.has(role)) {
+      throw ParamError(file + ":" + std::to_string(kv.first.Mark().line + 1) + ": services." +
+                       role + ": duplicate role");
+    }
+    // A scenario is data, not code: it names only this project's executables. Any other
+    // program plays a role only through deploy/run.sh --swap ROLE=PATH on the command line.
+    const std::string exe = kv.second.Scalar();
+    if (!table::is_our_executable(role, exe)) {
+      throw ParamError(file + ":" + std::to_string(kv.second.Mark().line + 1) + ": services." +
+                       role + " = " + exe + ": not one of this project's executables for " + role +
+                       " (" + table::executables_of(role) +
+                       "); run another program with deploy/run.sh --swap " + role + "=PATH");
+    }
+    services.executables[role] = exe;
   }
   for (const auto& r : table::roles()) {
     if (r.required && !services.has(std::string(r.name))) {
@@ -305,6 +319,11 @@ void check_consistency(const Scenario& s) {
         f + ": vehicle.max_motor_thrust_n = " + format_number(s.vehicle.max_motor_thrust_n) +
         " cannot lift vehicle.mass_kg = " + format_number(s.vehicle.mass_kg) +
         " (4 rotors need at least 1.2 m g = " + format_number(1.2 * hover_n) + " N)");
+  }
+  if (s.run.duration_s <= s.run.settle_s) {
+    throw ParamError(f + ": run.duration_s = " + format_number(s.run.duration_s) +
+                     " must be longer than run.settle_s = " + format_number(s.run.settle_s) +
+                     " (the metrics skip the first settle_s: nothing would be measured)");
   }
   // Multi-rate: each service steps every period_ticks ticks, a whole number.
   for (const char* role : {"sensors", "target", "avoidance", "controller"}) {
@@ -376,9 +395,15 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
   s.run.name = stem_of(file);
   const std::set<std::string> sections = {"run",     "vehicle",   "target", "controller",
                                           "sensors", "avoidance", "world",  "services"};
+  std::map<std::string, int> seen;  // section -> line, to refuse a section given twice
   for (const auto& kv : root) {
     if (!kv.first.IsScalar()) throw ParamError(file + ": a section name must be a name");
     const std::string key = kv.first.Scalar();
+    const int line = kv.first.Mark().line + 1;
+    if (const auto [first, fresh] = seen.emplace(key, line); !fresh) {
+      throw ParamError(file + ":" + std::to_string(line) + ": " + key +
+                       ": duplicate section (first at line " + std::to_string(first->second) + ")");
+    }
     if (!sections.count(key)) {
       throw ParamError(file + ":" + std::to_string(kv.first.Mark().line + 1) + ": " + key +
                        ": unknown section (sections: run, vehicle, target, controller, sensors, "
@@ -398,8 +423,15 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
 }
 
 Scenario Scenario::load(const std::string& path) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw ParamError(path + ": cannot open the scenario file");
+  // A scenario is a page of YAML; a huge file is a mistake, and parsing it could exhaust memory.
+  constexpr std::streamoff kMaxBytes = 16 * 1024 * 1024;
+  if (in.tellg() > kMaxBytes) {
+    throw ParamError(path + ": " + std::to_string(static_cast<long long>(in.tellg())) +
+                     " bytes, more than a scenario file may have (16 MiB)");
+  }
+  in.seekg(0);
   std::stringstream buffer;
   buffer << in.rdbuf();
   return parse(buffer.str(), path);

@@ -59,13 +59,13 @@ std::string_view view_profile(const TopicRow& row) {
 const std::vector<RoleRow>& roles() {
   // clang-format off
   static const std::vector<RoleRow> rows = {
-    {"recorder", "uav_recorder", false, false, "records every topic, computes metrics.json"},
-    {"sensors", "uav_sensors", false, true, "the OctoMap world and the eight proximity beams"},
-    {"target", "uav_target_scripted", false, true,
+    {"recorder", "uav_recorder", "", false, false, "records every topic, computes metrics.json"},
+    {"sensors", "uav_sensors", "", false, true, "the OctoMap world and the eight proximity beams"},
+    {"target", "uav_target_scripted", "uav_target_planner", false, true,
      "the walking person: scripted line or sine, or OMPL's RRT-Connect (uav_target_planner)"},
-    {"avoidance", "uav_avoidance", false, true, "the vortex potential field and its heuristics"},
-    {"controller", "uav_controller", true, true, "cascaded follow controller and mixer"},
-    {"dynamics", "uav_dynamics", true, false, "Simbody rigid body; the lockstep master"},
+    {"avoidance", "uav_avoidance", "", false, true, "the vortex potential field and its heuristics"},
+    {"controller", "uav_controller", "", true, true, "cascaded follow controller and mixer"},
+    {"dynamics", "uav_dynamics", "", true, false, "Simbody rigid body; the lockstep master"},
   };
   // clang-format on
   return rows;
@@ -76,6 +76,19 @@ const RoleRow* role(std::string_view name) {
     if (r.name == name) return &r;
   }
   return nullptr;
+}
+
+bool is_our_executable(std::string_view role, std::string_view exe) {
+  const RoleRow* r = table::role(role);
+  return r != nullptr && !exe.empty() && (exe == r->executable || exe == r->others);
+}
+
+std::string executables_of(std::string_view role) {
+  const RoleRow* r = table::role(role);
+  if (r == nullptr) return {};
+  std::string s(r->executable);
+  if (!r->others.empty()) s += ", " + std::string(r->others);
+  return s;
 }
 
 std::string role_list() {

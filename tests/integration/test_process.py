@@ -70,7 +70,7 @@ class Process(unittest.TestCase):
     def test_failing_service_fails_the_run(self):
         work = harness.scratch("failing")
         scenario = harness.derived_scenario("scenario1_sine", os.path.join(work, "s.yaml"),
-                                            [("duration_s: 30.0", "duration_s: 5.0")])
+                                            [("duration_s: 30.0", "duration_s: 6.0")])
         failing = os.path.join(work, "dies")
         with open(failing, "w") as f:
             f.write("#!/bin/sh\necho 'simulated failure' >&2\nexit 3\n")

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <random>
 
@@ -124,6 +125,55 @@ TEST(Params, EachKindOfBadValueIsRefusedWithItsKey) {
   EXPECT_NE(e2.find("services.controller"), std::string::npos) << e2;
   const std::string e3 = expect_refused("run: [1, 2\n");
   EXPECT_NE(e3.find("not valid YAML"), std::string::npos) << e3;
+}
+
+TEST(Params, AScenarioIsDataNotCode) {
+  // GIVEN a scenario that tries to run an arbitrary program as a role THEN it is refused, naming
+  // the role, the value and the way to do it on purpose (--swap on the command line).
+  const std::string e =
+      expect_refused("services: {dynamics: /some/script.sh, controller: uav_controller}\n");
+  EXPECT_NE(e.find("services.dynamics = /some/script.sh"), std::string::npos) << e;
+  EXPECT_NE(e.find("--swap dynamics=PATH"), std::string::npos) << e;
+  // Both target executables of the project are allowed.
+  EXPECT_NO_THROW(
+      Scenario::parse("services: {dynamics: uav_dynamics, controller: uav_controller, target: "
+                      "uav_target_scripted}\n",
+                      "ok.yaml"));
+}
+
+TEST(Params, ADuplicateKeyIsRefusedNamingBothLines) {
+  // GIVEN a key given twice in a section WHEN loaded THEN refused: one of the two would silently
+  // win
+  const std::string e =
+      expect_refused(std::string(kMinimal) + "run:\n  duration_s: 10\n  duration_s: 20\n");
+  EXPECT_NE(e.find("run.duration_s"), std::string::npos) << e;
+  EXPECT_NE(e.find("duplicate key"), std::string::npos) << e;
+  const std::string e2 = expect_refused(std::string(kMinimal) + "run: {}\nrun: {}\n");
+  EXPECT_NE(e2.find("duplicate section"), std::string::npos) << e2;
+}
+
+TEST(Params, ADurationNoLongerThanTheSettlingIsRefused) {
+  // GIVEN duration <= settle THEN nothing would be measured: refused, naming both keys
+  const std::string e =
+      expect_refused(std::string(kMinimal) + "run: {duration_s: 4.0, settle_s: 5.0}\n");
+  EXPECT_NE(e.find("run.duration_s"), std::string::npos) << e;
+  EXPECT_NE(e.find("run.settle_s"), std::string::npos) << e;
+}
+
+TEST(Params, AHugeFileIsRefusedBeforeItIsParsed) {
+  const std::string path = ::testing::TempDir() + "/huge.yaml";
+  {
+    std::ofstream f(path);
+    const std::string line(1023, '#');
+    for (int i = 0; i < 17 * 1024; ++i) f << line << "\n";  // 17 MiB of comments
+  }
+  try {
+    Scenario::load(path);
+    ADD_FAILURE() << "a 17 MiB file was loaded";
+  } catch (const ParamError& e) {
+    EXPECT_NE(std::string(e.what()).find("16 MiB"), std::string::npos) << e.what();
+  }
+  std::remove(path.c_str());
 }
 
 TEST(Params, MissingFileIsNamed) {

@@ -28,6 +28,7 @@ struct TopicRow {
 struct RoleRow {
   std::string_view name;        // the key under `services:`
   std::string_view executable;  // the default executable
+  std::string_view others;      // other executables of this project for the role ("" if none)
   bool required;                // every run names it
   bool answers_ticks;           // answers every lockstep tick on sim/ack
   std::string_view meaning;
@@ -46,6 +47,10 @@ std::string_view view_profile(const TopicRow& row);
 const std::vector<RoleRow>& roles();
 // The row of `name`, or nullptr.
 const RoleRow* role(std::string_view name);
+// Whether `exe` (a bare name) is one of this project's executables for `role`.
+bool is_our_executable(std::string_view role, std::string_view exe);
+// The executables of this project for `role`, joined by ", ".
+std::string executables_of(std::string_view role);
 // Role names joined by ", " (for messages).
 std::string role_list();
 // An observer is a service outside the roles (e.g. a logger in another DDS vendor) whose name
