@@ -258,14 +258,21 @@ on_signal() {
 trap on_signal INT TERM
 trap stop_all EXIT
 
+# The run's id: every service's DDS entities join the partition uav/RUN_ID, so two runs on one
+# domain are as separate as on two domains ($UAV_RUN_ID names it, e.g. for an observer).
+run_id="${UAV_RUN_ID:-$(printf '%s-%s-%s' "$name" "$(date +%Y%m%d%H%M%S)" "$$" | tr -c 'A-Za-z0-9._\n-' '_' | cut -c1-64)}"
+case "$run_id" in
+  ''|*[!A-Za-z0-9._-]*) echo "run.sh: UAV_RUN_ID=$run_id: use 1 to 64 of A-Z a-z 0-9 . _ -" >&2; exit 2 ;;
+esac
+[ "${#run_id}" -le 64 ] || { echo "run.sh: UAV_RUN_ID is longer than 64 characters" >&2; exit 2; }
 start_service() {  # role; the log is appended to, so a restart keeps what came before
   local -a extra=()
   [ "$1" = composed ] && extra=(--roles "$composed_roles")
-  "${exe[$1]}" --scenario "$scenario" --domain "$domain" --out "$out" "${extra[@]}" \
-    >>"$out/logs/$1.log" 2>&1 &
+  "${exe[$1]}" --scenario "$scenario" --domain "$domain" --out "$out" --run-id "$run_id" \
+    "${extra[@]}" >>"$out/logs/$1.log" 2>&1 &
   pid[$1]=$!
 }
-echo "run.sh: $name on DDS domain $domain -> $out"
+echo "run.sh: $name on DDS domain $domain, run $run_id -> $out"
 for role in "${roles[@]}"; do
   : >"$out/logs/$role.log"
   start_service "$role"
@@ -276,7 +283,8 @@ for role in "${roles[@]}"; do
   fi
 done
 if [ "$view" -eq 1 ]; then
-  "$bin/uav_viewer" --scenario "$scenario" --domain "$domain" --out "$out" --port "${UAV_VIEW_PORT:-0}" \
+  "$bin/uav_viewer" --scenario "$scenario" --domain "$domain" --out "$out" --run-id "$run_id" \
+    --port "${UAV_VIEW_PORT:-0}" \
     >"$out/logs/viewer.log" 2>&1 &
   pid[viewer]=$!
   for _ in $(seq 1 50); do

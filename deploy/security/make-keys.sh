@@ -181,6 +181,11 @@ topics_xml() {  # topics_xml ELEMENT "TOPIC..."
   echo "          <topics>"
   for t in "${topics[@]}"; do echo "            <topic>$t</topic>"; done
   echo "          </topics>"
+  # Every run's partition (uav/RUN_ID) and the default one: the run id isolates runs, the
+  # permissions decide who may write what.
+  echo "          <partitions>"
+  echo "            <partition>*</partition>"
+  echo "          </partitions>"
   echo "        </$element>"
 }
 

@@ -35,13 +35,17 @@ def derived_scenario(base, path, replace):
     return path
 
 
-def run(scenario, out, *extra, timeout=600, check=True):
+def run(scenario, out, *extra, timeout=600, check=True, run_id=None):
     """deploy/run.sh SCENARIO --out OUT --domain D --bin BIN --no-build EXTRA...; returns
-    CompletedProcess."""
+    CompletedProcess. run_id names the run (its DDS partition), else run.sh makes one."""
     cmd = [RUN_SH, scenario, "--out", out, "--domain", str(domain()), "--bin", BIN, "--no-build",
            *extra]
+    env = dict(os.environ)
+    env.pop("UAV_RUN_ID", None)
+    if run_id:
+        env["UAV_RUN_ID"] = run_id
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                       timeout=timeout)
+                       timeout=timeout, env=env)
     if check and p.returncode != 0:
         sys.stderr.write(p.stdout + p.stderr)
         for log in sorted(os.listdir(os.path.join(out, "logs"))) if os.path.isdir(

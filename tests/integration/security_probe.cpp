@@ -181,7 +181,9 @@ int run(int argc, char** argv) {
   std::signal(SIGTERM, on_signal);
   try {
     // Every DDS entity lives in this scope, so all are deleted before main returns.
-    dds::Participant participant(o.domain, o.identity, o.qos_file);
+    // An outsider listens to (and commands) every run of the domain, whatever its partition.
+    dds::Participant participant(o.domain, o.identity, o.qos_file, "uav_participant",
+                                 dds::run_partitions("", true));
     return o.mode == "listen" ? listen_mode(participant, o) : command_mode(participant, o);
   } catch (const std::exception& e) {
     std::cerr << "uav_security_probe: error: " << e.what() << std::endl;

@@ -105,10 +105,10 @@ class Interop(unittest.TestCase):
             observer = subprocess.Popen(
                 [OBSERVER, "--domain", str(harness.domain()), "--out", result, "--vehicle-id", "1",
                  "--name", "observer/cyclone", "--wait-roles", "dynamics",
-                 "--ready-timeout", "120"],
+                 "--ready-timeout", "120", "--run-id", "interop-observer"],
                 stdout=log, stderr=subprocess.STDOUT)
             try:
-                harness.run(scenario, out)
+                harness.run(scenario, out, run_id="interop-observer")
                 code = observer.wait(timeout=60)
             finally:
                 if observer.poll() is None:

@@ -3,6 +3,7 @@ CSV byte for byte; only metrics.json's wall-clock fields may differ), and a --sw
 executable in a role."""
 import filecmp
 import os
+import subprocess
 import stat
 import sys
 import unittest
@@ -13,6 +14,35 @@ SHORT = [("duration_s: 30.0", "duration_s: 8.0")]
 
 
 class Lockstep(unittest.TestCase):
+    def test_two_runs_on_one_domain_at_once_never_mix(self):
+        # GIVEN two different runs started together on the same DDS domain WHEN each has its run
+        # id (its partition) THEN each records exactly what it records alone.
+        work = harness.scratch("nomix")
+        line = harness.derived_scenario("scenario1_line", os.path.join(work, "l.yaml"), SHORT)
+        sine = harness.derived_scenario("scenario1_sine", os.path.join(work, "s.yaml"), SHORT)
+        alone = {"l": os.path.join(work, "l-alone"), "s": os.path.join(work, "s-alone")}
+        harness.run(line, alone["l"])
+        harness.run(sine, alone["s"])
+        together = {"l": os.path.join(work, "l-together"), "s": os.path.join(work, "s-together")}
+        cmd = [harness.RUN_SH, "--domain", str(harness.domain()), "--bin", harness.BIN,
+               "--no-build"]
+        procs = [subprocess.Popen(cmd + [scenario, "--out", together[k]], stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True)
+                 for k, scenario in (("l", line), ("s", sine))]
+        for p in procs:
+            _, err = p.communicate(timeout=300)
+            self.assertEqual(p.returncode, 0, err)
+        for k in ("l", "s"):
+            files = sorted(f for f in os.listdir(alone[k]) if f.endswith(".csv"))
+            self.assertIn("vehicle_state.csv", files)
+            for f in files:
+                self.assertTrue(filecmp.cmp(os.path.join(alone[k], f),
+                                            os.path.join(together[k], f), shallow=False),
+                                "%s of the %s run differs when another run shares the domain" %
+                                (f, k))
+        m = harness.metrics(together["s"])
+        self.assertEqual(m["samples_lost_total"], 0)
+
     def test_two_runs_record_identical_data(self):
         work = harness.scratch("determinism")
         scenario = harness.derived_scenario("scenario1_sine", os.path.join(work, "s.yaml"), SHORT)

@@ -52,7 +52,11 @@ bool Waker::wait_until(const std::function<bool()>& pred, std::chrono::duration<
       lock.unlock();
       return pred();
     }
-    cv_.wait_until(lock, deadline, [&] { return generation_ != seen || stop_requested(); });
+    // Every event that can make pred() true notifies; the 50 ms bound is a safety net for one that
+    // does not (a condition on something no listener reports).
+    const auto wake =
+        std::min(deadline, std::chrono::steady_clock::now() + std::chrono::milliseconds(50));
+    cv_.wait_until(lock, wake, [&] { return generation_ != seen || stop_requested(); });
   }
 }
 
@@ -68,8 +72,14 @@ void log_refusal(const std::string& service, const char* topic, std::uint64_t co
 
 std::string default_qos_file() { return paths::data_dir() + "/qos/profiles.xml"; }
 
+std::vector<std::string> run_partitions(const std::string& run_id, bool every_run) {
+  if (!run_id.empty()) return {"uav/" + run_id};
+  if (every_run) return {"", "uav/*"};
+  return {};
+}
+
 Participant::Participant(int domain, const std::string& name, const std::string& qos_file,
-                         const std::string& profile)
+                         const std::string& profile, const std::vector<std::string>& partitions)
     : name_(name) {
   {
     // The factory is Fast DDS's own process-wide singleton: a profiles file is loaded into it
@@ -111,8 +121,14 @@ Participant::Participant(int domain, const std::string& name, const std::string&
                                  security_dir + ")"
                            : std::string()));
   }
-  publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
-  subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+  fdds::PublisherQos pub_qos = fdds::PUBLISHER_QOS_DEFAULT;
+  fdds::SubscriberQos sub_qos = fdds::SUBSCRIBER_QOS_DEFAULT;
+  for (const auto& p : partitions) {
+    pub_qos.partition().push_back(p.c_str());
+    sub_qos.partition().push_back(p.c_str());
+  }
+  publisher_ = participant_->create_publisher(pub_qos);
+  subscriber_ = participant_->create_subscriber(sub_qos);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
     throw DdsError(name + ": cannot create a publisher or subscriber");
   }

@@ -123,7 +123,8 @@ std::string Service::profile_for(const Port& port) const {
 void Service::open() {
   participant_ = std::make_unique<dds::Participant>(
       options_.domain, role_, options_.qos_file,
-      lockstep() ? "uav_participant_lockstep" : "uav_participant");
+      lockstep() ? "uav_participant_lockstep" : "uav_participant",
+      dds::run_partitions(options_.run_id, kind_ == Kind::kPassive));
   if (stop_.load()) participant_->waker().request_stop();
   if (kind_ != Kind::kPassive) {
     const table::TopicRow& hello = table::topic("sim/hello");
@@ -517,6 +518,8 @@ const char* kOptionsHelp =
     "  --scenario FILE  scenario YAML (required)\n"
     "  --domain N       DDS domain id (default: $UAV_DOMAIN, else 0)\n"
     "  --out DIR        run directory for outputs (default: .)\n"
+    "  --run-id ID      the run: its DDS entities join the partition uav/ID, so runs on one\n"
+    "                   domain never mix (default: $UAV_RUN_ID, else the default partition)\n"
     "  --qos FILE       Fast DDS XML QoS profiles (default: share/uav-follow/qos/profiles.xml\n"
     "                   next to this executable's bin directory)\n"
     "  --ports          the ports, one per line: reads|writes TOPIC TYPE TICK NEED NOTE\n"

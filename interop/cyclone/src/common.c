@@ -3,6 +3,7 @@
 #include <pthread.h>
 #include <signal.h>
 #include <stdarg.h>
+#include <ctype.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
@@ -10,6 +11,18 @@
 #include "type_hashes.h"
 
 const char *uav_program = "uav_cyclone";
+char uav_partition[96] = "";
+
+bool uav_set_run_id(const char *run_id) {
+  const size_t n = strlen(run_id);
+  if (n == 0 || n > 64) return false;
+  for (size_t i = 0; i < n; ++i) {
+    const char c = run_id[i];
+    if (!(isalnum((unsigned char)c) || c == '-' || c == '_' || c == '.')) return false;
+  }
+  snprintf(uav_partition, sizeof uav_partition, "uav/%s", run_id);
+  return true;
+}
 
 void uav_set_program(const char *argv0) {
   const char *slash = strrchr(argv0, '/');
@@ -100,6 +113,8 @@ dds_qos_t *uav_qos(const char *profile, bool writer) {
   const dds_duration_t max_blocking = DDS_SECS(5);
   dds_qset_data_representation(qos, 1,
                                (dds_data_representation_id_t[]){DDS_DATA_REPRESENTATION_XCDR1});
+  /* The run's partition: two runs on one domain never see each other. */
+  if (uav_partition[0] != '\0') dds_qset_partition1(qos, uav_partition);
   if (strcmp(profile, "control") == 0 || strcmp(profile, "watched") == 0) {
     dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, max_blocking);
     dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);

@@ -12,6 +12,11 @@
 
 /* The program's basename (argv[0]): the prefix of every message and ServiceHello.executable. */
 extern const char *uav_program;
+/* The DDS partition of the run ("uav/RUN_ID", from --run-id), or "" for the default partition. */
+extern char uav_partition[96];
+/* Sets uav_partition from a run id; false if it is too long or has a character other than
+ * letters, digits, '-', '_' and '.'. */
+bool uav_set_run_id(const char *run_id);
 void uav_set_program(const char *argv0);
 
 /* printf-style message on stderr, prefixed "PROGRAM: ". */

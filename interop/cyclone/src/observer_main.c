@@ -43,6 +43,7 @@ static void usage(FILE *to) {
           "  --out FILE|DIR      the JSON summary; a directory gets NAME.json with '/' as '_'\n"
           "                      (default: .)\n"
           "  --vehicle-id ID     the vehicle to observe (default: 1)\n"
+          "  --run-id ID         the run to observe: its DDS partition is uav/ID\n"
           "  --name NAME         its service name, starting with \"observer\" (default:\n"
           "                      observer/cyclone)\n"
           "  --wait-roles LIST   comma-separated roles whose hello it waits for before it answers\n"
@@ -269,8 +270,8 @@ int main(int argc, char **argv) {
       fputs(k_ports, stdout);
       return 0;
     }
-    static const char *const options[] = {"--domain", "--out",        "--vehicle-id",
-                                          "--name",   "--wait-roles", "--ready-timeout"};
+    static const char *const options[] = {"--domain",     "--out",           "--vehicle-id", "--name",
+                                          "--wait-roles", "--ready-timeout", "--run-id"};
     bool known = false;
     for (size_t k = 0; k < sizeof options / sizeof options[0]; ++k) {
       known = known || strcmp(a, options[k]) == 0;
@@ -300,6 +301,11 @@ int main(int argc, char **argv) {
         return 2;
       }
       vehicle_id = (uint32_t)v;
+    } else if (strcmp(a, "--run-id") == 0) {
+      if (!uav_set_run_id(value)) {
+        uav_log("--run-id %s: at most 64 letters, digits, '-', '_' or '.'", value);
+        return 2;
+      }
     } else if (strcmp(a, "--name") == 0) {
       if (strncmp(value, "observer", 8) != 0 || strlen(value) > 32) {
         uav_log(

@@ -46,6 +46,7 @@ static void usage(FILE *to) {
           "  --domain N       DDS domain id (default: $UAV_DOMAIN, else 0)\n"
           "  --out DIR        run directory (default: .); accepted for the common command line,\n"
           "                   nothing is written there\n"
+          "  --run-id ID      the run: every DDS entity joins the partition uav/ID\n"
           "  --qos FILE       accepted for the common command line and ignored: the QoS\n"
           "                   profiles are built in (deploy/qos/profiles.xml rebuilt for Cyclone)\n"
           "  --ports          the ports, one per line: reads|writes TOPIC TYPE TICK NEED NOTE\n"
@@ -220,7 +221,8 @@ int main(int argc, char **argv) {
       return 0;
     }
     const bool takes_value = strcmp(a, "--scenario") == 0 || strcmp(a, "--domain") == 0 ||
-                             strcmp(a, "--out") == 0 || strcmp(a, "--qos") == 0;
+                             strcmp(a, "--out") == 0 || strcmp(a, "--qos") == 0 ||
+                             strcmp(a, "--run-id") == 0;
     if (!takes_value) {
       uav_log("unknown option %s", a);
       usage(stderr);
@@ -236,6 +238,9 @@ int main(int argc, char **argv) {
       scenario_file = v;
     } else if (strcmp(a, "--domain") == 0 && !parse_domain(v, &domain)) {
       uav_log("--domain %s is not a domain id in [0, 232]", v);
+      return 2;
+    } else if (strcmp(a, "--run-id") == 0 && !uav_set_run_id(v)) {
+      uav_log("--run-id %s: at most 64 letters, digits, '-', '_' or '.'", v);
       return 2;
     }
   }

@@ -40,9 +40,9 @@ const char* kAbout =
     "It plays every role of the scenario whose executable it can host, or those of --roles.\n";
 
 std::vector<uav::service::Factory> hosted() {
-  return {uav::dynamics::factory(),          uav::sensors::factory(),
-          uav::target::scripted_factory(),   uav::target::planner_factory(),
-          uav::avoidance::factory(),         uav::controller::factory(),
+  return {uav::dynamics::factory(),        uav::sensors::factory(),
+          uav::target::scripted_factory(), uav::target::planner_factory(),
+          uav::avoidance::factory(),       uav::controller::factory(),
           uav::recorder::factory()};
 }
 
@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
           "  --domain N       DDS domain id (default: $UAV_DOMAIN, else 0)\n"
           "  --out DIR        run directory for outputs (default: .)\n"
           "  --qos FILE       Fast DDS XML QoS profiles\n"
+          "  --run-id ID      the run's DDS partition is uav/ID (default: $UAV_RUN_ID)\n"
           "  --roles A,B,...  the roles to play (default: every role it can host)\n"
           "  --help           this text\n";
   for (int i = 1; i < argc; ++i) {
@@ -87,7 +88,8 @@ int main(int argc, char** argv) {
   for (const auto& row : uav::table::roles()) {
     const std::string role(row.name);
     if (!options.scenario.services.has(role)) continue;
-    const bool asked = wanted.empty() || std::find(wanted.begin(), wanted.end(), role) != wanted.end();
+    const bool asked =
+        wanted.empty() || std::find(wanted.begin(), wanted.end(), role) != wanted.end();
     if (!asked) continue;
     const std::string exe = basename(options.scenario.services.executables.at(role));
     bool found = false;
@@ -105,8 +107,8 @@ int main(int argc, char** argv) {
   }
   for (const auto& w : wanted) {
     if (!options.scenario.services.has(w)) {
-      std::cerr << "uav_composed: --roles " << w << ": the scenario has no such role (roles: "
-                << uav::table::role_list() << ")\n";
+      std::cerr << "uav_composed: --roles " << w
+                << ": the scenario has no such role (roles: " << uav::table::role_list() << ")\n";
       return 2;
     }
   }

@@ -86,9 +86,11 @@ class Waker {
 class Participant {
  public:
   // Loads the XML profiles (once per file) and joins `domain` with the participant profile
-  // `profile` of that file.
+  // `profile` of that file. Its publisher and subscriber join `partitions` (none: the default
+  // partition only).
   Participant(int domain, const std::string& name, const std::string& qos_file,
-              const std::string& profile = "uav_participant");
+              const std::string& profile = "uav_participant",
+              const std::vector<std::string>& partitions = {});
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -138,6 +140,10 @@ class Writer : public fdds::DataWriterListener {
       writer_->set_listener(nullptr);
       participant_.publisher()->delete_datawriter(writer_);
     }
+  }
+  // Readiness waits for writers to match their readers too: wake it.
+  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus&) override {
+    participant_.waker().notify();
   }
   // Incompatible QoS is reported, not left as a silent non-match.
   void on_offered_incompatible_qos(fdds::DataWriter*,
@@ -225,8 +231,7 @@ class Reader : public fdds::DataReaderListener {
         try {
           callback_(sample);
         } catch (const std::exception& e) {
-          participant_.waker().fail(std::string("handling ") + Topic<Msg>::kName + ": " +
-                                    e.what());
+          participant_.waker().fail(std::string("handling ") + Topic<Msg>::kName + ": " + e.what());
         }
       } else {
         std::lock_guard<std::mutex> lock(mutex_);
@@ -325,5 +330,9 @@ class Reader : public fdds::DataReaderListener {
 
 // Default QoS file: share/uav-follow/qos/profiles.xml next to the executable's bin directory.
 std::string default_qos_file();
+
+// The DDS partitions of a run: {"uav/RUN_ID"}, or, with no run id, the default partition. A
+// passive listener (viewer, probe) without a run id also joins every run's ("uav/*").
+std::vector<std::string> run_partitions(const std::string& run_id, bool every_run);
 
 }  // namespace uav::dds
