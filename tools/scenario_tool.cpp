@@ -1,5 +1,9 @@
 // uav_scenario: validates a scenario file and prints what deploy/run.sh needs from it.
-//   uav_scenario check FILE      exit 0 if valid; else the error (file, key, value, range), exit 2
+//   uav_scenario check FILE      exit 0 if valid; else the error (file, key, value, range), exit 2.
+//                                With obstacles it also checks the geometry: the target's start
+//                                and goal and the vehicle's start clear of every obstacle and
+//                                inside target.bounds, and a planned target's goal reachable (it
+//                                runs the planner), so a bad world is refused before any service.
 //   uav_scenario services FILE   "role executable" per line, in start order
 //   uav_scenario info FILE       name, duration_s, mode, vehicle_id, composed as key=value lines
 //   uav_scenario params          every declared parameter with default, range, unit, meaning
@@ -10,8 +14,10 @@
 #include <iostream>
 #include <string>
 
+#include "target/planner.hpp"
 #include "uav/scenario.hpp"
 #include "uav/topic_table.hpp"
+#include "uav/world.hpp"
 
 namespace {
 
@@ -19,6 +25,34 @@ const char* kUsage =
     "usage: uav_scenario check|services|info FILE\n"
     "       uav_scenario params|topics|roles\n"
     "Validates a uav-follow scenario file and prints what deploy/run.sh needs from it.\n";
+
+// The geometry of a scenario with obstacles; throws uav::ParamError naming the key.
+void check_geometry(const uav::Scenario& s) {
+  if (s.world.empty()) return;
+  const std::unique_ptr<octomap::OcTree> map = uav::world::build_map(s.world);
+  const uav::world::Clearance clearance(*map);
+  const auto& b = s.target.bounds_m;
+  const auto& v = s.vehicle.initial_position_m;
+  const std::string where = "(" + uav::format_number(v[0]) + ", " + uav::format_number(v[1]) +
+                            ", " + uav::format_number(v[2]) + ")";
+  if (v[0] < b[0] || v[0] > b[1] || v[1] < b[2] || v[1] > b[3]) {
+    throw uav::ParamError(s.file + ": vehicle.initial_position_m = " + where +
+                          " lies outside target.bounds, the world of the run");
+  }
+  if (clearance.clearance(uav::math::Vec3(v[0], v[1], v[2]), s.vehicle.radius_m) < 0.0) {
+    throw uav::ParamError(s.file + ": vehicle.initial_position_m = " + where +
+                          ": the vehicle (radius vehicle.radius_m = " +
+                          uav::format_number(s.vehicle.radius_m) + ") starts inside an obstacle");
+  }
+  if (s.target.kind != uav::TargetKind::kPlanner) return;
+  try {
+    // The planner refuses a start or goal outside the bounds or inside an obstacle, and a goal
+    // it cannot reach, naming which; it is deterministic, so the service will plan the same.
+    uav::target::plan_path(*map, s.target);
+  } catch (const std::exception& e) {
+    throw uav::ParamError(s.file + ": target: " + e.what());
+  }
+}
 
 }  // namespace
 
@@ -59,6 +93,12 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (command == "check") {
+    try {
+      check_geometry(s);
+    } catch (const uav::ParamError& e) {
+      std::cerr << "invalid scenario: " << e.what() << "\n";
+      return 2;
+    }
     return 0;
   } else if (command == "services") {
     for (const auto& row : uav::table::roles()) {

@@ -99,15 +99,21 @@ class Obstacles(unittest.TestCase):
         self.assertEqual(m3["tilt_saturation_fraction"], 0)
         self.assertGreater(m2["max_tilt_rad"], 2.0 * m3["max_tilt_rad"])
 
-    def test_unplannable_goal_stops_the_run_naming_it(self):
-        # A goal inside an obstacle: the planner exits non-zero naming it, run.sh stops the run.
-        work = harness.scratch("badgoal")
-        scenario = harness.derived_scenario("scenario3_heuristics", os.path.join(work, "s.yaml"),
-                                            [("goal: [22.0, 0.0]", "goal: [9.2, 0.4]")])
-        p = harness.run(scenario, os.path.join(work, "run"), check=False)
-        self.assertEqual(p.returncode, 1)
-        self.assertIn("target (uav_target_planner) failed", p.stderr)
-        self.assertIn("goal (9.20, 0.40)", p.stderr)
+    def test_bad_geometry_is_refused_before_any_service_starts(self):
+        # A goal inside an obstacle, or a vehicle starting inside one: uav_scenario check (run by
+        # run.sh first) builds the map and runs the planner, and refuses the scenario naming it.
+        work = harness.scratch("badgeometry")
+        for name, replace, expected in (
+                ("goal", ("goal: [22.0, 0.0]", "goal: [9.2, 0.4]"), "goal (9.20, 0.40)"),
+                ("start", ("initial_position_m: [-1.6, 0.3, 0.2]",
+                           "initial_position_m: [9.2, 0.4, 1.0]"), "vehicle.initial_position_m")):
+            scenario = harness.derived_scenario("scenario3_heuristics",
+                                                os.path.join(work, name + ".yaml"), [replace])
+            out = os.path.join(work, name)
+            p = harness.run(scenario, out, check=False)
+            self.assertEqual(p.returncode, 2, p.stderr)
+            self.assertIn(expected, p.stderr)
+            self.assertFalse(os.path.exists(out), "a service started for a refused scenario")
 
 
 if __name__ == "__main__":
