@@ -19,6 +19,7 @@ set(UAV_DATA_FILES
   tools/compare tools PROGRAMS
   tools/runplot.py tools FILES
   tools/bench tools PROGRAMS
+  tools/check-bench tools PROGRAMS
   deploy/security/make-keys.sh security PROGRAMS)
 foreach(scenario IN LISTS UAV_SCENARIO_FILES)
   file(RELATIVE_PATH scenario ${PROJECT_SOURCE_DIR} ${scenario})

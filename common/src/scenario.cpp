@@ -236,9 +236,10 @@ void load_world(const YAML::Node& node, const std::string& file, WorldConfig& wo
   if (!obstacles.IsSequence()) {
     throw ParamError(file + ": world.obstacles: expected a list of obstacles");
   }
-  for (std::size_t i = 0; i < obstacles.size(); ++i) {
+  std::size_t i = 0;
+  for (auto it = obstacles.begin(); it != obstacles.end(); ++it, ++i) {
     const std::string where = "world.obstacles[" + std::to_string(i) + "]";
-    const YAML::Node o = obstacles[i];
+    const YAML::Node o = *it;
     if (!o.IsMap() || !o["type"]) {
       throw ParamError(file + ": " + where + ": expected a map with a type (box, cylinder, wall)");
     }
@@ -250,8 +251,16 @@ void load_world(const YAML::Node& node, const std::string& file, WorldConfig& wo
                       {"cylinder", Obstacle::Kind::kCylinder},
                       {"wall", Obstacle::Kind::kWall}},
                      "primitive kind");
+    // A copy of the type's text, not of its node: assigning a node of the document to another
+    // node merges the whole document's memory into it, which made the load quadratic (4000
+    // obstacles took 31 s to check, 10000 six minutes).
     YAML::Node type_only;
-    type_only["type"] = o["type"];
+    const YAML::Node type = o["type"];
+    if (type.IsScalar()) {
+      type_only["type"] = type.Scalar();
+    } else {
+      type_only["type"] = type;  // refused below, naming it
+    }
     just_type.apply(type_only, file);
     obstacle_schema(obstacle, where).apply(o, file);
     world.obstacles.push_back(obstacle);
