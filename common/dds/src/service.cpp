@@ -19,7 +19,7 @@ constexpr const char* kTickHelp[] = {"tick k", "tick k-1", "newest", "every samp
 const char* tick_name(Tick t) { return kTickName[static_cast<int>(t)]; }
 const char* tick_help(Tick t) { return kTickHelp[static_cast<int>(t)]; }
 
-std::string lower_bound_text(int n, const char* what) {
+std::string count_of(int n, const char* what) {
   return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
 }
 
@@ -352,7 +352,7 @@ void Service::wait_matched() {
     if (m >= c.expected) continue;
     const Port& p = c.port->port();
     s << " " << p.topic << (p.writes ? " writer" : " reader") << " matched " << m << " of "
-      << lower_bound_text(c.expected, p.writes ? "reader" : "writer") << " [" << c.peers
+      << count_of(c.expected, p.writes ? "reader" : "writer") << " [" << c.peers
       << "], QoS profile '" << profile_for(p) << "';";
   }
   s << " an endpoint that never matches has an incompatible QoS for this time mode or a "

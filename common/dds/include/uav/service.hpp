@@ -118,8 +118,6 @@ class InputBase : public PortBase {
   // Realtime: a trigger takes its newest new sample (false when there is none); any other input
   // keeps its newest.
   virtual bool gather_realtime(bool trigger) = 0;
-  // Forgets the sample (an optional input whose writer is absent).
-  virtual void clear() = 0;
   // Tick and time of the sample held (kCurrent inputs stamp the step).
   virtual std::optional<TickInfo> stamp() const = 0;
 };
@@ -183,7 +181,6 @@ class Input final : public detail::InputBase {
     if (auto m = reader_->latest()) value_ = m;
     return true;
   }
-  void clear() override { value_.reset(); }
   std::optional<TickInfo> stamp() const override {
     if constexpr (std::is_same_v<Msg, msg::SimClock> || std::is_same_v<Msg, msg::VehicleState>) {
       if (value_) return TickInfo{value_->tick(), value_->time_s(), 0.0};
@@ -412,10 +409,5 @@ int main(int argc, char** argv, const std::string& about,
 // Runs every service `factories` makes in this process, one thread each (DDS delivers between them
 // in-process), until all are done; a failure stops the others. Returns the first non-zero status.
 int run_together(const ServiceOptions& options, const std::vector<Factory>& factories);
-
-template <typename S>
-int main(int argc, char** argv, const std::string& about) {
-  return main(argc, argv, about, [](const ServiceOptions& o) { return std::make_unique<S>(o); });
-}
 
 }  // namespace uav::service
