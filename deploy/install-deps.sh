@@ -12,7 +12,7 @@ packages=(
   python3 python3-numpy python3-matplotlib
   libwebsocketpp-dev libasio-dev nlohmann-json3-dev chromium
   clang libclang-rt-14-dev openssl
-  procps
+  procps util-linux stress-ng
   cyclonedds-dev cyclonedds-tools libyaml-dev
 )
 

@@ -43,7 +43,11 @@ usage: $prog [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--
              tree, else the directory of this script); the data is DIR/../share/uav-follow
              when it exists
   --no-build skip the dependency check and the build (an installed run.sh never builds)
-Exit status: 0 when every service succeeded, 2 for a bad scenario or option, 1 otherwise.
+Exit status: 0 when every service succeeded and the vehicle did not crash, 2 for a bad scenario
+or option, 3 when the vehicle crashed (metrics.json "verdict": "crashed"), 1 otherwise.
+Environment: UAV_RESTART_DELAY (s, default 0: a realtime service that dies is restarted at
+once), UAV_SCHED (fifo, the default: realtime runs put dynamics and the control path under
+SCHED_FIFO where allowed; normal: never), UAV_DOMAIN, UAV_RUN_ID, UAV_BIN, UAV_SECURITY_DIR.
 USAGE
 }
 
@@ -202,11 +206,61 @@ fi
 if [ -z "$out" ]; then
   out="${root:-$PWD}/runs/$name-$(date +%Y%m%d-%H%M%S)"
 fi
-mkdir -p "$out/logs"
-out=$(cd "$out" && pwd)
-cp "$scenario" "$out/scenario.yaml"
-rm -f "$out/progress" "$out/metrics.json"
-rm -rf "$out/counts"
+# The run directory and its logs/. A directory that cannot be made or written (read-only, a full
+# disk) must not take the services' output with it: their logs then go to a temporary directory
+# named here, and the run goes on only to fail with the recorder's own error, which names the file
+# it could not write and why.
+case "$out" in /*) ;; *) out="$PWD/$out" ;; esac
+logs="$out/logs"
+if out_error=$( { mkdir -p "$logs" && cp "$scenario" "$out/scenario.yaml" && : >"$logs/.written" &&
+                  rm -f "$logs/.written"; } 2>&1 ); then
+  out=$(cd "$out" && pwd) logs="$out/logs"
+  rm -f "$out/progress" "$out/metrics.json"
+  rm -rf "$out/counts"
+else
+  logs=$(mktemp -d "${TMPDIR:-/tmp}/uav-run-logs.XXXXXX")
+  echo "run.sh: cannot write the run directory $out: ${out_error##*: }; the services' logs go" \
+       "to $logs instead" >&2
+fi
+# A log that stops taking lines mid-run (the disk filled up) goes on here, and on the terminal.
+spill="${TMPDIR:-/tmp}/uav-run-$$-spilled-logs"
+# Copies a service's output (stdout and stderr) to its log, line by line. A line the log does not
+# take (a full disk) goes to the terminal instead, and to the spill directory, after a line naming
+# the log and the cause: a service's last words (the recorder's "No space left on device") are
+# never lost with the disk they could not be written to.
+log_lines() {  # role log
+  # It ends when its service's output does, after the last line, and never before: a copier
+  # gone would kill its service with SIGPIPE.
+  trap '' INT TERM PIPE
+  set +e
+  local line why="" spilled="$spill/$1.log"
+  while IFS= read -r line || [ -n "$line" ]; do
+    if [ -z "$why" ]; then
+      { printf '%s\n' "$line" >>"$2"; } 2>/dev/null && continue
+      why=$( { printf '%s\n' "$line" >>"$2"; } 2>&1 ) && { why=""; continue; }
+      mkdir -p "$spill" 2>/dev/null || spilled=""
+      echo "run.sh: cannot write $2: ${why##*: }; the rest of the $1 log goes here" \
+           "${spilled:+and to $spilled}" >&2
+    fi
+    printf '  %s| %s\n' "$1" "$line" >&2
+    [ -z "$spilled" ] || printf '%s\n' "$line" >>"$spilled" 2>/dev/null || true
+  done
+}
+log_tail() {  # role: the last lines of its log, from the spill directory if it went on there
+  local log="$logs/$1.log"
+  [ -f "$spill/$1.log" ] && log="$spill/$1.log"
+  tail -n 5 "$log" 2>/dev/null | sed 's/^/    /' >&2 || true
+}
+declare -a loggers=()
+wait_logs() {  # the log copiers end once their service's output has: lets them write the last lines
+  local p alive
+  for _ in $(seq 1 30); do
+    alive=0
+    for p in "${loggers[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
+    [ "$alive" -eq 0 ] && return 0
+    sleep 0.1
+  done
+}
 
 # pid: the running process of each role (and of the viewer); code: the exit status of each
 # role's process, from `wait PID` in this shell (never in a subshell: bash only knows the status
@@ -251,8 +305,9 @@ stop_all() {  # stops every service still running (TERM, then KILL after 5 s); r
 }
 on_signal() {
   echo >&2
-  echo "run.sh: interrupted, stopping the services (logs in $out/logs)" >&2
+  echo "run.sh: interrupted, stopping the services (logs in $logs)" >&2
   stop_all
+  wait_logs
   exit 130
 }
 trap on_signal INT TERM
@@ -265,16 +320,38 @@ case "$run_id" in
   ''|*[!A-Za-z0-9._-]*) echo "run.sh: UAV_RUN_ID=$run_id: use 1 to 64 of A-Z a-z 0-9 . _ -" >&2; exit 2 ;;
 esac
 [ "${#run_id}" -le 64 ] || { echo "run.sh: UAV_RUN_ID is longer than 64 characters" >&2; exit 2; }
+# Realtime: dynamics and the control path (sensors, avoidance, controller, or the one composed
+# process) run under SCHED_FIFO where the OS allows it (root, or CAP_SYS_NICE), so that other
+# work on the machine cannot hold a tick or a command back. UAV_SCHED=normal leaves them to the
+# normal scheduler. Their threads inherit the policy; every one of them blocks between ticks.
+declare -a fifo=()
+sched="${UAV_SCHED:-fifo}"
+case "$sched" in fifo|normal) ;; *) echo "run.sh: UAV_SCHED=$sched: use fifo or normal" >&2; exit 2 ;; esac
+if [ "$mode" = realtime ] && [ "$sched" = fifo ]; then
+  if command -v chrt >/dev/null && chrt -f 10 true 2>/dev/null; then
+    fifo=(chrt -f 10)
+    echo "run.sh: realtime scheduling: SCHED_FIFO priority 10 for dynamics and the control path"
+  else
+    echo "run.sh: realtime scheduling is not allowed here (needs root or CAP_SYS_NICE):" \
+         "a loaded machine can delay ticks" >&2
+  fi
+fi
 start_service() {  # role; the log is appended to, so a restart keeps what came before
-  local -a extra=()
+  local -a extra=() prefix=()
+  local log_fd
+  # The copier is this shell's child (not the service's), so run.sh can wait for its last lines.
+  exec {log_fd}> >(log_lines "$1" "$logs/$1.log")
+  loggers+=("$!")
   [ "$1" = composed ] && extra=(--roles "$composed_roles")
-  "${exe[$1]}" --scenario "$scenario" --domain "$domain" --out "$out" --run-id "$run_id" \
-    "${extra[@]}" >>"$out/logs/$1.log" 2>&1 &
+  case "$1" in dynamics|sensors|avoidance|controller|composed) prefix=("${fifo[@]}") ;; esac
+  "${prefix[@]}" "${exe[$1]}" --scenario "$scenario" --domain "$domain" --out "$out" --run-id "$run_id" \
+    "${extra[@]}" >&"$log_fd" 2>&1 {log_fd}>&- &
   pid[$1]=$!
+  exec {log_fd}>&-
 }
 echo "run.sh: $name on DDS domain $domain, run $run_id -> $out"
 for role in "${roles[@]}"; do
-  : >"$out/logs/$role.log"
+  : >"$logs/$role.log" 2>/dev/null || true
   start_service "$role"
   if [ "$role" = composed ]; then
     echo "  $composed_roles: $(basename "${exe[$role]}") (pid ${pid[$role]})"
@@ -283,20 +360,31 @@ for role in "${roles[@]}"; do
   fi
 done
 if [ "$view" -eq 1 ]; then
+  : >"$logs/viewer.log" 2>/dev/null || true
+  exec {view_fd}> >(log_lines viewer "$logs/viewer.log")
+  loggers+=("$!")
   "$bin/uav_viewer" --scenario "$scenario" --domain "$domain" --out "$out" --run-id "$run_id" \
     --port "${UAV_VIEW_PORT:-0}" \
-    >"$out/logs/viewer.log" 2>&1 &
+    >&"$view_fd" 2>&1 {view_fd}>&- &
   pid[viewer]=$!
+  exec {view_fd}>&-
   for _ in $(seq 1 50); do
-    url=$(sed -n 's/^viewer: //p' "$out/logs/viewer.log" 2>/dev/null | head -n 1)
+    url=$(sed -n 's/^viewer: //p' "$logs/viewer.log" 2>/dev/null | head -n 1)
     [ -n "$url" ] && break
     sleep 0.1
   done
-  echo "  viewer: ${url:-not listening, see $out/logs/viewer.log} (pid ${pid[viewer]})"
+  echo "  viewer: ${url:-not listening, see $logs/viewer.log} (pid ${pid[viewer]})"
 fi
 
 failed="" ended=0
-restart_delay="${UAV_RESTART_DELAY:-2}" max_restarts=3
+# A realtime service that dies is restarted after UAV_RESTART_DELAY s: by default at once, well
+# inside vehicle.motor_timeout_s (0.5 s), so the motors never stop for a controller that died.
+restart_delay="${UAV_RESTART_DELAY:-0}" max_restarts=3
+case "$restart_delay" in
+  ''|*[!0-9.]*|*.*.*) echo "run.sh: UAV_RESTART_DELAY=$restart_delay is not a number of seconds" >&2
+                      exit 2 ;;
+esac
+restart_ms=$(awk -v d="$restart_delay" 'BEGIN { printf "%d", d * 1000 }')
 reap() {  # records the exit code of every service that has stopped
   local role c
   for role in "${roles[@]}"; do
@@ -313,7 +401,7 @@ reap() {  # records the exit code of every service that has stopped
         unset "code[$role]"
         died[$role]=$c
         restarts[$role]=$(( ${restarts[$role]:-0} + 1 ))
-        restart_at[$role]=$(( $(date +%s%N) / 1000000 + restart_delay * 1000 ))
+        restart_at[$role]=$(( $(date +%s%N) / 1000000 + restart_ms ))
         echo "run.sh: $role died (status $c) at $(cat "$out/progress" 2>/dev/null | cut -d, -f1);" \
              "restarting it in ${restart_delay} s" >&2
         continue
@@ -335,8 +423,10 @@ reap() {  # records the exit code of every service that has stopped
 }
 interactive=0; [ -t 2 ] && interactive=1
 last_print=0
+# Realtime: a dead service is seen within 50 ms (its restart races the motor timeout).
+poll=0.2; [ "$mode" = realtime ] && poll=0.05
 while [ -z "${code[$master]+x}" ]; do
-  sleep 0.2
+  sleep "$poll"
   reap
   [ -n "$failed" ] && break
   if [ -f "$out/progress" ]; then
@@ -361,6 +451,7 @@ if [ "${#code[@]}" -ne "${#roles[@]}" ] || [ -n "${pid[viewer]+x}" ]; then
   stop_all
 fi
 trap - EXIT
+wait_logs
 
 [ -f "$out/progress" ] && echo "  $(cat "$out/progress")"
 status=0
@@ -373,22 +464,29 @@ for role in "${roles[@]}"; do
     status=1
     echo "run.sh: $what did not finish after the end of the run, stopped (exit status $c);" \
          "its log:" >&2
-    tail -n 5 "$out/logs/$role.log" | sed 's/^/    /' >&2
+    log_tail "$role"
   elif [ "$c" != 0 ]; then
     status=1
     echo "run.sh: $what failed with exit status $c; its log:" >&2
-    tail -n 5 "$out/logs/$role.log" | sed 's/^/    /' >&2
+    log_tail "$role"
   fi
 done
 if [ -f "$out/vehicle_state.csv" ] && [ -s "$out/vehicle_state.csv" ]; then
-  if "$tools/plot" "$out" >"$out/logs/plot.log" 2>&1; then
+  if "$tools/plot" "$out" >"$logs/plot.log" 2>&1; then
     echo "figures: $out/{trajectory,distance,forces,controls}.png"
   else
-    echo "run.sh: tools/plot failed (see $out/logs/plot.log)" >&2
+    echo "run.sh: tools/plot failed (see $logs/plot.log)" >&2
   fi
 fi
 if [ -f "$out/metrics.json" ]; then
   echo "metrics ($out/metrics.json):"
   cat "$out/metrics.json"
+  # The services may all have succeeded while the vehicle did not: a crash is the run's result.
+  if grep -q '^  "verdict": "crashed"' "$out/metrics.json"; then
+    echo "run.sh: the vehicle crashed:" >&2
+    sed -n 's/^    {"tick": [0-9]*, "time_s": \([^,]*\), .*"text": "\(.*\)"}.*/    at \1 s: \2/p' \
+      "$out/metrics.json" >&2
+    [ "$status" -ne 0 ] || status=3
+  fi
 fi
 exit $status

@@ -6,7 +6,7 @@ target_link_libraries(uav_scenario PRIVATE uav_core uav_world planner_lib)
 # uav_mcap_info: checks an MCAP recording and prints its schemas, channels and times.
 add_executable(uav_mcap_info mcap_info.cpp)
 target_compile_options(uav_mcap_info PRIVATE ${UAV_WARNINGS})
-target_link_libraries(uav_mcap_info PRIVATE uav_mcap)
+target_link_libraries(uav_mcap_info PRIVATE uav_mcap uav_core)
 
 # uav_floor: the logic of every service in the lockstep data flow of one run, in one process
 # without DDS; prints the compute cost per tick of each service and the real-time factor.

@@ -24,6 +24,7 @@
 #include "sensors/proximity.hpp"
 #include "target/planner.hpp"
 #include "target/scripted.hpp"
+#include "uav/fatal.hpp"
 #include "uav/scenario.hpp"
 #include "uav/world.hpp"
 
@@ -266,10 +267,5 @@ int run(int argc, char** argv) {
 }  // namespace uav
 
 int main(int argc, char** argv) {
-  try {
-    return uav::run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "uav_floor: error: " << e.what() << "\n";
-    return 1;
-  }
+  return uav::fatal::guarded_main("uav_floor", [&] { return uav::run(argc, argv); });
 }

@@ -4,6 +4,7 @@
 #include <exception>
 #include <string>
 
+#include "uav/fatal.hpp"
 #include "uav/mcap.hpp"
 
 namespace {
@@ -25,9 +26,7 @@ std::string seconds(std::uint64_t ns) {
   return buf;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   if (argc == 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0)) {
     usage(stdout);
     return 0;
@@ -82,4 +81,10 @@ int main(int argc, char** argv) {
     status = 1;
   }
   return status;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return uav::fatal::guarded_main("uav_mcap_info", [&] { return run(argc, argv); });
 }

@@ -15,6 +15,7 @@
 #include <string>
 
 #include "target/planner.hpp"
+#include "uav/fatal.hpp"
 #include "uav/scenario.hpp"
 #include "uav/topic_table.hpp"
 #include "uav/world.hpp"
@@ -54,9 +55,7 @@ void check_geometry(const uav::Scenario& s) {
   }
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
     std::cout << kUsage;
     return 0;
@@ -115,4 +114,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // A failure other than an invalid scenario (the map, the planner, memory) still says why.
+  return uav::fatal::guarded_main("uav_scenario", [&] { return run(argc, argv); });
 }

@@ -579,7 +579,8 @@ void Writer::put_channel(const ChannelInfo& c) {
 void Writer::write_buffer() {
   if (buffer_.empty()) return;
   if (std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size()) {
-    throw std::runtime_error("mcap: writing " + path_ + " failed: " + std::strerror(errno));
+    // "PATH: CAUSE", as every file the recorder writes: "run.mcap: No space left on device".
+    throw std::runtime_error(path_ + ": " + std::strerror(errno));
   }
   data_crc_ = crc32(buffer_.data(), buffer_.size(), data_crc_);
   written_ += buffer_.size();
@@ -650,7 +651,7 @@ void Writer::flush() {
   require_open();
   write_buffer();
   if (std::fflush(file_) != 0) {
-    throw std::runtime_error("mcap: flushing " + path_ + " failed: " + std::strerror(errno));
+    throw std::runtime_error(path_ + ": " + std::strerror(errno));
   }
 }
 

@@ -55,7 +55,11 @@ Schema vehicle_schema(VehicleConfig& c) {
               "start position, world frame")
       .number("initial_yaw_rad", &c.initial_yaw_rad, -math::kPi, math::kPi, "rad", "start yaw")
       .number("motor_timeout_s", &c.motor_timeout_s, 0.01, 60.0, "s",
-              "realtime: no control/motors for this long cuts the motors")
+              "realtime: the motors hold the last command this long, then stop until one comes")
+      .number("gear_height_m", &c.gear_height_m, 0.005, 1.0, "m",
+              "centre of mass to the bottom of the landing feet: at rest on the ground z is this")
+      .number("crash_speed_mps", &c.crash_speed_mps, 0.1, 50.0, "m/s",
+              "a ground contact faster than this is a crash (any obstacle contact is one)")
       .choice("integrator", &c.integrator,
               {{"fast", VehicleConfig::Integrator::kFast},
                {"reference", VehicleConfig::Integrator::kReference}},
@@ -328,6 +332,13 @@ void check_consistency(const Scenario& s) {
         f + ": vehicle.max_motor_thrust_n = " + format_number(s.vehicle.max_motor_thrust_n) +
         " cannot lift vehicle.mass_kg = " + format_number(s.vehicle.mass_kg) +
         " (4 rotors need at least 1.2 m g = " + format_number(1.2 * hover_n) + " N)");
+  }
+  // The ground is the plane z = 0: a start below the feet' resting height is inside it.
+  if (s.vehicle.initial_position_m[2] < s.vehicle.gear_height_m) {
+    throw ParamError(f + ": vehicle.initial_position_m z = " +
+                     format_number(s.vehicle.initial_position_m[2]) +
+                     " is below the ground: at rest on the ground z is vehicle.gear_height_m = " +
+                     format_number(s.vehicle.gear_height_m));
   }
   if (s.run.duration_s <= s.run.settle_s) {
     throw ParamError(f + ": run.duration_s = " + format_number(s.run.duration_s) +

@@ -15,8 +15,20 @@ const std::vector<TopicRow>& topics() {
      "ground truth 12-state of the rigid body at the tick"},
     {"sim/events", "uav::msg::SimEvent", "control", "control", "record", false,
      "start, end, motors cut, faults"},
-    {"sim/ack", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake", false,
-     "lockstep answers: tick -1 is ready, tick k is done"},
+    // One ack topic per role that answers (ack_topic()): the permissions of DDS Security let a
+    // role write only its own, so no role can answer in another's name.
+    {"sim/ack/sensors", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
+     false, "the sensors' lockstep answers: tick -1 is ready, tick k is done"},
+    {"sim/ack/target", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
+     false, "the target's lockstep answers"},
+    {"sim/ack/avoidance", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
+     false, "the avoidance's lockstep answers"},
+    {"sim/ack/controller", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
+     false, "the controller's lockstep answers"},
+    {"sim/ack/recorder", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
+     false, "the recorder's readiness answer (tick -1)"},
+    {"sim/ack/observer", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
+     false, "the observers' readiness answers (tick -1), each naming its observer"},
     {"sim/hello", "uav::msg::ServiceHello", "lifecycle", "lifecycle", "lifecycle", true,
      "a service's ports and type hashes; at the end, its sample counts"},
     {"world/octomap", "uav::msg::OctomapMsg", "latched", "latched", "record_latched", true,
@@ -45,6 +57,18 @@ const TopicRow& topic(std::string_view name) {
     if (r.name == name) return r;
   }
   throw std::out_of_range("no topic '" + std::string(name) + "' in the topic table");
+}
+
+std::string ack_topic(std::string_view service) {
+  return "sim/ack/" + std::string(is_observer(service) ? "observer" : service);
+}
+
+std::vector<std::string> ack_topics() {
+  std::vector<std::string> out;
+  for (const auto& r : topics()) {
+    if (r.type == kAckType) out.emplace_back(r.name);
+  }
+  return out;
 }
 
 std::string_view profile(const TopicRow& row, bool realtime) {

@@ -6,7 +6,7 @@
                    joiner (a restarted service, the recorder) still gets the map and the path.
        telemetry : debug topics. Same as control; kept separate so it can be relaxed alone.
        record    : the recorder's readers. Reliable, keep-all: nothing lost (record_handshake:
-                   the same, transient-local, for sim/ack; record_latched for the latched ones).
+                   the same, transient-local, for the acks; record_latched for the latched ones).
        watched   : in realtime runs, target/state, sensors/proximity, avoidance/command and
                    control/motors: control plus a deadline (100 ms: ten ticks at 100 Hz) and
                    MANUAL_BY_TOPIC liveliness (lease 500 ms; every write asserts it, so a hung
@@ -16,9 +16,10 @@
        lifecycle : sim/hello, each service's ports and, at the end, its counts. Reliable,
                    transient-local, keep-last 2 per service (hello and done) for late joiners.
        view      : a passive viewer's readers: best effort, so no writer ever waits for it.
-       handshake : sim/ack, the lockstep answers. Transient-local: a volatile reader that matches
-                   a writer after it wrote skips what was written before, and the readiness answer
-                   is written exactly then; keep-last 1000 per service so the recorder gets all.
+       handshake : sim/ack/ROLE, the lockstep answers. Transient-local: a volatile reader that
+                   matches a writer after it wrote skips what was written before, and the readiness
+                   answer is written exactly then; keep-last 1000 per service so the recorder gets
+                   all.
      Heartbeats every 50 ms let writers drop acknowledged samples promptly. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>

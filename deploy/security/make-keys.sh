@@ -1,17 +1,16 @@
 #!/usr/bin/env bash
 # Creates the DDS Security files of uav-follow with openssl only: a certificate authority, one
-# identity (key + certificate) per service, the signed governance document and one signed
+# identity (key + certificate) per role of a run, the signed governance document and one signed
 # permissions document per identity. The services use them when UAV_SECURITY_DIR names DIR.
+# Only the run's identities are made here: the tests make their own (an intruder, a foreign CA).
 set -euo pipefail
 
-# The roles of the project, then identities kept for tests: "intruder" is a valid member of the
-# domain that may read everything but write nothing except sim/ack.
 services=(dynamics sensors target avoidance controller recorder viewer)
-test_identities=(intruder)
 
 # Who may publish and subscribe what: each role's declared ports (EXE --ports), so the
 # permissions cannot drift from the services; every announcing service also has sim/hello. Only
-# the controller publishes control/motors. Names are fnmatch patterns in Fast DDS ('*' also
+# the controller publishes control/motors, and each role only its own ack topic sim/ack/ROLE, so
+# no role can answer ticks in another's name. Names are fnmatch patterns in Fast DDS ('*' also
 # matches '/'). The executables are found next to this script's layout (source tree: build/bin;
 # build tree or install: share/uav-follow/security/../../../bin), or in $UAV_BIN.
 bin="${UAV_BIN:-}"
@@ -30,7 +29,7 @@ declare -A executables=(
   [avoidance]=uav_avoidance [controller]=uav_controller [recorder]=uav_recorder
   [viewer]=uav_viewer
 )
-declare -A publish=([intruder]="sim/ack") subscribe=([intruder]="*")
+declare -A publish=() subscribe=()
 for role in "${services[@]}"; do
   pub="" sub=""
   for exe in ${executables[$role]}; do
@@ -39,6 +38,13 @@ for role in "${services[@]}"; do
         writes) pub="$pub $topic" ;;
         reads) sub="$sub $topic" ;;
       esac
+      # The permissions are what keeps a role from answering as another: never grant one.
+      if [ "$direction" = writes ] && [[ "$topic" == sim/ack* ]] && [ "$topic" != "sim/ack/$role" ]
+      then
+        echo "make-keys.sh: $exe (role $role) declares it writes $topic; a role may write only" \
+          "its own ack topic sim/ack/$role" >&2
+        exit 1
+      fi
     done < <("$bin/$exe" --ports)
   done
   if [ "$role" != viewer ]; then pub="$pub sim/hello" sub="$sub sim/hello"; fi
@@ -52,34 +58,43 @@ not_before="2020-01-01T00:00:00" not_after="2040-01-01T00:00:00"
 
 usage() {
   cat <<USAGE
-usage: deploy/security/make-keys.sh [--force] DIR
+usage: deploy/security/make-keys.sh [--force] [--ca-dir CADIR] DIR
 
 Creates in DIR (with openssl only):
-  ca/ca_key.pem, ca/identity_ca.pem, ca/permissions_ca.pem
-                     the certificate authority (EC prime256v1, self-signed); one CA both
-                     authenticates identities and signs the documents
+  ca/identity_ca.pem, ca/permissions_ca.pem
+                     the certificate of the certificate authority (EC prime256v1,
+                     self-signed); one CA both authenticates identities and signs the documents
   governance.xml, governance.p7s
                      domains $domain_min-$domain_max: no unauthenticated participants, join access
                      control, discovery, liveliness and RTPS messages encrypted; every topic
                      with read and write access control, metadata and data encrypted
   ROLE/key.pem, ROLE/cert.pem, ROLE/permissions.xml, ROLE/permissions.p7s
-                     for ROLE in: ${services[*]} ${test_identities[*]}
-                     (subject CN=ROLE; documents signed as S/MIME by the CA)
+                     for ROLE in: ${services[*]}
+                     (subject CN=ROLE; documents signed as S/MIME by the CA; each role may
+                     publish only its declared topics, of the ack topics only sim/ack/ROLE)
+and the CA's private key, apart from everything a service reads:
+  CADIR/ca_key.pem   mode 0600 in a directory of mode 0700; CADIR is DIR/ca-private unless
+                     --ca-dir names another directory (e.g. on removable media). A service
+                     reads only ca/, governance.p7s and its own ROLE/: copy those, never CADIR.
 
 Re-running keeps the CA and every identity whose key and certificate are present and verify
 against the CA (missing or broken identities are made again) and re-signs every document from
 the policy in this script; a lost CA certificate is made again from the CA key, a lost CA key
-is an error. --force regenerates everything, the CA included.
+is an error (pass the same --ca-dir as before). A CA key that an earlier version kept in
+DIR/ca/ is moved to CADIR. --force regenerates everything, the CA included.
 Run the services with UAV_SECURITY_DIR=DIR (deploy/run.sh passes its environment on).
 Exit status: 0 on success, 2 for a bad option, 1 if openssl fails or the CA is inconsistent.
 USAGE
 }
 
-force=0 dir=""
+force=0 dir="" ca_private=""
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
     --force) force=1; shift ;;
+    --ca-dir)
+      [ $# -ge 2 ] && [ -n "$2" ] || { echo "make-keys.sh: --ca-dir needs a directory" >&2; exit 2; }
+      ca_private="$2"; shift 2 ;;
     -*) echo "make-keys.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
     *) [ -z "$dir" ] || { echo "make-keys.sh: one directory only ($dir, $1)" >&2; exit 2; }
        dir="$1"; shift ;;
@@ -94,6 +109,23 @@ command -v openssl >/dev/null || { echo "make-keys.sh: openssl is not installed"
 
 mkdir -p "$dir"
 dir=$(cd "$dir" && pwd)
+[ -n "$ca_private" ] || ca_private="$dir/ca-private"
+(umask 077 && mkdir -p "$ca_private")
+ca_private=$(cd "$ca_private" && pwd)
+# Where a service reads (DIR itself, ca/, a role's directory) is no place for the CA key.
+case "$ca_private/" in
+  "$dir/"|"$dir/ca/"*) bad_ca_dir=1 ;;
+  *) bad_ca_dir=0
+     for role in "${services[@]}"; do
+       case "$ca_private/" in "$dir/$role/"*) bad_ca_dir=1 ;; esac
+     done ;;
+esac
+if [ "$bad_ca_dir" -eq 1 ]; then
+  echo "make-keys.sh: --ca-dir $ca_private is where the services read their files: keep the" \
+    "CA key apart (the default is $dir/ca-private)" >&2
+  exit 2
+fi
+chmod 700 "$ca_private"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
@@ -111,8 +143,30 @@ new_key() {  # new_key FILE: an EC prime256v1 private key, readable by its owner
 }
 
 ca="$dir/ca"
-ca_key="$ca/ca_key.pem" ca_cert="$ca/identity_ca.pem"
+ca_key="$ca_private/ca_key.pem" ca_cert="$ca/identity_ca.pem"
 mkdir -p "$ca"
+# Earlier versions kept the CA key in ca/, beside the certificate every service reads.
+old_key="$ca/ca_key.pem"
+if [ -e "$old_key" ]; then
+  if [ "$force" -eq 1 ]; then
+    rm -f "$old_key"  # everything is made new
+  elif [ ! -e "$ca_key" ]; then
+    mv "$old_key" "$ca_key"
+    echo "make-keys.sh: moved the CA key from $old_key to $ca_key"
+  elif cmp -s "$old_key" "$ca_key"; then
+    rm -f "$old_key"
+    echo "make-keys.sh: removed $old_key (the same key is in $ca_key)"
+  else
+    echo "make-keys.sh: two different CA keys, $old_key and $ca_key: keep the one that signed" \
+      "$ca_cert and remove the other, or re-run with --force to make everything new" >&2
+    exit 1
+  fi
+fi
+[ ! -e "$ca_key" ] || chmod 600 "$ca_key"
+if [ -d "$dir/intruder" ]; then
+  echo "make-keys.sh: warning: $dir/intruder is a test identity an earlier version made; it may" \
+    "read every topic: remove it" >&2
+fi
 # ECDSA with SHA-256: the signature algorithm the PKI-DH plugin accepts. digitalSignature: the
 # CA also signs the documents, and S/MIME verification refuses a signer without it.
 ca_certificate() {
@@ -132,8 +186,8 @@ if [ "$force" -eq 1 ] || { [ ! -s "$ca_key" ] && [ ! -s "$ca_cert" ]; }; then
 elif [ ! -s "$ca_key" ]; then
   # Without its key the CA cannot sign; replacing it silently would invalidate every identity
   # made with it, here or wherever they were copied.
-  echo "make-keys.sh: $ca_key is missing: restore it, or re-run with --force to make" \
-    "everything new" >&2
+  echo "make-keys.sh: $ca_key is missing: restore it (or pass --ca-dir where it is), or" \
+    "re-run with --force to make everything new" >&2
   exit 1
 elif [ ! -s "$ca_cert" ]; then
   # Same key and subject: the identities made with the old certificate still verify.
@@ -248,7 +302,7 @@ XML
 sign "$dir/governance.xml" "$dir/governance.p7s"
 
 made=() kept=()
-for name in "${services[@]}" "${test_identities[@]}"; do
+for name in "${services[@]}"; do
   if [ "$force" -eq 1 ] || ! identity_ok "$dir/$name"; then
     make_identity "$name"
     made+=("$name")
@@ -261,4 +315,5 @@ done
 
 [ "${#made[@]}" -eq 0 ] || echo "make-keys.sh: new identities: ${made[*]}"
 [ "${#kept[@]}" -eq 0 ] || echo "make-keys.sh: kept identities: ${kept[*]}"
-echo "make-keys.sh: governance and permissions signed in $dir (use UAV_SECURITY_DIR=$dir)"
+echo "make-keys.sh: governance and permissions signed in $dir (use UAV_SECURITY_DIR=$dir);" \
+  "the CA key is in $ca_private: no service needs it"

@@ -1,5 +1,5 @@
 # Cyclone DDS (C) playing roles of the system, as a test that the IDL topics and the service
-# protocol (sim/hello, readiness, sim/ack) are vendor-neutral:
+# protocol (sim/hello, readiness, sim/ack/ROLE) are vendor-neutral:
 #   uav_cyclone_target           the scripted line target (byte-identical to uav_target_scripted)
 #   uav_cyclone_observer         a passive observer: checks it received every vehicle/state tick
 #   uav_cyclone_target_mismatch  the same target built from a mutated IDL (one extra field in

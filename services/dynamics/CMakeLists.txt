@@ -2,7 +2,8 @@
 # dependency: the public header hides it behind a pimpl.
 find_package(Simbody REQUIRED)
 
-uav_add_service(dynamics SOURCES src/rigid_body.cpp LINK uav_core)
+# uav_world: obstacle contacts are crashes, told from the same map as the recorder's clearance.
+uav_add_service(dynamics SOURCES src/rigid_body.cpp LINK uav_world)
 target_link_libraries(dynamics_lib PRIVATE SimTKsimbody SimTKmath SimTKcommon)
 
 # Simbody's headers give its State classes extra bookkeeping members unless NDEBUG is defined, so

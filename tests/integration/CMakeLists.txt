@@ -23,8 +23,11 @@ uav_add_integration_test(integration_security test_security.py)
 uav_add_integration_test(integration_install test_install.py)
 uav_add_integration_test(integration_interop test_interop.py)
 uav_add_integration_test(integration_modes test_modes.py)
+uav_add_integration_test(integration_failures test_failures.py)
+uav_add_integration_test(integration_loaded test_loaded.py)
+uav_add_integration_test(integration_ground test_ground.py)
 
 # The realtime runs (wall-clock paced, with timing assertions) run alone, so a parallel lockstep
 # test cannot starve them of the machine's two cores.
 set_tests_properties(integration_faults integration_viewer integration_security
-                     PROPERTIES RUN_SERIAL TRUE)
+                     integration_loaded PROPERTIES RUN_SERIAL TRUE)

@@ -30,7 +30,11 @@ class RealtimeRun:
     """deploy/run.sh in the background, with the pids of its services."""
 
     def __init__(self, scenario, out, restart_delay=2):
-        env = dict(os.environ, UAV_RESTART_DELAY=str(restart_delay))
+        """restart_delay: UAV_RESTART_DELAY in s; None: run.sh's default."""
+        env = dict(os.environ)
+        env.pop("UAV_RESTART_DELAY", None)
+        if restart_delay is not None:
+            env["UAV_RESTART_DELAY"] = str(restart_delay)
         self.out = out
         self.proc = subprocess.Popen(
             [harness.RUN_SH, scenario, "--out", out, "--domain", str(harness.domain()),
@@ -98,6 +102,36 @@ def gap_start(out, name, after):
     raise AssertionError("%s has no gap after %.1f s" % (name, after))
 
 
+def check_sample_counts(test, out, restarted):
+    """metrics.json of a realtime run with restarts: no samples_lost value below zero (each writer
+    incarnation is counted against what came from it), the restarted roles' first incarnation
+    unreported (it died without its counts), and samples_superseded reported apart. Returns the
+    metrics."""
+    m = harness.metrics(out)
+    print("samples_lost:", m["samples_lost"], "total", m["samples_lost_total"])
+    print("samples_unreported:", m["samples_unreported"])
+    print("samples_superseded:", m["samples_superseded"], "total", m["samples_superseded_total"])
+    for topic, n in m["samples_lost"].items():
+        test.assertGreaterEqual(n, 0, "samples_lost of %s" % topic)
+    test.assertGreaterEqual(m["samples_lost_total"], 0)
+    for name, w in m["samples_by_writer"].items():
+        for topic, n in (w["lost"] or {}).items():
+            test.assertGreaterEqual(n, 0, "%s lost %d on %s" % (name, n, topic))
+    for role in restarted:
+        test.assertFalse(m["samples_by_writer"][role + "#1"]["reported"], role)
+        test.assertIsNone(m["samples_by_writer"][role + "#1"]["lost"], role)
+        test.assertTrue(m["samples_by_writer"][role + "#2"]["reported"], role)
+    test.assertGreater(sum(m["samples_unreported"].values()), 0)
+    # The recorder reads keep-all, reliable: from a writer that reported, nothing is lost.
+    test.assertEqual(m["samples_lost_total"], 0)
+    # Superseded: per topic read keep-last by a service that reported, apart from lost.
+    test.assertIn("samples_superseded", m)
+    test.assertIn("samples_superseded_total", m)
+    for topic in ("vehicle/state", "target/state", "control/motors"):
+        test.assertIn(topic, m["samples_superseded"])
+    return m
+
+
 def scenario(work, base, duration):
     return harness.derived_scenario(base, os.path.join(work, "s.yaml"), [
         ("mode: lockstep", "mode: realtime"),
@@ -117,6 +151,7 @@ class Faults(unittest.TestCase):
         self.assertEqual(code, 0, stderr)
         self.assertIn("target died", stderr)
         self.assertIn("target restarted", stderr)
+        check_sample_counts(self, out, ["target"])
         lost, back = gap_start(out, "target_state.csv", 7.0)
         seq = stages(out)
         predict = first_after(seq, lost, "predict")
@@ -189,6 +224,7 @@ class Faults(unittest.TestCase):
         self.assertEqual(code, 0, stderr)
         for role in ("sensors", "avoidance", "target"):
             self.assertIn("%s restarted" % role, stderr)
+        check_sample_counts(self, out, ["sensors", "avoidance", "target"])
         seq = stages(out)
         lost, back = gap_start(out, "sensors_proximity.csv", 6.0)
         blind = first_after(seq, lost, "blind_hold")
@@ -213,6 +249,120 @@ class Faults(unittest.TestCase):
         print("metrics:", {k: m[k] for k in ("collisions", "min_clearance_m", "distance_peak_m")})
         self.assertEqual(m["collisions"], 0)
         self.assertEqual(seq[-1][1], "follow")
+
+    def controller_fault(self, name, fault, restart_delay=None):
+        """Realtime scenario 1 (sine) at 1.5 m; `fault(run)` at t = 8 s. Returns (exit status,
+        stderr, run directory, vehicle rows after the fault, events)."""
+        work = harness.scratch(name)
+        out = os.path.join(work, "run")
+        run = RealtimeRun(scenario(work, "scenario1_sine", 16.0), out,
+                          restart_delay=restart_delay)
+        run.wait_sim(8.0)
+        fault(run)
+        code, stdout, stderr = run.finish()
+        after = [r for r in table(out, "vehicle_state.csv") if float(r["time_s"]) >= 8.0]
+        events = [(float(r["time_s"]), r["kind"], r["text"]) for r in table(out, "sim_events.csv")]
+        return code, stdout + stderr, out, after, events
+
+    def test_controller_killed_and_restarted_at_once_recovers_in_the_air(self):
+        def kill(run):
+            os.kill(run.pids["controller"], signal.SIGKILL)
+        # The default restart delay (0 s): the new controller is back within the motor timeout.
+        code, output, out, after, events = self.controller_fault("kill-controller", kill)
+        self.assertEqual(code, 0, output)
+        self.assertIn("controller restarted", output)
+        z0 = float(after[0]["z_m"])
+        low = min(float(r["z_m"]) for r in after)
+        worst_tilt = max(abs(float(r["roll_rad"])) + abs(float(r["pitch_rad"])) for r in after)
+        kinds = [k for _, k, _ in events]
+        print("controller killed at z = %.3f m: lowest %.3f m, altitude lost %.3f m, worst "
+              "|roll| + |pitch| %.3f rad; events %s" % (z0, low, z0 - low, worst_tilt, kinds))
+        m = harness.metrics(out)
+        print("command gap max %.3f s, stale command ticks %d" %
+              (m["command_gap_max_s"], m["stale_command_ticks"]))
+        self.assertGreater(low, 0.5, "the vehicle fell towards the ground")
+        self.assertNotIn("touchdown", kinds)
+        self.assertNotIn("crash", kinds)
+        self.assertEqual(m["crashes"], 0)
+        self.assertEqual(m["verdict"], "ok")
+        self.assertLess(m["command_gap_max_s"], 0.5)  # within the motor timeout: never cut
+        self.assertEqual(stages(out)[-1][1], "follow")
+
+    def test_controller_restarted_too_late_crashes_and_fails_the_run(self):
+        def kill(run):
+            os.kill(run.pids["controller"], signal.SIGKILL)
+        # 2 s: the motors hold the last command for 0.5 s, stop, and the vehicle falls 1.5 m.
+        code, output, out, after, events = self.controller_fault(
+            "kill-controller-late", kill, restart_delay=2)
+        m = harness.metrics(out)
+        crash = [(t, text) for t, k, text in events if k == "crash"]
+        print("restarted after 2 s: exit status %d, crashes %d %s, verdict %s; events %s" %
+              (code, m["crashes"], crash, m["verdict"], [(round(t, 2), k) for t, k, _ in events]))
+        self.assertEqual(code, 3, output)
+        self.assertIn("the vehicle crashed", output)
+        self.assertEqual(m["crashes"], 1)
+        self.assertEqual(m["verdict"], "crashed")
+        self.assertEqual(m["crash_events"][0]["hit"], "ground")
+        self.assertGreater(m["crash_events"][0]["speed_mps"], 2.0)
+        kinds = [k for _, k, _ in events]
+        self.assertLess(kinds.index("motors_cut"), kinds.index("crash"))
+        self.assertIn("motors_armed", kinds)  # the restarted controller drives the rotors again
+        # The ground held it: never below its feet by more than the contact's give.
+        self.assertGreater(min(float(r["z_m"]) for r in after), -0.05)
+
+    def test_controller_stopped_for_300_ms_recovers(self):
+        def freeze(run):
+            os.kill(run.pids["controller"], signal.SIGSTOP)
+            time.sleep(0.3)
+            os.kill(run.pids["controller"], signal.SIGCONT)
+        code, output, out, after, events = self.controller_fault("stop-controller", freeze)
+        m = harness.metrics(out)
+        z0 = float(after[0]["z_m"])
+        low = min(float(r["z_m"]) for r in after)
+        kinds = [k for _, k, _ in events]
+        print("controller stopped 0.3 s at z = %.3f m: lowest %.3f m; command gap max %.3f s, "
+              "stale ticks %d; events %s" % (z0, low, m["command_gap_max_s"],
+                                             m["stale_command_ticks"], kinds))
+        self.assertEqual(code, 0, output)
+        self.assertNotIn("motors_cut", kinds)
+        self.assertEqual(m["crashes"], 0)
+        self.assertGreater(low, 1.0)
+        self.assertGreaterEqual(m["command_gap_max_s"], 0.25)  # the freeze shows in the metric
+        self.assertGreater(m["stale_command_ticks"], 0)
+
+    def test_the_land_stage_ends_on_the_ground_with_the_motors_idle(self):
+        # The target frozen from 5 s: predict 1 s, hold 1 s, then land from 1.5 m at 0.4 m/s
+        # (down by about 11.5 s). Resumed at 15.8 s, so that it can end the run with the others.
+        work = harness.scratch("land")
+        out = os.path.join(work, "run")
+        s = harness.derived_scenario("scenario1_sine", os.path.join(work, "s.yaml"), [
+            ("mode: lockstep", "mode: realtime"), ("duration_s: 30.0", "duration_s: 16.5"),
+            ("  max_tilt: 0.6", "  max_tilt: 0.6\n  hold: 1.0")])
+        run = RealtimeRun(s, out)
+        run.wait_sim(5.0)
+        os.kill(run.pids["target"], signal.SIGSTOP)
+        run.wait_sim(15.8)
+        os.kill(run.pids["target"], signal.SIGCONT)
+        code, stdout, stderr = run.finish()
+        self.assertEqual(code, 0, stderr)
+        landed = [(float(r["time_s"]), r["reason"]) for r in table(out, "control_status.csv")
+                  if r["reason"] == "landed"]
+        self.assertTrue(landed, "the controller never said landed")
+        t0 = landed[0][0]
+        window = lambda rows: [r for r in rows if t0 + 1.0 <= float(r["time_s"]) <= 15.5]
+        state = window(table(out, "vehicle_state.csv"))
+        motors = window(table(out, "control_motors.csv"))
+        events = [(float(r["time_s"]), r["kind"], r["text"]) for r in table(out, "sim_events.csv")]
+        print("landed at %.2f s; z then %.4f-%.4f m; events %s" % (
+            t0, min(float(r["z_m"]) for r in state), max(float(r["z_m"]) for r in state),
+            [(round(t, 2), k, x) for t, k, x in events]))
+        self.assertLess(t0, 13.0)
+        for r in state:
+            self.assertAlmostEqual(float(r["z_m"]), 0.05, delta=0.002)  # on its feet
+        for r in motors:
+            self.assertEqual([float(r["thrust%d_n" % i]) for i in range(4)], [0.0] * 4)
+        self.assertIn("touchdown", [k for _, k, _ in events])
+        self.assertEqual(harness.metrics(out)["crashes"], 0)
 
     def test_lockstep_fails_loudly_naming_a_missing_service(self):
         work = harness.scratch("lockstep-missing")

@@ -1,5 +1,5 @@
 """Another DDS vendor plays roles of a run (interop/cyclone: Cyclone DDS, in C), over the same IDL
-topics and the same service protocol (sim/hello, readiness, sim/ack):
+topics and the same service protocol (sim/hello, readiness, the acks on sim/ack/ROLE):
   - its target in place of uav_target_scripted records the same bytes in every CSV;
   - its observer, announced by run.observers, receives every vehicle/state tick;
   - its target built from a mutated IDL (one more field in TargetState) is refused by the type

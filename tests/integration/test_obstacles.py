@@ -15,11 +15,18 @@ import harness
 
 
 def fly(name, tag, replace=()):
+    """Flies a derived scenario; a run whose vehicle crashed (run.sh exit status 3, scenario 2's
+    one obstacle contact) is a result here, not a failure: its metrics must say so."""
     work = harness.scratch(tag)
     scenario = harness.derived_scenario(name, os.path.join(work, "s.yaml"), list(replace))
     out = os.path.join(work, "run")
-    harness.run(scenario, out)
-    return out, harness.metrics(out)
+    p = harness.run(scenario, out, check=False)
+    m = harness.metrics(out)
+    if p.returncode == 3:
+        assert m["verdict"] == "crashed" and m["crashes"] > 0, m
+    elif p.returncode != 0:
+        harness.run(scenario, out)  # fails, showing the logs
+    return out, m
 
 
 def summary(m):
@@ -95,6 +102,9 @@ class Obstacles(unittest.TestCase):
         print("tilt saturation: scenario 2 %.4f, scenario 3 %.4f; max tilt %.3f vs %.3f rad" %
               (m2["tilt_saturation_fraction"], m3["tilt_saturation_fraction"],
                m2["max_tilt_rad"], m3["max_tilt_rad"]))
+        # Its one obstacle contact is a crash: the run's verdict says so.
+        self.assertEqual(m2["crashes"], m2["collisions"])
+        self.assertEqual(m2["verdict"], "crashed" if m2["collisions"] else "ok")
         self.assertGreater(m2["tilt_saturation_fraction"], 0.01)
         self.assertEqual(m3["tilt_saturation_fraction"], 0)
         self.assertGreater(m2["max_tilt_rad"], 2.0 * m3["max_tilt_rad"])

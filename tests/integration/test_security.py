@@ -1,8 +1,12 @@
-"""DDS Security (UAV_SECURITY_DIR, keys from deploy/security/make-keys.sh): a secure lockstep run
-records exactly what a plain run records; during a secure realtime flight an outsider without
-identity hears nothing and commands nothing, a valid identity without the permission cannot
-create a control/motors writer, and the vehicle flies as usual; a tampered permissions document
-stops its service. Also prints the real-time factor of a lockstep run, plain and secure."""
+"""DDS Security (UAV_SECURITY_DIR, keys from deploy/security/make-keys.sh, which makes only the
+run's identities, with the CA key apart): a secure lockstep run records exactly what a plain run
+records; during a secure realtime flight an outsider without identity hears nothing and commands
+nothing, an impostor with a controller certificate from another CA hears nothing and the services
+log refusing its participant, a valid identity without the permission (the intruder, made here)
+cannot create a control/motors writer, the controller's identity cannot write the sensors' ack
+topic and its acks naming the sensors on its own topic are refused, and the vehicle flies as
+usual; a tampered permissions document stops its service. Also prints the real-time factor of a
+lockstep run, plain and secure."""
 import contextlib
 import filecmp
 import os
@@ -15,6 +19,7 @@ import time
 import unittest
 
 import harness
+import identities
 
 VAR = "UAV_SECURITY_DIR"
 MAKE_KEYS = os.path.join(harness.ROOT, "deploy", "security", "make-keys.sh")
@@ -25,6 +30,9 @@ REALTIME = [("duration_s: 30.0", "duration_s: 16.0"), ("mode: lockstep", "mode: 
 CEILING_M = 3.0
 # The probe's commands carry ticks from here on: no run has that many.
 PROBE_TICKS = 1000000
+# The identities of a run (make-keys.sh); the tests make their own beside them.
+ROLES = ["dynamics", "sensors", "target", "avoidance", "controller", "recorder", "viewer"]
+ACKING = ["sensors", "target", "avoidance", "controller", "recorder"]
 
 
 @contextlib.contextmanager
@@ -52,10 +60,11 @@ def probe_env(keys):
     return env
 
 
-def start_probe(mode, keys=None, identity=None, seconds=4.0):
+def start_probe(mode, keys=None, identity=None, seconds=4.0, extra=()):
     cmd = [PROBE, "--domain", str(harness.domain()), "--mode", mode, "--seconds", str(seconds)]
     if identity:
         cmd += ["--identity", identity]
+    cmd += list(extra)
     return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             env=probe_env(keys))
 
@@ -72,10 +81,29 @@ def finish(p, timeout=60):
 
 
 def count(pattern, text):
+    return int(found(pattern, text))
+
+
+def found(pattern, text):
     m = re.search(pattern, text)
     if m is None:
         raise AssertionError("no '%s' in the probe's output:\n%s" % (pattern, text))
-    return int(m.group(1))
+    return m.group(1)
+
+
+def logs(out):
+    """Every log of a run directory: {name: text}."""
+    d = os.path.join(out, "logs")
+    texts = {}
+    for name in sorted(os.listdir(d)):
+        with open(os.path.join(d, name), errors="replace") as f:
+            texts[name] = f.read()
+    return texts
+
+
+def run_make_keys(*args):
+    return subprocess.run([MAKE_KEYS, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                          text=True, timeout=120)
 
 
 def start_run(scenario, out, keys):
@@ -123,10 +151,17 @@ class Security(unittest.TestCase):
                 raise AssertionError("%s is missing (build the project first)" % f)
         cls.work = harness.scratch("security")
         cls.keys = os.path.join(cls.work, "keys")
-        p = subprocess.run([MAKE_KEYS, cls.keys], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                           text=True, timeout=120)
+        p = run_make_keys(cls.keys)
         if p.returncode != 0:
             raise AssertionError("make-keys.sh failed:\n" + p.stdout + p.stderr)
+        # The test's own identities, each in a directory of its own: the intruder, a member of
+        # the run (signed by its CA) that may read every topic and write none; and a controller
+        # certificate from another CA, with documents that CA signed.
+        cls.members = identities.member(cls.keys, os.path.join(cls.keys, "ca-private",
+                                                               "ca_key.pem"),
+                                        os.path.join(cls.work, "members"), "intruder")
+        cls.foreign = identities.foreign(cls.keys, os.path.join(cls.work, "foreign"),
+                                         "controller", publish=["control/motors", "sim/hello"])
 
     def scenario(self, name, replace):
         return harness.derived_scenario("scenario1_sine", os.path.join(self.work, name), replace)
@@ -134,27 +169,74 @@ class Security(unittest.TestCase):
     def test_make_keys_is_idempotent_and_only_the_controller_may_command(self):
         with open(os.path.join(self.keys, "controller", "cert.pem")) as f:
             cert = f.read()
-        p = subprocess.run([MAKE_KEYS, self.keys], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                           text=True, timeout=120)
+        p = run_make_keys(self.keys)
         self.assertEqual(p.returncode, 0, p.stderr)
         self.assertIn("kept identities", p.stdout)
         with open(os.path.join(self.keys, "controller", "cert.pem")) as f:
             self.assertEqual(f.read(), cert, "a re-run replaced an existing identity")
-        self.assertEqual(os.stat(os.path.join(self.keys, "ca", "ca_key.pem")).st_mode & 0o077, 0)
-        roles = ["dynamics", "sensors", "target", "avoidance", "controller", "recorder", "viewer",
-                 "intruder"]
-        for role in roles:
-            for f in ("cert.pem", "key.pem", "permissions.p7s"):
-                self.assertTrue(os.path.exists(os.path.join(self.keys, role, f)), role + "/" + f)
+        # The run's identities only; the CA key apart from what the services read, owner-only.
+        self.assertEqual(sorted(d for d in os.listdir(self.keys)
+                                if os.path.isdir(os.path.join(self.keys, d))),
+                         sorted(ROLES + ["ca", "ca-private"]))
+        self.assertEqual(sorted(os.listdir(os.path.join(self.keys, "ca"))),
+                         ["identity_ca.pem", "permissions_ca.pem"])
+        private = os.path.join(self.keys, "ca-private")
+        self.assertEqual(os.listdir(private), ["ca_key.pem"])
+        self.assertEqual(os.stat(private).st_mode & 0o777, 0o700)
+        self.assertEqual(os.stat(os.path.join(private, "ca_key.pem")).st_mode & 0o777, 0o600)
+        for role in ROLES:
+            self.assertEqual(sorted(os.listdir(os.path.join(self.keys, role))),
+                             ["cert.pem", "key.pem", "permissions.p7s", "permissions.xml"], role)
             with open(os.path.join(self.keys, role, "permissions.xml")) as f:
                 text = f.read()
             publish = re.search(r"<publish>(.*?)</publish>", text, re.S)
-            may_command = publish is not None and "control/motors" in publish.group(1)
-            self.assertEqual(may_command, role == "controller", role)
-            self.assertNotRegex(publish.group(1) if publish else "", r"<topic>\*</topic>", role)
+            published = re.findall(r"<topic>(.*?)</topic>", publish.group(1)) if publish else []
+            self.assertEqual("control/motors" in published, role == "controller", role)
+            self.assertNotIn("*", published, role)
+            # A role may answer ticks only as itself: of the ack topics, its own alone.
+            self.assertEqual([t for t in published if t.startswith("sim/ack")],
+                             ["sim/ack/" + role] if role in ACKING else [], role)
         usage = subprocess.run([MAKE_KEYS, "--help"], stdout=subprocess.PIPE, text=True)
         self.assertEqual(usage.returncode, 0)
         self.assertIn("usage:", usage.stdout)
+        self.assertIn("--ca-dir", usage.stdout)
+
+    def test_make_keys_keeps_the_ca_key_where_it_is_told(self):
+        # GIVEN --ca-dir: no CA key anywhere under the services' directory
+        keys, offline = os.path.join(self.work, "keys-apart"), os.path.join(self.work, "offline")
+        p = run_make_keys("--ca-dir", offline, keys)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        for top, _, files in os.walk(keys):
+            self.assertNotIn("ca_key.pem", files, top)
+        self.assertEqual(os.stat(offline).st_mode & 0o777, 0o700)
+        self.assertEqual(os.stat(os.path.join(offline, "ca_key.pem")).st_mode & 0o777, 0o600)
+        # WHEN it is re-run without it THEN the missing key is named, nothing is replaced
+        with open(os.path.join(keys, "ca", "identity_ca.pem")) as f:
+            ca = f.read()
+        p = run_make_keys(keys)
+        self.assertEqual(p.returncode, 1, p.stdout)
+        self.assertIn("ca_key.pem is missing", p.stderr)
+        self.assertIn("--ca-dir", p.stderr)
+        p = run_make_keys("--ca-dir", offline, keys)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertIn("kept identities", p.stdout)
+        with open(os.path.join(keys, "ca", "identity_ca.pem")) as f:
+            self.assertEqual(f.read(), ca)
+        # A directory a service reads is refused for the CA key.
+        p = run_make_keys("--ca-dir", os.path.join(keys, "controller"), keys)
+        self.assertEqual(p.returncode, 2, p.stdout)
+        # AND a key directory of an earlier version (the CA key in ca/) has its key moved apart
+        old = os.path.join(self.work, "keys-old")
+        shutil.copytree(self.keys, old)
+        os.rename(os.path.join(old, "ca-private", "ca_key.pem"),
+                  os.path.join(old, "ca", "ca_key.pem"))
+        os.rmdir(os.path.join(old, "ca-private"))
+        p = run_make_keys(old)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertIn("moved the CA key", p.stdout)
+        self.assertIn("kept identities", p.stdout)
+        self.assertFalse(os.path.exists(os.path.join(old, "ca", "ca_key.pem")))
+        self.assertEqual(os.stat(os.path.join(old, "ca-private")).st_mode & 0o777, 0o700)
 
     def test_a_missing_file_is_named(self):
         p = start_probe("listen", keys=self.keys, identity="nobody", seconds=0.5)
@@ -197,23 +279,35 @@ class Security(unittest.TestCase):
         probes = []
         try:
             wait_flying(run, out)
-            # Inside the 16 s flight: the outsiders and the intruder's listener at once, then the
-            # intruder's writer.
+            # Inside the 16 s flight: the outsiders and the intruder's listener at once; then the
+            # intruder's writer, the impostor, and the controller's identity answering as the
+            # sensors, on their topic and on its own.
             probes = [start_probe("listen"), start_probe("command"),
-                      start_probe("listen", keys=self.keys, identity="intruder", seconds=6.0)]
+                      start_probe("listen", keys=self.members, identity="intruder", seconds=6.0)]
             plain_listen, plain_listen_out = finish(probes[0])
             plain_command, plain_command_out = finish(probes[1])
             intruder_listen, intruder_listen_out = finish(probes[2])
-            probes.append(start_probe("command", keys=self.keys, identity="intruder"))
-            intruder_command, intruder_command_out = finish(probes[3])
+            later = {
+                "intruder_command": start_probe("command", keys=self.members,
+                                                identity="intruder"),
+                "impostor": start_probe("listen", keys=self.foreign, identity="controller"),
+                "ack_theirs": start_probe("ack", keys=self.keys, identity="controller",
+                                          seconds=1.0, extra=["--as", "sensors"]),
+                "ack_own": start_probe("ack", keys=self.keys, identity="controller",
+                                       extra=["--as", "sensors", "--on", "controller"]),
+            }
             if intruder_listen == 0 and "received 0 " in intruder_listen_out:
                 # Now and then the handshake of a newcomer with the dynamics does not complete
                 # in time on a busy machine; a fresh participant gets a fresh handshake.
                 sys.stderr.write("\nintruder heard nothing (%s); listening again\n"
                                  % intruder_listen_out.strip().splitlines()[-1])
-                probes.append(start_probe("listen", keys=self.keys, identity="intruder",
-                                          seconds=5.0))
-                intruder_listen, intruder_listen_out = finish(probes[4])
+                later["intruder_listen"] = start_probe("listen", keys=self.members,
+                                                       identity="intruder", seconds=5.0)
+            probes += list(later.values())
+            result = {name: finish(p) for name, p in later.items()}
+            intruder_command, intruder_command_out = result["intruder_command"]
+            if "intruder_listen" in result:
+                intruder_listen, intruder_listen_out = result["intruder_listen"]
             stdout, stderr = run.communicate(timeout=120)
         finally:
             for p in probes:
@@ -234,6 +328,32 @@ class Security(unittest.TestCase):
                            intruder_listen_out)
         self.assertEqual(intruder_command, 3, intruder_command_out)
         self.assertIn("writer refused", intruder_command_out)
+        # (c) A controller certificate from another CA: refused at authentication, so it hears
+        # nothing, and the services say so in their logs, naming its participant.
+        impostor, impostor_out = result["impostor"]
+        self.assertEqual(impostor, 0, impostor_out)
+        self.assertEqual(count(r"received (\d+) vehicle/state", impostor_out), 0)
+        self.assertEqual(count(r"matched (\d+) writers", impostor_out), 0)
+        guid = found(r"participant (\S+)", impostor_out)
+        texts = logs(out)
+        naming = [name for name, text in texts.items()
+                  if "DDS Security: refused participant " + guid in text]
+        self.assertTrue(naming, "no log of %s names the refused participant %s:\n%s" % (
+            out, guid, "\n".join("--- %s\n%s" % kv for kv in texts.items())))
+        # (d) The controller's identity answers only as itself: the sensors' ack topic is not
+        # its to write, and its acks naming the sensors on its own topic are refused by the
+        # dynamics (and the recorder), so they never count.
+        ack_theirs, ack_theirs_out = result["ack_theirs"]
+        self.assertEqual(ack_theirs, 3, ack_theirs_out)
+        self.assertIn("writer refused: controller cannot create a writer on sim/ack/sensors",
+                      ack_theirs_out)
+        ack_own, ack_own_out = result["ack_own"]
+        self.assertEqual(ack_own, 0, ack_own_out)
+        self.assertGreater(count(r"matched (\d+) readers", ack_own_out), 0, ack_own_out)
+        self.assertRegex(texts["dynamics.log"], r"dynamics: refused \d+ sample\(s\) on "
+                         r"sim/ack/controller: an ack naming 'sensors'")
+        self.assertEqual([r for r in harness.rows(out, "sim_ack.csv")
+                          if int(r["tick"]) >= PROBE_TICKS], [])
         # The flight itself is untouched.
         self.assertEqual(probe_commands_recorded(out), 0)
         self.assertLess(max_altitude(out), CEILING_M)

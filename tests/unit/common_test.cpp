@@ -7,7 +7,10 @@
 #include <fstream>
 #include <limits>
 #include <random>
+#include <stdexcept>
+#include <thread>
 
+#include "uav/fatal.hpp"
 #include "uav/math.hpp"
 #include "uav/scenario.hpp"
 #include "uav/topic_table.hpp"
@@ -209,6 +212,35 @@ TEST(TopicTable, EveryTopicHasKnownProfilesAndEveryRoleADefault) {
   for (const auto& r : table::roles()) EXPECT_FALSE(r.executable.empty()) << r.name;
   EXPECT_TRUE(table::is_observer("observer/cyclone"));
   EXPECT_FALSE(table::is_observer("target"));
+}
+
+// A program that fails says why, whichever thread failed (uav/fatal.hpp).
+TEST(Fatal, AnExceptionLeavingAThreadIsReportedWithItsMessageAndStatusOne) {
+  // GIVEN a worker thread that throws (as a recorder's writing thread on a full disk could)
+  // THEN the process prints the program, "error" and the message, and exits 1 (not an abort).
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        fatal::report_terminate("uav_test");
+        std::thread worker([] { throw std::runtime_error("run/x.csv: No space left on device"); });
+        worker.join();
+      },
+      ::testing::ExitedWithCode(1),
+      "uav_test: error: uncaught exception: run/x.csv: No space left on device");
+}
+
+TEST(Fatal, GuardedMainReportsWhatLeavesMainAndReturnsOne) {
+  testing::internal::CaptureStderr();
+  const int code = fatal::guarded_main("uav_test", []() -> int { throw 42; });
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(code, 1);
+  EXPECT_EQ(err, "uav_test: error: an exception that is not a std::exception\n");
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(fatal::guarded_main("uav_test",
+                                []() -> int { throw std::runtime_error("map.bt: truncated"); }),
+            1);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "uav_test: error: map.bt: truncated\n");
+  EXPECT_EQ(fatal::guarded_main("uav_test", [] { return 3; }), 3);
 }
 
 }  // namespace

@@ -19,15 +19,20 @@
 namespace uav {
 namespace {
 
+// Msg's topics (its own, or those given: the acks) are rows of the table with Msg's type.
 template <typename Msg>
-void expect_in_table(std::set<std::string>& seen) {
-  const table::TopicRow& row = table::topic(Topic<Msg>::kName);
-  EXPECT_EQ(row.type, Topic<Msg>::kType) << row.name;
-  // The DDS type name the generated type support registers is the table's.
-  typename Topic<Msg>::PubSub type;
-  EXPECT_EQ(std::string(type.getName()), std::string(row.type));
-  EXPECT_EQ(msg::type_hash(row.type).size(), 16u) << row.type;
-  seen.insert(Topic<Msg>::kName);
+void expect_in_table(std::set<std::string>& seen,
+                     const std::vector<std::string>& names = {Topic<Msg>::kName}) {
+  EXPECT_FALSE(names.empty()) << Topic<Msg>::kType;
+  for (const std::string& name : names) {
+    const table::TopicRow& row = table::topic(name);
+    EXPECT_EQ(row.type, Topic<Msg>::kType) << row.name;
+    // The DDS type name the generated type support registers is the table's.
+    typename Topic<Msg>::PubSub type;
+    EXPECT_EQ(std::string(type.getName()), std::string(row.type));
+    EXPECT_EQ(msg::type_hash(row.type).size(), 16u) << row.type;
+    seen.insert(name);
+  }
 }
 
 TEST(TopicTable, EveryMessageTypeIsInTheTableAndEveryRowHasAType) {
@@ -36,7 +41,7 @@ TEST(TopicTable, EveryMessageTypeIsInTheTableAndEveryRowHasAType) {
   expect_in_table<msg::SimEnd>(seen);
   expect_in_table<msg::VehicleState>(seen);
   expect_in_table<msg::SimEvent>(seen);
-  expect_in_table<msg::LockstepAck>(seen);
+  expect_in_table<msg::LockstepAck>(seen, table::ack_topics());
   expect_in_table<msg::ServiceHello>(seen);
   expect_in_table<msg::OctomapMsg>(seen);
   expect_in_table<msg::Proximity>(seen);
@@ -48,6 +53,37 @@ TEST(TopicTable, EveryMessageTypeIsInTheTableAndEveryRowHasAType) {
   expect_in_table<msg::ControlStatus>(seen);
   for (const auto& row : table::topics())
     EXPECT_EQ(seen.count(std::string(row.name)), 1u) << row.name;
+}
+
+TEST(TopicTable, EveryRoleButTheMasterAcksOnItsOwnTopic) {
+  // GIVEN the roles WHEN each answers THEN on a topic of its own, which the table has (the
+  // permissions of each role follow from it); every observer shares sim/ack/observer.
+  std::set<std::string> topics;
+  for (const auto& r : table::roles()) {
+    if (r.name == "dynamics") continue;  // the master publishes the ticks, it never acks
+    const std::string t = table::ack_topic(r.name);
+    EXPECT_EQ(t, "sim/ack/" + std::string(r.name));
+    EXPECT_EQ(table::topic(t).type, table::kAckType) << t;
+    topics.insert(t);
+  }
+  EXPECT_EQ(table::ack_topic("observer/cyclone"), "sim/ack/observer");
+  topics.insert("sim/ack/observer");
+  const std::vector<std::string> all = table::ack_topics();
+  EXPECT_EQ(std::set<std::string>(all.begin(), all.end()), topics);
+}
+
+TEST(Validate, AnAckCountsOnlyOnTheTopicOfTheRoleItNames) {
+  // GIVEN acks naming sensors WHEN one arrives on the sensors' topic and one on the controller's
+  // THEN only the first is taken: a role answers only as itself.
+  msg::LockstepAck a;
+  a.service("sensors");
+  a.tick(-1);
+  EXPECT_EQ(validate::invalid_reason(a, "sim/ack/sensors"), "");
+  const std::string why = validate::invalid_reason(a, "sim/ack/controller");
+  EXPECT_NE(why.find("an ack naming 'sensors'"), std::string::npos) << why;
+  a.service("observer/x");
+  EXPECT_EQ(validate::invalid_reason(a, "sim/ack/observer"), "");
+  EXPECT_NE(validate::invalid_reason(a, "sim/ack/sensors"), "");
 }
 
 TEST(TypeHash, DiffersBetweenTypesAndIsStable) {
@@ -150,11 +186,10 @@ class Master final : public service::Service {
   service::Output<msg::VehicleState>& state_ = output<msg::VehicleState>();
   service::Output<msg::SimEnd>& end_ = output<msg::SimEnd>();
   service::Input<msg::MotorCommand>& motors_ = input<msg::MotorCommand>(service::Tick::kCurrent);
-  service::Input<msg::LockstepAck>& acks_ =
-      input<msg::LockstepAck>([this](const msg::LockstepAck& a) {
-        std::lock_guard<std::mutex> lock(mutex_);
-        answered_ = std::max<std::int64_t>(answered_, a.tick());
-      });
+  service::AckInputs& acks_ = acks([this](const msg::LockstepAck& a) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    answered_ = std::max<std::int64_t>(answered_, a.tick());
+  });
 };
 
 class Echo final : public service::Service {
@@ -205,9 +240,82 @@ TEST(Service, TwoServicesInOneProcessRunALockstepFromTheirHellos) {
   const std::string ports = echo.ports_table();
   EXPECT_NE(ports.find("reads vehicle/state uav::msg::VehicleState current required"),
             std::string::npos);
-  EXPECT_NE(ports.find("writes sim/ack"), std::string::npos);
+  EXPECT_NE(ports.find("writes sim/ack/controller uav::msg::LockstepAck"), std::string::npos);
+  EXPECT_EQ(ports.find("writes sim/ack/sensors"), std::string::npos);
   EXPECT_NE(ports.find("reads sim/end uav::msg::SimEnd newest optional end of run"),
             std::string::npos);
+}
+
+TEST(Reader, CountsWhatANewerSampleReplacedBeforeItWasTaken) {
+  // GIVEN a writer and a reader of vehicle/state in one participant, on a domain of their own
+  dds::Participant p(205, "superseded", dds::default_qos_file(), "uav_participant",
+                     dds::run_partitions("superseded-test", false));
+  dds::Writer<msg::VehicleState> writer(p, "control");
+  dds::Reader<msg::VehicleState> reader(p, "control", nullptr, 4);
+  ASSERT_TRUE(p.waker().wait_until([&] { return writer.matched() == 1 && reader.matched() == 1; },
+                                   std::chrono::seconds(10)));
+  std::int64_t tick = 0;
+  const auto write = [&](int n) {
+    const std::uint64_t want = reader.received() + static_cast<std::uint64_t>(n);
+    for (int i = 0; i < n; ++i) {
+      msg::VehicleState v;
+      v.vehicle_id(1);
+      v.tick(tick++);
+      writer.write(v);
+    }
+    ASSERT_TRUE(
+        p.waker().wait_until([&] { return reader.received() == want; }, std::chrono::seconds(10)));
+  };
+  // WHEN three samples arrive before a "newest" read THEN the two before the newest were
+  // superseded; reading the same newest again supersedes nothing.
+  write(3);
+  ASSERT_EQ(reader.latest()->tick(), 2);
+  EXPECT_EQ(reader.superseded(), 2u);
+  ASSERT_EQ(reader.latest()->tick(), 2);
+  EXPECT_EQ(reader.superseded(), 2u);
+  // WHEN two more arrive and the newest is taken THEN one more (tick 3) was superseded.
+  write(2);
+  ASSERT_EQ(reader.take_newest()->tick(), 4);
+  EXPECT_EQ(reader.superseded(), 3u);
+  // WHEN a tick is taken THEN the older ones never taken were superseded (5, 6 skipped for 7).
+  write(3);
+  ASSERT_EQ(reader.take_tick(7)->tick(), 7);
+  EXPECT_EQ(reader.superseded(), 5u);
+  // WHEN more arrive than the inbox holds (4) THEN the ones it dropped were superseded too, and
+  // taking all of the rest supersedes nothing.
+  write(6);
+  EXPECT_EQ(reader.take_all().size(), 4u);
+  EXPECT_EQ(reader.superseded(), 7u);
+  EXPECT_EQ(reader.received(), 14u);
+}
+
+TEST(Reader, ACallbackKnowsWhichParticipantWroteTheSample) {
+  // GIVEN two participants: the writer's origin is what the reader's callback sees, and it
+  // differs from the reader's own participant's (a restarted service is a new origin).
+  dds::Participant a(206, "a", dds::default_qos_file(), "uav_participant",
+                     dds::run_partitions("origin-test", false));
+  dds::Participant b(206, "b", dds::default_qos_file(), "uav_participant",
+                     dds::run_partitions("origin-test", false));
+  std::mutex mutex;
+  std::vector<dds::Origin> seen;
+  dds::Reader<msg::SimEvent> reader(b, "control", [&](const msg::SimEvent&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    seen.push_back(dds::callback_origin());
+  });
+  dds::Writer<msg::SimEvent> writer(a, "control");
+  ASSERT_TRUE(
+      a.waker().wait_until([&] { return writer.matched() == 1; }, std::chrono::seconds(10)));
+  msg::SimEvent e;
+  e.vehicle_id(1);
+  e.kind("start");
+  writer.write(e);
+  ASSERT_TRUE(
+      b.waker().wait_until([&] { return reader.received() == 1; }, std::chrono::seconds(10)));
+  std::lock_guard<std::mutex> lock(mutex);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_EQ(seen[0], a.origin());
+  EXPECT_NE(seen[0], b.origin());
+  EXPECT_EQ(dds::callback_origin(), dds::Origin{});  // outside a callback: none
 }
 
 }  // namespace

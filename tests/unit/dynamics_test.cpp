@@ -31,8 +31,17 @@ using math::Vec3;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-VehicleConfig asymmetric_vehicle() {
+// Far above the ground, where a test of free flight cannot reach it (the ground has its own tests).
+constexpr double kHighM = 1000.0;
+
+VehicleConfig high_vehicle() {
   VehicleConfig c;
+  c.initial_position_m = {-2.0, 0.5, kHighM};
+  return c;
+}
+
+VehicleConfig asymmetric_vehicle() {
+  VehicleConfig c = high_vehicle();
   c.inertia_kgm2 = {0.01, 0.02, 0.03};
   return c;
 }
@@ -110,7 +119,7 @@ TEST(RigidBodyTest, EulerRatesMatchFiniteDifferenceOfEulerAngles) {
   const VehicleConfig c = asymmetric_vehicle();
   RigidBody body(c);
   VehicleSample init;
-  init.position_m = Vec3(0.0, 0.0, 100.0);
+  init.position_m = Vec3(0.0, 0.0, kHighM);
   init.euler_rad = Vec3(std::atan2(0.012, 0.014), 0.0, 0.0);
   init.body_rates_radps = Vec3(1.0, -0.7, 0.4);
   body.set_state(init);
@@ -198,6 +207,7 @@ TEST(RigidBodyTest, TorqueFreeBodyConservesAngularMomentumAndEnergy) {
   const VehicleConfig c = asymmetric_vehicle();
   RigidBody body(c);
   VehicleSample init;
+  init.position_m = Vec3(0.0, 0.0, kHighM);
   init.euler_rad = Vec3(0.3, -0.2, 1.0);
   init.body_rates_radps = Vec3(0.5, 2.0, -0.8);
   body.set_state(init);
@@ -256,7 +266,7 @@ TEST(RigidBodyTest, DifferentialYawThrustGivesYawAcceleration) {
 
 TEST(RigidBodyTest, ExternalTorqueGivesYawAcceleration) {
   // GIVEN a body at rest with a test torque about body z (gravity stays, so it also falls)
-  const VehicleConfig c;
+  const VehicleConfig c = high_vehicle();
   RigidBody body(c);
   const double tau_z = 0.03;
   body.set_external_wrench_for_test(Vec3::Zero(), Vec3(0.0, 0.0, tau_z));
@@ -387,7 +397,7 @@ TEST(RigidBodyTest, NonFiniteThrustIsTreatedAsZero) {
 
 TEST(RigidBodyTest, ThrustIsClampedToTheRotorLimits) {
   // GIVEN one body commanded 100 N per rotor (above the 6 N limit) and one commanded -5 N
-  const VehicleConfig c;
+  const VehicleConfig c = high_vehicle();
   RigidBody strong(c);
   strong.set_motor_thrusts({100.0, 100.0, 100.0, 100.0});
   RigidBody negative(c);
@@ -403,8 +413,9 @@ TEST(RigidBodyTest, ThrustIsClampedToTheRotorLimits) {
 }
 
 TEST(RigidBodyTest, CutMotorsForcesZeroThrust) {
-  // GIVEN a hovering body
-  const VehicleConfig c;
+  // GIVEN a body hovering high above the ground
+  VehicleConfig c;
+  c.initial_position_m = {0.0, 0.0, 50.0};
   RigidBody body(c);
   const double t = hover_thrust(c);
   body.set_motor_thrusts({t, t, t, t});
@@ -418,6 +429,116 @@ TEST(RigidBodyTest, CutMotorsForcesZeroThrust) {
   // THEN the command is ignored and the body falls freely for 1 s (constant acceleration)
   EXPECT_TRUE(s.motors_cut);
   EXPECT_NEAR(s.position_m.z(), z0 - 0.5 * kGravity, 1e-9);
+}
+
+TEST(RigidBodyTest, ArmedMotorsDriveTheRotorsAgain) {
+  // GIVEN a body whose motors were cut while it hovered high above the ground
+  VehicleConfig c;
+  c.initial_position_m = {0.0, 0.0, 50.0};
+  RigidBody body(c);
+  const double t = hover_thrust(c);
+  body.cut_motors();
+  run(body, 10, 0.01);
+  const double falling = body.state().velocity_mps.z();
+  // WHEN the motors are armed again and given more than hover thrust
+  body.arm_motors();
+  body.set_motor_thrusts({2 * t, 2 * t, 2 * t, 2 * t});
+  run(body, 100, 0.01);
+  // THEN the flag clears and the body accelerates upwards at g (twice its weight, minus it)
+  const VehicleSample s = body.state();
+  EXPECT_FALSE(s.motors_cut);
+  EXPECT_NEAR(s.velocity_mps.z(), falling + kGravity * 1.0, 1e-9);
+}
+
+// The ground plane z = 0 (Simbody's smooth sphere/half-space contact on the feet).
+VehicleConfig on_the_ground() {
+  VehicleConfig c;
+  c.initial_position_m = {0.0, 0.0, c.gear_height_m};
+  return c;
+}
+
+TEST(GroundTest, AVehicleRestsOnItsFeet) {
+  // GIVEN a vehicle standing on the ground with its motors idle
+  const VehicleConfig c = on_the_ground();
+  RigidBody body(c);
+  // WHEN 3 s pass
+  double lowest = 1.0;
+  for (int k = 0; k < 300; ++k) {
+    body.step(0.01);
+    lowest = std::min(lowest, body.lowest_point_m());
+  }
+  const VehicleSample s = body.state();
+  // THEN it settles on its feet: sunk less than a millimetre, at rest, level, in place
+  EXPECT_NEAR(s.position_m.z(), c.gear_height_m, 1e-3);
+  EXPECT_GT(lowest, -1e-3);
+  EXPECT_LT(s.velocity_mps.norm(), 1e-3);
+  EXPECT_LT(s.euler_rad.head<2>().norm(), 1e-6);
+  EXPECT_LT(s.position_m.head<2>().norm(), 1e-6);
+}
+
+TEST(GroundTest, TakesOffAndLandsAgain) {
+  // GIVEN a vehicle on the ground
+  const VehicleConfig c = on_the_ground();
+  RigidBody body(c);
+  run(body, 100, 0.01);
+  // WHEN its rotors give 1.2 m g for 1 s, then m g for 1 s, then 0.9 m g until it is down
+  const double t = hover_thrust(c);
+  body.set_motor_thrusts({1.2 * t, 1.2 * t, 1.2 * t, 1.2 * t});
+  run(body, 100, 0.01);
+  // THEN it climbs (0.2 g for 1 s: about 1 m)
+  EXPECT_NEAR(body.state().position_m.z(), c.gear_height_m + 0.5 * 0.2 * kGravity, 0.05);
+  body.set_motor_thrusts({t, t, t, t});
+  run(body, 100, 0.01);
+  body.set_motor_thrusts({0.9 * t, 0.9 * t, 0.9 * t, 0.9 * t});
+  double speed_at_touchdown = 0.0;
+  for (int k = 0; k < 400 && body.lowest_point_m() > 0.0; ++k) {
+    speed_at_touchdown = body.state().velocity_mps.norm();
+    body.step(0.01);
+  }
+  body.set_motor_thrusts({0, 0, 0, 0});
+  run(body, 200, 0.01);
+  // and lands (about 2 m/s, 0.1 g over 2 m) to rest on its feet again
+  EXPECT_GT(speed_at_touchdown, 1.5);
+  const VehicleSample s = body.state();
+  EXPECT_NEAR(s.position_m.z(), c.gear_height_m, 1e-3);
+  EXPECT_LT(s.velocity_mps.norm(), 1e-3);
+}
+
+TEST(GroundTest, AHardFallStopsAtTheGround) {
+  // GIVEN a vehicle falling from 10 m with its motors off, tilted and turning
+  VehicleConfig c;
+  c.initial_position_m = {0.0, 0.0, 10.0};
+  RigidBody body(c);
+  VehicleSample init = body.state();
+  init.euler_rad = Vec3(2.5, 0.3, 0.0);  // nearly upside down
+  init.body_rates_radps = Vec3(1.0, -2.0, 0.5);
+  body.set_state(init);
+  // WHEN it hits the ground (about 14 m/s) and 4 s pass
+  double lowest = 1e9;
+  double fastest = 0.0;
+  for (int k = 0; k < 600; ++k) {
+    fastest = std::max(fastest, body.state().velocity_mps.norm());
+    body.step(0.01);
+    lowest = std::min(lowest, body.lowest_point_m());
+  }
+  // THEN the ground stops it within a few centimetres (on its hubs or its top), and it lies still
+  EXPECT_GT(fastest, 13.0);
+  EXPECT_GT(lowest, -0.05);
+  const VehicleSample s = body.state();
+  EXPECT_GT(s.position_m.z(), 0.0);
+  EXPECT_LT(s.velocity_mps.norm(), 0.05);
+}
+
+TEST(GroundTest, ContactStepsAreDeterministic) {
+  // GIVEN two identical vehicles dropped onto the ground
+  VehicleConfig c;
+  c.initial_position_m = {0.0, 0.0, 1.0};
+  RigidBody a(c), b(c);
+  // WHEN both fall and bounce for 2 s
+  run(a, 200, 0.01);
+  run(b, 200, 0.01);
+  // THEN their states are bit-identical
+  EXPECT_TRUE(bit_identical(a.state(), b.state()));
 }
 
 TEST(RigidBodyTest, RejectsInvalidArguments) {
@@ -442,7 +563,7 @@ TEST(RigidBodyTest, RejectsInvalidArguments) {
 
 TEST(RigidBodyTest, MovedBodyKeepsIntegrating) {
   // GIVEN a falling body moved into another object halfway
-  const VehicleConfig c;
+  const VehicleConfig c = high_vehicle();
   RigidBody first(c);
   run(first, 50, 0.01);
   RigidBody moved(std::move(first));

@@ -67,5 +67,132 @@ TEST(Metrics, TiltIsTheAngleOfTheThrustAxis) {
   EXPECT_NEAR(m.max_tilt_rad, std::acos(std::cos(0.3) * std::cos(0.4)), 1e-12);
 }
 
+WriterCounts writer(const std::string& service, int number, bool reported,
+                    std::map<std::string, std::uint64_t> written,
+                    std::map<std::string, std::uint64_t> received,
+                    std::map<std::string, std::uint64_t> superseded = {}) {
+  WriterCounts w;
+  w.service = service;
+  w.executable = "uav_" + service;
+  w.number = number;
+  w.reported = reported;
+  w.written = std::move(written);
+  w.received = std::move(received);
+  w.superseded = std::move(superseded);
+  return w;
+}
+
+TEST(Samples, ARestartedWriterIsCountedPerIncarnationAndNeverNegative) {
+  // GIVEN a realtime run whose target was killed after 812 samples (no done hello: no counts)
+  // and restarted: the second incarnation wrote 1400, all received; the controller superseded
+  // 3 target samples (keep-last "newest") and reported it.
+  std::vector<WriterCounts> writers = {
+      writer("target", 1, false, {}, {{"target/state", 812}, {"target/path", 1}}),
+      writer("target", 2, true, {{"target/state", 1400}, {"target/path", 1}},
+             {{"target/state", 1400}, {"target/path", 1}}),
+      writer("controller", 1, true, {{"control/motors", 2200}}, {{"control/motors", 2200}},
+             {{"target/state", 3}, {"vehicle/state", 5}}),
+  };
+  const SampleAccount a = account_samples(writers);
+  // THEN the restart hides no loss and makes none up: written and lost are the reported
+  // incarnation's (counting received over both, as before, gave 1400 - 2212 = -812), the dead
+  // incarnation's samples are unreported, and superseded is apart from lost.
+  EXPECT_EQ(a.written.at("target/state"), 1400u);
+  EXPECT_EQ(a.lost.at("target/state"), 0);
+  EXPECT_EQ(a.lost.at("target/path"), 0);
+  EXPECT_EQ(a.lost_total, 0);
+  EXPECT_EQ(a.unreported.at("target/state"), 812u);
+  EXPECT_EQ(a.superseded.at("target/state"), 3u);
+  EXPECT_EQ(a.superseded_total, 8u);
+  // AND metrics.json says so per incarnation: the dead one's counts are null, not a number.
+  Metrics m;
+  m.samples_received = {{"target/state", 2212}, {"target/path", 2}, {"control/motors", 2200}};
+  m.writers = writers;
+  const std::string json = to_json(m);
+  EXPECT_NE(json.find("\"samples_lost_total\": 0"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"samples_unreported\": {\n    \"target/path\": 1,\n    "
+                      "\"target/state\": 812\n  }"),
+            std::string::npos)
+      << json;
+  EXPECT_NE(json.find("\"samples_superseded_total\": 8"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"target#1\": {\"executable\": \"uav_target\", \"reported\": false, "
+                      "\"written\": null, \"received\": {\"target/path\": 1, "
+                      "\"target/state\": 812}, \"lost\": null, \"superseded\": null}"),
+            std::string::npos)
+      << json;
+  EXPECT_NE(json.find("\"target#2\": {\"executable\": \"uav_target\", \"reported\": true"),
+            std::string::npos)
+      << json;
+  EXPECT_EQ(json.find(": -"), std::string::npos) << json;
+}
+
+TEST(Samples, AWriterThatReportedMoreThanArrivedLostTheDifference) {
+  // GIVEN a writer whose done hello came after a flush that timed out: 10 of its 500 samples
+  // never reached the recorder. THEN they are lost, per topic and in all.
+  const SampleAccount a = account_samples(
+      {writer("sensors", 1, true, {{"sensors/proximity", 500}}, {{"sensors/proximity", 490}})});
+  EXPECT_EQ(a.lost.at("sensors/proximity"), 10);
+  EXPECT_EQ(a.lost_total, 10);
+  EXPECT_TRUE(a.unreported.empty());
+}
+
+TEST(Samples, TheKeysExistWhenNothingWasCounted) {
+  // A run stopped before any writer reported still has every key (empty objects, zeros).
+  const std::string json = to_json(Metrics{});
+  for (const char* key :
+       {"\"samples_received\": {}", "\"samples_written\": {}", "\"samples_lost\": {}",
+        "\"samples_lost_total\": 0", "\"samples_unreported\": {}", "\"samples_superseded\": {}",
+        "\"samples_superseded_total\": 0", "\"samples_by_writer\": {}"}) {
+    EXPECT_NE(json.find(key), std::string::npos) << key << "\n" << json;
+  }
+}
+
+TEST(Crashes, TheDynamicsEventsAreReadAndMakeTheVerdict) {
+  // GIVEN the texts the dynamics writes on sim/events for a ground and an obstacle crash
+  const auto ground = parse_crash(927, 9.27, "ground at 5.3017 m/s");
+  const auto obstacle =
+      parse_crash(1200, 12.0, "obstacle at 0.8 m/s, clearance -0.01 m at (1, 2, 1.5)");
+  // THEN both are read, with what was hit and the speed; anything else is not a crash
+  ASSERT_TRUE(ground && obstacle);
+  EXPECT_EQ(ground->what, "ground");
+  EXPECT_DOUBLE_EQ(ground->speed_mps, 5.3017);
+  EXPECT_EQ(obstacle->what, "obstacle");
+  EXPECT_DOUBLE_EQ(obstacle->speed_mps, 0.8);
+  EXPECT_FALSE(parse_crash(0, 0.0, "water at 1 m/s"));
+  EXPECT_FALSE(parse_crash(0, 0.0, "ground"));
+  // AND a run with a crash is crashed whatever else; without, ok only when it completed
+  Metrics m;
+  EXPECT_EQ(verdict(m), "incomplete");
+  m.completed = true;
+  EXPECT_EQ(verdict(m), "ok");
+  m.crashes.push_back(*ground);
+  EXPECT_EQ(verdict(m), "crashed");
+  const std::string json = to_json(m);
+  EXPECT_NE(json.find("\"verdict\": \"crashed\""), std::string::npos);
+  EXPECT_NE(json.find("\"crashes\": 1"), std::string::npos);
+  EXPECT_NE(json.find("\"hit\": \"ground\", \"speed_mps\": 5.3017"), std::string::npos);
+}
+
+TEST(CommandGaps, TheAgeOfTheHeldCommandAndTheStaleTicks) {
+  // GIVEN 100 Hz states whose command is one tick old, except a 30-tick freeze of the controller
+  // from tick 50 (the rotors hold command 49) and a cut from tick 90 (command_tick -1)
+  std::map<std::int64_t, TickRecord> ticks;
+  for (std::int64_t k = 0; k < 120; ++k) {
+    TickRecord r = record(k, 0.01, 1.2, false);
+    r.vehicle->command_tick = k == 0 ? -1 : (k > 50 && k <= 80 ? 49 : k - 1);
+    if (k >= 90) r.vehicle->command_tick = -1;
+    ticks[k] = r;
+  }
+  MetricsConfig c;
+  c.dt_s = 0.01;
+  c.command_period_ticks = 1;
+  const Metrics m = compute_metrics(ticks, c, 120, 1.2, 1.0);
+  // THEN the worst age is that of command 88 at tick 119 (the cut holds it as the last), and
+  // the stale ticks are those older than two ticks: 51-80 (ages 2..31: 29 of them) and 91-119
+  ASSERT_TRUE(m.command_gap_max_s);
+  EXPECT_NEAR(*m.command_gap_max_s, (119 - 88) * 0.01, 1e-12);
+  EXPECT_EQ(m.stale_command_ticks, 29 + 29);
+}
+
 }  // namespace
 }  // namespace uav::recorder

@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <set>
+#include <sstream>
 
 #include "uav/paths.hpp"
 #include "uav/security.hpp"
@@ -70,6 +72,47 @@ void log_refusal(const std::string& service, const char* topic, std::uint64_t co
                static_cast<unsigned long long>(count), topic, why.c_str());
 }
 
+namespace {
+
+// What DDS Security refuses, in the log of the service that refuses it. Fast DDS 2.9.1 reports a
+// participant that failed authentication (a certificate from another CA, a broken handshake) to
+// the participant's listener; it has no listener hook for a remote writer or reader that access
+// control refuses (its discovery callbacks come before that check and carry no verdict): those
+// show only in Fast DDS's own log, as "Error checking create remote writer/reader GUID".
+// Installed with an empty status mask, so every reader and writer keeps its own callbacks.
+class SecurityLog final : public fdds::DomainParticipantListener {
+ public:
+  explicit SecurityLog(std::string service) : service_(std::move(service)) {}
+
+  void onParticipantAuthentication(
+      fdds::DomainParticipant*,
+      eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    if (info.status !=
+        eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::UNAUTHORIZED_PARTICIPANT) {
+      return;
+    }
+    std::ostringstream guid;
+    guid << info.guid;
+    {
+      // Once per participant, however often it tries again.
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (refused_.size() >= kMaxRemembered || !refused_.insert(guid.str()).second) return;
+    }
+    std::fprintf(stderr,
+                 "%s: DDS Security: refused participant %s: authentication failed (its identity "
+                 "is not signed by this run's CA, or its certificate or handshake is invalid)\n",
+                 service_.c_str(), guid.str().c_str());
+  }
+
+ private:
+  static constexpr std::size_t kMaxRemembered = 1024;  // bounds the memory a flood can take
+  std::string service_;
+  std::mutex mutex_;
+  std::set<std::string> refused_;
+};
+
+}  // namespace
+
 std::string default_qos_file() { return paths::data_dir() + "/qos/profiles.xml"; }
 
 std::vector<std::string> run_partitions(const std::string& run_id, bool every_run) {
@@ -111,7 +154,9 @@ Participant::Participant(int domain, const std::string& name, const std::string&
   const char* security_dir = std::getenv("UAV_SECURITY_DIR");
   const bool secure = security_dir != nullptr && *security_dir != '\0';
   if (secure) security::apply(qos, name, security_dir);
-  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain), qos);
+  listener_ = std::make_unique<SecurityLog>(name);
+  participant_ = factory->create_participant(static_cast<fdds::DomainId_t>(domain), qos,
+                                             listener_.get(), fdds::StatusMask::none());
   if (participant_ == nullptr) {
     // With security on, a refused certificate or a document whose signature does not verify
     // (tampered, or signed by another CA) is the usual cause; Fast DDS itself says no more.
@@ -130,15 +175,60 @@ Participant::Participant(int domain, const std::string& name, const std::string&
   publisher_ = participant_->create_publisher(pub_qos);
   subscriber_ = participant_->create_subscriber(sub_qos);
   if (publisher_ == nullptr || subscriber_ == nullptr) {
+    close();  // no destructor runs for a constructor that throws
     throw DdsError(name + ": cannot create a publisher or subscriber");
   }
 }
 
-Participant::~Participant() {
-  if (participant_ != nullptr) {
-    participant_->delete_contained_entities();
-    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+Participant::~Participant() { close(); }
+
+Origin origin_of(const fdds::SampleInfo& info) {
+  Origin o{};
+  const auto& prefix = info.sample_identity.writer_guid().guidPrefix.value;
+  std::copy(std::begin(prefix), std::end(prefix), o.begin());
+  return o;
+}
+
+std::string to_string(const Origin& origin) {
+  static const char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (std::size_t i = 0; i < origin.size(); ++i) {
+    if (i > 0) out += '.';
+    out += kHex[origin[i] >> 4];
+    out += kHex[origin[i] & 0x0f];
   }
+  return out;
+}
+
+namespace {
+thread_local Origin t_callback_origin{};
+}  // namespace
+
+const Origin& callback_origin() { return t_callback_origin; }
+
+// Nested (a callback whose work calls another reader's callback in this thread, as DDS does in
+// one process): the outer origin comes back after the inner call.
+CallbackOrigin::CallbackOrigin(const Origin& origin) : previous_(t_callback_origin) {
+  t_callback_origin = origin;
+}
+
+CallbackOrigin::~CallbackOrigin() { t_callback_origin = previous_; }
+
+Origin Participant::origin() const {
+  Origin o{};
+  const auto& prefix = participant_->guid().guidPrefix.value;
+  std::copy(std::begin(prefix), std::end(prefix), o.begin());
+  return o;
+}
+
+void Participant::close() {
+  if (participant_ == nullptr) return;
+  // The listener first: this waits for a running callback, and none comes after it, so the
+  // listener can go with this object.
+  participant_->set_listener(nullptr, fdds::StatusMask::none());
+  participant_->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+  participant_ = nullptr;
 }
 
 }  // namespace uav::dds

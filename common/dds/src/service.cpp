@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "uav/fatal.hpp"
 #include "uav/paths.hpp"
 
 namespace uav::service {
@@ -75,9 +76,14 @@ void Service::complete_ports() {
   if (!has_end) input<msg::SimEnd>(Tick::kNewest, Need::kOptional, "end of run");
   for (const auto& out : outputs_) answers_by_output_ = answers_by_output_ || out->port().answers;
   if (kind_ == Kind::kTicking || kind_ == Kind::kListener) {
-    ack_ = &output<msg::LockstepAck>(kind_ == Kind::kTicking && !answers_by_output_
-                                         ? "ready (-1), then every tick"
-                                         : "ready (-1)");
+    // On this role's own ack topic: the permissions let it write no other.
+    auto out = std::make_unique<Output<msg::LockstepAck>>(make_port<msg::LockstepAck>(
+        true, Tick::kNewest, Need::kOptional,
+        kind_ == Kind::kTicking && !answers_by_output_ ? "ready (-1), then every tick"
+                                                       : "ready (-1)",
+        table::ack_topic(role_)));
+    ack_ = out.get();
+    outputs_.push_back(std::move(out));
   }
 }
 
@@ -164,6 +170,18 @@ void Service::announce(bool done) {
       c.samples(out->written());
       h.counts().push_back(c);
     }
+    // Per topic read through an inbox (not every sample to a callback): what it never took
+    // because a newer sample replaced it (0 included, so a run shows which readers could skip).
+    std::map<std::string, std::uint64_t> superseded;
+    for (const auto& in : inputs_) {
+      if (in->port().tick != Tick::kEvery) superseded[in->port().topic] += in->superseded();
+    }
+    for (const auto& [topic, n] : superseded) {
+      msg::TopicCount c;
+      c.topic(topic);
+      c.samples(n);
+      h.superseded().push_back(c);
+    }
   }
   hello_writer_->write(h);
 }
@@ -188,10 +206,25 @@ void Service::on_hello(const msg::ServiceHello& h) {
       peer.ports.push_back(port);
     }
     if (h.done()) {
-      for (const auto& c : h.counts()) counts_[c.topic().to_string()] += c.samples();
       peer.timing.steps += h.steps();
       peer.timing.step_s += h.step_s();
       peer.timing.wait_s += h.wait_s();
+    }
+    // Per incarnation: the participant that wrote this hello (a restarted service is a new one,
+    // with counts of its own; one that died never reports any).
+    auto [it, added] = incarnations_.try_emplace(dds::callback_origin());
+    Incarnation& inc = it->second;
+    if (added) {
+      inc.service = peer.service;
+      for (const auto& [origin, other] : incarnations_) {
+        if (origin != it->first && other.service == inc.service) ++inc.number;
+      }
+    }
+    inc.executable = peer.executable;
+    if (h.done() && !inc.done) {
+      inc.done = true;
+      for (const auto& c : h.counts()) inc.written[c.topic().to_string()] += c.samples();
+      for (const auto& c : h.superseded()) inc.superseded[c.topic().to_string()] += c.samples();
     }
   }
   participant_->waker().notify();
@@ -381,10 +414,12 @@ bool Service::all_done() const {
   return true;
 }
 
-std::map<std::string, std::uint64_t> Service::reported_counts() const {
+std::map<dds::Origin, Incarnation> Service::incarnations() const {
   std::lock_guard<std::mutex> lock(peers_mutex_);
-  return counts_;
+  return incarnations_;
 }
+
+dds::Origin Service::origin() const { return participant_->origin(); }
 
 std::map<std::string, std::uint64_t> Service::own_counts() const {
   std::map<std::string, std::uint64_t> out;
@@ -418,6 +453,7 @@ bool Service::gather(std::int64_t tick, TickInfo& info) {
   bool ready = true;
   bool trigger_seen = false;
   std::optional<TickInfo> stamp;
+  std::vector<detail::InputBase*> newest;  // realtime: the inputs that take their newest sample
   for (std::size_t i = 0; i < inputs_.size(); ++i) {
     auto& in = *inputs_[i];
     const Tick t = in.port().tick;
@@ -433,7 +469,11 @@ bool Service::gather(std::int64_t tick, TickInfo& info) {
     const std::int64_t want = t == Tick::kCurrent ? (tick / q) * q
                               : tick > 0          ? ((tick - 1) / q) * q
                                                   : -1;
-    const bool ok = ls ? in.gather(want) : in.gather_realtime(trigger);
+    if (!ls && !trigger) {
+      newest.push_back(&in);
+      continue;
+    }
+    const bool ok = ls ? in.gather(want) : in.gather_realtime(true);
     ready = ready && ok;
     if (t == Tick::kCurrent && !stamp) stamp = in.stamp();
   }
@@ -441,6 +481,10 @@ bool Service::gather(std::int64_t tick, TickInfo& info) {
   info = *stamp;
   // Realtime: a service of a slower rate steps on the trigger samples of its own ticks only.
   if (!ls && info.tick % period_ != 0) return false;
+  // Realtime: the other inputs take their newest sample only for a tick that runs, so what a
+  // reader counts as taken is what a step used, and what it counts superseded is what no step
+  // ever saw.
+  for (detail::InputBase* in : newest) in->gather_realtime(false);
   info.dt_s = scenario().run.dt() * period_;
   return true;
 }
@@ -565,14 +609,9 @@ class SignalStop {
   std::thread thread_;
 };
 
-}  // namespace
-
-int main(int argc, char** argv, const std::string& about,
-         const std::function<std::unique_ptr<Service>(const ServiceOptions&)>& make,
-         const std::function<bool(int&, int, char**)>& extra, const std::string& extra_help) {
-  const std::string name =
-      argc > 0 ? std::string(argv[0]).substr(std::string(argv[0]).find_last_of('/') + 1)
-               : "service";
+int main_body(const std::string& name, int argc, char** argv, const std::string& about,
+              const std::function<std::unique_ptr<Service>(const ServiceOptions&)>& make,
+              const std::function<bool(int&, int, char**)>& extra, const std::string& extra_help) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h" || a == "--ports") {
@@ -584,8 +623,8 @@ int main(int argc, char** argv, const std::string& about,
           std::cout << about << "Ports (role " << s->role() << "):\n"
                     << s->ports_help() << kOptionsHelp << extra_help;
         }
-      } catch (const std::exception& e) {
-        std::cerr << name << ": error: " << e.what() << std::endl;
+      } catch (...) {
+        std::cerr << name << ": error: " << fatal::describe(std::current_exception()) << std::endl;
         return 1;
       }
       return 0;
@@ -600,13 +639,24 @@ int main(int argc, char** argv, const std::string& about,
     s = make(options);
     signals.attach({s.get()});
     code = s->run();
-  } catch (const std::exception& e) {
-    std::cerr << name << ": error: " << e.what() << std::endl;
+  } catch (...) {
+    std::cerr << name << ": error: " << fatal::describe(std::current_exception()) << std::endl;
     code = 1;
   }
   signals.attach({});
   s.reset();
   return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv, const std::string& about,
+         const std::function<std::unique_ptr<Service>(const ServiceOptions&)>& make,
+         const std::function<bool(int&, int, char**)>& extra, const std::string& extra_help) {
+  const std::string name = fatal::program_of(argc, argv, "service");
+  // Whatever fails, in this thread or another, the process says why and exits 1.
+  return fatal::guarded_main(
+      name, [&] { return main_body(name, argc, argv, about, make, extra, extra_help); });
 }
 
 int run_together(const ServiceOptions& options, const std::vector<Factory>& factories) {
@@ -617,8 +667,8 @@ int run_together(const ServiceOptions& options, const std::vector<Factory>& fact
       services.push_back(f.make(options));
       services.back()->set_executable(f.executable);
     }
-  } catch (const std::exception& e) {
-    std::cerr << "uav_composed: error: " << e.what() << std::endl;
+  } catch (...) {
+    std::cerr << "uav_composed: error: " << fatal::describe(std::current_exception()) << std::endl;
     return 1;
   }
   std::vector<Service*> all;
@@ -630,9 +680,9 @@ int run_together(const ServiceOptions& options, const std::vector<Factory>& fact
     threads.emplace_back([&, i] {
       try {
         codes[i] = services[i]->run();
-      } catch (const std::exception& e) {
+      } catch (...) {
         std::cerr << factories[i].executable << " (" << services[i]->role()
-                  << "): error: " << e.what() << std::endl;
+                  << "): error: " << fatal::describe(std::current_exception()) << std::endl;
         codes[i] = 1;
       }
       // As run.sh stops every process when one fails, a failed service stops the others.

@@ -66,7 +66,9 @@ class Writer {
   std::uint16_t add_channel(std::uint16_t schema_id, const std::string& topic,
                             const std::string& message_encoding,
                             const std::map<std::string, std::string>& metadata = {});
-  // channel_id must come from add_channel; throws std::invalid_argument otherwise.
+  // channel_id must come from add_channel; throws std::invalid_argument otherwise. Throws
+  // std::runtime_error "PATH: CAUSE" (errno's text, e.g. "No space left on device") when the
+  // file does not take a full buffer; so do flush() and close().
   void write(std::uint16_t channel_id, std::uint32_t sequence, std::uint64_t log_time_ns,
              std::uint64_t publish_time_ns, const std::uint8_t* data, std::size_t size);
   // Hands every record written so far to the operating system, so the file (still without its

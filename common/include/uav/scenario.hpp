@@ -42,6 +42,10 @@ struct VehicleConfig {
   std::array<double, 3> initial_position_m = {-2.0, 0.5, 0.2};  // [m] world frame
   double initial_yaw_rad = 0.0;                                 // [rad]
   double motor_timeout_s = 0.5;  // [s] realtime: no motor command for this long cuts the motors
+  // Ground contact (the plane z = 0): four feet this far below the centre of mass, plus the four
+  // rotor hubs. The vehicle rests on its feet at z = gear_height_m.
+  double gear_height_m = 0.05;   // [m] centre of mass to the bottom of the feet
+  double crash_speed_mps = 2.0;  // [m/s] a ground contact faster than this is a crash
   // fast: fixed-step Runge-Kutta 4 on Simbody's equations of motion, physics_substeps per tick;
   // reference: Simbody's error-controlled Runge-Kutta-Merson (1e-8) restarted every tick, the
   // yardstick of fast (one-step difference ~1e-10 at 100 Hz) at about seven times the cost.

@@ -30,7 +30,7 @@ struct RoleRow {
   std::string_view executable;  // the default executable
   std::string_view others;      // other executables of this project for the role ("" if none)
   bool required;                // every run names it
-  bool answers_ticks;           // answers every lockstep tick on sim/ack
+  bool answers_ticks;           // answers every lockstep tick (by an output, or on its ack topic)
   std::string_view meaning;
 };
 
@@ -38,6 +38,15 @@ struct RoleRow {
 const std::vector<TopicRow>& topics();
 // The row of `name`; throws std::out_of_range naming it.
 const TopicRow& topic(std::string_view name);
+// The type of the lockstep answers (LockstepAck).
+inline constexpr std::string_view kAckType = "uav::msg::LockstepAck";
+// The topic on which `service` answers ticks: sim/ack/ROLE, one per role, so that the DDS
+// Security permissions let each role answer only as itself; every observer ("observer...")
+// answers on sim/ack/observer. A reader refuses an ack naming any other service than its
+// topic's (uav/validate.hpp).
+std::string ack_topic(std::string_view service);
+// Every ack topic of the table, in its order.
+std::vector<std::string> ack_topics();
 // The profile of `row` in a realtime or lockstep run.
 std::string_view profile(const TopicRow& row, bool realtime);
 // The profile of a passive viewer's reader: best effort, so it never slows a writer.

@@ -17,6 +17,7 @@ struct VehicleSample {
   math::Vec3 body_rates_radps = math::Vec3::Zero();   // p, q, r
   math::Vec3 euler_rates_radps = math::Vec3::Zero();  // W(eta) * (p, q, r)
   bool motors_cut = false;
+  std::int64_t command_tick = -1;  // the motor command the rotors hold (-1: none yet)
 };
 
 struct TargetSample {

@@ -28,13 +28,13 @@ enum { kMaxListedMissing = 1000 };
 static const char *k_ports =
     "reads sim/clock uav::msg::SimClock newest optional the end of the run\n"
     "reads vehicle/state uav::msg::VehicleState every optional every tick, recorded\n"
-    "writes sim/ack uav::msg::LockstepAck - - ready (-1)\n";
+    "writes sim/ack/observer uav::msg::LockstepAck - - ready (-1)\n";
 
 static void usage(FILE *to) {
   fprintf(to,
           "%s: a passive observer of a run, on Cyclone DDS (C).\n"
           "  reads   sim/clock (for the end of the run), vehicle/state (every tick), sim/hello\n"
-          "  writes  sim/ack (-1 once ready; it never answers a tick), sim/hello\n"
+          "  writes  sim/ack/observer (-1 once ready; it never answers a tick), sim/hello\n"
           "  Start it before the run, on the run's domain; a scenario with run.observers: 1 waits\n"
           "  for it before tick 0. At the end of the run it writes a JSON summary of the\n"
           "  vehicle/state ticks it received (first, last, count, missing) and exits 0.\n"
@@ -375,7 +375,8 @@ int main(int argc, char **argv) {
   struct uav_port *state = uav_node_port(&node, "vehicle/state", &uav_msg_VehicleState_desc,
                                          UAV_TYPE_HASH_VehicleState, false, listener);
   dds_delete_listener(listener);
-  struct uav_port *ack = uav_node_port(&node, "sim/ack", &uav_msg_LockstepAck_desc,
+  /* Every observer answers on sim/ack/observer, naming itself (docs/ARCHITECTURE.md). */
+  struct uav_port *ack = uav_node_port(&node, "sim/ack/observer", &uav_msg_LockstepAck_desc,
                                        UAV_TYPE_HASH_LockstepAck, true, NULL);
   uav_log("%s on DDS domain %d, vehicle %u: waiting for %s", name, domain, vehicle_id, wait_roles);
   if (clock == NULL || state == NULL || ack == NULL || !uav_node_hello(&node, false) ||

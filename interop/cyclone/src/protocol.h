@@ -6,7 +6,8 @@
  *     type name or hash differs from ours on the same topic;
  *  4. readiness: every writer of a non-latched topic has matched as many readers as there are
  *     services announcing they read it, every reader as many writers as services writing it;
- *     then answer tick -1 on sim/ack;
+ *     then answer tick -1 on the node's own ack topic (sim/ack/ROLE; every observer:
+ *     sim/ack/observer), naming itself;
  *  5. ... the run ...;
  *  6. at the end: wait until every writer is acknowledged, write the hello again with
  *     done = true and the number of samples each writer wrote, wait for its acknowledgement,
@@ -87,7 +88,7 @@ bool uav_node_poll_hellos(struct uav_node *node);
 bool uav_node_ready(struct uav_node *node, const char (*roles)[33], int n_roles, uint32_t observers,
                     double timeout_s, struct uav_port *ack);
 
-/* Writes LockstepAck {vehicle_id, service, tick} on `ack`. */
+/* Writes LockstepAck {vehicle_id, service, tick} on `ack` (the node's own ack topic). */
 bool uav_node_ack(struct uav_node *node, struct uav_port *ack, int64_t tick);
 
 /* Step 6: flushes every writer (at most timeout_s each), writes and flushes the done hello,

@@ -28,14 +28,15 @@ static const char *k_ports =
     "writes target/state uav::msg::TargetState - - each tick, tagged with the clock's tick: its "
     "answer\n"
     "writes target/path uav::msg::TargetPath - - latched, once\n"
-    "writes sim/ack uav::msg::LockstepAck - - ready (-1)\n";
+    "writes sim/ack/target uav::msg::LockstepAck - - ready (-1)\n";
 
 static void usage(FILE *to) {
   fprintf(to,
           "%s: the walking person of scenario 1 on a line, on Cyclone DDS (C).\n"
           "  reads   sim/clock (each tick), sim/hello\n"
           "  writes  target/state (each tick, tagged with the clock's tick), target/path\n"
-          "          (latched, once), sim/ack (-1 when ready), sim/hello; target/state of tick k\n"
+          "          (latched, once), sim/ack/target (-1 when ready), sim/hello; target/state of\n"
+          "          tick k answers tick k\n"
           "          answers tick k\n"
           "  The target is a function of simulation time only (services/target/src/scripted.cpp\n"
           "  for target.type = line); a sine or the planner is refused.\n"
@@ -280,7 +281,8 @@ int main(int argc, char **argv) {
   if (state != NULL) state->answers = true;
   struct uav_port *path = uav_node_port(&node, "target/path", &uav_msg_TargetPath_desc,
                                         UAV_TYPE_HASH_TargetPath, true, NULL);
-  struct uav_port *ack = uav_node_port(&node, "sim/ack", &uav_msg_LockstepAck_desc,
+  /* The role's own ack topic: a role answers only as itself (docs/ARCHITECTURE.md). */
+  struct uav_port *ack = uav_node_port(&node, "sim/ack/target", &uav_msg_LockstepAck_desc,
                                        UAV_TYPE_HASH_LockstepAck, true, NULL);
   if (clock == NULL || state == NULL || path == NULL || ack == NULL ||
       !write_path(&node, path, &target, &s, walk_m) || !uav_node_hello(&node, false) ||

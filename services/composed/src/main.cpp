@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "uav/fatal.hpp"
 #include "uav/service.hpp"
 #include "uav/topic_table.hpp"
 
@@ -48,9 +49,7 @@ std::vector<uav::service::Factory> hosted() {
 
 std::string basename(const std::string& path) { return path.substr(path.find_last_of('/') + 1); }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   std::string roles_option;
   std::ostringstream help;
   help << kAbout << "Hosts:";
@@ -117,4 +116,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   return uav::service::run_together(options, chosen);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Whatever fails, in any service's thread, the process says why and exits 1.
+  return uav::fatal::guarded_main("uav_composed", [&] { return run(argc, argv); });
 }

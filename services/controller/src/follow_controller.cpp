@@ -75,6 +75,8 @@ void FollowController::reset() {
   stage_ = Stage::kWait;
   stage_since_s_ = 0.0;
   started_ = false;
+  recovering_ = false;
+  landed_ = false;
 }
 
 const char* stage_name(Stage stage) {
@@ -178,10 +180,20 @@ Output FollowController::step(const Input& in, double dt_s) {
   double yaw_rate_setpoint = 0.0;
   const char* reason = "";
   const Stage stage = choose_stage(in, &reason);
+  // Attitude first: a vehicle tilted past max_tilt + margin is levelled before anything else.
+  const double tilt = std::acos(std::clamp(std::cos(roll) * std::cos(pitch), -1.0, 1.0));
+  const bool was_recovering = recovering_;
+  if (tilt > config_.max_tilt_rad + kRecoveryMarginRad) recovering_ = true;
+  if (tilt <= config_.max_tilt_rad) recovering_ = false;
+  if (was_recovering && !recovering_) started_ = false;  // resume from where the vehicle is
   if (!started_ || stage != stage_) {
+    landed_ = false;
     // A change of stage starts from where the setpoint was, so the tilt command has no step.
     blend_from_ = started_ ? last_setpoint_ : v.position_m;
     blend_from_velocity_ = started_ ? last_setpoint_velocity_ : v.velocity_mps;
+    // A first tick (a start, a restart, the end of a recovery) brakes a climb or a fall at once:
+    // no tilt step hangs on the vertical, and a falling vehicle must not be told to keep falling.
+    if (!started_) blend_from_velocity_.z() = 0.0;
     stage_since_s_ = v.time_s;
     if (stage == Stage::kHold || stage == Stage::kLand || stage == Stage::kBlindHold ||
         stage == Stage::kWait) {
@@ -243,9 +255,14 @@ Output FollowController::step(const Input& in, double dt_s) {
     yaw_setpoint = hold_->yaw_rad;
     if (stage == Stage::kLand) {
       // Down at land_speed to the ground (z = 0), then stay there.
+      // Down at land_speed to the ground (the centre of mass at gear height), then idle.
+      const double ground = vehicle_.gear_height_m;
       const double down = config_.land_speed_mps * (v.time_s - stage_since_s_);
-      setpoint.z() = std::max(0.0, hold_->position_m.z() - down);
-      setpoint_velocity.z() = setpoint.z() > 0.0 ? -config_.land_speed_mps : 0.0;
+      setpoint.z() = std::max(ground, hold_->position_m.z() - down);
+      setpoint_velocity.z() = setpoint.z() > ground ? -config_.land_speed_mps : 0.0;
+      if (v.position_m.z() < ground + kLandedM && v.velocity_mps.norm() < kLandedSpeedMps) {
+        landed_ = true;
+      }
     }
   }
   // Blend from the setpoint at the change of stage over resume_s (smoothstep: no step in the
@@ -260,6 +277,13 @@ Output FollowController::step(const Input& in, double dt_s) {
   last_setpoint_velocity_ = setpoint_velocity;
   out.setpoint_m = setpoint;
   out.yaw_cmd_rad = yaw_setpoint;
+
+  if (recovering_) return recover(v, out);
+  if (landed_) {
+    out.reason = "landed";
+    out.setpoint_m = v.position_m;
+    return out;  // zero thrust: the motors idle on the ground
+  }
 
   // --- Altitude (section 3.1) -----------------------------------------------------------------
   const double error_z = setpoint.z() - v.position_m.z();
@@ -320,6 +344,27 @@ Output FollowController::step(const Input& in, double dt_s) {
   out.torque_nm = inertia.cwiseProduct(angular_accel) + rates.cross(inertia.cwiseProduct(rates));
 
   // --- Mixer (section 2.4) --------------------------------------------------------------------
+  out.thrust_n = mixer_.mix(out.collective_thrust_n, out.torque_nm);
+  return out;
+}
+
+Output FollowController::recover(const VehicleSample& v, Output out) const {
+  out.reason = "recovering attitude";
+  const math::Mat3 r = math::rotation_from_euler(v.euler_rad);
+  const math::Mat3 r_d = Eigen::AngleAxisd(v.euler_rad.z(), math::Vec3::UnitZ()).toRotationMatrix();
+  const math::Mat3 e = 0.5 * (r_d.transpose() * r - r.transpose() * r_d);
+  const math::Vec3 e_r(e(2, 1), e(0, 2), e(1, 0));
+  const math::Vec3& w = v.body_rates_radps;
+  const math::Vec3 inertia(vehicle_.inertia_kgm2[0], vehicle_.inertia_kgm2[1],
+                           vehicle_.inertia_kgm2[2]);
+  const math::Vec3 angular_accel = -config_.attitude_kp * e_r - config_.attitude_kd * w;
+  out.torque_nm = inertia.cwiseProduct(angular_accel) + w.cross(inertia.cwiseProduct(w));
+  const double up = r(2, 2);  // cos(tilt): body z against world z
+  out.collective_thrust_n = std::max(0.0, vehicle_.mass_kg * math::kGravity * up);
+  out.roll_cmd_rad = 0.0;
+  out.pitch_cmd_rad = 0.0;
+  out.yaw_cmd_rad = v.euler_rad.z();
+  out.setpoint_m = v.position_m;
   out.thrust_n = mixer_.mix(out.collective_thrust_n, out.torque_nm);
   return out;
 }

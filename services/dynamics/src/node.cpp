@@ -5,12 +5,14 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <thread>
 
 #include "dynamics/rigid_body.hpp"
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
 #include "uav/topic_table.hpp"
+#include "uav/world.hpp"
 
 namespace uav::dynamics {
 namespace {
@@ -19,15 +21,21 @@ const char* kAbout =
     "uav_dynamics: Simbody integrates the quadrotor's rigid body; the lockstep master.\n"
     "lockstep: waits for every service's answer to tick k before integrating to k+1; a\n"
     "service silent for run.step_timeout_s fails the run, naming it.\n"
-    "realtime: steps on the wall clock with the latest command; motors cut after\n"
-    "vehicle.motor_timeout_s without one.\n";
+    "realtime: steps on the wall clock with the latest command; the motors hold it for\n"
+    "vehicle.motor_timeout_s, then stop until a new one comes (an ESC re-arming).\n"
+    "The ground is the plane z = 0; a ground contact faster than vehicle.crash_speed_mps\n"
+    "or any obstacle contact is a crash, told on sim/events.\n";
 
 using Clock = std::chrono::steady_clock;
 
 class DynamicsService final : public service::Service {
  public:
   explicit DynamicsService(const ServiceOptions& o)
-      : Service("dynamics", o, service::Kind::kMaster), s_(scenario()), body_(s_.vehicle) {}
+      : Service("dynamics", o, service::Kind::kMaster), s_(scenario()), body_(s_.vehicle) {
+    // Obstacle contacts from the same map and radius as the recorder's clearance.
+    if (!s_.world.empty()) clearance_.emplace(*world::build_map(s_.world));
+    on_ground_ = body_.lowest_point_m() <= 0.0;  // started on its feet: no touchdown to tell
+  }
 
  private:
   int loop() override {
@@ -66,6 +74,8 @@ class DynamicsService final : public service::Service {
       auto wait_start = tick_start;
       double waited_s = 0.0;
       publish(k, false);
+      // Off the critical path: while the services work on tick k.
+      if (k > 0) check_contacts(k);
       if (lockstep) {
         std::optional<msg::MotorCommand> command;
         const bool motors_due = k % motor_period == 0;
@@ -90,17 +100,24 @@ class DynamicsService final : public service::Service {
         if (command) apply(*command);
       } else {
         if (auto command = motors_.reader().latest()) {
-          if (command->tick() != last_applied_tick_) {
-            last_applied_tick_ = command->tick();
+          if (command->tick() != command_tick_) {
+            const double silent_s =
+                std::chrono::duration<double>(Clock::now() - last_command).count();
             last_command = Clock::now();
             have_command = true;
+            // A new command after the cut: the ESCs re-arm.
+            if (body_.state().motors_cut) {
+              body_.arm_motors();
+              event(k, "motors_armed",
+                    "control/motors back after " + format_number(silent_s) + " s");
+            }
+            apply(*command);
           }
-          apply(*command);
         }
         const double silent_s = std::chrono::duration<double>(Clock::now() - last_command).count();
         if (have_command && !body_.state().motors_cut && silent_s > s_.vehicle.motor_timeout_s) {
           body_.cut_motors();
-          event(k, "motors_cut", "no control/motors for " + std::to_string(silent_s) + " s");
+          event(k, "motors_cut", "no control/motors for " + format_number(silent_s) + " s");
         }
       }
       body_.step(dt);
@@ -122,6 +139,8 @@ class DynamicsService final : public service::Service {
   }
 
  private:
+  // From each role's ack topic; the skeleton's readers pass only acks that name their topic's
+  // role, so a role answers only as itself.
   void on_ack(const msg::LockstepAck& a) {
     std::lock_guard<std::mutex> lock(mutex_);
     const std::string role = a.service().to_string();
@@ -135,7 +154,7 @@ class DynamicsService final : public service::Service {
     return k < 0 ? k : (k / p) * p;
   }
   // Whether `role` answered tick k: by its answer output tagged k (control/motors is waited for
-  // on its own), else on sim/ack; readiness (k = -1) is always on sim/ack.
+  // on its own), else on its ack topic; readiness (k = -1) is always on its ack topic.
   bool answered(const std::string& role, std::int64_t k) const {
     const auto a = answer_topic_.find(role);
     if (k >= 0 && a != answer_topic_.end() && !a->second.empty()) {
@@ -177,7 +196,40 @@ class DynamicsService final : public service::Service {
     return wait([&] { return all_answered(k, roles); }, timeout_s);
   }
 
-  void apply(const msg::MotorCommand& m) { body_.set_motor_thrusts(m.thrust_n()); }
+  void apply(const msg::MotorCommand& m) {
+    body_.set_motor_thrusts(m.thrust_n());
+    command_tick_ = m.tick();
+  }
+
+  // Contacts begun by the step to tick k (its state is the body's now), on sim/events: "crash" for a ground contact faster
+  // than vehicle.crash_speed_mps or any obstacle contact, else "touchdown". The speed is the
+  // vehicle's at the tick before the contact (the contact force then brakes it). A contact ends
+  // once the vehicle is clear by kReleaseM: resting does not make a new touchdown of each
+  // millimetre of settling.
+  void check_contacts(std::int64_t k) {
+    constexpr double kReleaseM = 0.005;
+    const VehicleSample v = body_.state();
+    const double lowest = body_.lowest_point_m();
+    if (lowest < 0.0 && !on_ground_) {
+      const bool crash = speed_before_ > s_.vehicle.crash_speed_mps;
+      event(k, crash ? "crash" : "touchdown",
+            "ground at " + format_number(speed_before_) + " m/s");
+      on_ground_ = true;
+    } else if (lowest > kReleaseM) {
+      on_ground_ = false;
+    }
+    if (clearance_) {
+      const double c = clearance_->clearance(v.position_m, s_.vehicle.radius_m);
+      if (c < 0.0 && !on_obstacle_) {
+        event(k, "crash",
+              "obstacle at " + format_number(v.velocity_mps.norm()) + " m/s, clearance " +
+                  format_number(c) + " m at (" + format_number(v.position_m.x()) + ", " +
+                  format_number(v.position_m.y()) + ", " + format_number(v.position_m.z()) + ")");
+      }
+      on_obstacle_ = c < 0.0;
+    }
+    speed_before_ = v.velocity_mps.norm();
+  }
 
   void publish(std::int64_t k, bool end) {
     msg::SimClock c;
@@ -190,6 +242,7 @@ class DynamicsService final : public service::Service {
     VehicleSample v = body_.state();
     v.tick = k;
     v.time_s = c.time_s();
+    v.command_tick = body_.state().motors_cut ? -1 : command_tick_;
     msg::VehicleState m = to_msg(v, s_.run.vehicle_id);
     // Tick N = ticks is only the end marker: no service answers it, so the recording of every
     // topic ends at tick N-1 whatever the timing.
@@ -246,20 +299,24 @@ class DynamicsService final : public service::Service {
   RigidBody body_;
   service::Output<msg::SimClock>& clock_ = output<msg::SimClock>("each tick; end_of_run last");
   service::Output<msg::VehicleState>& state_ = output<msg::VehicleState>("each tick");
-  service::Output<msg::SimEvent>& events_ = output<msg::SimEvent>("start, end, motors cut, faults");
+  service::Output<msg::SimEvent>& events_ =
+      output<msg::SimEvent>("start, end, motors cut/armed, touchdowns, crashes, faults");
   service::Output<msg::SimEnd>& end_ = output<msg::SimEnd>("latched, once at the end");
   service::Input<msg::MotorCommand>& motors_ = input<msg::MotorCommand>(
       service::Tick::kCurrent, service::Need::kRequired, "the rotor thrusts for tick k");
-  service::Input<msg::LockstepAck>& acks_ = input<msg::LockstepAck>(
-      [this](const msg::LockstepAck& a) { on_ack(a); }, "every service's answers");
+  service::AckInputs& acks_ =
+      acks([this](const msg::LockstepAck& a) { on_ack(a); }, "every service's answers");
   std::vector<std::string> ready_roles_, tick_roles_;
   std::map<std::string, std::int64_t> periods_;      // period in ticks of each role (hellos)
-  std::map<std::string, std::string> answer_topic_;  // of each role ("": it answers on sim/ack)
+  std::map<std::string, std::string> answer_topic_;  // of each role ("": on its ack topic)
   std::map<std::string, std::int64_t> answered_by_topic_;  // newest tick seen per answer topic
   service::Input<msg::Proximity>& proximity_answers_ = answers<msg::Proximity>();
   service::Input<msg::TargetState>& target_answers_ = answers<msg::TargetState>();
   service::Input<msg::AvoidanceCommand>& avoidance_answers_ = answers<msg::AvoidanceCommand>();
-  std::int64_t last_applied_tick_ = -2;
+  std::int64_t command_tick_ = -1;  // of the command the rotors hold
+  std::optional<world::Clearance> clearance_;  // obstacle worlds only
+  bool on_ground_ = false, on_obstacle_ = false;
+  double speed_before_ = 0.0;
   Clock::time_point wall_start_ = Clock::now();
   Clock::time_point last_progress_{};
 };

@@ -8,7 +8,9 @@
 #include <cmath>
 #include <memory>
 #include <stdexcept>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include "uav/rotors.hpp"
 
@@ -141,6 +143,45 @@ void validate(const VehicleConfig& c) {
   }
 }
 
+// The ground: contact spheres on the vehicle against the half space z < 0, each a Simbody
+// SmoothSphereHalfSpaceForce (Hunt-Crossley with Hertz stiffness, smoothed so that a fixed-step
+// integrator meets no discontinuity). Four feet under the rotors carry a vehicle at rest; the rotor
+// hubs and the top of the body catch a vehicle that lands tilted or upside down.
+struct ContactSphere {
+  SimTK::Vec3 centre_b;  // body frame
+  double radius_m;
+};
+constexpr double kFootRadiusM = 0.01;
+constexpr double kHubRadiusM = 0.02;
+constexpr double kTopRadiusM = 0.03;
+// Plane strain modulus [N/m^2]: at rest a 1 kg vehicle sinks about 0.3 mm into the ground, a
+// 10 m/s impact about 2 cm. Hunt-Crossley dissipation [s/m]: a 1 m/s touchdown barely bounces.
+constexpr double kGroundStiffness = 1.0e7;
+constexpr double kGroundDissipation = 2.0;
+constexpr double kStaticFriction = 0.8, kDynamicFriction = 0.6, kViscousFriction = 0.0;
+constexpr double kFrictionTransitionMps = 0.1;
+// The smoothing: the default constant 1e-5 would floor the penetration at 3 mm (a large force at
+// zero depth for this stiffness), and the default Hertz smoothing (300 /m) would push 1.7 N per
+// foot at 1 cm above the ground. With these the force is below 0.06 N per foot 1 mm above the
+// surface, and exactly zero (tanh rounds to -1) from 6.5 mm above it.
+constexpr double kSmoothingConstant = 1e-10, kHertzSmoothing = 3000.0, kHuntCrossleySmoothing = 50.0;
+// Contact is stiff: within kContactBandM of the ground, a step takes RK4 substeps of at most
+// kContactSubstepS. Above the band every contact force is exactly zero and is not evaluated.
+constexpr double kContactBandM = 0.02;
+constexpr double kContactSubstepS = 0.0005;
+
+std::vector<ContactSphere> contact_spheres(const VehicleConfig& c,
+                                           const RotorGeometry& geometry) {
+  std::vector<ContactSphere> spheres;
+  for (int i = 0; i < 4; ++i) {
+    const math::Vec3& p = geometry.position_m[i];
+    spheres.push_back({SimTK::Vec3(p.x(), p.y(), -(c.gear_height_m - kFootRadiusM)), kFootRadiusM});
+  }
+  for (int i = 0; i < 4; ++i) spheres.push_back({to_simtk(geometry.position_m[i]), kHubRadiusM});
+  spheres.push_back({SimTK::Vec3(0, 0, kTopRadiusM), kTopRadiusM});
+  return spheres;
+}
+
 }  // namespace
 
 struct RigidBody::Impl {
@@ -155,10 +196,27 @@ struct RigidBody::Impl {
     body = SimTK::MobilizedBody::Free(matter.updGround(), SimTK::Transform(), body_info,
                                       SimTK::Transform());
 
-    auto* rotor_impl = new RotorForces(forces, body, RotorGeometry::x_configuration(c.arm_length_m),
-                                       c.torque_per_thrust_m());
+    const RotorGeometry geometry = RotorGeometry::x_configuration(c.arm_length_m);
+    auto* rotor_impl = new RotorForces(forces, body, geometry, c.torque_per_thrust_m());
     const SimTK::Force::Custom rotor_force(forces, rotor_impl);  // takes ownership
     rotors = rotor_impl;
+
+    // The half space's contact side is its frame's +x: turned onto world -z, it is z < 0.
+    const SimTK::Transform below_ground(SimTK::Rotation(0.5 * SimTK::Pi, SimTK::YAxis),
+                                        SimTK::Vec3(0));
+    spheres = contact_spheres(c, geometry);
+    for (const ContactSphere& sphere : spheres) {
+      SimTK::SmoothSphereHalfSpaceForce contact(forces);
+      contact.setParameters(kGroundStiffness, kGroundDissipation, kStaticFriction,
+                            kDynamicFriction, kViscousFriction, kFrictionTransitionMps,
+                            kSmoothingConstant, kHertzSmoothing, kHuntCrossleySmoothing);
+      contact.setContactSphereBody(body);
+      contact.setContactSphereLocationInBody(sphere.centre_b);
+      contact.setContactSphereRadius(sphere.radius_m);
+      contact.setContactHalfSpaceBody(matter.updGround());
+      contact.setContactHalfSpaceFrame(below_ground);
+      contacts.push_back(contact);
+    }
 
     state = system.realizeTopology();
 
@@ -179,6 +237,8 @@ struct RigidBody::Impl {
       y0.resize(nq + nu);
       for (SimTK::Vector& k : k_stage) k.resize(nq + nu);
       body_forces.resize(matter.getNumBodies());
+      contact_body_forces.resize(matter.getNumBodies());
+      contact_mobility_forces.resize(nu);
       particle_forces.resize(matter.getNumParticles());
       mobility_forces.resize(nu);
       zero_udot.resize(nu);
@@ -201,6 +261,14 @@ struct RigidBody::Impl {
     system.realize(state, SimTK::Stage::Velocity);
     gravity.calcForceContribution(state, body_forces, particle_forces, mobility_forces);
     rotors->calcForce(state, body_forces, particle_forces, mobility_forces);
+    if (near_ground) {
+      // calcForceContribution() zeroes its outputs: each contact into its own, then added.
+      for (const SimTK::Force& contact : contacts) {
+        contact.calcForceContribution(state, contact_body_forces, particle_forces,
+                                      contact_mobility_forces);
+        body_forces += contact_body_forces;
+      }
+    }
     // With udot = 0 the residual is the inertial minus the applied generalised force, so
     // M udot = -residual.
     matter.calcResidualForceIgnoringConstraints(state, mobility_forces, body_forces, zero_udot,
@@ -218,7 +286,13 @@ struct RigidBody::Impl {
   // on nothing but the state, the held inputs and dt, like the reference's restart does.
   // Returns false, with the state as it was, when the result is not finite.
   bool fast_step(double dt_s) {
-    const int substeps = static_cast<int>(config.physics_substeps);
+    // Near the ground: the contact forces, in substeps short enough for their stiffness. A
+    // function of the state and dt only, so a step stays deterministic.
+    near_ground = may_touch_within(dt_s);
+    int substeps = static_cast<int>(config.physics_substeps);
+    if (near_ground) {
+      substeps = std::max(substeps, static_cast<int>(std::ceil(dt_s / kContactSubstepS - 1e-9)));
+    }
     const double h = dt_s / substeps;
     const double t0 = state.getTime();
     const int n = y0.size();
@@ -254,6 +328,24 @@ struct RigidBody::Impl {
     return true;
   }
 
+  // The lowest point of any contact sphere [m] (below 0: touching the ground).
+  double lowest_point_m() const {
+    const SimTK::Transform& x_gb = body.getBodyTransform(state);
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const ContactSphere& sphere : spheres) {
+      lowest = std::min(lowest, (x_gb * sphere.centre_b)[2] - sphere.radius_m);
+    }
+    return lowest;
+  }
+  // Whether a contact sphere can come within kContactBandM of the ground during a step of dt: no
+  // point of the body moves faster than |v| + |w| r_max.
+  bool may_touch_within(double dt_s) const {
+    const double reach = std::sqrt(2.0) * config.arm_length_m + kHubRadiusM + config.gear_height_m;
+    const double speed = body.getBodyOriginVelocity(state).norm() +
+                         body.getBodyAngularVelocity(state).norm() * reach;
+    return lowest_point_m() - 2.0 * speed * dt_s < kContactBandM;
+  }
+
   VehicleConfig config;
   SimTK::MultibodySystem system;
   SimTK::SimbodyMatterSubsystem matter;
@@ -261,15 +353,19 @@ struct RigidBody::Impl {
   SimTK::Force::Gravity gravity;
   SimTK::MobilizedBody::Free body;
   const RotorForces* rotors = nullptr;  // owned by the force subsystem
+  std::vector<ContactSphere> spheres;
+  std::vector<SimTK::Force> contacts;  // handles; the force subsystem owns them
+  bool near_ground = true;             // fast: whether this step evaluates the contacts
   // Reference only. The integrator is restarted from `state` on every step(): the inputs held in
   // it may have changed, and a step then depends on nothing but this state and dt.
   std::unique_ptr<SimTK::Integrator> integrator;
   // The authoritative state between steps.
   SimTK::State state;
-  bool motors_cut = false;
+  bool motors_cut = false;  // disarmed: every thrust zero until armed again
   // Fast only: work space, allocated once.
   SimTK::Vector y_start, y0, k_stage[4], mobility_forces, zero_udot, residual, udot, qdot;
-  SimTK::Vector_<SimTK::SpatialVec> body_forces;
+  SimTK::Vector_<SimTK::SpatialVec> body_forces, contact_body_forces;
+  SimTK::Vector contact_mobility_forces;
   SimTK::Vector_<SimTK::Vec3> particle_forces;
 };
 
@@ -317,6 +413,14 @@ void RigidBody::cut_motors() {
   Impl& m = *impl_;
   m.rotors->set_thrust_n(m.state, SimTK::Vec4(0));
   m.motors_cut = true;
+}
+
+void RigidBody::arm_motors() { impl_->motors_cut = false; }
+
+double RigidBody::lowest_point_m() const {
+  const Impl& m = *impl_;
+  m.system.realize(m.state, SimTK::Stage::Position);
+  return m.lowest_point_m();
 }
 
 void RigidBody::step(double dt_s) {

@@ -24,8 +24,19 @@ Metrics compute_metrics(const std::map<std::int64_t, TickRecord>& ticks, const M
   double sum = 0.0, sum_sq = 0.0;
   std::int64_t n = 0, saturated = 0, debug_ticks = 0;
   bool in_contact = false;
+  std::int64_t last_command = -1;
   for (const auto& [tick, r] : ticks) {
-    (void)tick;
+    if (r.vehicle) {
+      // The command the rotors held in this tick's state; -1 after one: cut, so as old as the
+      // last one.
+      if (r.vehicle->command_tick >= 0) last_command = r.vehicle->command_tick;
+      if (last_command >= 0) {
+        const std::int64_t age = tick - last_command;
+        m.command_gap_max_s =
+            std::max(m.command_gap_max_s.value_or(0.0), static_cast<double>(age) * c.dt_s);
+        if (age > c.command_period_ticks + 1) ++m.stale_command_ticks;
+      }
+    }
     if (r.vehicle) {
       // Tilt: the angle between body z and world z, cos = cos(roll) cos(pitch).
       const double tilt = std::acos(std::clamp(
@@ -66,6 +77,23 @@ Metrics compute_metrics(const std::map<std::int64_t, TickRecord>& ticks, const M
   return m;
 }
 
+std::optional<Crash> parse_crash(std::int64_t tick, double time_s, const std::string& text) {
+  Crash c;
+  c.tick = tick;
+  c.time_s = time_s;
+  c.text = text;
+  std::istringstream in(text);
+  std::string at;
+  if (!(in >> c.what >> at >> c.speed_mps) || at != "at") return std::nullopt;
+  if (c.what != "ground" && c.what != "obstacle") return std::nullopt;
+  return c;
+}
+
+std::string verdict(const Metrics& m) {
+  if (!m.crashes.empty()) return "crashed";
+  return m.completed ? "ok" : "incomplete";
+}
+
 namespace {
 std::string num(double v) {
   if (!std::isfinite(v)) return "null";
@@ -82,7 +110,64 @@ std::string quoted(const std::string& s) {
   }
   return out + "\"";
 }
+
+// A map of counts as a JSON object, one entry per line (the top-level maps).
+template <typename Map>
+std::string block(const Map& map) {
+  std::ostringstream s;
+  s << "{";
+  bool first = true;
+  for (const auto& [key, n] : map) {
+    s << (first ? "\n" : ",\n") << "    " << quoted(key) << ": " << n;
+    first = false;
+  }
+  s << (first ? "}" : "\n  }");
+  return s.str();
+}
+
+// The same on one line (inside samples_by_writer).
+template <typename Map>
+std::string line(const Map& map) {
+  std::ostringstream s;
+  s << "{";
+  bool first = true;
+  for (const auto& [key, n] : map) {
+    s << (first ? "" : ", ") << quoted(key) << ": " << n;
+    first = false;
+  }
+  s << "}";
+  return s.str();
+}
+
+// A reported writer's loss per topic: written - received, over every topic of either.
+std::map<std::string, std::int64_t> lost_of(const WriterCounts& w) {
+  std::map<std::string, std::int64_t> lost;
+  for (const auto& [topic, n] : w.written) lost[topic] += static_cast<std::int64_t>(n);
+  for (const auto& [topic, n] : w.received) lost[topic] -= static_cast<std::int64_t>(n);
+  return lost;
+}
+
 }  // namespace
+
+SampleAccount account_samples(const std::vector<WriterCounts>& writers) {
+  SampleAccount a;
+  for (const WriterCounts& w : writers) {
+    if (!w.reported) {
+      for (const auto& [topic, n] : w.received) a.unreported[topic] += n;
+      continue;
+    }
+    for (const auto& [topic, n] : w.written) a.written[topic] += n;
+    for (const auto& [topic, n] : lost_of(w)) {
+      a.lost[topic] += n;
+      a.lost_total += n;
+    }
+    for (const auto& [topic, n] : w.superseded) {
+      a.superseded[topic] += n;
+      a.superseded_total += n;
+    }
+  }
+  return a;
+}
 
 std::string to_json(const Metrics& m) {
   const bool evaluated = m.evaluated_ticks > 0;
@@ -98,6 +183,19 @@ std::string to_json(const Metrics& m) {
     << "  \"distance_peak_m\": " << (evaluated ? num(m.distance_peak_m) : "null") << ",\n"
     << "  \"min_clearance_m\": " << (m.min_clearance_m ? num(*m.min_clearance_m) : "null") << ",\n"
     << "  \"collisions\": " << m.collisions << ",\n"
+    << "  \"verdict\": " << quoted(verdict(m)) << ",\n"
+    << "  \"crashes\": " << m.crashes.size() << ",\n"
+    << "  \"crash_events\": [";
+  for (std::size_t i = 0; i < m.crashes.size(); ++i) {
+    const Crash& c = m.crashes[i];
+    s << (i ? ",\n" : "\n") << "    {\"tick\": " << c.tick << ", \"time_s\": " << num(c.time_s)
+      << ", \"hit\": " << quoted(c.what) << ", \"speed_mps\": " << num(c.speed_mps)
+      << ", \"text\": " << quoted(c.text) << "}";
+  }
+  s << (m.crashes.empty() ? "]" : "\n  ]") << ",\n"
+    << "  \"command_gap_max_s\": " << (m.command_gap_max_s ? num(*m.command_gap_max_s) : "null")
+    << ",\n"
+    << "  \"stale_command_ticks\": " << m.stale_command_ticks << ",\n"
     << "  \"tilt_saturation_fraction\": " << num(m.tilt_saturation_fraction) << ",\n"
     << "  \"max_tilt_rad\": " << num(m.max_tilt_rad) << ",\n"
     << "  \"altitude_max_error_m\": " << num(m.altitude_max_error_m) << ",\n"
@@ -106,32 +204,33 @@ std::string to_json(const Metrics& m) {
     << "  \"wall_time_s\": " << num(m.wall_time_s) << ",\n"
     << "  \"steps\": " << m.steps << ",\n"
     << "  \"real_time_factor\": " << num(m.real_time_factor) << ",\n"
-    << "  \"samples_received\": {";
+    << "  \"samples_received\": " << block(m.samples_received);
+  // Per writer incarnation, so a service restarted mid-run neither hides a loss nor shows a
+  // negative one: each incarnation's loss is its own written - received, and one that never
+  // reported its counts (killed) is unreported, not guessed.
+  const SampleAccount a = account_samples(m.writers);
+  s << ",\n  \"samples_written\": " << block(a.written)
+    << ",\n  \"samples_lost\": " << block(a.lost) << ",\n  \"samples_lost_total\": " << a.lost_total
+    << ",\n  \"samples_unreported\": " << block(a.unreported)
+    << ",\n  \"samples_superseded\": " << block(a.superseded)
+    << ",\n  \"samples_superseded_total\": " << a.superseded_total
+    << ",\n  \"samples_by_writer\": {";
+  std::map<std::string, const WriterCounts*> writers;  // by "service#number", sorted
+  for (const WriterCounts& w : m.writers) {
+    writers[w.service + "#" + std::to_string(w.number)] = &w;
+  }
   bool first = true;
-  for (const auto& [topic, n] : m.samples_received) {
-    s << (first ? "\n" : ",\n") << "    " << quoted(topic) << ": " << n;
+  for (const auto& [name, w] : writers) {
+    s << (first ? "\n" : ",\n") << "    " << quoted(name)
+      << ": {\"executable\": " << quoted(w->executable)
+      << ", \"reported\": " << (w->reported ? "true" : "false")
+      << ", \"written\": " << (w->reported ? line(w->written) : "null")
+      << ", \"received\": " << line(w->received)
+      << ", \"lost\": " << (w->reported ? line(lost_of(*w)) : "null")
+      << ", \"superseded\": " << (w->reported ? line(w->superseded) : "null") << "}";
     first = false;
   }
-  s << (first ? "}" : "\n  }") << ",\n  \"samples_written\": {";
-  first = true;
-  for (const auto& [topic, n] : m.samples_written) {
-    s << (first ? "\n" : ",\n") << "    " << quoted(topic) << ": " << n;
-    first = false;
-  }
-  // Lost = written - received, per topic the recorder subscribes to; nothing is hidden.
-  std::int64_t lost_total = 0;
-  s << (first ? "}" : "\n  }") << ",\n  \"samples_lost\": {";
-  first = true;
-  for (const auto& [topic, n] : m.samples_written) {
-    const auto it = m.samples_received.find(topic);
-    const std::int64_t lost =
-        static_cast<std::int64_t>(n) -
-        static_cast<std::int64_t>(it == m.samples_received.end() ? 0 : it->second);
-    lost_total += lost;
-    s << (first ? "\n" : ",\n") << "    " << quoted(topic) << ": " << lost;
-    first = false;
-  }
-  s << (first ? "}" : "\n  }") << ",\n  \"samples_lost_total\": " << lost_total;
+  s << (first ? "}" : "\n  }");
   s << ",\n  \"service_time_us_per_tick\": {";
   first = true;
   for (const auto& [service, t] : m.service_time) {

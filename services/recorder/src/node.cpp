@@ -2,9 +2,11 @@
 // It answers readiness, never a tick: it is not on the lockstep's critical path. After the
 // end-of-run marker it waits until every other service of the run said done on sim/hello (each
 // flushes to it first), then writes metrics.json; on SIGINT it writes what it has.
+#include <cerrno>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -19,6 +21,7 @@
 
 #include "recorder/metrics.hpp"
 #include "uav/convert.hpp"
+#include "uav/fatal.hpp"
 #include "uav/mcap.hpp"
 #include "uav/service.hpp"
 #include "uav/world.hpp"
@@ -33,24 +36,50 @@ const char* kAbout =
     "run.mcap, world_octomap.bt, target_path.csv, services.csv and metrics.json. Exits after\n"
     "the end-of-run marker once every other service of the run has flushed and said done.\n";
 
+// A file the recorder cannot write: "PATH: CAUSE" (errno's text, e.g. "No space left on device").
+std::runtime_error write_error(const std::string& path, const char* doing = nullptr) {
+  const int e = errno;
+  return std::runtime_error(path + ": " + (doing ? std::string(doing) + ": " : std::string()) +
+                            (e != 0 ? std::strerror(e) : "write failed"));
+}
+
 // One CSV file per topic; rows at full double precision so two runs compare byte for byte.
+// Every write is checked: a row the disk did not take throws, naming the file and the cause,
+// instead of leaving a recording that silently stops.
 class Csv {
  public:
   Csv(std::string path, std::string header) : path_(std::move(path)), header_(std::move(header)) {}
   void open() {
+    errno = 0;
     out_.open(path_);
-    if (!out_) throw std::runtime_error(path_ + ": cannot write");
+    if (!out_) throw write_error(path_, "cannot open for writing");
     out_ << header_ << "\n";
+    check();
   }
   template <typename... T>
   void row(const T&... values) {
+    errno = 0;  // so the cause read after a failed write is that write's
     bool first = true;
     ((out_ << (first ? "" : ",") << format(values), first = false), ...);
     out_ << "\n";
+    check();
   }
-  void flush() { out_.flush(); }
+  void flush() {
+    errno = 0;
+    out_.flush();
+    check();
+  }
+  // Flushes and closes: a file written once, at the end.
+  void close() {
+    errno = 0;
+    out_.close();
+    check();
+  }
 
  private:
+  void check() const {
+    if (!out_) throw write_error(path_);
+  }
   static std::string format(double v) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.17g", v);
@@ -86,7 +115,7 @@ class Recorder final : public service::Service {
         state_csv_(dir_ + "/vehicle_state.csv",
                    "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,"
                    "p_radps,q_radps,r_radps,roll_rate_radps,pitch_rate_radps,yaw_rate_radps,"
-                   "motors_cut"),
+                   "motors_cut,command_tick"),
         events_csv_(dir_ + "/sim_events.csv", "tick,time_s,kind,text"),
         end_csv_(dir_ + "/sim_end.csv", "tick,time_s,reason"),
         ack_csv_(dir_ + "/sim_ack.csv", "service,tick"),
@@ -108,10 +137,7 @@ class Recorder final : public service::Service {
 
  private:
   void before_open() override {
-    for (Csv* c : {&clock_csv_, &state_csv_, &events_csv_, &end_csv_, &ack_csv_, &target_csv_,
-                   &proximity_csv_, &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_}) {
-      c->open();
-    }
+    for (Csv* c : csvs()) c->open();
     mcap_.emplace(dir_ + "/run.mcap");
     worker_ = std::thread([this] { work(); });
   }
@@ -119,32 +145,84 @@ class Recorder final : public service::Service {
   // The listeners only queue a copy of each sample; this thread writes the files, in arrival
   // order (so each topic's rows keep their order). In one process DDS runs a listener in the
   // writing service's thread: formatting rows there would put the recorder on the critical path.
+  // A job that fails (a file the disk no longer takes) is not this thread's end: the failure is
+  // kept, the jobs after it are dropped (the recording stops where the disk did), and loop()
+  // ends the run with it.
   void work() {
     std::unique_lock<std::mutex> lock(queue_mutex_);
     while (true) {
       queue_cv_.wait(lock, [this] { return !queue_.empty() || quit_; });
       if (queue_.empty() && quit_) return;
-      std::function<void()> job = std::move(queue_.front());
+      Job job = std::move(queue_.front());
       queue_.pop_front();
       ++busy_;
+      const bool failed = !write_failure_.empty();
       lock.unlock();
-      job();
+      if (!failed) {
+        try {
+          from_ = job.from;
+          job.run();
+        } catch (...) {
+          fail_writing(fatal::describe(std::current_exception()));
+        }
+      }
       lock.lock();
       --busy_;
       if (queue_.empty() && busy_ == 0) drained_cv_.notify_all();
     }
   }
-  void enqueue(std::function<void()> job) {
+  // Called in a reader's callback: the job keeps the origin of the sample it records.
+  void enqueue(std::function<void()> run) {
     {
       std::lock_guard<std::mutex> lock(queue_mutex_);
-      queue_.push_back(std::move(job));
+      if (quit_) return;  // the files are closed: a sample this late is not recorded
+      queue_.push_back({std::move(run), dds::callback_origin()});
     }
     queue_cv_.notify_one();
+  }
+  // The first write failure ends the recording and, through loop(), the run.
+  void fail_writing(const std::string& why) {
+    {
+      std::lock_guard<std::mutex> lock(queue_mutex_);
+      if (write_failure_.empty()) write_failure_ = why;
+    }
+    request_stop();
+  }
+  std::string write_failure() {
+    std::lock_guard<std::mutex> lock(queue_mutex_);
+    return write_failure_;
+  }
+  // After a write failure: what was recorded goes to the files as far as the disk takes it
+  // (every other file flushed, run.mcap closed), then the failure ends the recorder, exit
+  // status 1, with "uav_recorder: error: DIR/FILE: CAUSE" as its last word.
+  [[noreturn]] void give_up() {
+    drain();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      closed_ = true;
+      for (Csv* c : csvs()) {
+        try {
+          c->flush();
+        } catch (const std::exception&) {
+          // The disk is full or failing: this file keeps what it took.
+        }
+      }
+      try {
+        if (mcap_) mcap_->close();
+      } catch (const std::exception&) {
+        // run.mcap then ends without its summary; uav_mcap_info reads what is there.
+      }
+    }
+    throw std::runtime_error(write_failure());
+  }
+  std::vector<Csv*> csvs() {
+    return {&clock_csv_,     &state_csv_,     &events_csv_, &end_csv_,   &ack_csv_,   &target_csv_,
+            &proximity_csv_, &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_};
   }
   // Waits until every queued sample is written, then ends the writing thread.
   void drain() {
     std::unique_lock<std::mutex> lock(queue_mutex_);
-    drained_cv_.wait(lock, [this] { return queue_.empty() && busy_ == 0; });
+    drained_cv_.wait(lock, [this] { return quit_ || (queue_.empty() && busy_ == 0); });
     quit_ = true;
     lock.unlock();
     queue_cv_.notify_all();
@@ -153,18 +231,30 @@ class Recorder final : public service::Service {
 
   int loop() override {
     // Until the end marker, then until every other service has flushed and said done (or, for
-    // one that died, left).
+    // one that died, left). A write failure (a full disk) stops it at once.
     while (!stopping() && !ended()) {
       wait([this] { return ended(); }, 0.5);
-      flush();
+      try {
+        flush();
+      } catch (const std::exception& e) {
+        fail_writing(e.what());
+      }
     }
+    if (!write_failure().empty()) give_up();
     const auto others_gone = [&] {
       return clock_.matched() + state_.matched() + target_.matched() + motors_.matched() +
                  debug_.matched() + proximity_.matched() + avoidance_.matched() ==
              0;
     };
     if (!stopping()) wait([&] { return all_done() || others_gone(); }, 10.0);
-    write_metrics();
+    if (write_failure().empty()) {
+      try {
+        write_metrics();
+      } catch (const std::exception& e) {
+        fail_writing(e.what());
+      }
+    }
+    if (!write_failure().empty()) give_up();
     return 0;
   }
 
@@ -179,21 +269,21 @@ class Recorder final : public service::Service {
 
   void flush() {
     std::lock_guard<std::mutex> lock(mutex_);
-    for (Csv* c : {&clock_csv_, &state_csv_, &events_csv_, &end_csv_, &ack_csv_, &target_csv_,
-                   &proximity_csv_, &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_}) {
-      c->flush();
-    }
+    for (Csv* c : csvs()) c->flush();
     mcap_->flush();
   }
-  void count(const char* topic) { ++received_[topic]; }
+  // A sample recorded, per topic and per writer incarnation (the origin of the job's sample).
+  void count(const std::string& topic) {
+    ++received_[topic];
+    ++received_from_[from_][topic];
+  }
 
   // Every sample also goes to run.mcap as CDR (with its encapsulation header, as DDS sent it)
   // under an omgidl schema: Foxglove and PlotJuggler open it. Log time = simulation time, so
   // the file of a lockstep run is deterministic too.
   template <typename Msg>
-  void to_mcap(const Msg& m, double time_s) {
+  void to_mcap(const Msg& m, double time_s, const std::string& topic = Topic<Msg>::kName) {
     static typename Topic<Msg>::PubSub type;
-    const std::string topic = Topic<Msg>::kName;
     auto it = mcap_channels_.find(topic);
     if (it == mcap_channels_.end()) {
       const std::uint16_t schema = mcap_->add_schema(type.getName(), "omgidl", msg::kIdlText);
@@ -227,7 +317,8 @@ class Recorder final : public service::Service {
     count("vehicle/state");
     to_mcap(m, m.time_s());
     state_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.euler_rad(),
-                   m.body_rates_radps(), m.euler_rates_radps(), m.motors_cut());
+                   m.body_rates_radps(), m.euler_rates_radps(), m.motors_cut(),
+                   m.command_tick());
     TickRecord& r = ticks_[m.tick()];
     r.tick = m.tick();
     r.time_s = m.time_s();
@@ -239,6 +330,14 @@ class Recorder final : public service::Service {
     count("sim/events");
     to_mcap(m, m.time_s());
     events_csv_.row(m.tick(), m.time_s(), m.kind().to_string(), m.text().to_string());
+    if (m.kind().to_string() == "crash") {
+      if (auto c = parse_crash(m.tick(), m.time_s(), m.text().to_string())) {
+        crashes_.push_back(*c);
+      } else {
+        std::cerr << "uav_recorder: warning: a crash event this recorder cannot read: "
+                  << m.text().to_string() << "\n";
+      }
+    }
   }
   void on(const msg::SimEnd& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -246,11 +345,14 @@ class Recorder final : public service::Service {
     count("sim/end");
     to_mcap(m, m.time_s());
     end_csv_.row(m.tick(), m.time_s(), m.reason().to_string());
+    completed_ = m.reason().to_string() == "completed";
   }
   void on(const msg::LockstepAck& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("sim/ack");
+    // Per ack topic: the readers let through only acks naming their topic's role, so the name
+    // gives the topic.
+    count(table::ack_topic(m.service().to_string()));
     // Answers of different services arrive in any order: kept and written sorted at the end,
     // so two lockstep runs record the same bytes.
     acks_seen_.emplace(m.tick(), m.service().to_string());
@@ -261,10 +363,14 @@ class Recorder final : public service::Service {
     count("world/octomap");
     to_mcap(m, 0.0);
     map_bytes_ = m.data();
-    std::ofstream f(dir_ + "/world_octomap." + (m.format().to_string() == "ot" ? "ot" : "bt"),
-                    std::ios::binary);
+    const std::string path =
+        dir_ + "/world_octomap." + (m.format().to_string() == "ot" ? "ot" : "bt");
+    errno = 0;
+    std::ofstream f(path, std::ios::binary);
     f.write(reinterpret_cast<const char*>(m.data().data()),
             static_cast<std::streamsize>(m.data().size()));
+    f.close();
+    if (!f) throw write_error(path);
   }
   void on(const msg::Proximity& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -291,6 +397,7 @@ class Recorder final : public service::Service {
     for (std::size_t i = 0; i < m.x_m().size() && i < m.y_m().size(); ++i) {
       path.row(m.x_m()[i], m.y_m()[i]);
     }
+    path.close();
   }
   void on(const msg::TargetState& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -350,7 +457,8 @@ class Recorder final : public service::Service {
       a.vehicle_id(s_.run.vehicle_id);
       a.service(service);
       a.tick(tick);
-      to_mcap(a, static_cast<double>(std::max<std::int64_t>(tick, 0)) * s_.run.dt());
+      to_mcap(a, static_cast<double>(std::max<std::int64_t>(tick, 0)) * s_.run.dt(),
+              table::ack_topic(service));
     }
     ack_csv_.flush();
     if (!map_bytes_.empty()) write_ground_truth();
@@ -361,24 +469,32 @@ class Recorder final : public service::Service {
     c.height_m = s_.controller.height_m;
     c.settle_s = s_.run.settle_s;
     c.world_has_obstacles = !s_.world.empty();
+    c.dt_s = s_.run.dt();
+    c.command_period_ticks = s_.period_ticks("controller");
     const auto now = std::chrono::steady_clock::now();
     const double wall =
         wall_start_ ? std::chrono::duration<double>(wall_end_.value_or(now) - *wall_start_).count()
                     : 0.0;
     const std::int64_t steps = end_tick_.value_or(ticks_.empty() ? 0 : ticks_.rbegin()->first);
     Metrics m = compute_metrics(ticks_, c, steps, last_time_s_, wall);
+    m.crashes = crashes_;
+    m.completed = completed_;
     m.samples_received = received_;
-    m.samples_written = reported_counts();
-    for (const auto& [topic, n] : own_counts()) m.samples_written[topic] += n;
+    m.writers = writer_counts();
     for (const auto& [name, peer] : peers()) {
       if (peer.timing.steps == 0) continue;
       const double n = static_cast<double>(peer.timing.steps);
       m.service_time[name] = {1e6 * peer.timing.step_s / n, 1e6 * peer.timing.wait_s / n};
     }
-    std::ofstream f(dir_ + "/metrics.json.tmp");
+    const std::string tmp = dir_ + "/metrics.json.tmp";
+    errno = 0;
+    std::ofstream f(tmp);
     f << to_json(m);
     f.close();
-    std::rename((dir_ + "/metrics.json.tmp").c_str(), (dir_ + "/metrics.json").c_str());
+    if (!f) throw write_error(tmp);
+    if (std::rename(tmp.c_str(), (dir_ + "/metrics.json").c_str()) != 0) {
+      throw write_error(dir_ + "/metrics.json", "cannot rename metrics.json.tmp to it");
+    }
     mcap_->close();
     closed_ = true;
     write_services();
@@ -390,6 +506,41 @@ class Recorder final : public service::Service {
     Csv out(dir_ + "/services.csv", "service,executable,done");
     out.open();
     for (const auto& [name, peer] : peers()) out.row(name, peer.executable, peer.done);
+    out.close();
+  }
+
+  // Per writer incarnation (docs/ARCHITECTURE.md, metrics.json): the counts its done hello gave
+  // against what came from its participant. This recorder's own writers count as reported.
+  std::vector<WriterCounts> writer_counts() const {
+    std::map<dds::Origin, service::Incarnation> known = incarnations();
+    service::Incarnation& self = known[origin()];
+    if (self.service.empty()) self.service = role();  // its own hello not seen (yet)
+    if (self.executable.empty()) self.executable = "uav_recorder";
+    self.done = true;
+    self.written = own_counts();
+    std::vector<WriterCounts> out;
+    for (const auto& [from, inc] : known) {
+      WriterCounts w;
+      w.service = inc.service;
+      w.executable = inc.executable;
+      w.number = inc.number;
+      w.reported = inc.done;
+      w.written = inc.written;
+      w.superseded = inc.superseded;
+      if (auto it = received_from_.find(from); it != received_from_.end()) w.received = it->second;
+      out.push_back(std::move(w));
+    }
+    int unannounced = 0;
+    for (const auto& [from, topics] : received_from_) {
+      if (known.count(from) != 0) continue;
+      WriterCounts w;
+      w.service = "unannounced";
+      w.executable = dds::to_string(from);  // the participant, for lack of a name
+      w.number = ++unannounced;
+      w.received = topics;
+      out.push_back(std::move(w));
+    }
+    return out;
   }
 
   // Ground truth from the map, not from the beams: the clearance of the vehicle's surface
@@ -412,6 +563,8 @@ class Recorder final : public service::Service {
     Csv footprint(dir_ + "/world_footprint.csv", "x_m,y_m,size_m");
     footprint.open();
     for (const auto& [x, y, size] : cells) footprint.row(x, y, size);
+    out.close();
+    footprint.close();
   }
 
   const Scenario& s_;
@@ -420,8 +573,12 @@ class Recorder final : public service::Service {
   std::mutex mutex_;
   std::map<std::int64_t, TickRecord> ticks_;
   std::map<std::string, std::uint64_t> received_;
+  std::map<dds::Origin, std::map<std::string, std::uint64_t>> received_from_;  // per writer
+  dds::Origin from_{};  // the origin of the sample being recorded (the writing thread's)
   std::set<std::pair<std::int64_t, std::string>> acks_seen_;
   std::optional<std::int64_t> end_tick_;
+  std::vector<Crash> crashes_;  // from sim/events, in order
+  bool completed_ = false;      // sim/end said "completed"
   bool closed_ = false;  // metrics.json written: the files take no more rows
   double last_time_s_ = 0.0;
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
@@ -433,9 +590,14 @@ class Recorder final : public service::Service {
   service::Input<Msg>& record() {
     return input<Msg>([this](const Msg& m) { enqueue([this, m] { on(m); }); });
   }
+  struct Job {
+    std::function<void()> run;
+    dds::Origin from;  // the writer of the sample it records
+  };
   std::mutex queue_mutex_;
   std::condition_variable queue_cv_, drained_cv_;
-  std::deque<std::function<void()>> queue_;
+  std::deque<Job> queue_;
+  std::string write_failure_;  // the first file that could not be written, and why
   int busy_ = 0;
   bool quit_ = false;
   std::thread worker_;
@@ -443,7 +605,8 @@ class Recorder final : public service::Service {
   service::Input<msg::VehicleState>& state_ = record<msg::VehicleState>();
   service::Input<msg::SimEvent>& events_ = record<msg::SimEvent>();
   service::Input<msg::SimEnd>& end_ = record<msg::SimEnd>();
-  service::Input<msg::LockstepAck>& acks_ = record<msg::LockstepAck>();
+  service::AckInputs& acks_ =
+      acks([this](const msg::LockstepAck& m) { enqueue([this, m] { on(m); }); });
   service::Input<msg::OctomapMsg>& octomap_ = record<msg::OctomapMsg>();
   service::Input<msg::Proximity>& proximity_ = record<msg::Proximity>();
   service::Input<msg::TargetPath>& path_ = record<msg::TargetPath>();

@@ -25,6 +25,7 @@ inline msg::VehicleState to_msg(const VehicleSample& s, std::uint32_t vehicle_id
   m.body_rates_radps(to_array(s.body_rates_radps));
   m.euler_rates_radps(to_array(s.euler_rates_radps));
   m.motors_cut(s.motors_cut);
+  m.command_tick(s.command_tick);
   return m;
 }
 
@@ -38,6 +39,7 @@ inline VehicleSample from_msg(const msg::VehicleState& m) {
   s.body_rates_radps = to_vec(m.body_rates_radps());
   s.euler_rates_radps = to_vec(m.euler_rates_radps());
   s.motors_cut = m.motors_cut();
+  s.command_tick = m.command_tick();
   return s;
 }
 

@@ -3,6 +3,8 @@
 // service's loop sleeps on. The service skeleton (uav/service.hpp) is built on these.
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -10,6 +12,7 @@
 #include <deque>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -83,6 +86,28 @@ class Waker {
   std::string failure_;
 };
 
+// Which participant wrote a sample: its writer's GUID prefix. Every service owns its participant
+// and writes its hello and its data through it, so an origin names one incarnation of a service
+// (a service restarted in a run is a new participant, with a new origin).
+using Origin = std::array<std::uint8_t, 12>;
+// The writer's origin of a sample.
+Origin origin_of(const fdds::SampleInfo& info);
+// "0f.01.2a...": for messages.
+std::string to_string(const Origin& origin);
+// Inside a reader's callback: the origin of the sample it is handling (all zeros elsewhere). Set
+// per thread by the reader around each call, so a callback's signature stays the sample alone.
+const Origin& callback_origin();
+class CallbackOrigin {
+ public:
+  explicit CallbackOrigin(const Origin& origin);
+  ~CallbackOrigin();
+  CallbackOrigin(const CallbackOrigin&) = delete;
+  CallbackOrigin& operator=(const CallbackOrigin&) = delete;
+
+ private:
+  Origin previous_;
+};
+
 class Participant {
  public:
   // Loads the XML profiles (once per file) and joins `domain` with the participant profile
@@ -95,12 +120,13 @@ class Participant {
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
 
+  // The topic `name` of Msg's type (its own topic, unless the type has several, as the acks).
   template <typename Msg>
-  fdds::Topic* topic() {
-    const std::string name = Topic<Msg>::kName;
+  fdds::Topic* topic(const std::string& name = Topic<Msg>::kName) {
     auto it = topics_.find(name);
     if (it != topics_.end()) return it->second;
-    fdds::TypeSupport type(new typename Topic<Msg>::PubSub(name_, name));
+    // Registered once per participant whatever the topic: its log lines name the type's family.
+    fdds::TypeSupport type(new typename Topic<Msg>::PubSub(name_, Topic<Msg>::kName));
     if (participant_->find_type(type.get_type_name()).empty()) type.register_type(participant_);
     fdds::Topic* t =
         participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
@@ -110,29 +136,35 @@ class Participant {
   }
 
   fdds::DomainParticipant* get() { return participant_; }
+  // This participant's origin: what readers of its writers' samples see (origin_of).
+  Origin origin() const;
   fdds::Publisher* publisher() { return publisher_; }
   fdds::Subscriber* subscriber() { return subscriber_; }
   const std::string& name() const { return name_; }
   Waker& waker() { return waker_; }
 
  private:
+  void close();
   std::string name_;
   Waker waker_;
+  // Logs the participants DDS Security refuses (dds.cpp); unset before the participant goes.
+  std::unique_ptr<fdds::DomainParticipantListener> listener_;
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;
   std::map<std::string, fdds::Topic*> topics_;
 };
 
-// A typed writer with its QoS from the named profile.
+// A typed writer with its QoS from the named profile, on Msg's topic or on `topic`.
 template <typename Msg>
 class Writer : public fdds::DataWriterListener {
  public:
-  Writer(Participant& p, const std::string& profile) : participant_(p) {
-    writer_ = p.publisher()->create_datawriter_with_profile(p.topic<Msg>(), profile, this);
+  Writer(Participant& p, const std::string& profile, const std::string& topic = Topic<Msg>::kName)
+      : participant_(p), topic_(topic) {
+    writer_ = p.publisher()->create_datawriter_with_profile(p.topic<Msg>(topic_), profile, this);
     if (writer_ == nullptr) {
-      throw DdsError(p.name() + ": cannot create a writer on " + Topic<Msg>::kName +
-                     " with QoS profile '" + profile + "' (missing profile, or not permitted)");
+      throw DdsError(p.name() + ": cannot create a writer on " + topic_ + " with QoS profile '" +
+                     profile + "' (missing profile, or not permitted)");
     }
   }
   ~Writer() override {
@@ -149,7 +181,7 @@ class Writer : public fdds::DataWriterListener {
   void on_offered_incompatible_qos(fdds::DataWriter*,
                                    const fdds::OfferedIncompatibleQosStatus& s) override {
     log_qos_event(
-        participant_.name(), Topic<Msg>::kName,
+        participant_.name(), topic_.c_str(),
         "a reader requests incompatible QoS (policy id " + std::to_string(s.last_policy_id) + ")");
   }
   Writer(const Writer&) = delete;
@@ -157,7 +189,7 @@ class Writer : public fdds::DataWriterListener {
 
   void write(Msg& sample) {
     if (!writer_->write(&sample)) {
-      throw DdsError(participant_.name() + ": write on " + Topic<Msg>::kName + " failed");
+      throw DdsError(participant_.name() + ": write on " + topic_ + " failed");
     }
     ++written_;
   }
@@ -174,33 +206,43 @@ class Writer : public fdds::DataWriterListener {
     return writer_->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(sec, nsec)) ==
            eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
   }
-  const char* topic_name() const { return Topic<Msg>::kName; }
+  const char* topic_name() const { return topic_.c_str(); }
 
  private:
   Participant& participant_;
+  std::string topic_;
   fdds::DataWriter* writer_ = nullptr;
   std::uint64_t written_ = 0;
 };
 
 // A typed reader: its listener takes every sample into an inbox (or hands it to a callback)
 // and wakes the wait loop.
+//
+// Superseded samples: a sample of the inbox that the service never took because a newer one
+// took its place first (latest() and take_newest() hand out the newest, take_tick() skips the
+// older ticks, a full inbox drops its oldest). A realtime service reading "newest" never sees
+// those, by design; superseded() counts them so a run can tell them from samples lost.
 template <typename Msg>
 class Reader : public fdds::DataReaderListener {
  public:
+  // The callback runs in the listener thread; callback_origin() there names the sample's writer.
   using Callback = std::function<void(const Msg&)>;
   // Sees every accepted sample first; returning false keeps it out of the inbox.
   using Filter = std::function<bool(const Msg&)>;
 
+  // On Msg's topic, or on `topic` (a type of several topics: the acks).
   Reader(Participant& p, const std::string& profile, Callback callback = nullptr,
-         std::size_t inbox_depth = 64, Filter filter = nullptr)
+         std::size_t inbox_depth = 64, Filter filter = nullptr,
+         const std::string& topic = Topic<Msg>::kName)
       : participant_(p),
+        topic_(topic),
         callback_(std::move(callback)),
         filter_(std::move(filter)),
         depth_(inbox_depth) {
-    reader_ = p.subscriber()->create_datareader_with_profile(p.topic<Msg>(), profile, this);
+    reader_ = p.subscriber()->create_datareader_with_profile(p.topic<Msg>(topic_), profile, this);
     if (reader_ == nullptr) {
-      throw DdsError(p.name() + ": cannot create a reader on " + Topic<Msg>::kName +
-                     " with QoS profile '" + profile + "'");
+      throw DdsError(p.name() + ": cannot create a reader on " + topic_ + " with QoS profile '" +
+                     profile + "'");
     }
   }
   ~Reader() override {
@@ -218,7 +260,7 @@ class Reader : public fdds::DataReaderListener {
     bool any = false;
     while (reader->take_next_sample(&sample, &info) == ReturnCode::RETCODE_OK) {
       if (!info.valid_data) continue;
-      if (const std::string why = validate::invalid_reason(sample); !why.empty()) {
+      if (const std::string why = validate::invalid_reason(sample, topic_); !why.empty()) {
         refuse(why);
         continue;
       }
@@ -229,14 +271,21 @@ class Reader : public fdds::DataReaderListener {
         // A handler's exception must not reach the writer: in one process, DDS runs this
         // listener in the writing service's thread.
         try {
+          const CallbackOrigin origin(origin_of(info));
           callback_(sample);
         } catch (const std::exception& e) {
-          participant_.waker().fail(std::string("handling ") + Topic<Msg>::kName + ": " + e.what());
+          participant_.waker().fail("handling " + topic_ + ": " + e.what());
+        } catch (...) {
+          participant_.waker().fail("handling " + topic_ +
+                                    ": an exception that is not a std::exception");
         }
       } else {
         std::lock_guard<std::mutex> lock(mutex_);
-        inbox_.push_back(sample);
-        if (inbox_.size() > depth_) inbox_.pop_front();
+        inbox_.push_back({++arrived_, sample});
+        if (inbox_.size() > depth_) {
+          if (inbox_.front().first > handed_) ++superseded_;  // dropped before anyone took it
+          inbox_.pop_front();
+        }
       }
     }
     if (any) participant_.waker().notify();
@@ -249,24 +298,24 @@ class Reader : public fdds::DataReaderListener {
   void on_requested_deadline_missed(fdds::DataReader*,
                                     const fdds::RequestedDeadlineMissedStatus& s) override {
     if (s.total_count_change > 0 && deadline_log_.due()) {
-      log_qos_event(participant_.name(), Topic<Msg>::kName,
+      log_qos_event(participant_.name(), topic_.c_str(),
                     "deadline missed (" + std::to_string(s.total_count) + " so far)");
     }
     participant_.waker().notify();
   }
   void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) override {
     if (s.not_alive_count_change > 0) {
-      log_qos_event(participant_.name(), Topic<Msg>::kName,
+      log_qos_event(participant_.name(), topic_.c_str(),
                     "liveliness lost: its writer stopped asserting (dead or hung)");
     } else if (s.alive_count_change > 0 && s.alive_count > 0) {
-      log_qos_event(participant_.name(), Topic<Msg>::kName, "writer alive");
+      log_qos_event(participant_.name(), topic_.c_str(), "writer alive");
     }
     participant_.waker().notify();
   }
   void on_requested_incompatible_qos(fdds::DataReader*,
                                      const fdds::RequestedIncompatibleQosStatus& s) override {
     log_qos_event(
-        participant_.name(), Topic<Msg>::kName,
+        participant_.name(), topic_.c_str(),
         "a writer offers incompatible QoS (policy id " + std::to_string(s.last_policy_id) + ")");
   }
 
@@ -275,31 +324,54 @@ class Reader : public fdds::DataReaderListener {
     reader_->get_subscription_matched_status(s);
     return s.current_count;
   }
-  // The newest sample, if any.
-  std::optional<Msg> latest() const {
+  // The newest sample, if any (it stays in the inbox; the ones before it not taken yet are
+  // superseded).
+  std::optional<Msg> latest() {
     std::lock_guard<std::mutex> lock(mutex_);
     if (inbox_.empty()) return std::nullopt;
-    return inbox_.back();
+    hand_newest();
+    return inbox_.back().second;
   }
-  // The sample whose tick is `tick`, dropping every older one.
+  // The newest sample, emptying the inbox (the ones before it not taken yet are superseded).
+  std::optional<Msg> take_newest() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (inbox_.empty()) return std::nullopt;
+    hand_newest();
+    Msg m = inbox_.back().second;
+    inbox_.clear();
+    return m;
+  }
+  // The sample whose tick is `tick`, dropping every older one (superseded, unless taken before).
   std::optional<Msg> take_tick(std::int64_t tick) {
     std::lock_guard<std::mutex> lock(mutex_);
-    while (!inbox_.empty() && inbox_.front().tick() < tick) inbox_.pop_front();
-    if (inbox_.empty() || inbox_.front().tick() != tick) return std::nullopt;
-    Msg m = inbox_.front();
+    while (!inbox_.empty() && inbox_.front().second.tick() < tick) {
+      if (inbox_.front().first > handed_) ++superseded_;
+      inbox_.pop_front();
+    }
+    if (inbox_.empty() || inbox_.front().second.tick() != tick) return std::nullopt;
+    handed_ = std::max(handed_, inbox_.front().first);
+    Msg m = inbox_.front().second;
     inbox_.pop_front();
     return m;
   }
   // Every sample received so far, oldest first, emptying the inbox.
   std::vector<Msg> take_all() {
     std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<Msg> out(inbox_.begin(), inbox_.end());
+    std::vector<Msg> out;
+    out.reserve(inbox_.size());
+    for (const auto& held : inbox_) out.push_back(held.second);
+    if (!inbox_.empty()) handed_ = std::max(handed_, inbox_.back().first);
     inbox_.clear();
     return out;
   }
+  // Samples of the inbox replaced by a newer one before this service took them (see above).
+  std::uint64_t superseded() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return superseded_;
+  }
   std::uint64_t received() const { return received_; }
   std::uint64_t refused() const { return refused_; }
-  const char* topic_name() const { return Topic<Msg>::kName; }
+  const char* topic_name() const { return topic_.c_str(); }
 
  private:
   // Counts a refused sample; logs at most once per second, with the count since the last log.
@@ -308,19 +380,33 @@ class Reader : public fdds::DataReaderListener {
     ++refused_since_log_;
     const auto now = std::chrono::steady_clock::now();
     if (now - last_refusal_log_ >= std::chrono::seconds(1)) {
-      log_refusal(participant_.name(), Topic<Msg>::kName, refused_since_log_, why);
+      log_refusal(participant_.name(), topic_.c_str(), refused_since_log_, why);
       refused_since_log_ = 0;
       last_refusal_log_ = now;
     }
   }
+  // Hands out the newest sample of the inbox: those after the last one handed out and before it
+  // were never taken. Called with mutex_ held, the inbox not empty.
+  void hand_newest() {
+    for (auto it = inbox_.rbegin() + 1; it != inbox_.rend() && it->first > handed_; ++it) {
+      ++superseded_;
+    }
+    handed_ = std::max(handed_, inbox_.back().first);
+  }
   using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
   Participant& participant_;
+  std::string topic_;
   Callback callback_;
   Filter filter_;
   std::size_t depth_;
   fdds::DataReader* reader_ = nullptr;
   mutable std::mutex mutex_;
-  std::deque<Msg> inbox_;
+  // The inbox: each sample with its arrival number (1, 2, ...); handed_ is the newest number
+  // handed to the service, so a sample numbered above it has not been taken.
+  std::deque<std::pair<std::uint64_t, Msg>> inbox_;
+  std::uint64_t arrived_ = 0;
+  std::uint64_t handed_ = 0;
+  std::uint64_t superseded_ = 0;
   std::uint64_t received_ = 0;
   std::uint64_t refused_ = 0;
   std::uint64_t refused_since_log_ = 0;

@@ -9,8 +9,10 @@
 //    endpoint matched as many peers as the hellos announce (readiness), answer tick -1, run the
 //    ticks, and at the end flush every writer and announce done with the sample counts.
 //  - ticks: lockstep: tick k runs when every kCurrent input has its sample of tick k and every
-//    required kPrevious input its sample of k-1, then the service answers k on sim/ack. Realtime:
-//    a tick runs on each new kCurrent sample, with the newest sample of every other input.
+//    required kPrevious input its sample of k-1, then the service answers k (by its answer
+//    output, or on its own ack topic sim/ack/ROLE, the only one its permissions let it write).
+//    Realtime: a tick runs on each new kCurrent sample, with the newest sample of every other
+//    input.
 // No process-wide state: each service owns its participant and waker, so several services can
 // live in one process.
 #pragma once
@@ -21,6 +23,7 @@
 #include <memory>
 #include <optional>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -90,6 +93,18 @@ struct Peer {
   Timing timing;                   // from the done hello
 };
 
+// One incarnation of a service: the participant that said its hello (dds::Origin). A service
+// restarted in a run is a second incarnation of its role, with counts of its own; one that died
+// never says done, so its counts stay unknown.
+struct Incarnation {
+  std::string service;
+  std::string executable;
+  int number = 1;     // 1, 2, ... per service, in the order their first hellos arrived
+  bool done = false;  // it said done: the counts below are final
+  std::map<std::string, std::uint64_t> written;     // samples written per topic
+  std::map<std::string, std::uint64_t> superseded;  // per topic read: samples never taken
+};
+
 class Service;
 
 namespace detail {
@@ -120,6 +135,8 @@ class InputBase : public PortBase {
   virtual bool gather_realtime(bool trigger) = 0;
   // Tick and time of the sample held (kCurrent inputs stamp the step).
   virtual std::optional<TickInfo> stamp() const = 0;
+  // Samples this input never took because a newer one replaced them first (dds::Reader).
+  virtual std::uint64_t superseded() const = 0;
 };
 
 class OutputBase : public PortBase {
@@ -157,7 +174,8 @@ class Input final : public detail::InputBase {
       }
       return true;
     };
-    reader_ = std::make_unique<dds::Reader<Msg>>(participant, profile, callback_, 64, filter);
+    reader_ = std::make_unique<dds::Reader<Msg>>(participant, profile, callback_, 64, filter,
+                                                 port().topic);
   }
   void close() override { reader_.reset(); }
   int matched() const override { return reader_ ? reader_->matched() : 0; }
@@ -173,14 +191,15 @@ class Input final : public detail::InputBase {
   }
   bool gather_realtime(bool trigger) override {
     if (trigger) {
-      auto all = reader_->take_all();
-      if (all.empty()) return false;
-      value_ = all.back();
+      auto m = reader_->take_newest();
+      if (!m) return false;
+      value_ = std::move(m);
       return true;
     }
     if (auto m = reader_->latest()) value_ = m;
     return true;
   }
+  std::uint64_t superseded() const override { return reader_ ? reader_->superseded() : 0; }
   std::optional<TickInfo> stamp() const override {
     if constexpr (std::is_same_v<Msg, msg::SimClock> || std::is_same_v<Msg, msg::VehicleState>) {
       if (value_) return TickInfo{value_->tick(), value_->time_s(), 0.0};
@@ -202,7 +221,7 @@ class Output final : public detail::OutputBase {
   using OutputBase::OutputBase;
   void write(Msg& sample) { writer_->write(sample); }
   void open(dds::Participant& participant, const std::string& profile) override {
-    writer_ = std::make_unique<dds::Writer<Msg>>(participant, profile);
+    writer_ = std::make_unique<dds::Writer<Msg>>(participant, profile, port().topic);
   }
   void close() override { writer_.reset(); }
   int matched() const override { return writer_ ? writer_->matched() : 0; }
@@ -211,6 +230,11 @@ class Output final : public detail::OutputBase {
 
  private:
   std::unique_ptr<dds::Writer<Msg>> writer_;
+};
+
+// The readers of every role's ack topic (table::ack_topics()), declared by Service::acks().
+struct AckInputs {
+  std::vector<Input<msg::LockstepAck>*> topics;
 };
 
 class Service {
@@ -241,12 +265,27 @@ class Service {
  protected:
   template <typename Msg>
   Input<Msg>& input(Tick tick, Need need = Need::kRequired, std::string note = {}) {
+    static_assert(!std::is_same_v<Msg, msg::LockstepAck>, "acks are read with acks()");
     return add_input<Msg>(tick, need, std::move(note), nullptr);
   }
   // Every sample of `Msg` to `each`, from the listener thread (lock what it touches).
   template <typename Msg>
   Input<Msg>& input(std::function<void(const Msg&)> each, std::string note = {}) {
+    static_assert(!std::is_same_v<Msg, msg::LockstepAck>, "acks are read with acks()");
     return add_input<Msg>(Tick::kEvery, Need::kOptional, std::move(note), std::move(each));
+  }
+  // Every ack of every role to `each`, as input(each) does: one reader per ack topic of the table
+  // (sim/ack/ROLE, sim/ack/observer; those of roles the run lacks match nothing). Only an ack
+  // naming its topic's role reaches `each`: the reader refuses (counts and logs) any other, so a
+  // role answers only as itself. Once per service.
+  AckInputs& acks(std::function<void(const msg::LockstepAck&)> each, std::string note = {}) {
+    if (ack_inputs_) throw std::logic_error(role_ + ": acks() declared twice");
+    ack_inputs_ = std::make_unique<AckInputs>();
+    for (const std::string& topic : table::ack_topics()) {
+      ack_inputs_->topics.push_back(
+          &add_input<msg::LockstepAck>(Tick::kEvery, Need::kOptional, note, each, topic));
+    }
+    return *ack_inputs_;
   }
   template <typename Msg>
   Output<Msg>& output(std::string note = {}) {
@@ -288,13 +327,13 @@ class Service {
   // The period the hello of `service` announced (1 if unknown).
   std::uint32_t period_of(const std::string& service) const;
   // The topic whose samples answer the ticks of `service` (its hello's answer port), or "" when
-  // it answers on sim/ack.
+  // it answers on its ack topic.
   std::string answer_topic_of(const std::string& service) const;
   const ServiceOptions& options() const { return options_; }
   bool lockstep() const { return options_.scenario.run.mode == TimeMode::kLockstep; }
   std::uint32_t vehicle_id() const { return options_.scenario.run.vehicle_id; }
   dds::Participant& participant() { return *participant_; }
-  // Answers `tick` on sim/ack.
+  // Answers `tick` on this role's ack topic (table::ack_topic).
   void ack(std::int64_t tick);
   // The executable playing `service`, as its hello says (else the scenario's, else "?").
   std::string executable_of(const std::string& service) const;
@@ -305,10 +344,12 @@ class Service {
   std::vector<std::string> run_services() const;
   // Services of the run (other than this one) that have announced done.
   bool all_done() const;
-  // Samples written per topic, summed over every done hello received.
-  std::map<std::string, std::uint64_t> reported_counts() const;
   // Samples this service's own writers wrote so far, per topic.
   std::map<std::string, std::uint64_t> own_counts() const;
+  // What the hellos said, per incarnation (this service's own among them, by origin()).
+  std::map<dds::Origin, Incarnation> incarnations() const;
+  // This service's participant, as the readers of its samples see it (dds::origin_of).
+  dds::Origin origin() const;
   // What the hellos said, by service name.
   std::map<std::string, Peer> peers() const;
   // This service's own timing (the tick loop keeps it; a master with its own loop adds to it).
@@ -316,9 +357,10 @@ class Service {
 
  private:
   template <typename Msg>
-  Port make_port(bool writes, Tick tick, Need need, std::string note) const {
+  Port make_port(bool writes, Tick tick, Need need, std::string note,
+                 std::string topic = Topic<Msg>::kName) const {
     Port p;
-    p.topic = Topic<Msg>::kName;
+    p.topic = std::move(topic);
     p.type = Topic<Msg>::kType;
     p.hash = std::string(msg::type_hash(p.type));
     p.writes = writes;
@@ -329,7 +371,8 @@ class Service {
   }
   template <typename Msg>
   Input<Msg>& add_input(Tick tick, Need need, std::string note,
-                        std::function<void(const Msg&)> each) {
+                        std::function<void(const Msg&)> each,
+                        std::string topic = Topic<Msg>::kName) {
     std::function<void(const Msg&)> watch;
     if constexpr (std::is_same_v<Msg, msg::SimClock>) {
       watch = [this](const msg::SimClock& c) {
@@ -339,8 +382,9 @@ class Service {
     if constexpr (std::is_same_v<Msg, msg::SimEnd>) {
       watch = [this](const msg::SimEnd& e) { on_end(e.tick()); };
     }
-    auto in = std::make_unique<Input<Msg>>(make_port<Msg>(false, tick, need, std::move(note)),
-                                           std::move(each), std::move(watch));
+    auto in = std::make_unique<Input<Msg>>(
+        make_port<Msg>(false, tick, need, std::move(note), std::move(topic)), std::move(each),
+        std::move(watch));
     Input<Msg>& ref = *in;
     inputs_.push_back(std::move(in));
     return ref;
@@ -371,13 +415,14 @@ class Service {
   std::vector<std::uint32_t> input_periods_;  // the period of each input's writer
   std::uint32_t period_ = 1;
   Output<msg::LockstepAck>* ack_ = nullptr;
+  std::unique_ptr<AckInputs> ack_inputs_;
   bool answers_by_output_ = false;  // an answer() output replaces the per-tick acks
   Timing timing_;
   std::atomic<std::int64_t> end_tick_{-1};
   std::atomic<bool> stop_{false};
   mutable std::mutex peers_mutex_;
   std::map<std::string, Peer> peers_;
-  std::map<std::string, std::uint64_t> counts_;
+  std::map<dds::Origin, Incarnation> incarnations_;
   // Declared last among the DDS parts so it goes first: the ports' entities belong to it.
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::Writer<msg::ServiceHello>> hello_writer_;

@@ -74,6 +74,8 @@ UAV_TOPIC(SimClock, "sim/clock");
 UAV_TOPIC(SimEnd, "sim/end");
 UAV_TOPIC(VehicleState, "vehicle/state");
 UAV_TOPIC(SimEvent, "sim/events");
+// The family of the ack topics: each role answers on its own, sim/ack/ROLE (table::ack_topic);
+// no topic has this name itself, so an ack port always names its topic.
 UAV_TOPIC(LockstepAck, "sim/ack");
 UAV_TOPIC(ServiceHello, "sim/hello");
 UAV_TOPIC(OctomapMsg, "world/octomap");

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <string>
 
+#include "uav/topic_table.hpp"
+
 namespace uav::validate {
 
 constexpr double kMaxPosition_m = 1e5;
@@ -128,6 +130,23 @@ inline std::string invalid_reason(const msg::TargetPath& m) {
     }
   }
   return "";
+}
+
+// What a reader of `topic` refuses: as above, and an ack on another role's topic than the one it
+// names. A role acknowledges only as itself: on sim/ack/ROLE only acks naming ROLE count (with
+// DDS Security only ROLE may write there; without it this still keeps one service from
+// answering for another). Last in the file: the template must see every overload above.
+template <typename Msg>
+std::string invalid_reason(const Msg& m, const std::string& /*topic*/) {
+  return invalid_reason(m);
+}
+inline std::string invalid_reason(const msg::LockstepAck& m, const std::string& topic) {
+  if (std::string why = invalid_reason(m); !why.empty()) return why;
+  const std::string service = m.service().to_string();
+  const std::string own = table::ack_topic(service);
+  if (own == topic) return "";
+  return "an ack naming '" + service + "' (tick " + std::to_string(m.tick()) +
+         "): a role answers only as itself, on its own topic (" + own + ")";
 }
 
 }  // namespace uav::validate

@@ -88,6 +88,20 @@
 //
 // 6. Mixer (section 2.4): thrusts = A^-1 (collective, torque), with A the allocation matrix of
 //    RotorGeometry (the one the dynamics applies), then the rotor limits; see Mixer.
+//
+// Beyond the report:
+//  - Recovery, attitude first. A tilt (angle between body z and world z) above
+//    max_tilt_rad + kRecoveryMarginRad (a controller started while the vehicle tumbles or falls,
+//    or one that lost it) suspends the altitude and position laws until the tilt is back within
+//    max_tilt_rad: the vehicle is levelled at its current yaw by a rotation-matrix attitude error,
+//    valid at any attitude where the Euler-angle PD is not,
+//      e_R = vee(R_d^T R - R^T R_d) / 2,  R_d = Rz(psi),  w_dot = -attitude_kp e_R - attitude_kd w,
+//    with the collective m g cos(tilt) (none upside down: it would push the vehicle down), and
+//    the altitude integral frozen. Then altitude and position resume from where the vehicle is,
+//    through the usual blend (resume_s). Status reason "recovering attitude".
+//  - Landing. The land stage descends at land_speed to vehicle.gear_height_m (the centre of mass
+//    of a vehicle on its feet); once within kLandedM of it and slower than kLandedSpeedMps, the
+//    motors idle (zero thrust) until the stage changes. Status reason "landed".
 #pragma once
 
 #include <Eigen/Core>
@@ -107,6 +121,11 @@ constexpr double kMinHoldAltitude = 0.5;
 // Floor of cos(phi) cos(theta) in the tilt compensation: past 60 degrees of combined tilt the
 // compensation would double the thrust and push the vehicle up when it needs it least.
 constexpr double kMinTiltCosine = 0.5;
+// Recovery starts this far beyond max_tilt_rad and ends back within max_tilt_rad.
+constexpr double kRecoveryMarginRad = 0.4;
+// Landed: the centre of mass within this of vehicle.gear_height_m, slower than this.
+constexpr double kLandedM = 0.03;
+constexpr double kLandedSpeedMps = 0.2;
 
 struct Input {
   VehicleSample vehicle;
@@ -193,6 +212,9 @@ class FollowController {
   // deterministic and a dead service in a realtime run is seen by the age of its last sample).
   Stage choose_stage(const Input& in, const char** reason) const;
 
+  // The recovery law (see the block at the top): out with torque, collective and thrusts set.
+  Output recover(const VehicleSample& v, Output out) const;
+
   ControllerConfig config_;
   VehicleConfig vehicle_;
   Mixer mixer_;
@@ -206,6 +228,8 @@ class FollowController {
   std::deque<math::Vec2> trail_;    // target positions, oldest first, >= kTrailSpacing_m apart
   double altitude_integral_ = 0.0;  // [m s] I of the altitude law
   std::optional<Hold> hold_;        // latched when the target is lost
+  bool recovering_ = false;         // levelling the vehicle before anything else
+  bool landed_ = false;             // land stage on the ground: motors idle
 };
 
 }  // namespace uav::controller

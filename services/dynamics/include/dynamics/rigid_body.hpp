@@ -1,7 +1,9 @@
 // Rigid-body dynamics of the quadrotor: one free body (mass, principal inertia at the centre of
-// mass) under gravity and the four rotor thrusts, integrated by a multibody engine that stays
-// hidden behind a pimpl so that this header can be included by the DDS node without pulling in
-// the engine's headers.
+// mass) under gravity, the four rotor thrusts and the contact of the ground plane z = 0 (Simbody's
+// smooth Hunt-Crossley sphere/half-space contact on the feet, the rotor hubs and the top of the
+// body, with friction; stiff, so a fast step near the ground takes 0.5 ms substeps), integrated
+// by a multibody engine that stays hidden behind a pimpl so that this header can be included by
+// the DDS node without pulling in the engine's headers.
 //
 // Frames follow uav/math.hpp: world z up, body FLU, attitude published as ZYX Euler angles.
 // Rotor positions and spin directions come from uav/rotors.hpp. Each rotor pushes T_i along body
@@ -53,8 +55,16 @@ class RigidBody {
   // std::invalid_argument if any used value is not finite.
   void set_state(const VehicleSample& s);
 
-  // Forces every thrust to zero from now on; state().motors_cut becomes true. Irreversible.
+  // Forces every thrust to zero until arm_motors(), as an ESC does when its signal stops;
+  // state().motors_cut becomes true and set_motor_thrusts() is ignored meanwhile.
   void cut_motors();
+  // Lets set_motor_thrusts() drive the rotors again (the thrusts stay zero until it is called).
+  void arm_motors();
+
+  // Height above the ground plane z = 0 of the lowest point of the vehicle's contact spheres
+  // (four feet vehicle.gear_height_m below the centre of mass, the rotor hubs, the top of the
+  // body) [m]; negative while it presses into the ground.
+  double lowest_point_m() const;
 
   // Integrates from t to t + dt with the held inputs. Throws std::invalid_argument unless dt is
   // positive and finite, std::runtime_error if the integrator fails or the result is not finite

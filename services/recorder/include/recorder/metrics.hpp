@@ -28,7 +28,49 @@ struct MetricsConfig {
   double height_m = 1.5;
   double settle_s = 5.0;
   bool world_has_obstacles = false;
+  double dt_s = 0.01;                     // one tick
+  std::int64_t command_period_ticks = 1;  // the controller's period
 };
+
+// A crash as the dynamics told it on sim/events (kind "crash"): "ground at 3.2 m/s", or
+// "obstacle at 0.8 m/s, clearance -0.01 m at (x, y, z)".
+struct Crash {
+  std::int64_t tick = 0;
+  double time_s = 0.0;
+  std::string what;      // "ground" or "obstacle"
+  double speed_mps = 0.0;
+  std::string text;      // the event's text
+};
+// Parses a crash event's text; nullopt when it is not one the dynamics writes.
+std::optional<Crash> parse_crash(std::int64_t tick, double time_s, const std::string& text);
+
+// One writer incarnation: a service's participant, which writes its hello and its samples (a
+// service restarted in a run is a second incarnation of its role). Its done hello gives what it
+// wrote and, per topic it read keep-last, the samples it never took; the recorder counts what it
+// received from it.
+struct WriterCounts {
+  std::string service;  // its role, or "unannounced": samples from a participant with no hello
+  std::string executable;
+  int number = 1;         // which incarnation of the service: 1, 2, ...
+  bool reported = false;  // it said done: written and superseded are its final counts
+  std::map<std::string, std::uint64_t> written;     // per topic
+  std::map<std::string, std::uint64_t> received;    // per topic, by the recorder
+  std::map<std::string, std::uint64_t> superseded;  // per topic it read
+};
+
+// The sample accounting of a run, per topic, from its writers.
+struct SampleAccount {
+  std::map<std::string, std::uint64_t> written;  // by the writers that reported
+  // Per reported writer, written - received; summed. Never negative while the counts are right
+  // (a reliable keep-all reader cannot receive more than was written).
+  std::map<std::string, std::int64_t> lost;
+  std::int64_t lost_total = 0;
+  // Received from writers that never reported (died, or were stopped): their loss is unknown.
+  std::map<std::string, std::uint64_t> unreported;
+  std::map<std::string, std::uint64_t> superseded;  // summed over the readers that reported
+  std::uint64_t superseded_total = 0;
+};
+SampleAccount account_samples(const std::vector<WriterCounts>& writers);
 
 struct Metrics {
   double follow_distance_m = 0.0;
@@ -37,6 +79,13 @@ struct Metrics {
   double distance_peak_m = 0.0;
   std::optional<double> min_clearance_m;  // null in an empty world
   int collisions = 0;                     // contacts: clearance falling below zero
+  std::vector<Crash> crashes;             // set by the recorder from sim/events
+  bool completed = false;                 // the run reached its end marker as "completed"
+  // The rotors' command against the state (vehicle/state command_tick): its largest age, and the
+  // ticks flown on a command older than one controller period plus a tick (realtime: a late or
+  // lost controller; lockstep: never). Unset before the first command.
+  std::optional<double> command_gap_max_s;
+  std::int64_t stale_command_ticks = 0;
   double tilt_saturation_fraction = 0.0;  // ticks with roll or pitch command at its limit
   double max_tilt_rad = 0.0;              // largest angle between body z and world z
   double altitude_max_error_m = 0.0;      // |z - (target z + height)|, after settle
@@ -48,8 +97,9 @@ struct Metrics {
   std::uint32_t seed = 0;
   std::int64_t evaluated_ticks = 0;  // ticks after settle with vehicle and target
   std::map<std::string, std::uint64_t> samples_received;  // per topic
-  // Per topic, as the writers counted them (services that exited cleanly report theirs).
-  std::map<std::string, std::uint64_t> samples_written;
+  // Per writer incarnation: what it said it wrote against what came from it (to_json derives
+  // samples_written, samples_lost, samples_unreported and samples_superseded from these).
+  std::vector<WriterCounts> writers;
   // Per service: wall microseconds per stepped tick in its step and waiting for its inputs
   // (from the done hellos; the cost of each part of the run, for tools/bench).
   struct ServiceTime {
@@ -64,6 +114,9 @@ double horizontal_distance(const VehicleSample& v, const TargetSample& t);
 
 Metrics compute_metrics(const std::map<std::int64_t, TickRecord>& ticks, const MetricsConfig& c,
                         std::int64_t steps, double sim_time_s, double wall_time_s);
+
+// "crashed" (any crash), "incomplete" (no completed end marker), else "ok".
+std::string verdict(const Metrics& m);
 
 std::string to_json(const Metrics& m);
 
