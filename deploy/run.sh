@@ -23,6 +23,7 @@ default_scenario=scenario3_heuristics
 usage() {
   cat <<USAGE
 usage: $prog [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--view]
+       $(printf '%*s' ${#prog} '') [--duration S] [--set SECTION.KEY=VALUE]...
        $(printf '%*s' ${#prog} '') [--composed] [--secure] [--bin DIR] [--no-build]
 
   SCENARIO   a scenario file, or a name under the scenarios directory (deploy/scenarios/ in the
@@ -42,6 +43,12 @@ usage: $prog [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--
   --bin DIR  the directory of the executables (default: \$UAV_BIN, else build/bin in the source
              tree, else the directory of this script); the data is DIR/../share/uav-follow
              when it exists
+  --duration S
+             fly S seconds (run.duration_s)
+  --set SECTION.KEY=VALUE
+             override one key of the scenario, e.g. --set run.csv=false --set
+             controller.hold=2.0 (VALUE is YAML); the result is checked as a file is, and the
+             run directory keeps it as scenario.yaml
   --no-build skip the dependency check and the build (an installed run.sh never builds)
 Exit status: 0 when every service succeeded and the vehicle did not crash, 2 for a bad scenario
 or option, 3 when the vehicle crashed (metrics.json "verdict": "crashed"), 1 otherwise.
@@ -53,7 +60,7 @@ USAGE
 
 scenario="" out="" domain="${UAV_DOMAIN:-0}" build=1 view=0 secure=0 bin="${UAV_BIN:-}" composed=0
 [ "$layout" = source ] || build=0
-declare -a swaps=()
+declare -a swaps=() overrides=()
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -65,6 +72,8 @@ while [ $# -gt 0 ]; do
     --view) view=1; shift ;;
     --composed) composed=1; shift ;;
     --secure) secure=1; shift ;;
+    --duration) overrides+=(--duration "${2:?--duration needs seconds}"); shift 2 ;;
+    --set) overrides+=(--set "${2:?--set needs SECTION.KEY=VALUE}"); shift 2 ;;
     -*) echo "run.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
     *) [ -z "$scenario" ] || { echo "run.sh: one scenario only ($scenario, $1)" >&2; exit 2; }
        scenario="$1"; shift ;;
@@ -148,9 +157,21 @@ fi
 
 # The scenario is refused before any service starts.
 if ! "$bin/uav_scenario" check "$scenario"; then exit 2; fi
+# Overrides: the scenario with them applied, checked as a file is, is what the run flies (and
+# what its directory keeps as scenario.yaml).
+if [ "${#overrides[@]}" -gt 0 ]; then
+  derived_dir=$(mktemp -d "${TMPDIR:-/tmp}/uav-scenario.XXXXXX")
+  derived="$derived_dir/$(basename "$scenario")"
+  if ! "$bin/uav_scenario" derive "$scenario" "$derived" "${overrides[@]}"; then
+    rm -rf "$derived_dir"
+    exit 2
+  fi
+  scenario="$derived"
+fi
 name=$("$bin/uav_scenario" info "$scenario" | sed -n 's/^name=//p')
 mode=$("$bin/uav_scenario" info "$scenario" | sed -n 's/^mode=//p')
 [ "$("$bin/uav_scenario" info "$scenario" | sed -n 's/^composed=//p')" = 1 ] && composed=1
+csv=$("$bin/uav_scenario" info "$scenario" | sed -n 's/^csv=//p')
 
 declare -A exe=() swapped=()
 declare -a roles=()
@@ -217,6 +238,8 @@ if out_error=$( { mkdir -p "$logs" && cp "$scenario" "$out/scenario.yaml" && : >
   out=$(cd "$out" && pwd) logs="$out/logs"
   rm -f "$out/progress" "$out/metrics.json"
   rm -rf "$out/counts"
+  # With overrides the run flies its directory's copy (run.name keeps the scenario's name).
+  if [ -n "${derived_dir:-}" ]; then scenario="$out/scenario.yaml"; rm -rf "$derived_dir"; fi
 else
   logs=$(mktemp -d "${TMPDIR:-/tmp}/uav-run-logs.XXXXXX")
   echo "run.sh: cannot write the run directory $out: ${out_error##*: }; the services' logs go" \
@@ -476,6 +499,16 @@ if [ -f "$out/vehicle_state.csv" ] && [ -s "$out/vehicle_state.csv" ]; then
     echo "figures: $out/{trajectory,distance,forces,controls}.png"
   else
     echo "run.sh: tools/plot failed (see $logs/plot.log)" >&2
+  fi
+elif [ "$csv" = 0 ]; then
+  echo "figures: none (run.csv is off; run.mcap holds every message)"
+fi
+# The page of the run: verdict, metrics, figures, failsafe stages, events, log warnings, scenario.
+if [ -w "$out" ] && [ -f "$out/scenario.yaml" ]; then
+  if "$tools/report" "$out" >"$logs/report.log" 2>&1; then
+    echo "report: $out/report.html"
+  else
+    echo "run.sh: tools/report failed (see $logs/report.log)" >&2
   fi
 fi
 if [ -f "$out/metrics.json" ]; then

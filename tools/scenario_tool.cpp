@@ -5,14 +5,23 @@
 //                                inside target.bounds, and a planned target's goal reachable (it
 //                                runs the planner), so a bad world is refused before any service.
 //   uav_scenario services FILE   "role executable" per line, in start order
-//   uav_scenario info FILE       name, duration_s, mode, vehicle_id, composed as key=value lines
+//   uav_scenario info FILE       name, duration_s, mode, vehicle_id, composed, csv as key=value
+//   uav_scenario derive FILE OUT [--duration S] [--set SECTION.KEY=VALUE]...
+//                                FILE with the overrides applied, written to OUT once the result
+//                                passes every check the file itself does (VALUE is YAML: 2.5,
+//                                true, [1, 2, 3]); run.name stays FILE's unless it is set.
 //   uav_scenario params          every declared parameter with default, range, unit, meaning
 //   uav_scenario topics          the topic table, tab-separated: name, type, lockstep QoS,
 //                                realtime QoS, recorder QoS, latched, meaning
 //   uav_scenario roles           the role table, tab-separated: name, default executable,
 //                                required, answers ticks, meaning
+#include <yaml-cpp/yaml.h>
+
+#include <fstream>
 #include <iostream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "target/planner.hpp"
 #include "uav/fatal.hpp"
@@ -24,6 +33,7 @@ namespace {
 
 const char* kUsage =
     "usage: uav_scenario check|services|info FILE\n"
+    "       uav_scenario derive FILE OUT [--duration S] [--set SECTION.KEY=VALUE]...\n"
     "       uav_scenario params|topics|roles\n"
     "Validates a uav-follow scenario file and prints what deploy/run.sh needs from it.\n";
 
@@ -55,6 +65,77 @@ void check_geometry(const uav::Scenario& s) {
   }
 }
 
+// `derive`: the overrides applied to FILE's YAML, checked as a file is, written to OUT.
+int derive(int argc, char** argv) {
+  if (argc < 4) {
+    std::cerr << kUsage;
+    return 2;
+  }
+  const std::string file = argv[2], out = argv[3];
+  uav::Scenario original;
+  try {
+    original = uav::Scenario::load(file);
+  } catch (const uav::ParamError& e) {
+    std::cerr << "invalid scenario: " << e.what() << "\n";
+    return 2;
+  }
+  std::vector<std::string> overrides;
+  for (int i = 4; i < argc; ++i) {
+    const std::string a = argv[i];
+    if ((a == "--set" || a == "--duration") && i + 1 < argc) {
+      overrides.push_back(a == "--set" ? argv[++i] : "run.duration_s=" + std::string(argv[++i]));
+    } else {
+      std::cerr << "uav_scenario derive: unexpected argument '" << a << "'\n" << kUsage;
+      return 2;
+    }
+  }
+  std::ifstream in(file);
+  std::stringstream text;
+  text << in.rdbuf();
+  YAML::Node root = YAML::Load(text.str());
+  for (const std::string& o : overrides) {
+    const auto eq = o.find('=');
+    const auto dot = o.find('.');
+    if (eq == std::string::npos || dot == std::string::npos || dot == 0 || dot + 1 >= eq ||
+        o.find('.', dot + 1) < eq) {
+      std::cerr << "invalid override '" << o << "': expected SECTION.KEY=VALUE, e.g. "
+                << "run.duration_s=60\n";
+      return 2;
+    }
+    const std::string section = o.substr(0, dot), key = o.substr(dot + 1, eq - dot - 1);
+    YAML::Node value;
+    try {
+      value = YAML::Load(o.substr(eq + 1));
+    } catch (const YAML::Exception& e) {
+      std::cerr << "invalid override '" << o << "': the value is not YAML: " << e.msg << "\n";
+      return 2;
+    }
+    if (!root[section] || !root[section].IsMap()) root[section] = YAML::Node(YAML::NodeType::Map);
+    root[section][key] = value;
+  }
+  if (!root["run"]["name"]) root["run"]["name"] = original.run.name;
+  YAML::Emitter emitter;
+  emitter << root;
+  // Checked exactly as a file is (the same loader, the same geometry checks), before it exists.
+  const std::string label = file + " with the overrides";
+  try {
+    check_geometry(uav::Scenario::parse(emitter.c_str(), label));
+  } catch (const uav::ParamError& e) {
+    std::cerr << "invalid scenario: " << e.what() << "\n";
+    return 2;
+  }
+  std::ofstream f(out);
+  f << "# " << file << " with the overrides:";
+  for (const std::string& o : overrides) f << " " << o;
+  f << "\n" << emitter.c_str() << "\n";
+  f.close();
+  if (!f) {
+    std::cerr << "uav_scenario derive: cannot write " << out << "\n";
+    return 1;
+  }
+  return 0;
+}
+
 int run(int argc, char** argv) {
   if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
     std::cout << kUsage;
@@ -79,6 +160,7 @@ int run(int argc, char** argv) {
     }
     return 0;
   }
+  if (argc >= 2 && std::string(argv[1]) == "derive") return derive(argc, argv);
   if (argc != 3) {
     std::cerr << kUsage;
     return 2;
@@ -108,7 +190,7 @@ int run(int argc, char** argv) {
     std::cout << "name=" << s.run.name << "\nduration_s=" << s.run.duration_s
               << "\nmode=" << (s.run.mode == uav::TimeMode::kLockstep ? "lockstep" : "realtime")
               << "\nvehicle_id=" << s.run.vehicle_id << "\ncomposed=" << (s.run.composed ? 1 : 0)
-              << "\n";
+              << "\ncsv=" << (s.run.csv ? 1 : 0) << "\n";
   } else {
     std::cerr << kUsage;
     return 2;

@@ -35,7 +35,10 @@ Schema run_schema(RunConfig& c) {
       .integer("observers", &c.observers, 0, 16,
                "observers (services named observer...) the run waits for before tick 0")
       .flag("composed", &c.composed,
-            "deploy/run.sh runs every service of ours in one process (as --composed)");
+            "deploy/run.sh runs every service of ours in one process (as --composed)")
+      .flag("csv", &c.csv,
+            "the recorder writes a CSV per topic and the figures (run.mcap is always written); "
+            "off for long runs");
   return s;
 }
 

@@ -27,6 +27,7 @@ struct RunConfig {
   double ready_timeout_s = 30.0;  // [s] services must be matched within this
   std::uint32_t observers = 0;    // [-] observers the run waits for before tick 0
   bool composed = false;          // deploy/run.sh: every service of ours in one process
+  bool csv = true;                // the recorder writes a CSV per topic (run.mcap always)
   double dt() const { return 1.0 / rate_hz; }
   std::int64_t ticks() const;  // number of integration steps
 };

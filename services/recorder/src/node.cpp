@@ -49,7 +49,10 @@ std::runtime_error write_error(const std::string& path, const char* doing = null
 class Csv {
  public:
   Csv(std::string path, std::string header) : path_(std::move(path)), header_(std::move(header)) {}
-  void open() {
+  // enabled = false (run.csv off): the file is never made and every row is dropped.
+  void open(bool enabled = true) {
+    off_ = !enabled;
+    if (off_) return;
     errno = 0;
     out_.open(path_);
     if (!out_) throw write_error(path_, "cannot open for writing");
@@ -58,6 +61,7 @@ class Csv {
   }
   template <typename... T>
   void row(const T&... values) {
+    if (off_) return;
     errno = 0;  // so the cause read after a failed write is that write's
     bool first = true;
     ((out_ << (first ? "" : ",") << format(values), first = false), ...);
@@ -65,12 +69,14 @@ class Csv {
     check();
   }
   void flush() {
+    if (off_) return;
     errno = 0;
     out_.flush();
     check();
   }
   // Flushes and closes: a file written once, at the end.
   void close() {
+    if (off_) return;
     errno = 0;
     out_.close();
     check();
@@ -103,6 +109,7 @@ class Csv {
   }
   std::string path_, header_;
   std::ofstream out_;
+  bool off_ = false;
 };
 
 class Recorder final : public service::Service {
@@ -137,7 +144,7 @@ class Recorder final : public service::Service {
 
  private:
   void before_open() override {
-    for (Csv* c : csvs()) c->open();
+    for (Csv* c : csvs()) c->open(s_.run.csv);
     mcap_.emplace(dir_ + "/run.mcap");
     worker_ = std::thread([this] { work(); });
   }
@@ -549,7 +556,7 @@ class Recorder final : public service::Service {
     const std::unique_ptr<octomap::OcTree> map = world::from_bytes(map_bytes_);
     const world::Clearance clearance(*map);
     Csv out(dir_ + "/vehicle_clearance.csv", "tick,time_s,clearance_m");
-    out.open();
+    out.open(s_.run.csv);
     for (auto& [tick, r] : ticks_) {
       if (!r.vehicle) continue;
       r.clearance_m = clearance.clearance(r.vehicle->position_m, s_.vehicle.radius_m);
@@ -561,7 +568,7 @@ class Recorder final : public service::Service {
       if (map->isNodeOccupied(*it)) cells.emplace(it.getX(), it.getY(), it.getSize());
     }
     Csv footprint(dir_ + "/world_footprint.csv", "x_m,y_m,size_m");
-    footprint.open();
+    footprint.open(s_.run.csv);
     for (const auto& [x, y, size] : cells) footprint.row(x, y, size);
     out.close();
     footprint.close();
