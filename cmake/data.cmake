@@ -1,6 +1,6 @@
 # The data of the project in the build tree, laid out as in an install:
 #   <build>/share/uav-follow/{qos/profiles.xml, web/index.html, scenarios/*.yaml,
-#                             tools/{plot,report,compare,runplot.py}, security/make-keys.sh}
+#                             tools/{plot,report,compare,sweep,worlds,runplot.py}, security/make-keys.sh}
 # next to <build>/bin, so an executable finds its data at <its directory>/../share/uav-follow/
 # in both. The files are copied at build time (target uav_data, part of every build): an edited
 # source file is copied again by the next build.
@@ -17,6 +17,8 @@ set(UAV_DATA_FILES
   services/viewer/web/index.html web FILES
   tools/plot tools PROGRAMS
   tools/report tools PROGRAMS
+  tools/sweep tools PROGRAMS
+  tools/worlds tools PROGRAMS
   tools/compare tools PROGRAMS
   tools/runplot.py tools FILES
   tools/bench tools PROGRAMS

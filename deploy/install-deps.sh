@@ -9,10 +9,10 @@ packages=(
   libeigen3-dev libsimbody-dev
   libompl-dev libboost-filesystem-dev libboost-serialization-dev libboost-system-dev
   liboctomap-dev libyaml-cpp-dev libgtest-dev
-  python3 python3-numpy python3-matplotlib
+  python3 python3-numpy python3-matplotlib python3-yaml
   libwebsocketpp-dev libasio-dev nlohmann-json3-dev chromium
   clang libclang-rt-14-dev openssl
-  procps util-linux stress-ng
+  procps util-linux stress-ng slurm-wlm munge
   cyclonedds-dev cyclonedds-tools libyaml-dev
 )
 

@@ -24,7 +24,7 @@ usage() {
   cat <<USAGE
 usage: $prog [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--view]
        $(printf '%*s' ${#prog} '') [--duration S] [--set SECTION.KEY=VALUE]...
-       $(printf '%*s' ${#prog} '') [--composed] [--secure] [--bin DIR] [--no-build]
+       $(printf '%*s' ${#prog} '') [--composed] [--secure] [--bin DIR] [--no-figures] [--no-build]
 
   SCENARIO   a scenario file, or a name under the scenarios directory (deploy/scenarios/ in the
              source tree, share/uav-follow/scenarios/ installed; default: $default_scenario)
@@ -49,6 +49,8 @@ usage: $prog [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--
              override one key of the scenario, e.g. --set run.csv=false --set
              controller.hold=2.0 (VALUE is YAML); the result is checked as a file is, and the
              run directory keeps it as scenario.yaml
+  --no-figures
+             draw no figures and no report page (tools/plot and tools/report can, later)
   --no-build skip the dependency check and the build (an installed run.sh never builds)
 Exit status: 0 when every service succeeded and the vehicle did not crash, 2 for a bad scenario
 or option, 3 when the vehicle crashed (metrics.json "verdict": "crashed"), 1 otherwise.
@@ -59,6 +61,7 @@ USAGE
 }
 
 scenario="" out="" domain="${UAV_DOMAIN:-0}" build=1 view=0 secure=0 bin="${UAV_BIN:-}" composed=0
+figures=1
 [ "$layout" = source ] || build=0
 declare -a swaps=() overrides=()
 while [ $# -gt 0 ]; do
@@ -72,6 +75,7 @@ while [ $# -gt 0 ]; do
     --view) view=1; shift ;;
     --composed) composed=1; shift ;;
     --secure) secure=1; shift ;;
+    --no-figures) figures=0; shift ;;
     --duration) overrides+=(--duration "${2:?--duration needs seconds}"); shift 2 ;;
     --set) overrides+=(--set "${2:?--set needs SECTION.KEY=VALUE}"); shift 2 ;;
     -*) echo "run.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
@@ -494,7 +498,9 @@ for role in "${roles[@]}"; do
     log_tail "$role"
   fi
 done
-if [ -f "$out/vehicle_state.csv" ] && [ -s "$out/vehicle_state.csv" ]; then
+if [ "$figures" -eq 0 ]; then
+  :  # --no-figures: neither the figures nor the report page (a sweep's runs)
+elif [ -f "$out/vehicle_state.csv" ] && [ -s "$out/vehicle_state.csv" ]; then
   if "$tools/plot" "$out" >"$logs/plot.log" 2>&1; then
     echo "figures: $out/{trajectory,distance,forces,controls}.png"
   else
@@ -504,7 +510,7 @@ elif [ "$csv" = 0 ]; then
   echo "figures: none (run.csv is off; run.mcap holds every message)"
 fi
 # The page of the run: verdict, metrics, figures, failsafe stages, events, log warnings, scenario.
-if [ -w "$out" ] && [ -f "$out/scenario.yaml" ]; then
+if [ "$figures" -eq 1 ] && [ -w "$out" ] && [ -f "$out/scenario.yaml" ]; then
   if "$tools/report" "$out" >"$logs/report.log" 2>&1; then
     echo "report: $out/report.html"
   else

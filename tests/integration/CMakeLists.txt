@@ -27,6 +27,7 @@ uav_add_integration_test(integration_failures test_failures.py)
 uav_add_integration_test(integration_loaded test_loaded.py)
 uav_add_integration_test(integration_ground test_ground.py)
 uav_add_integration_test(integration_report test_report.py)
+uav_add_integration_test(integration_sweep test_sweep.py)
 
 # The realtime runs (wall-clock paced, with timing assertions) run alone, so a parallel lockstep
 # test cannot starve them of the machine's two cores.
