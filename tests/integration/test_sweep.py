@@ -207,6 +207,12 @@ class Sweep(unittest.TestCase):
         for k, t in before.items():
             changed = os.path.getmtime(os.path.join(out, "runs", k, "result.json")) != t
             self.assertEqual(changed, k.endswith("-broken"), k)
+        # tools/compare reads sweeps: their per-variant summaries side by side.
+        c = subprocess.run([os.path.join(harness.ROOT, "tools", "compare"), out],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.assertEqual(c.returncode, 0, c.stderr)
+        self.assertIn("tiny/method", c.stdout)
+        self.assertRegex(c.stdout, r"runs flown +2 +2 +0")
 
     def test_the_same_sweep_as_a_slurm_array_job(self):
         for exe in ("munged", "slurmctld", "slurmd", "sbatch", "runuser"):

@@ -5,6 +5,7 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <mutex>
 #include <sstream>
 #include <thread>
 
@@ -42,6 +43,14 @@ Service::Service(std::string role, const ServiceOptions& options, Kind kind, Rea
 Service::~Service() { close(); }
 
 void Service::close() {
+  // One service at a time in a process. With several services in one process (uav_composed),
+  // Fast DDS 2.9.1 links their readers and writers directly (intra-process delivery), and a
+  // reader deleted while another participant of the process is being deleted can remove itself
+  // from a writer that is already gone: a crash at exit seen about once in 300 composed runs
+  // (StatefulWriter::matched_reader_remove from ~StatefulReader). Tearing down one service
+  // after the other costs a few milliseconds once, at the end.
+  static std::mutex teardown;
+  std::lock_guard<std::mutex> lock(teardown);
   // Entities before their participant (Fast DDS refuses to delete a participant that has any).
   for (auto& in : inputs_) in->close();
   for (auto& out : outputs_) out->close();
