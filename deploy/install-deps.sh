@@ -4,17 +4,24 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake ninja-build ccache pkg-config
+  build-essential cmake ninja-build ccache pkg-config libzstd-dev
   libfastrtps-dev libfastcdr-dev fastddsgen default-jre-headless
   libeigen3-dev libsimbody-dev
   libompl-dev libboost-filesystem-dev libboost-serialization-dev libboost-system-dev
   liboctomap-dev libyaml-cpp-dev libgtest-dev
   python3 python3-numpy python3-matplotlib python3-yaml
-  libwebsocketpp-dev libasio-dev nlohmann-json3-dev chromium
+  libwebsocketpp-dev libasio-dev nlohmann-json3-dev chromium nodejs
   clang libclang-rt-14-dev openssl
   procps util-linux stress-ng slurm-wlm munge
   cyclonedds-dev cyclonedds-tools libyaml-dev
 )
+
+# npm (the Foxglove and MCAP tests install their JavaScript packages with it): Debian's package,
+# unless an npm is already there, as a Node.js build that bundles npm conflicts with Debian's
+# package.
+if ! command -v npm >/dev/null 2>&1; then
+  packages+=(npm)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -391,16 +391,18 @@ if [ "$view" -eq 1 ]; then
   exec {view_fd}> >(log_lines viewer "$logs/viewer.log")
   loggers+=("$!")
   "$bin/uav_viewer" --scenario "$scenario" --domain "$domain" --out "$out" --run-id "$run_id" \
-    --port "${UAV_VIEW_PORT:-0}" \
+    --port "${UAV_VIEW_PORT:-0}" --foxglove-port "${UAV_FOXGLOVE_PORT:-0}" \
     >&"$view_fd" 2>&1 {view_fd}>&- &
   pid[viewer]=$!
   exec {view_fd}>&-
-  for _ in $(seq 1 50); do
+  for _ in $(seq 1 50); do  # the page's line comes first: once Foxglove's is there, so is it
+    fox=$(sed -n 's/^foxglove: //p' "$logs/viewer.log" 2>/dev/null | head -n 1)
     url=$(sed -n 's/^viewer: //p' "$logs/viewer.log" 2>/dev/null | head -n 1)
-    [ -n "$url" ] && break
+    [ -n "$fox" ] && break
     sleep 0.1
   done
   echo "  viewer: ${url:-not listening, see $logs/viewer.log} (pid ${pid[viewer]})"
+  echo "  foxglove: ${fox:-not listening, see $logs/viewer.log}"
 fi
 
 failed="" ended=0

@@ -1,5 +1,7 @@
 // uav_mcap_info: what an MCAP file holds, and whether it is one we would accept as a recording.
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <string>
@@ -11,9 +13,14 @@ namespace {
 
 void usage(std::FILE* out) {
   std::fprintf(out,
-               "usage: uav_mcap_info FILE\n"
-               "Prints the schemas, the channels with their message counts and the first and\n"
-               "last log time of an MCAP file, after checking it record by record.\n"
+               "usage: uav_mcap_info FILE [--range START_S END_S]\n"
+               "Prints the schemas, the channels with their message counts, the first and last\n"
+               "log time and the chunks of an MCAP file, after checking it record by record\n"
+               "(every chunk decompressed, its CRC and its message indexes checked, the chunk\n"
+               "index and statistics of the summary compared with what the file holds).\n"
+               "--range: also reads the messages with START_S <= log time <= END_S (seconds)\n"
+               "through the chunk index, as a seeking reader does, and prints their counts per\n"
+               "channel (a file without a chunk index is scanned instead).\n"
                "Exit status: 0 if the file is complete and log times never decrease within a\n"
                "channel; 1 if it is malformed, unfinished (no footer: an interrupted run) or\n"
                "has a channel whose log times go backwards; 2 on a usage error.\n");
@@ -26,13 +33,30 @@ std::string seconds(std::uint64_t ns) {
   return buf;
 }
 
+// Seconds as a non-negative number, to nanoseconds; false if it is not one.
+bool parse_seconds(const char* text, std::uint64_t* ns) {
+  char* end = nullptr;
+  const double s = std::strtod(text, &end);
+  if (end == text || *end != '\0' || !std::isfinite(s) || s < 0.0 || s > 1.8e10) return false;
+  *ns = static_cast<std::uint64_t>(std::llround(s * 1e9));
+  return true;
+}
+
 int run(int argc, char** argv) {
   if (argc == 2 && (std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0)) {
     usage(stdout);
     return 0;
   }
-  if (argc != 2 || argv[1][0] == '-') {
+  std::uint64_t range_start = 0, range_end = 0;
+  const bool range = argc == 5 && std::strcmp(argv[2], "--range") == 0;
+  if ((argc != 2 && !range) || argv[1][0] == '-') {
     usage(stderr);
+    return 2;
+  }
+  if (range && (!parse_seconds(argv[3], &range_start) || !parse_seconds(argv[4], &range_end) ||
+                range_end < range_start)) {
+    std::fprintf(stderr, "error: --range wants START_S END_S, seconds, START_S <= END_S: %s %s\n",
+                 argv[3], argv[4]);
     return 2;
   }
   const std::string path = argv[1];
@@ -65,10 +89,61 @@ int run(int argc, char** argv) {
                 schema == s.schemas.end() ? "none" : schema->second.name.c_str(),
                 static_cast<unsigned long long>(s.message_count[id]));
   }
-  std::printf("checks: footer %s, statistics %s, data CRC %s, summary CRC %s\n",
+  if (s.chunks == 0) {
+    std::printf("chunks: none (every message in the data section: no index)\n");
+  } else {
+    std::string kinds;
+    for (const auto& [compression, n] : s.chunk_compression) {
+      kinds += (kinds.empty() ? "" : ", ") +
+               (compression.empty() ? std::string("none") : compression) + " " + std::to_string(n);
+    }
+    std::printf(
+        "chunks: %llu (%s), %llu bytes stored for %llu uncompressed (%.1f%%), %llu "
+        "messages in chunks\n",
+        static_cast<unsigned long long>(s.chunks), kinds.c_str(),
+        static_cast<unsigned long long>(s.chunk_compressed_bytes),
+        static_cast<unsigned long long>(s.chunk_uncompressed_bytes),
+        s.chunk_uncompressed_bytes > 0 ? 100.0 * static_cast<double>(s.chunk_compressed_bytes) /
+                                             static_cast<double>(s.chunk_uncompressed_bytes)
+                                       : 0.0,
+        static_cast<unsigned long long>(s.messages_in_chunks));
+  }
+  std::printf("checks: footer %s, statistics %s, data CRC %s, summary CRC %s",
               s.has_footer ? "present" : "MISSING", s.statistics_match ? "agree" : "absent",
               s.data_crc_verified ? "ok" : "not stored",
               s.summary_crc_verified ? "ok" : "not stored");
+  if (s.chunks > 0) {
+    std::printf(", chunk CRCs %s, message indexes %s, chunk index %s",
+                s.chunk_crcs_verified ? "ok" : "not all stored",
+                s.message_indexes_match ? "agree" : "absent",
+                s.chunk_index_match ? "agrees"
+                : s.has_footer      ? "absent"
+                                    : "not written (no summary)");
+  }
+  std::printf("\n");
+
+  if (range) {
+    uav::mcap::RangeRead r;
+    try {
+      r = uav::mcap::read_range(path, range_start, range_end, nullptr);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 1;
+    }
+    std::printf("range %s - %s: %llu messages, ", seconds(range_start).c_str(),
+                seconds(range_end).c_str(), static_cast<unsigned long long>(r.messages));
+    if (r.indexed) {
+      std::printf("through the chunk index (%llu of %llu chunks read)\n",
+                  static_cast<unsigned long long>(r.chunks_read),
+                  static_cast<unsigned long long>(r.chunks));
+    } else {
+      std::printf("by a scan (no chunk index)\n");
+    }
+    for (const auto& [id, ch] : r.channels) {
+      std::printf("  %u: %s %llu messages\n", static_cast<unsigned>(id), ch.topic.c_str(),
+                  static_cast<unsigned long long>(r.message_count[id]));
+    }
+  }
 
   int status = 0;
   if (!s.has_footer) {

@@ -28,6 +28,10 @@ uav_add_integration_test(integration_loaded test_loaded.py)
 uav_add_integration_test(integration_ground test_ground.py)
 uav_add_integration_test(integration_report test_report.py)
 uav_add_integration_test(integration_sweep test_sweep.py)
+uav_add_integration_test(integration_foxglove test_foxglove.py)
+uav_add_integration_test(integration_mcap test_mcap.py)
+# A realtime flight with timing-sensitive delivery, like the viewer's: alone on the machine.
+set_tests_properties(integration_foxglove PROPERTIES RUN_SERIAL TRUE)
 
 # The realtime runs (wall-clock paced, with timing assertions) run alone, so a parallel lockstep
 # test cannot starve them of the machine's two cores.

@@ -64,3 +64,48 @@ def metrics(out):
 def rows(out, name):
     with open(os.path.join(out, name)) as f:
         return list(csv.DictReader(f))
+
+
+# Node.js packages of a test (npm), beside the build tree's bin/: installed once, kept between runs.
+NPM_NETWORK_ERRORS = ("ENOTFOUND", "EAI_AGAIN", "ETIMEDOUT", "ECONNREFUSED", "ECONNRESET",
+                      "ENETUNREACH", "EHOSTUNREACH", "network", "proxy")
+
+
+def node_dir(name):
+    return os.path.join(os.path.dirname(BIN), "test-node", name)
+
+
+def npm_version(directory, package):
+    """The installed version of `package` under `directory` ("" when it is not there)."""
+    import json
+    try:
+        with open(os.path.join(directory, "node_modules", package, "package.json")) as f:
+            return json.load(f).get("version", "")
+    except (OSError, ValueError):
+        return ""
+
+
+def ensure_npm_packages(test, directory, packages):
+    """Installs `packages` ("name@version", the version a prefix of what must be installed)
+    into `directory` unless they are there; skips the test when npm cannot reach its registry,
+    fails on any other npm error or a version that does not match."""
+    import shutil
+    wanted = [p.rsplit("@", 1) for p in packages]
+    if all(npm_version(directory, n).startswith(v + ".") for n, v in wanted):
+        return
+    npm = shutil.which("npm")
+    if npm is None:
+        test.fail("npm is not installed: deploy/install-deps.sh installs nodejs and npm")
+    os.makedirs(directory, exist_ok=True)
+    p = subprocess.run([npm, "install", "--prefix", directory, "--no-audit", "--no-fund",
+                        *packages], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                       timeout=600)
+    if p.returncode != 0:
+        why = [l for l in p.stdout.splitlines() if any(e in l for e in NPM_NETWORK_ERRORS)]
+        if why:
+            test.skipTest("npm cannot reach its registry to install %s: %s" % (
+                " ".join(packages), why[0].strip()))
+        test.fail("npm install %s failed:\n%s" % (" ".join(packages), p.stdout))
+    for n, v in wanted:
+        if not npm_version(directory, n).startswith(v + "."):
+            test.fail("npm installed %s %r, not %s" % (n, npm_version(directory, n), v))

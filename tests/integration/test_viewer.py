@@ -235,7 +235,8 @@ class Viewer(unittest.TestCase):
         try:
             # The viewer first: it waits for the run.
             viewer = start([VIEWER, "--scenario", scenario, "--domain", domain, "--out", out,
-                            "--port", "0"], stdout=subprocess.PIPE, stderr=viewer_err)
+                            "--port", "0", "--foxglove-port", "0"], stdout=subprocess.PIPE,
+                           stderr=viewer_err)
             line = read_line(viewer.stdout, 15)
             self.assertIsNotNone(line, "uav_viewer printed no URL within 15 s")
             m = re.fullmatch(r"viewer: (http://127\.0\.0\.1:(\d+)/)", line)

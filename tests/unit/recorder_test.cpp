@@ -1,7 +1,9 @@
 // metrics.json from ground truth: distance statistics after settle, tilt, clearance, collisions.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "recorder/metrics.hpp"
 
@@ -65,6 +67,87 @@ TEST(Metrics, TiltIsTheAngleOfTheThrustAxis) {
   ticks[600] = r;
   const Metrics m = compute_metrics(ticks, MetricsConfig{}, 600, 6.0, 1.0);
   EXPECT_NEAR(m.max_tilt_rad, std::acos(std::cos(0.3) * std::cos(0.4)), 1e-12);
+}
+
+TEST(Streaming, TicksAssembledAsTheyArriveGiveTheMetricsOfTheWholeRun) {
+  // GIVEN 100 s at 100 Hz of vehicle, target and debug samples, each tick with a clearance,
+  // whose samples arrive out of order: the target's and the controller's up to 40 ticks after
+  // the vehicle/state of their tick, in shuffled order
+  std::map<std::int64_t, TickRecord> whole;
+  for (std::int64_t k = 0; k < 10000; ++k) {
+    TickRecord r = record(k, 0.01, 1.2 + 0.1 * std::sin(0.01 * k), k % 97 == 0);
+    r.vehicle->euler_rad = {0.001 * (k % 300), 0.002 * (k % 170), 0.0};
+    r.vehicle->command_tick = k % 1000 == 999 ? k - 5 : k - 1;
+    r.clearance_m = 0.5 + 0.49 * std::cos(0.003 * k) - (k > 7000 && k < 7010 ? 1.0 : 0.0);
+    whole[k] = r;
+  }
+  struct Sample {
+    std::int64_t arrives;  // in the order of this key
+    int kind;              // 0 vehicle, 1 target, 2 debug
+    std::int64_t tick;
+  };
+  std::mt19937 rng(7);
+  std::vector<Sample> samples;
+  for (std::int64_t k = 0; k < 10000; ++k) {
+    samples.push_back({k * 100, 0, k});
+    samples.push_back({k * 100 + static_cast<std::int64_t>(rng() % 4000), 1, k});
+    samples.push_back({k * 100 + static_cast<std::int64_t>(rng() % 4000), 2, k});
+  }
+  std::stable_sort(samples.begin(), samples.end(),
+                   [](const Sample& a, const Sample& b) { return a.arrives < b.arrives; });
+  // WHEN they go through a TickAssembler with a window of 100 ticks into an accumulator, the
+  // clearance taken as each tick is handed on
+  MetricsConfig c;
+  c.world_has_obstacles = true;
+  MetricsAccumulator acc(c);
+  TickAssembler ticks(100);
+  std::vector<std::int64_t> order;
+  const TickAssembler::Sink sink = [&](TickRecord& r) {
+    r.clearance_m = whole.at(r.tick).clearance_m;
+    order.push_back(r.tick);
+    acc.add(r);
+  };
+  std::size_t most_held = 0;
+  for (const Sample& s : samples) {
+    const TickRecord& w = whole.at(s.tick);
+    TickRecord* r = ticks.at(s.tick, w.time_s);
+    ASSERT_NE(r, nullptr) << "tick " << s.tick << " handed on before its samples came";
+    if (s.kind == 0) r->vehicle = w.vehicle;
+    if (s.kind == 1) r->target = w.target;
+    if (s.kind == 2) r->tilt_saturated = w.tilt_saturated;
+    if (s.kind == 0) ticks.release(s.tick, sink);
+    most_held = std::max(most_held, ticks.held());
+  }
+  ticks.release_all(sink);
+  // THEN every tick was handed on once, in order; at most the window (and the early samples of
+  // the ticks after it) was held; and metrics.json is that of the whole run at once, to the byte
+  ASSERT_EQ(order.size(), 10000u);
+  EXPECT_TRUE(std::is_sorted(order.begin(), order.end()));
+  EXPECT_LE(most_held, 150u);
+  EXPECT_EQ(ticks.late(), 0u);
+  EXPECT_EQ(ticks.last_tick(), 9999);
+  const Metrics streamed = acc.result(10000, 100.0, 5.0);
+  const Metrics at_once = compute_metrics(whole, c, 10000, 100.0, 5.0);
+  EXPECT_EQ(to_json(streamed), to_json(at_once));
+  EXPECT_EQ(streamed.collisions, 1);
+  EXPECT_EQ(streamed.evaluated_ticks, 9500);
+}
+
+TEST(Streaming, ASampleLaterThanTheWindowIsCountedNotKept) {
+  TickAssembler ticks(10);
+  std::vector<std::int64_t> handed;
+  const TickAssembler::Sink sink = [&](TickRecord& r) { handed.push_back(r.tick); };
+  for (std::int64_t k = 0; k < 30; ++k) {
+    ticks.at(k, 0.01 * k)->vehicle = VehicleSample{};
+    ticks.release(k, sink);
+  }
+  EXPECT_EQ(handed.size(), 20u);  // ticks 0..19: 10 behind the newest, 29
+  EXPECT_EQ(ticks.at(5, 0.05), nullptr);
+  EXPECT_EQ(ticks.late(), 1u);
+  EXPECT_NE(ticks.at(25, 0.25), nullptr);  // still held
+  ticks.release_all(sink);
+  EXPECT_EQ(handed.size(), 30u);
+  EXPECT_EQ(ticks.held(), 0u);
 }
 
 WriterCounts writer(const std::string& service, int number, bool reported,

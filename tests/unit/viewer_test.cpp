@@ -2,6 +2,7 @@
 // the throttle and the real-time factor; the server serves the page and pushes over a WebSocket
 // on loopback.
 #include "viewer.hpp"
+#include "loopback_client.hpp"
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
@@ -224,40 +225,9 @@ TEST(RealTimeFactor, SimSecondsPerWallSecondOverTheWindow) {
 
 // --- the server, over real loopback sockets -------------------------------------------------
 
-int connect_to(std::uint16_t port) {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  timeval tv{5, 0};
-  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(port);
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    ::close(fd);
-    return -1;
-  }
-  return fd;
-}
-
-void send_all(int fd, const std::string& s) {
-  std::size_t sent = 0;
-  while (sent < s.size()) {
-    const ssize_t n = ::send(fd, s.data() + sent, s.size() - sent, MSG_NOSIGNAL);
-    if (n <= 0) return;
-    sent += static_cast<std::size_t>(n);
-  }
-}
-
-bool recv_exact(int fd, std::string& out, std::size_t n) {
-  out.resize(n);
-  std::size_t got = 0;
-  while (got < n) {
-    const ssize_t r = ::recv(fd, &out[got], n - got, 0);
-    if (r <= 0) return false;
-    got += static_cast<std::size_t>(r);
-  }
-  return true;
-}
+using test::connect_to;
+using test::recv_exact;
+using test::send_all;
 
 // An HTTP/1.1 exchange; the server closes after the response.
 std::string http_get(std::uint16_t port, const std::string& path,

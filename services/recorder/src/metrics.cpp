@@ -10,71 +10,108 @@ double horizontal_distance(const VehicleSample& v, const TargetSample& t) {
   return (v.position_m.head<2>() - t.position_m.head<2>()).norm();
 }
 
-Metrics compute_metrics(const std::map<std::int64_t, TickRecord>& ticks, const MetricsConfig& c,
-                        std::int64_t steps, double sim_time_s, double wall_time_s) {
-  Metrics m;
-  m.follow_distance_m = c.follow_distance_m;
-  m.scenario = c.scenario;
-  m.seed = c.seed;
+void MetricsAccumulator::add(const TickRecord& r) {
+  const std::int64_t tick = r.tick;
+  ++ticks_;
+  if (r.vehicle) {
+    // The command the rotors held in this tick's state; -1 after one: cut, so as old as the
+    // last one.
+    if (r.vehicle->command_tick >= 0) last_command_ = r.vehicle->command_tick;
+    if (last_command_ >= 0) {
+      const std::int64_t age = tick - last_command_;
+      m_.command_gap_max_s =
+          std::max(m_.command_gap_max_s.value_or(0.0), static_cast<double>(age) * c_.dt_s);
+      if (age > c_.command_period_ticks + 1) ++m_.stale_command_ticks;
+    }
+  }
+  if (r.vehicle) {
+    // Tilt: the angle between body z and world z, cos = cos(roll) cos(pitch).
+    const double tilt = std::acos(std::clamp(
+        std::cos(r.vehicle->euler_rad.x()) * std::cos(r.vehicle->euler_rad.y()), -1.0, 1.0));
+    if (r.time_s >= c_.settle_s) m_.max_tilt_rad = std::max(m_.max_tilt_rad, tilt);
+  }
+  // Clearance and collisions count over the whole run: a crash during settling still counts.
+  if (r.clearance_m) {
+    m_.min_clearance_m = std::min(m_.min_clearance_m.value_or(*r.clearance_m), *r.clearance_m);
+    const bool contact = *r.clearance_m < 0.0;
+    if (contact && !in_contact_) ++m_.collisions;
+    in_contact_ = contact;
+  }
+  if (r.time_s < c_.settle_s) return;
+  if (r.tilt_saturated) {
+    ++debug_ticks_;
+    saturated_ += *r.tilt_saturated ? 1 : 0;
+  }
+  if (!r.vehicle || !r.target) return;
+  const double d = horizontal_distance(*r.vehicle, *r.target);
+  sum_ += d;
+  sum_sq_ += (d - c_.follow_distance_m) * (d - c_.follow_distance_m);
+  m_.distance_peak_m = std::max(m_.distance_peak_m, d);
+  m_.altitude_max_error_m =
+      std::max(m_.altitude_max_error_m,
+               std::abs(r.vehicle->position_m.z() - (r.target->position_m.z() + c_.height_m)));
+  ++n_;
+}
+
+Metrics MetricsAccumulator::result(std::int64_t steps, double sim_time_s,
+                                   double wall_time_s) const {
+  Metrics m = m_;
+  m.follow_distance_m = c_.follow_distance_m;
+  m.scenario = c_.scenario;
+  m.seed = c_.seed;
   m.steps = steps;
   m.sim_time_s = sim_time_s;
   m.wall_time_s = wall_time_s;
   m.real_time_factor = wall_time_s > 0.0 ? sim_time_s / wall_time_s : 0.0;
-
-  double sum = 0.0, sum_sq = 0.0;
-  std::int64_t n = 0, saturated = 0, debug_ticks = 0;
-  bool in_contact = false;
-  std::int64_t last_command = -1;
-  for (const auto& [tick, r] : ticks) {
-    if (r.vehicle) {
-      // The command the rotors held in this tick's state; -1 after one: cut, so as old as the
-      // last one.
-      if (r.vehicle->command_tick >= 0) last_command = r.vehicle->command_tick;
-      if (last_command >= 0) {
-        const std::int64_t age = tick - last_command;
-        m.command_gap_max_s =
-            std::max(m.command_gap_max_s.value_or(0.0), static_cast<double>(age) * c.dt_s);
-        if (age > c.command_period_ticks + 1) ++m.stale_command_ticks;
-      }
-    }
-    if (r.vehicle) {
-      // Tilt: the angle between body z and world z, cos = cos(roll) cos(pitch).
-      const double tilt = std::acos(std::clamp(
-          std::cos(r.vehicle->euler_rad.x()) * std::cos(r.vehicle->euler_rad.y()), -1.0, 1.0));
-      if (r.time_s >= c.settle_s) m.max_tilt_rad = std::max(m.max_tilt_rad, tilt);
-    }
-    // Clearance and collisions count over the whole run: a crash during settling still counts.
-    if (r.clearance_m) {
-      m.min_clearance_m = std::min(m.min_clearance_m.value_or(*r.clearance_m), *r.clearance_m);
-      const bool contact = *r.clearance_m < 0.0;
-      if (contact && !in_contact) ++m.collisions;
-      in_contact = contact;
-    }
-    if (r.time_s < c.settle_s) continue;
-    if (r.tilt_saturated) {
-      ++debug_ticks;
-      saturated += *r.tilt_saturated ? 1 : 0;
-    }
-    if (!r.vehicle || !r.target) continue;
-    const double d = horizontal_distance(*r.vehicle, *r.target);
-    sum += d;
-    sum_sq += (d - c.follow_distance_m) * (d - c.follow_distance_m);
-    m.distance_peak_m = std::max(m.distance_peak_m, d);
-    m.altitude_max_error_m =
-        std::max(m.altitude_max_error_m,
-                 std::abs(r.vehicle->position_m.z() - (r.target->position_m.z() + c.height_m)));
-    ++n;
+  m.evaluated_ticks = n_;
+  if (n_ > 0) {
+    m.distance_mean_m = sum_ / static_cast<double>(n_);
+    m.distance_rms_error_m = std::sqrt(sum_sq_ / static_cast<double>(n_));
   }
-  m.evaluated_ticks = n;
-  if (n > 0) {
-    m.distance_mean_m = sum / static_cast<double>(n);
-    m.distance_rms_error_m = std::sqrt(sum_sq / static_cast<double>(n));
+  if (debug_ticks_ > 0) {
+    m.tilt_saturation_fraction =
+        static_cast<double>(saturated_) / static_cast<double>(debug_ticks_);
   }
-  if (debug_ticks > 0) {
-    m.tilt_saturation_fraction = static_cast<double>(saturated) / static_cast<double>(debug_ticks);
-  }
-  if (!c.world_has_obstacles) m.min_clearance_m.reset();
+  if (!c_.world_has_obstacles) m.min_clearance_m.reset();
   return m;
+}
+
+Metrics compute_metrics(const std::map<std::int64_t, TickRecord>& ticks, const MetricsConfig& c,
+                        std::int64_t steps, double sim_time_s, double wall_time_s) {
+  MetricsAccumulator a(c);
+  for (const auto& [tick, r] : ticks) a.add(r);
+  return a.result(steps, sim_time_s, wall_time_s);
+}
+
+TickRecord* TickAssembler::at(std::int64_t tick, double time_s) {
+  last_tick_ = std::max(last_tick_.value_or(tick), tick);
+  if (released_through_ && tick <= *released_through_) {
+    ++late_;
+    return nullptr;
+  }
+  TickRecord& r = pending_[tick];
+  r.tick = tick;
+  r.time_s = time_s;
+  return &r;
+}
+
+void TickAssembler::release(std::int64_t newest_vehicle_tick, const Sink& sink) {
+  const std::int64_t through = newest_vehicle_tick - window_;
+  while (!pending_.empty() && pending_.begin()->first <= through) {
+    auto node = pending_.extract(pending_.begin());
+    released_through_ = node.key();
+    sink(node.mapped());
+  }
+  // A tick none of whose samples came is handed on as nothing: later samples of it are late.
+  if (!released_through_ || *released_through_ < through) released_through_ = through;
+}
+
+void TickAssembler::release_all(const Sink& sink) {
+  while (!pending_.empty()) {
+    auto node = pending_.extract(pending_.begin());
+    released_through_ = node.key();
+    sink(node.mapped());
+  }
 }
 
 std::optional<Crash> parse_crash(std::int64_t tick, double time_s, const std::string& text) {

@@ -2,6 +2,9 @@
 // It answers readiness, never a tick: it is not on the lockstep's critical path. After the
 // end-of-run marker it waits until every other service of the run said done on sim/hello (each
 // flushes to it first), then writes metrics.json; on SIGINT it writes what it has.
+// Everything streams: each sample goes to its CSV and to run.mcap as it comes, each tick's
+// ground truth (clearance, the metrics' sums) is taken once the tick is complete, so the
+// recorder's memory stays flat however long the run (nothing is kept per tick).
 #include <cerrno>
 #include <chrono>
 #include <condition_variable>
@@ -112,6 +115,23 @@ class Csv {
   bool off_ = false;
 };
 
+// The metrics' settings, from the scenario.
+MetricsConfig metrics_config(const Scenario& s) {
+  MetricsConfig c;
+  c.scenario = s.run.name;
+  c.seed = s.target.kind == TargetKind::kPlanner ? s.target.seed : s.run.seed;
+  c.follow_distance_m = s.controller.follow_distance_m;
+  c.height_m = s.controller.height_m;
+  c.settle_s = s.run.settle_s;
+  c.world_has_obstacles = !s.world.empty();
+  c.dt_s = s.run.dt();
+  c.command_period_ticks = s.period_ticks("controller");
+  return c;
+}
+
+// A tick is complete (TickAssembler) once the vehicle/state of the tick this many later came.
+constexpr std::int64_t kTickWindow = 200;
+
 class Recorder final : public service::Service {
  public:
   explicit Recorder(const ServiceOptions& o)
@@ -215,9 +235,15 @@ class Recorder final : public service::Service {
         }
       }
       try {
+        if (clearance_open_) clearance_csv_.flush();
+      } catch (const std::exception&) {
+        // As above.
+      }
+      try {
         if (mcap_) mcap_->close();
       } catch (const std::exception&) {
-        // run.mcap then ends without its summary; uav_mcap_info reads what is there.
+        // run.mcap then ends without its summary, at its last complete chunk; uav_mcap_info
+        // reads what is there.
       }
     }
     throw std::runtime_error(write_failure());
@@ -274,10 +300,13 @@ class Recorder final : public service::Service {
     return h;
   }
 
+  // Every 0.5 s: the CSVs to the operating system. run.mcap goes to it a chunk at a time as
+  // each fills (a flush would end a chunk: tiny chunks in a slow run), so a recorder killed
+  // mid-run leaves it readable up to its last complete chunk.
   void flush() {
     std::lock_guard<std::mutex> lock(mutex_);
     for (Csv* c : csvs()) c->flush();
-    mcap_->flush();
+    if (clearance_open_) clearance_csv_.flush();
   }
   // A sample recorded, per topic and per writer incarnation (the origin of the job's sample).
   void count(const std::string& topic) {
@@ -326,10 +355,9 @@ class Recorder final : public service::Service {
     state_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.euler_rad(),
                    m.body_rates_radps(), m.euler_rates_radps(), m.motors_cut(),
                    m.command_tick());
-    TickRecord& r = ticks_[m.tick()];
-    r.tick = m.tick();
-    r.time_s = m.time_s();
-    r.vehicle = from_msg(m);
+    if (TickRecord* r = ticks_.at(m.tick(), m.time_s())) r->vehicle = from_msg(m);
+    newest_state_tick_ = std::max(newest_state_tick_.value_or(m.tick()), m.tick());
+    release_ticks();
   }
   void on(const msg::SimEvent& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -378,6 +406,14 @@ class Recorder final : public service::Service {
             static_cast<std::streamsize>(m.data().size()));
     f.close();
     if (!f) throw write_error(path);
+    // The ground truth of every tick from here on is measured against this map (it comes
+    // latched before tick 0; the ticks wait for it, see release_ticks).
+    clearance_ = std::make_unique<world::Clearance>(*world::from_bytes(map_bytes_));
+    if (!clearance_open_) {
+      clearance_csv_.open(s_.run.csv);
+      clearance_open_ = true;
+    }
+    release_ticks();
   }
   void on(const msg::Proximity& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -413,10 +449,7 @@ class Recorder final : public service::Service {
     to_mcap(m, m.time_s());
     target_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.yaw_rad(),
                     m.yaw_rate_radps(), m.path_length_m(), m.finished());
-    TickRecord& r = ticks_[m.tick()];
-    r.tick = m.tick();
-    r.time_s = m.time_s();
-    r.target = from_msg(m);
+    if (TickRecord* r = ticks_.at(m.tick(), m.time_s())) r->target = from_msg(m);
   }
   void on(const msg::AvoidanceCommand& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -441,10 +474,7 @@ class Recorder final : public service::Service {
     debug_csv_.row(m.tick(), m.time_s(), m.setpoint_m(), m.error_heading_m(),
                    m.collective_thrust_n(), m.roll_cmd_rad(), m.pitch_cmd_rad(), m.yaw_cmd_rad(),
                    m.torque_nm(), m.max_tilt_rad(), m.tilt_saturated(), m.avoidance_weight());
-    TickRecord& r = ticks_[m.tick()];
-    r.tick = m.tick();
-    r.time_s = m.time_s();
-    r.tilt_saturated = m.tilt_saturated();
+    if (TickRecord* r = ticks_.at(m.tick(), m.time_s())) r->tilt_saturated = m.tilt_saturated();
   }
   void on(const msg::ControlStatus& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -468,22 +498,19 @@ class Recorder final : public service::Service {
               table::ack_topic(service));
     }
     ack_csv_.flush();
+    // The ticks still held (the last kTickWindow, or all when the map never came).
+    ticks_.release_all([this](TickRecord& r) { complete(r); });
+    if (ticks_.late() > 0) {
+      std::cerr << "uav_recorder: warning: " << ticks_.late() << " sample(s) came more than "
+                << kTickWindow << " ticks after their tick and are not in metrics.json\n";
+    }
     if (!map_bytes_.empty()) write_ground_truth();
-    MetricsConfig c;
-    c.scenario = s_.run.name;
-    c.seed = s_.target.kind == TargetKind::kPlanner ? s_.target.seed : s_.run.seed;
-    c.follow_distance_m = s_.controller.follow_distance_m;
-    c.height_m = s_.controller.height_m;
-    c.settle_s = s_.run.settle_s;
-    c.world_has_obstacles = !s_.world.empty();
-    c.dt_s = s_.run.dt();
-    c.command_period_ticks = s_.period_ticks("controller");
     const auto now = std::chrono::steady_clock::now();
     const double wall =
         wall_start_ ? std::chrono::duration<double>(wall_end_.value_or(now) - *wall_start_).count()
                     : 0.0;
-    const std::int64_t steps = end_tick_.value_or(ticks_.empty() ? 0 : ticks_.rbegin()->first);
-    Metrics m = compute_metrics(ticks_, c, steps, last_time_s_, wall);
+    const std::int64_t steps = end_tick_.value_or(ticks_.last_tick().value_or(0));
+    Metrics m = metrics_.result(steps, last_time_s_, wall);
     m.crashes = crashes_;
     m.completed = completed_;
     m.samples_received = received_;
@@ -550,18 +577,39 @@ class Recorder final : public service::Service {
     return out;
   }
 
-  // Ground truth from the map, not from the beams: the clearance of the vehicle's surface
-  // (vehicle.radius_m) to the nearest occupied voxel at every tick, and the map's footprint.
+  // Whether a service of the run writes the map (the sensors): then the ticks wait for it. Asked
+  // once the first tick is in, when every service's hello is (readiness comes before tick 0).
+  bool map_expected() {
+    if (!map_expected_) {
+      map_expected_ = false;
+      for (const auto& [name, peer] : peers()) {
+        for (const service::Port& p : peer.ports) {
+          if (p.writes && p.topic == "world/octomap") map_expected_ = true;
+        }
+      }
+    }
+    return *map_expected_;
+  }
+  // Hands on the complete ticks (kTickWindow behind the newest vehicle/state), unless the map
+  // their clearance is measured against is still to come.
+  void release_ticks() {
+    if (!newest_state_tick_ || (!clearance_ && map_expected())) return;
+    ticks_.release(*newest_state_tick_, [this](TickRecord& r) { complete(r); });
+  }
+  // One complete tick: its ground-truth clearance (vehicle.radius_m from the vehicle's surface
+  // to the nearest occupied voxel of the map, not from the beams) to vehicle_clearance.csv, in
+  // tick order, and everything into the metrics. Nothing of it is kept.
+  void complete(TickRecord& r) {
+    if (r.vehicle && clearance_) {
+      r.clearance_m = clearance_->clearance(r.vehicle->position_m, s_.vehicle.radius_m);
+      clearance_csv_.row(r.tick, r.time_s, *r.clearance_m);
+    }
+    metrics_.add(r);
+  }
+
+  // At the end: vehicle_clearance.csv closed, and the map's footprint.
   void write_ground_truth() {
     const std::unique_ptr<octomap::OcTree> map = world::from_bytes(map_bytes_);
-    const world::Clearance clearance(*map);
-    Csv out(dir_ + "/vehicle_clearance.csv", "tick,time_s,clearance_m");
-    out.open(s_.run.csv);
-    for (auto& [tick, r] : ticks_) {
-      if (!r.vehicle) continue;
-      r.clearance_m = clearance.clearance(r.vehicle->position_m, s_.vehicle.radius_m);
-      out.row(tick, r.time_s, *r.clearance_m);
-    }
     // Occupied leaves projected to the plane, one row per cell, for the 2D figures.
     std::set<std::tuple<double, double, double>> cells;
     for (auto it = map->begin_leafs(), end = map->end_leafs(); it != end; ++it) {
@@ -570,7 +618,8 @@ class Recorder final : public service::Service {
     Csv footprint(dir_ + "/world_footprint.csv", "x_m,y_m,size_m");
     footprint.open(s_.run.csv);
     for (const auto& [x, y, size] : cells) footprint.row(x, y, size);
-    out.close();
+    clearance_csv_.close();
+    clearance_open_ = false;
     footprint.close();
   }
 
@@ -578,7 +627,15 @@ class Recorder final : public service::Service {
   std::string dir_;
   std::vector<std::uint8_t> map_bytes_;
   std::mutex mutex_;
-  std::map<std::int64_t, TickRecord> ticks_;
+  // Per tick, only the ticks not yet complete (about kTickWindow); the ground truth of those
+  // handed on goes to the accumulator and vehicle_clearance.csv.
+  TickAssembler ticks_{kTickWindow};
+  MetricsAccumulator metrics_{metrics_config(s_)};
+  std::optional<std::int64_t> newest_state_tick_;
+  std::unique_ptr<world::Clearance> clearance_;  // of the newest map
+  std::optional<bool> map_expected_;
+  Csv clearance_csv_{dir_ + "/vehicle_clearance.csv", "tick,time_s,clearance_m"};
+  bool clearance_open_ = false;
   std::map<std::string, std::uint64_t> received_;
   std::map<dds::Origin, std::map<std::string, std::uint64_t>> received_from_;  // per writer
   dds::Origin from_{};  // the origin of the sample being recorded (the writing thread's)

@@ -1,15 +1,23 @@
-// uav_viewer: the live view, a local web page drawing the run from above as it goes.
+// uav_viewer: the live view, a local web page drawing the run from above as it goes, and a
+// Foxglove WebSocket server carrying every topic of the run and a 3D scene.
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <sstream>
 #include <thread>
+#include <type_traits>
+#include <uav_msgs/idl_text.hpp>
 #include <vector>
 
+#include "foxglove_scene.hpp"
+#include "foxglove_server.hpp"
 #include "uav/paths.hpp"
 #include "uav/service.hpp"
 #include "uav/world.hpp"
@@ -19,20 +27,99 @@ namespace uav::viewer {
 namespace {
 
 constexpr std::uint16_t kDefaultPort = 8765;
+// Foxglove's own default is 8765, which the page had first.
+constexpr std::uint16_t kDefaultFoxglovePort = 8766;
 
 const char* kAbout =
-    "uav_viewer: the live view, a local web page drawing the run from above as it goes.\n"
-    "Writes nothing on DDS; serves on 127.0.0.1 only:\n"
+    "uav_viewer: the live view, a local web page drawing the run from above as it goes, and a\n"
+    "Foxglove WebSocket server. Writes nothing on DDS; serves on 127.0.0.1 only by default:\n"
     "  http://127.0.0.1:PORT/       the page (a 2D top view)\n"
     "  ws://127.0.0.1:PORT/ws       the scene as JSON, at most 20 pushes per second\n"
     "  http://127.0.0.1:PORT/state  the current scene as JSON, once\n"
+    "  ws://127.0.0.1:FOXPORT       Foxglove WebSocket (foxglove.websocket.v1): in Foxglove, Open\n"
+    "                               connection, Foxglove WebSocket, this URL. Every topic of the\n"
+    "                               run as CDR (omgidl schemas of idl/uav_msgs.idl, log time =\n"
+    "                               simulation time, every sample), viewer/scene (a\n"
+    "                               foxglove.SceneUpdate: vehicle, person, obstacles, beams,\n"
+    "                               setpoint, path; at most 20 per second) and viewer/tf\n"
+    "                               (foxglove.FrameTransform world -> vehicle); the server's time\n"
+    "                               is the simulation clock\n"
     "Not a role of the scenario: it announces nothing and answers no readiness nor tick, and its\n"
-    "readers are best effort (QoS profile 'view'), so no writer ever waits for it; its process\n"
-    "still takes CPU (on 2 cores a lockstep run went about 9 % slower beside it). Prints\n"
-    "'viewer: http://127.0.0.1:PORT/' once listening. Waits for data when started before a run;\n"
-    "exits after the end-of-run marker (final state pushed) or on SIGINT/SIGTERM.\n";
+    "readers are best effort (QoS profile 'view'; reliable only on the latched topics and\n"
+    "sim/hello, whose writers keep their samples for late joiners anyway), so no writer ever\n"
+    "waits for it; its process still takes CPU (on 2 cores a lockstep run of scenario 3 went\n"
+    "10 to 25 % slower beside it). Prints 'viewer: http://127.0.0.1:PORT/' then\n"
+    "'foxglove: ws://127.0.0.1:FOXPORT' once listening. Waits for data when started before a\n"
+    "run; exits after the end-of-run marker (final state pushed) or on SIGINT/SIGTERM.\n";
 const char* kPortHelp =
-    "  --port N         HTTP and WebSocket port on 127.0.0.1 (default 8765; 0: a free one)\n";
+    "  --port N         HTTP and WebSocket port of the page on 127.0.0.1 (default 8765; 0: a\n"
+    "                   free one)\n"
+    "  --foxglove-port N|off\n"
+    "                   the Foxglove WebSocket port (default 8766; 0: a free one; off: none)\n"
+    "  --foxglove-address A\n"
+    "                   the address it listens on (default 127.0.0.1; e.g. 0.0.0.0 to let other\n"
+    "                   machines connect: anyone who reaches it then reads the whole run)\n";
+
+struct Options {
+  std::uint16_t port = kDefaultPort;
+  std::optional<std::uint16_t> foxglove_port = kDefaultFoxglovePort;
+  std::string foxglove_address = "127.0.0.1";
+};
+
+// Cells of a map-file world drawn at most: a large map as cubes would be megabytes of JSON.
+constexpr std::size_t kMaxMapCubes = 20000;
+
+// The host part of a ws:// URL that reaches `address` from this machine.
+std::string url_host(const std::string& address) {
+  if (address == "0.0.0.0") return "127.0.0.1";
+  if (address == "::") return "[::1]";
+  if (address.find(':') != std::string::npos) return "[" + address + "]";
+  return address;
+}
+
+// The scenario's obstacles as the 3D view draws them, as world.cpp rasterises them.
+std::vector<foxglove::Solid> solids(const WorldConfig& world) {
+  std::vector<foxglove::Solid> out;
+  for (const Obstacle& o : world.obstacles) {
+    foxglove::Solid s;
+    switch (o.kind) {
+      case Obstacle::Kind::kBox:
+        s.kind = "box";
+        s.centre_m = o.center_m;
+        s.size_m = o.size_m;
+        s.yaw_rad = o.yaw_rad;
+        break;
+      case Obstacle::Kind::kCylinder:
+        s.kind = "cylinder";
+        s.shape = foxglove::Solid::Shape::kCylinder;
+        s.centre_m = {o.base_m[0], o.base_m[1], 0.5 * o.height_m};
+        s.size_m = {2.0 * o.radius_m, 2.0 * o.radius_m, o.height_m};
+        break;
+      case Obstacle::Kind::kWall: {
+        // A box standing on the ground along the segment, flat-ended at from and to.
+        const double dx = o.to_m[0] - o.from_m[0], dy = o.to_m[1] - o.from_m[1];
+        s.kind = "wall";
+        s.centre_m = {o.from_m[0] + 0.5 * dx, o.from_m[1] + 0.5 * dy, 0.5 * o.height_m};
+        s.size_m = {std::hypot(dx, dy), o.thickness_m, o.height_m};
+        s.yaw_rad = std::atan2(dy, dx);
+        break;
+      }
+    }
+    out.push_back(s);
+  }
+  return out;
+}
+
+// The simulation time a sample belongs to, for its log time: its own time, else that of its
+// tick, else (a hello) none.
+template <typename T, typename = void>
+struct HasTime : std::false_type {};
+template <typename T>
+struct HasTime<T, std::void_t<decltype(std::declval<const T&>().time_s())>> : std::true_type {};
+template <typename T, typename = void>
+struct HasTick : std::false_type {};
+template <typename T>
+struct HasTick<T, std::void_t<decltype(std::declval<const T&>().tick())>> : std::true_type {};
 
 using Clock = std::chrono::steady_clock;
 
@@ -60,27 +147,59 @@ std::vector<Cell> footprint(const octomap::OcTree& map) {
   return cells;
 }
 
-template <std::size_t N>
-std::array<double, 2> xy(const std::array<double, N>& a) {
-  return {a[0], a[1]};
-}
-
 class ViewerService final : public service::Service {
  public:
-  ViewerService(const ServiceOptions& o, std::uint16_t port)
+  ViewerService(const ServiceOptions& o, Options options)
       : Service("viewer", o, service::Kind::kPassive, service::ReaderQos::kView),
         id_(o.scenario.run.vehicle_id),
         scene_(id_),
-        port_(port) {}
+        opts_(std::move(options)),
+        obstacles_(solids(o.scenario.world)),
+        look_{o.scenario.vehicle.arm_length_m, o.scenario.vehicle.radius_m} {}
 
  private:
   void before_open() override {
-    server_.emplace(read_page(), port_, [this] { return scene_.snapshot_json(); });
+    server_.emplace(read_page(), opts_.port, [this] { return scene_.snapshot_json(); });
+    if (!opts_.foxglove_port) return;
+    // Every topic of the table under the recorder's MCAP schemas (so a Foxglove layout made on
+    // a run.mcap works live too), then the viewer's own.
+    std::vector<foxglove::Channel> channels;
+    for (const table::TopicRow& row : table::topics()) {
+      channels.push_back({std::string(row.name), "cdr", std::string(row.type), msg::kIdlText,
+                          "omgidl", row.latched});
+    }
+    channels.push_back({"viewer/scene", "json", "foxglove.SceneUpdate",
+                        foxglove::scene_update_schema(), "jsonschema", true});
+    channels.push_back({"viewer/tf", "json", "foxglove.FrameTransform",
+                        foxglove::frame_transform_schema(), "jsonschema", true});
+    const Scenario& s = scenario();
+    try {
+      fox_.emplace(
+          std::move(channels), opts_.foxglove_address, *opts_.foxglove_port, "uav_viewer",
+          std::map<std::string, std::string>{{"scenario", s.run.name},
+                                             {"run_id", options().run_id},
+                                             {"vehicle_id", std::to_string(id_)},
+                                             {"mode", lockstep() ? "lockstep" : "realtime"}});
+    } catch (const std::exception& e) {
+      throw std::runtime_error(std::string("Foxglove WebSocket server (--foxglove-port, "
+                                           "--foxglove-address): ") +
+                               e.what());
+    }
+    for (const foxglove::Channel& c : fox_->channels())
+      fox_ids_[c.topic] = *fox_->channel_id(c.topic);
+    scene_channel_ = fox_ids_.at("viewer/scene");
+    tf_channel_ = fox_ids_.at("viewer/tf");
   }
 
   int loop() override {
     Server& server = *server_;
     std::cout << "viewer: http://127.0.0.1:" << server.port() << "/" << std::endl;
+    if (fox_) {
+      std::cout << "foxglove: ws://" << url_host(opts_.foxglove_address) << ":" << fox_->port()
+                << std::endl;
+      // The scenario's obstacles are known before any data: a client that connects now sees them.
+      publish_foxglove(true);
+    }
     Throttle throttle(kPushPeriod);
     std::uint64_t pushed = 0, pushed_static = 0;
     std::optional<Clock::time_point> ended_at;
@@ -95,6 +214,7 @@ class ViewerService final : public service::Service {
         const std::uint64_t statics = scene_.static_version();
         // The obstacles and the path go out again only when they changed.
         server.broadcast(statics != pushed_static ? scene_.snapshot_json() : scene_.state_json());
+        if (fox_) publish_foxglove(statics != pushed_static);
         pushed_static = statics;
       }
       if (final_push) break;
@@ -106,10 +226,65 @@ class ViewerService final : public service::Service {
       woken_ = false;
     }
     server.stop();
+    if (fox_) {
+      fox_->stop();
+      if (const std::uint64_t n = fox_->skipped()) {
+        std::cerr << "uav_viewer: Foxglove: skipped " << n
+                  << " message(s) for connections that read slower than the run wrote" << std::endl;
+      }
+    }
     return 0;
   }
 
  private:
+  // The server's time, the world when it changed, the moving scene and the vehicle's frame, all
+  // stamped with the simulation time.
+  void publish_foxglove(bool world) {
+    const Scene::State s = scene_.state();
+    const std::uint64_t now_ns = foxglove::time_ns(s.sim_time_s);
+    fox_->publish_time(now_ns);
+    if (world) {
+      fox_->publish(
+          scene_channel_, now_ns,
+          foxglove::world_update_json(obstacles_, map_cells_, *scene_.path(), s.sim_time_s),
+          "world");
+    }
+    fox_->publish(scene_channel_, now_ns, foxglove::scene_update_json(s, look_), "moving");
+    if (s.vehicle) {
+      fox_->publish(tf_channel_, foxglove::time_ns(s.vehicle->time_s),
+                    foxglove::frame_transform_json(s));
+    }
+  }
+
+  // A sample to the Foxglove channel of its topic, as CDR with its encapsulation header (as DDS
+  // sent it and run.mcap keeps it). Serialised only when a client takes it, or to keep it for
+  // later ones on a latched channel.
+  template <typename Msg>
+  void forward(const Msg& m, const std::string& topic = Topic<Msg>::kName,
+               const std::string& latch_key = {}) {
+    if (!fox_) return;
+    const auto it = fox_ids_.find(topic);
+    if (it == fox_ids_.end()) return;
+    if (!fox_->wanted(it->second) && !fox_->channels()[it->second - 1].latched) return;
+    static typename Topic<Msg>::PubSub type;  // serialize() keeps no state: shared by listeners
+    Msg copy = m;                             // serialize() takes a non-const pointer
+    eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&copy)());
+    if (!type.serialize(&copy, &payload)) {
+      std::cerr << "uav_viewer: a sample of " << topic << " does not serialise; not forwarded"
+                << std::endl;
+      return;
+    }
+    double t = now_s_.load();
+    if constexpr (HasTime<Msg>::value) {
+      t = m.time_s();
+    } else if constexpr (HasTick<Msg>::value) {
+      t = static_cast<double>(m.tick()) * scenario().run.dt();
+    }
+    fox_->publish(it->second, foxglove::time_ns(t),
+                  std::string(reinterpret_cast<const char*>(payload.data), payload.length),
+                  latch_key);
+  }
+
   void wake() {
     {
       std::lock_guard<std::mutex> lock(wake_mutex_);
@@ -129,13 +304,38 @@ class ViewerService final : public service::Service {
       map_bytes_.reset();
     }
     try {
-      scene_.set_obstacles(footprint(*world::from_bytes(bytes)));
+      const auto map = world::from_bytes(bytes);
+      // A world given as a map file has no primitives: the 3D view draws its cells.
+      if (fox_ && obstacles_.empty()) map_cells_ = cubes(*map);
+      scene_.set_obstacles(footprint(*map));
     } catch (const std::exception& e) {
       std::cerr << "uav_viewer: world/octomap not drawn: " << e.what() << std::endl;
     }
   }
 
+  std::vector<foxglove::Solid> cubes(const octomap::OcTree& map) {
+    std::vector<foxglove::Solid> out;
+    std::size_t occupied = 0;
+    for (auto it = map.begin_leafs(), end = map.end_leafs(); it != end; ++it) {
+      if (!map.isNodeOccupied(*it)) continue;
+      if (++occupied > kMaxMapCubes) continue;
+      const double e = it.getSize();
+      out.push_back({foxglove::Solid::Shape::kBox,
+                     {it.getX(), it.getY(), it.getZ()},
+                     {e, e, e},
+                     0.0,
+                     "cell"});
+    }
+    if (occupied > kMaxMapCubes) {
+      std::cerr << "uav_viewer: the map has " << occupied << " occupied cells; the 3D view draws "
+                << kMaxMapCubes << " of them" << std::endl;
+    }
+    return out;
+  }
+
   void on(const msg::SimClock& m) {
+    forward(m);
+    now_s_ = m.time_s();
     if (m.vehicle_id() != id_) return;
     double rtf = std::numeric_limits<double>::quiet_NaN();
     {
@@ -150,23 +350,28 @@ class ViewerService final : public service::Service {
     }
   }
   void on(const msg::VehicleState& m) {
+    forward(m);
     if (m.vehicle_id() != id_) return;
     VehicleView v;
     v.tick = m.tick();
     v.time_s = m.time_s();
     v.position_m = m.position_m();
     v.velocity_mps = m.velocity_mps();
+    v.roll_rad = m.euler_rad()[0];
+    v.pitch_rad = m.euler_rad()[1];
     v.yaw_rad = m.euler_rad()[2];
     v.motors_cut = m.motors_cut();
     scene_.set_vehicle(v);
   }
   void on(const msg::TargetState& m) {
+    forward(m);
     if (m.vehicle_id() != id_) return;
     TargetView t;
     t.tick = m.tick();
     t.time_s = m.time_s();
     t.x_m = m.position_m()[0];
     t.y_m = m.position_m()[1];
+    t.z_m = m.position_m()[2];
     t.vx_mps = m.velocity_mps()[0];
     t.vy_mps = m.velocity_mps()[1];
     t.yaw_rad = m.yaw_rad();
@@ -174,20 +379,23 @@ class ViewerService final : public service::Service {
     scene_.set_target(t);
   }
   void on(const msg::Proximity& m) {
+    forward(m);
     if (m.vehicle_id() != id_) return;
     BeamsView b;
     b.tick = m.tick();
+    b.time_s = m.time_s();
     b.range_max_m = m.range_max_m();
     for (std::size_t i = 0; i < b.beams.size(); ++i) {
       const msg::Beam& in = m.beams()[i];
       b.beams[i].hit = in.hit();
       b.beams[i].range_m = in.range_m();
-      b.beams[i].origin_m = xy(in.origin_m());
-      b.beams[i].end_m = xy(in.hit_point_m());
+      b.beams[i].origin_m = in.origin_m();
+      b.beams[i].end_m = in.hit_point_m();
     }
     scene_.set_beams(b);
   }
   void on(const msg::AvoidanceCommand& m) {
+    forward(m);
     if (m.vehicle_id() != id_) return;
     AvoidanceView a;
     a.tick = m.tick();
@@ -201,12 +409,15 @@ class ViewerService final : public service::Service {
     scene_.set_avoidance(a);
   }
   void on(const msg::ControlDebug& m) {
+    forward(m);
     if (m.vehicle_id() == id_) scene_.set_setpoint(m.setpoint_m());
   }
   void on(const msg::ControlStatus& m) {
+    forward(m);
     if (m.vehicle_id() == id_) scene_.set_stage(m.stage().to_string(), m.reason().to_string());
   }
   void on(const msg::OctomapMsg& m) {
+    forward(m);
     if (m.vehicle_id() != id_) return;
     {
       std::lock_guard<std::mutex> lock(map_mutex_);
@@ -215,9 +426,20 @@ class ViewerService final : public service::Service {
     wake();
   }
   void on(const msg::TargetPath& m) {
+    forward(m);
     if (m.vehicle_id() != id_) return;
     scene_.set_path(m.planner().to_string(), m.x_m(), m.y_m());
   }
+  // Read for Foxglove only (the page draws none of them).
+  void on(const msg::SimEnd& m) { forward(m); }
+  void on(const msg::SimEvent& m) { forward(m); }
+  void on(const msg::MotorCommand& m) { forward(m); }
+  // Latched per service, as sim/hello keeps each service's newest hello for late joiners.
+  void on(const msg::ServiceHello& m) {
+    forward(m, Topic<msg::ServiceHello>::kName, m.service().to_string());
+  }
+  // Only an ack naming its topic's role reaches here (Service::acks), so its topic follows.
+  void on_ack(const msg::LockstepAck& m) { forward(m, table::ack_topic(m.service().to_string())); }
 
   const std::uint32_t id_;
   // Before the DDS entities: the listeners use them as soon as the readers exist.
@@ -229,11 +451,19 @@ class ViewerService final : public service::Service {
   std::mutex wake_mutex_;
   std::condition_variable wake_;
   bool woken_ = false;
-  std::uint16_t port_;
+  const Options opts_;
+  // Set before the DDS entities exist, read-only after: the listeners read them unlocked.
+  const std::vector<foxglove::Solid> obstacles_;
+  const foxglove::VehicleLook look_;
   std::optional<Server> server_;
+  std::optional<foxglove::Server> fox_;
+  std::map<std::string, std::uint32_t> fox_ids_;  // topic -> channel id
+  std::uint32_t scene_channel_ = 0, tf_channel_ = 0;
+  std::vector<foxglove::Solid> map_cells_;  // the push thread's alone
+  std::atomic<double> now_s_{0.0};          // the newest sim/clock time
   template <typename Msg>
-  service::Input<Msg>& view() {
-    return input<Msg>([this](const Msg& m) { on(m); });
+  service::Input<Msg>& view(std::string note = {}) {
+    return input<Msg>([this](const Msg& m) { on(m); }, std::move(note));
   }
   service::Input<msg::SimClock>& clock_ = view<msg::SimClock>();
   service::Input<msg::VehicleState>& state_ = view<msg::VehicleState>();
@@ -244,33 +474,58 @@ class ViewerService final : public service::Service {
   service::Input<msg::ControlStatus>& status_ = view<msg::ControlStatus>();
   service::Input<msg::OctomapMsg>& octomap_ = view<msg::OctomapMsg>();
   service::Input<msg::TargetPath>& path_ = view<msg::TargetPath>();
+  service::Input<msg::SimEnd>& end_ = view<msg::SimEnd>("for Foxglove");
+  service::Input<msg::SimEvent>& events_ = view<msg::SimEvent>("for Foxglove");
+  service::Input<msg::MotorCommand>& motors_ = view<msg::MotorCommand>("for Foxglove");
+  service::Input<msg::ServiceHello>& hello_ = view<msg::ServiceHello>("for Foxglove");
+  service::AckInputs& acks_ =
+      acks([this](const msg::LockstepAck& m) { on_ack(m); }, "for Foxglove");
 };
 
 }  // namespace
 }  // namespace uav::viewer
 
 int main(int argc, char** argv) {
-  std::uint16_t port = uav::viewer::kDefaultPort;
-  const auto extra = [&port](int& i, int argc, char** argv) {
-    if (std::string(argv[i]) != "--port") return false;
+  uav::viewer::Options options;
+  const auto value = [](int& i, int argc, char** argv) {
     if (i + 1 >= argc) {
-      std::cerr << argv[0] << ": --port needs a value\n";
+      std::cerr << argv[0] << ": " << argv[i] << " needs a value\n";
       std::exit(2);
     }
-    const std::string v = argv[++i];
+    return std::string(argv[++i]);
+  };
+  const auto port = [](const char* exe, const std::string& option, const std::string& v) {
     char* end = nullptr;
     const long p = std::strtol(v.c_str(), &end, 10);
     if (v.empty() || *end != '\0' || p < 0 || p > 65535) {
-      std::cerr << argv[0] << ": --port " << v << " is not a port in [0, 65535]\n";
+      std::cerr << exe << ": " << option << " " << v << " is not a port in [0, 65535]\n";
       std::exit(2);
     }
-    port = static_cast<std::uint16_t>(p);
+    return static_cast<std::uint16_t>(p);
+  };
+  const auto extra = [&](int& i, int argc, char** argv) {
+    const std::string option = argv[i];
+    if (option == "--port") {
+      options.port = port(argv[0], option, value(i, argc, argv));
+    } else if (option == "--foxglove-port") {
+      const std::string v = value(i, argc, argv);
+      options.foxglove_port.reset();
+      if (v != "off") options.foxglove_port = port(argv[0], option, v);
+    } else if (option == "--foxglove-address") {
+      options.foxglove_address = value(i, argc, argv);
+      if (options.foxglove_address.empty()) {
+        std::cerr << argv[0] << ": --foxglove-address needs an IPv4 or IPv6 address\n";
+        std::exit(2);
+      }
+    } else {
+      return false;
+    }
     return true;
   };
   return uav::service::main(
       argc, argv, uav::viewer::kAbout,
-      [&port](const uav::ServiceOptions& o) {
-        return std::make_unique<uav::viewer::ViewerService>(o, port);
+      [&options](const uav::ServiceOptions& o) {
+        return std::make_unique<uav::viewer::ViewerService>(o, options);
       },
       extra, uav::viewer::kPortHelp);
 }

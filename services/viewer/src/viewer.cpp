@@ -14,6 +14,8 @@
 #include <websocketpp/config/asio_no_tls.hpp>
 #include <websocketpp/server.hpp>
 
+#include "ws_listen.hpp"
+
 namespace uav::viewer {
 
 using nlohmann::json;
@@ -146,11 +148,21 @@ bool Scene::ended() const {
   return dynamic_.ended;
 }
 
+Scene::State Scene::state() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return dynamic_;
+}
+
+std::shared_ptr<const Scene::Path> Scene::path() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return path_;
+}
+
 std::string Scene::snapshot_json() const { return json_text(true); }
 std::string Scene::state_json() const { return json_text(false); }
 
 std::string Scene::json_text(bool with_static) const {
-  Dynamic d;
+  State d;
   std::shared_ptr<const std::vector<Cell>> obstacles;
   std::shared_ptr<const Path> path;
   {
@@ -286,21 +298,26 @@ using Hdl = websocketpp::connection_hdl;
 // grow the viewer's memory.
 constexpr std::size_t kMaxBacklogBytes = 4u << 20;
 
-// Only names of this machine's loopback are served: a page elsewhere that resolves its own
-// name to 127.0.0.1 (DNS rebinding) is refused.
-bool loopback_host(const std::string& host_header) {
+}  // namespace
+
+std::string host_name(const std::string& host_header) {
   std::string host = host_header;
   if (!host.empty() && host.front() == '[') {
     host = host.substr(0, host.find(']') + 1);
-  } else {
+  } else if (std::count(host.begin(), host.end(), ':') <= 1) {
     host = host.substr(0, host.find(':'));
   }
   std::transform(host.begin(), host.end(), host.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return host == "127.0.0.1" || host == "localhost" || host == "[::1]";
+  return host;
 }
 
-}  // namespace
+// Only names of this machine's loopback are served: a page elsewhere that resolves its own
+// name to 127.0.0.1 (DNS rebinding) is refused.
+bool loopback_host(const std::string& host_header) {
+  const std::string host = host_name(host_header);
+  return host == "127.0.0.1" || host == "localhost" || host == "[::1]";
+}
 
 struct Server::Impl {
   WsServer ws;
@@ -369,29 +386,8 @@ Server::Server(std::string index_html, std::uint16_t port, std::function<std::st
   d.ws.set_close_handler(forget);
   d.ws.set_fail_handler(forget);
 
-  websocketpp::lib::error_code ec;
-  const auto address = websocketpp::lib::asio::ip::make_address("127.0.0.1");
-  d.ws.listen(websocketpp::lib::asio::ip::tcp::endpoint(address, port), ec);
-  if (ec) {
-    throw std::runtime_error("cannot listen on 127.0.0.1:" + std::to_string(port) + ": " +
-                             ec.message());
-  }
-  d.ws.start_accept(ec);
-  if (ec) throw std::runtime_error("cannot accept on 127.0.0.1: " + ec.message());
-  websocketpp::lib::asio::error_code aec;
-  port_ = d.ws.get_local_endpoint(aec).port();
-  if (aec) throw std::runtime_error("cannot read the listening port: " + aec.message());
-
-  std::promise<void> finished;
-  d.done = finished.get_future();
-  d.thread = std::thread([&d, finished = std::move(finished)]() mutable {
-    try {
-      d.ws.run();
-    } catch (...) {
-      // The I/O loop ends either way; stop() joins it.
-    }
-    finished.set_value();
-  });
+  port_ = listen_and_run(d.ws, websocketpp::lib::asio::ip::make_address("127.0.0.1"), port,
+                         d.done, d.thread);
 }
 
 Server::~Server() { stop(); }

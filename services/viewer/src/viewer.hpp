@@ -36,6 +36,7 @@ struct VehicleView {
   std::array<double, 3> position_m{};
   std::array<double, 3> velocity_mps{};
   double yaw_rad = 0.0;
+  double roll_rad = 0.0, pitch_rad = 0.0;  // the 3D view's attitude (the page draws the yaw)
   bool motors_cut = false;
 };
 
@@ -43,6 +44,7 @@ struct TargetView {
   std::int64_t tick = 0;
   double time_s = 0.0;
   double x_m = 0.0, y_m = 0.0;
+  double z_m = 0.0;  // the ground under the person
   double vx_mps = 0.0, vy_mps = 0.0;
   double yaw_rad = 0.0;
   bool finished = false;
@@ -51,12 +53,14 @@ struct TargetView {
 struct BeamView {
   bool hit = false;
   double range_m = 0.0;
-  std::array<double, 2> origin_m{};  // horizontal projection of the beam
-  std::array<double, 2> end_m{};     // hit point, or the end of the range
+  // World frame; the page draws their horizontal projection.
+  std::array<double, 3> origin_m{};
+  std::array<double, 3> end_m{};  // hit point, or the end of the range
 };
 
 struct BeamsView {
   std::int64_t tick = 0;
+  double time_s = 0.0;
   double range_max_m = 0.0;
   std::array<BeamView, 8> beams{};  // N, S, E, W, NE, NW, SE, SW (the IDL's order)
 };
@@ -105,10 +109,9 @@ class Scene {
   std::uint64_t static_version() const;
   bool ended() const;
 
- private:
   // What changes every tick. A push copies it out under the lock and serialises it outside, so
   // a listener never waits for JSON to be written.
-  struct Dynamic {
+  struct State {
     std::uint64_t version = 0, static_version = 0;
     std::int64_t tick = -1;
     double sim_time_s = 0.0;
@@ -128,11 +131,16 @@ class Scene {
     std::vector<double> x_m, y_m;
   };
 
+  // Copies of what the views hold (the Foxglove scene is built from them).
+  State state() const;
+  std::shared_ptr<const Path> path() const;
+
+ private:
   std::string json_text(bool with_static) const;
 
   const std::uint32_t vehicle_id_;
   mutable std::mutex mutex_;
-  Dynamic dynamic_;
+  State dynamic_;
   std::shared_ptr<const std::vector<Cell>> obstacles_ = std::make_shared<std::vector<Cell>>();
   std::shared_ptr<const Path> path_ = std::make_shared<Path>();
 };
@@ -171,6 +179,11 @@ class RealTimeFactor {
   };
   std::vector<Sample> samples_;  // oldest first, pruned to the window (plus one older sample)
 };
+
+// The host of an HTTP Host header, lower case, without the port ("[::1]" keeps its brackets).
+std::string host_name(const std::string& host_header);
+// True when a Host header names this machine's loopback (127.0.0.1, localhost, [::1]).
+bool loopback_host(const std::string& host_header);
 
 // HTTP + WebSocket on one port, bound to 127.0.0.1: GET / returns the page, /ws upgrades to a
 // WebSocket that receives the scene. Runs its own I/O thread; every method is thread-safe.

@@ -26,6 +26,7 @@
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "uav/cli.hpp"
@@ -152,6 +153,12 @@ class OutputBase : public PortBase {
 // callback (Tick::kEvery).
 template <typename Msg>
 class Input final : public detail::InputBase {
+  template <typename T, typename = void>
+  struct HasTick : std::false_type {};
+  template <typename T>
+  struct HasTick<T, std::void_t<decltype(std::declval<const T&>().tick())>> : std::true_type {};
+  static constexpr bool kTicked = HasTick<Msg>::value;
+
  public:
   using Callback = std::function<void(const Msg&)>;
   Input(Port port, Callback callback, std::function<void(const Msg&)> watch)
@@ -185,9 +192,14 @@ class Input final : public detail::InputBase {
     if (t == Tick::kEvery) return true;
     if (t == Tick::kNewest) return gather_realtime(false);
     if (want < 0) return true;
-    if (value_ && value_->tick() == want) return true;
-    if (auto m = reader_->take_tick(want)) value_ = m;
-    return value_ && value_->tick() == want;
+    // A type without a tick (sim/hello) can only be read every sample or newest.
+    if constexpr (kTicked) {
+      if (value_ && value_->tick() == want) return true;
+      if (auto m = reader_->take_tick(want)) value_ = m;
+      return value_ && value_->tick() == want;
+    } else {
+      throw std::logic_error(port().topic + " has no tick: read it every sample or newest");
+    }
   }
   bool gather_realtime(bool trigger) override {
     if (trigger) {

@@ -1,11 +1,15 @@
 // The metrics of a run (docs/ARCHITECTURE.md, "metrics.json"), from ground truth: vehicle/state
 // and target/state of the same tick, control/debug for the tilt saturation. Plain inputs, no DDS.
+// Computed as the run goes (TickAssembler, MetricsAccumulator), so the recorder keeps nothing
+// per tick, however long the run.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "uav/types.hpp"
@@ -112,8 +116,57 @@ struct Metrics {
 // Horizontal distance vehicle-target: the report's 2D distance (section 5.1).
 double horizontal_distance(const VehicleSample& v, const TargetSample& t);
 
+// The metrics, a tick at a time: add() each tick's record once, in increasing tick order (the
+// order of the sums, so the figures are those of one pass over the whole run), then result().
+// Holds a few numbers, nothing per tick.
+class MetricsAccumulator {
+ public:
+  explicit MetricsAccumulator(MetricsConfig c) : c_(std::move(c)) {}
+  void add(const TickRecord& r);
+  Metrics result(std::int64_t steps, double sim_time_s, double wall_time_s) const;
+  std::int64_t ticks() const { return ticks_; }
+
+ private:
+  MetricsConfig c_;
+  Metrics m_;  // the running maxima, minima and counts
+  double sum_ = 0.0, sum_sq_ = 0.0;
+  std::int64_t n_ = 0, saturated_ = 0, debug_ticks_ = 0, ticks_ = 0;
+  bool in_contact_ = false;
+  std::int64_t last_command_ = -1;
+};
+
+// The same over a whole run at once (the records in tick order).
 Metrics compute_metrics(const std::map<std::int64_t, TickRecord>& ticks, const MetricsConfig& c,
                         std::int64_t steps, double sim_time_s, double wall_time_s);
+
+// Puts each tick's record together from the samples of its topics, which arrive in any order,
+// and hands it on, in tick order, once it is complete: when the vehicle/state of a tick `window`
+// ticks later has arrived, or at the end (release_all). In lockstep the dynamics steps past
+// tick k only when tick k's answers are in, and the other samples of tick k were written before
+// them, so `window` ticks (2 s at 100 Hz) leave a wide margin; a sample later than that (a
+// stalled realtime run) is counted in late() and left out. Holds about `window` records.
+class TickAssembler {
+ public:
+  using Sink = std::function<void(TickRecord&)>;
+  explicit TickAssembler(std::int64_t window = 200) : window_(window) {}
+  // The record of `tick` to fill in; nullptr when that tick was handed on already.
+  TickRecord* at(std::int64_t tick, double time_s);
+  // Hands on every tick up to newest_vehicle_tick - window, in order.
+  void release(std::int64_t newest_vehicle_tick, const Sink& sink);
+  // Hands on every tick still held (the end of the run).
+  void release_all(const Sink& sink);
+  std::uint64_t late() const { return late_; }
+  std::size_t held() const { return pending_.size(); }
+  // The highest tick any sample named; unset before the first.
+  std::optional<std::int64_t> last_tick() const { return last_tick_; }
+
+ private:
+  std::int64_t window_;
+  std::map<std::int64_t, TickRecord> pending_;
+  std::optional<std::int64_t> released_through_;  // every tick up to this was handed on
+  std::optional<std::int64_t> last_tick_;
+  std::uint64_t late_ = 0;
+};
 
 // "crashed" (any crash), "incomplete" (no completed end marker), else "ok".
 std::string verdict(const Metrics& m);
