@@ -73,9 +73,9 @@ class DynamicsService final : public service::Service {
       const auto tick_start = Clock::now();
       auto wait_start = tick_start;
       double waited_s = 0.0;
-      publish(k, false);
+      const VehicleSample state = publish(k, false);
       // Off the critical path: while the services work on tick k.
-      if (k > 0) check_contacts(k);
+      if (k > 0) check_contacts(k, state);
       if (lockstep) {
         std::optional<msg::MotorCommand> command;
         const bool motors_due = k % motor_period == 0;
@@ -206,9 +206,8 @@ class DynamicsService final : public service::Service {
   // vehicle's at the tick before the contact (the contact force then brakes it). A contact ends
   // once the vehicle is clear by kReleaseM: resting does not make a new touchdown of each
   // millimetre of settling.
-  void check_contacts(std::int64_t k) {
+  void check_contacts(std::int64_t k, const VehicleSample& v) {
     constexpr double kReleaseM = 0.005;
-    const VehicleSample v = body_.state();
     const double lowest = body_.lowest_point_m();
     if (lowest < 0.0 && !on_ground_) {
       const bool crash = speed_before_ > s_.vehicle.crash_speed_mps;
@@ -231,7 +230,8 @@ class DynamicsService final : public service::Service {
     speed_before_ = v.velocity_mps.norm();
   }
 
-  void publish(std::int64_t k, bool end) {
+  // Publishes tick k (end: only the end marker on sim/clock); returns the state it published.
+  VehicleSample publish(std::int64_t k, bool end) {
     msg::SimClock c;
     c.vehicle_id(s_.run.vehicle_id);
     c.tick(k);
@@ -242,12 +242,13 @@ class DynamicsService final : public service::Service {
     VehicleSample v = body_.state();
     v.tick = k;
     v.time_s = c.time_s();
-    v.command_tick = body_.state().motors_cut ? -1 : command_tick_;
+    v.command_tick = v.motors_cut ? -1 : command_tick_;
     msg::VehicleState m = to_msg(v, s_.run.vehicle_id);
     // Tick N = ticks is only the end marker: no service answers it, so the recording of every
     // topic ends at tick N-1 whatever the timing.
     if (!end) state_.write(m);
     clock_.write(c);
+    return v;
   }
 
   // The end marker; the skeleton then flushes every writer and says done.
