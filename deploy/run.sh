@@ -500,6 +500,11 @@ for role in "${roles[@]}"; do
     log_tail "$role"
   fi
 done
+# A recorder that failed by itself (a full disk) left cut files: nothing is drawn from them.
+if [ "${code[recorder]:-0}" != 0 ] && [ -z "${stopped[recorder]+x}" ]; then
+  figures=0
+  echo "figures: none (the recorder failed)"
+fi
 if [ "$figures" -eq 0 ]; then
   :  # --no-figures: neither the figures nor the report page (a sweep's runs)
 elif [ -f "$out/vehicle_state.csv" ] && [ -s "$out/vehicle_state.csv" ]; then

@@ -81,6 +81,9 @@ class Failures(unittest.TestCase):
         self.assertRegex(summary.splitlines()[1], r"^    uav_recorder: error: .*No space left")
         # AND the other services were stopped, not left to time out.
         self.assertIn("stopped after recorder failed", p.stderr)
+        # AND nothing is drawn from the cut files.
+        self.assertIn("figures: none (the recorder failed)", p.stdout)
+        self.assertNotIn("tools/plot failed", p.stderr)
         self.assertGreater(used, 200 * 1024)
         self.assertGreater(rows, 1)
 
