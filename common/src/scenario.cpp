@@ -63,6 +63,16 @@ Schema vehicle_schema(VehicleConfig& c) {
               "centre of mass to the bottom of the landing feet: at rest on the ground z is this")
       .number("crash_speed_mps", &c.crash_speed_mps, 0.1, 50.0, "m/s",
               "a ground contact faster than this is a crash (any obstacle contact is one)")
+      .number("motor_time_constant_s", &c.motor_time_constant_s, 0.0, 1.0, "s",
+              "first-order motor lag of the thrust behind its command (0: none)")
+      .vector("drag_linear", &c.drag_linear, 0.0, 100.0, "N/(m/s)",
+              "body drag -k v per body axis x, y, z (0: none)")
+      .vector("drag_quadratic", &c.drag_quadratic, 0.0, 100.0, "N/(m/s)^2",
+              "body drag -k |v| v per body axis x, y, z (0: none)")
+      .number("rotor_drag_kd", &c.rotor_drag_kd, 0.0, 0.1, "N/(m/s)/(rad/s)",
+              "rotor drag, horizontal: -k_d (sum of rotor speeds) v (0: none)")
+      .number("rotor_drag_kz", &c.rotor_drag_kz, 0.0, 0.1, "N/(m/s)/(rad/s)",
+              "rotor drag, vertical: -k_z (sum of rotor speeds) v_z (0: none)")
       .choice("integrator", &c.integrator,
               {{"fast", VehicleConfig::Integrator::kFast},
                {"reference", VehicleConfig::Integrator::kReference}},

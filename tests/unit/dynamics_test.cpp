@@ -541,6 +541,79 @@ TEST(GroundTest, ContactStepsAreDeterministic) {
   EXPECT_TRUE(bit_identical(a.state(), b.state()));
 }
 
+// Beyond the ideal plant: motor lag, body drag, rotor drag (each off by default).
+TEST(PlantTest, TheThrustFollowsItsCommandWithTheMotorTimeConstant) {
+  // GIVEN a body at rest high up, motors with a 50 ms lag, commanded 1.5 m g in all
+  VehicleConfig c = high_vehicle();
+  c.motor_time_constant_s = 0.05;
+  RigidBody body(c);
+  const double t = 1.5 * hover_thrust(c), tau = c.motor_time_constant_s;
+  body.set_motor_thrusts({t, t, t, t});
+  // WHEN 1 s is integrated
+  run(body, 100, 0.01);
+  // THEN v(1) = (4T/m)(1 - tau (1 - e^-1/tau)) - g: the exact lag, integrated by RK4 at
+  // h / tau = 0.2 (4e-7 off), and closer with substeps (the lag itself is exact)
+  const double expected = 4.0 * t / c.mass_kg * (1.0 - tau * (1.0 - std::exp(-1.0 / tau))) -
+                          kGravity * 1.0;
+  EXPECT_NEAR(body.state().velocity_mps.z(), expected, 1e-6);
+  VehicleConfig fine = c;
+  fine.physics_substeps = 10;
+  RigidBody finer(fine);
+  finer.set_motor_thrusts({t, t, t, t});
+  run(finer, 100, 0.01);
+  EXPECT_NEAR(finer.state().velocity_mps.z(), expected, 1e-10);
+  // AND without the lag the same command gives the instant thrust's climb
+  VehicleConfig ideal = high_vehicle();
+  RigidBody instant(ideal);
+  instant.set_motor_thrusts({t, t, t, t});
+  run(instant, 100, 0.01);
+  EXPECT_NEAR(instant.state().velocity_mps.z(), 4.0 * t / c.mass_kg - kGravity, 1e-9);
+}
+
+TEST(PlantTest, QuadraticDragGivesTheTerminalVelocity) {
+  // GIVEN a body falling with quadratic drag 0.1 N/(m/s)^2 along its z axis
+  VehicleConfig c = high_vehicle();
+  c.drag_quadratic = {0.0, 0.0, 0.1};
+  RigidBody body(c);
+  // WHEN it falls 20 s
+  run(body, 2000, 0.01);
+  // THEN it falls at sqrt(m g / k)
+  EXPECT_NEAR(body.state().velocity_mps.z(), -std::sqrt(c.mass_kg * kGravity / 0.1), 1e-3);
+}
+
+TEST(PlantTest, LinearDragDecaysTheSpeedExponentially) {
+  // GIVEN a level body moving at 5 m/s along x, linear drag 0.5 N/(m/s) along body x
+  VehicleConfig c = high_vehicle();
+  c.drag_linear = {0.5, 0.0, 0.0};
+  RigidBody body(c);
+  VehicleSample s = body.state();
+  s.velocity_mps = Vec3(5.0, 0.0, 0.0);
+  body.set_state(s);
+  // WHEN 2 s are integrated
+  run(body, 200, 0.01);
+  // THEN v = 5 e^(-k t / m)
+  EXPECT_NEAR(body.state().velocity_mps.x(), 5.0 * std::exp(-0.5 * 2.0 / c.mass_kg), 1e-7);
+}
+
+TEST(PlantTest, RotorDragGrowsWithTheRotorSpeeds) {
+  // GIVEN a hovering body moving at 2 m/s along x, with RotorPy's rotor drag k_d
+  VehicleConfig c = high_vehicle();
+  c.rotor_drag_kd = 1.19e-4;
+  RigidBody body(c);
+  VehicleSample s = body.state();
+  s.velocity_mps = Vec3(2.0, 0.0, 0.0);
+  body.set_state(s);
+  const double t = hover_thrust(c);
+  body.set_motor_thrusts({t, t, t, t});
+  // WHEN 1 s is integrated
+  run(body, 100, 0.01);
+  // THEN the drag 4 w k_d v (w = sqrt(T / k_f)) decays the speed exponentially, and the hover
+  // holds (k_z is 0)
+  const double k = 4.0 * std::sqrt(t / c.thrust_coefficient) * c.rotor_drag_kd;
+  EXPECT_NEAR(body.state().velocity_mps.x(), 2.0 * std::exp(-k * 1.0 / c.mass_kg), 1e-7);
+  EXPECT_NEAR(body.state().velocity_mps.z(), 0.0, 1e-9);
+}
+
 TEST(RigidBodyTest, RejectsInvalidArguments) {
   // GIVEN a body
   const VehicleConfig c;

@@ -47,6 +47,13 @@ struct VehicleConfig {
   // rotor hubs. The vehicle rests on its feet at z = gear_height_m.
   double gear_height_m = 0.05;   // [m] centre of mass to the bottom of the feet
   double crash_speed_mps = 2.0;  // [m/s] a ground contact faster than this is a crash
+  // Beyond the ideal plant, each off at 0 (RotorPy's Hummingbird: 0.005 s; drag 0.5e-2, 0.5e-2,
+  // 1e-2 N/(m/s)^2; rotor drag k_d 1.19e-4, k_z 2.32e-4 N/(m/s)/(rad/s)).
+  double motor_time_constant_s = 0.0;              // [s] first-order motor lag
+  std::array<double, 3> drag_linear = {0, 0, 0};     // [N/(m/s)] per body axis
+  std::array<double, 3> drag_quadratic = {0, 0, 0};  // [N/(m/s)^2] per body axis
+  double rotor_drag_kd = 0.0;  // [N/(m/s)/(rad/s)] horizontal, per rotor speed
+  double rotor_drag_kz = 0.0;  // [N/(m/s)/(rad/s)] vertical, per rotor speed
   // fast: fixed-step Runge-Kutta 4 on Simbody's equations of motion, physics_substeps per tick;
   // reference: Simbody's error-controlled Runge-Kutta-Merson (1e-8) restarted every tick, the
   // yardstick of fast (one-step difference ~1e-10 at 100 Hz) at about seven times the cost.

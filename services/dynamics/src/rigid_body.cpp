@@ -42,21 +42,42 @@ math::Mat3 rotation_to_eigen(const SimTK::Rotation& r) {
 // this object: changing one through the State invalidates the cached forces (so the integrator can
 // never reuse forces computed with an old command), and a copy of the State is then a complete
 // description of the simulation, which keeps two identically driven bodies bit-identical.
+//
+// Beyond the ideal plant (each off at its default of 0, which leaves the forces bit for bit as
+// without it): a first-order motor lag, the rotors' thrust following the command with time
+// constant tau, solved exactly under the held command, T(t) = T_cmd + (T_0 - T_cmd) e^-(t-t_0)/tau
+// (T_0 the thrust when the command last changed, at t_0), so a step stays a function of the state
+// and the inputs; body drag, linear and quadratic per body axis, -k1 v_b - k2 |v_b| v_b; and rotor
+// drag (RotorPy's), -sum_i w_i diag(k_d, k_d, k_z) v_b with w_i = sqrt(T_i / k_f), all at the
+// centre of mass.
 class RotorForces : public SimTK::Force::Custom::Implementation {
  public:
   RotorForces(const SimTK::GeneralForceSubsystem& forces, const SimTK::MobilizedBody& body,
-              const RotorGeometry& geometry, double torque_per_thrust_m)
-      : forces_(forces), body_(body), torque_per_thrust_m_(torque_per_thrust_m) {
+              const RotorGeometry& geometry, const VehicleConfig& c)
+      : forces_(forces),
+        body_(body),
+        torque_per_thrust_m_(c.torque_per_thrust_m()),
+        tau_s_(c.motor_time_constant_s),
+        thrust_coefficient_(c.thrust_coefficient),
+        drag_linear_(to_simtk(math::Vec3(c.drag_linear[0], c.drag_linear[1], c.drag_linear[2]))),
+        drag_quadratic_(to_simtk(
+            math::Vec3(c.drag_quadratic[0], c.drag_quadratic[1], c.drag_quadratic[2]))),
+        rotor_drag_(c.rotor_drag_kd, c.rotor_drag_kd, c.rotor_drag_kz) {
     for (int i = 0; i < 4; ++i) {
       station_b_[i] = to_simtk(geometry.position_m[i]);
       spin_[i] = geometry.spin[i];
     }
+    drag_ = drag_linear_.norm() > 0.0 || drag_quadratic_.norm() > 0.0 || rotor_drag_.norm() > 0.0;
   }
 
   void realizeTopology(SimTK::State& s) const override {
     // Stage Dynamics: a change of input invalidates forces and accelerations, not the kinematics.
     thrust_index_ = forces_.allocateDiscreteVariable(s, SimTK::Stage::Dynamics,
                                                      new SimTK::Value<SimTK::Vec4>(SimTK::Vec4(0)));
+    lag_start_index_ = forces_.allocateDiscreteVariable(
+        s, SimTK::Stage::Dynamics, new SimTK::Value<SimTK::Vec4>(SimTK::Vec4(0)));
+    lag_time_index_ = forces_.allocateDiscreteVariable(s, SimTK::Stage::Dynamics,
+                                                       new SimTK::Value<SimTK::Real>(0.0));
     force_world_index_ = forces_.allocateDiscreteVariable(
         s, SimTK::Stage::Dynamics, new SimTK::Value<SimTK::Vec3>(SimTK::Vec3(0)));
     torque_body_index_ = forces_.allocateDiscreteVariable(
@@ -66,7 +87,7 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
   void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>& body_forces,
                  SimTK::Vector_<SimTK::Vec3>& /*particle_forces*/,
                  SimTK::Vector& /*mobility_forces*/) const override {
-    const SimTK::Vec4& thrust = thrust_n(s);
+    const SimTK::Vec4 thrust = thrust_now(s);
     const SimTK::Rotation& r_gb = body_.getBodyRotation(s);
     const SimTK::Vec3 axis_g = r_gb.z();  // body +z in the world frame: every rotor pushes along it
     double torque_z_b = 0.0;
@@ -80,6 +101,17 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
     body_.applyBodyTorque(s, r_gb * torque_b, body_forces);
     // The body origin is the centre of mass, so this force adds no torque.
     body_.applyForceToBodyPoint(s, SimTK::Vec3(0), force_world_n(s), body_forces);
+    if (drag_) {
+      const SimTK::Vec3 v_b = ~r_gb * body_.getBodyOriginVelocity(s);
+      double spin_sum = 0.0;  // sum of the rotor speeds [rad/s]
+      for (int i = 0; i < 4; ++i) spin_sum += std::sqrt(std::max(thrust[i], 0.0) / thrust_coefficient_);
+      SimTK::Vec3 f_b;
+      for (int a = 0; a < 3; ++a) {
+        f_b[a] = -drag_linear_[a] * v_b[a] - drag_quadratic_[a] * std::abs(v_b[a]) * v_b[a] -
+                 spin_sum * rotor_drag_[a] * v_b[a];
+      }
+      body_.applyForceToBodyPoint(s, SimTK::Vec3(0), r_gb * f_b, body_forces);
+    }
   }
 
   // Thrust and wrench do no work that a potential could describe.
@@ -94,7 +126,23 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
   const SimTK::Vec3& torque_body_nm(const SimTK::State& s) const {
     return forces_.getDiscreteVariable(s, torque_body_index_).getValue<SimTK::Vec3>();
   }
+  // The rotors' thrust at the state's time: the command, or with a motor lag on its way to it.
+  SimTK::Vec4 thrust_now(const SimTK::State& s) const {
+    const SimTK::Vec4& command = thrust_n(s);
+    if (!(tau_s_ > 0.0)) return command;
+    const SimTK::Vec4& start =
+        forces_.getDiscreteVariable(s, lag_start_index_).getValue<SimTK::Vec4>();
+    const SimTK::Real t0 = forces_.getDiscreteVariable(s, lag_time_index_).getValue<SimTK::Real>();
+    const double decay = std::exp(-(s.getTime() - t0) / tau_s_);
+    return command + (start - command) * decay;
+  }
   void set_thrust_n(SimTK::State& s, const SimTK::Vec4& thrust) const {
+    if (tau_s_ > 0.0) {
+      // The lag starts again from the thrust the rotors give now.
+      const SimTK::Vec4 now = thrust_now(s);
+      forces_.updDiscreteVariable(s, lag_start_index_).updValue<SimTK::Vec4>() = now;
+      forces_.updDiscreteVariable(s, lag_time_index_).updValue<SimTK::Real>() = s.getTime();
+    }
     forces_.updDiscreteVariable(s, thrust_index_).updValue<SimTK::Vec4>() = thrust;
   }
   void set_wrench(SimTK::State& s, const SimTK::Vec3& force_g, const SimTK::Vec3& torque_b) const {
@@ -106,10 +154,16 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
   const SimTK::GeneralForceSubsystem& forces_;
   SimTK::MobilizedBody body_;
   double torque_per_thrust_m_;
+  double tau_s_;                // motor time constant (0: none)
+  double thrust_coefficient_;   // k_f, for the rotor speeds of the rotor drag
+  SimTK::Vec3 drag_linear_, drag_quadratic_, rotor_drag_;
+  bool drag_ = false;           // any drag coefficient set
   SimTK::Vec3 station_b_[4];
   int spin_[4] = {0, 0, 0, 0};
   // Set once when the system's topology is realised (hence mutable: realizeTopology is const).
   mutable SimTK::DiscreteVariableIndex thrust_index_;
+  mutable SimTK::DiscreteVariableIndex lag_start_index_;
+  mutable SimTK::DiscreteVariableIndex lag_time_index_;
   mutable SimTK::DiscreteVariableIndex force_world_index_;
   mutable SimTK::DiscreteVariableIndex torque_body_index_;
 };
@@ -197,7 +251,7 @@ struct RigidBody::Impl {
                                       SimTK::Transform());
 
     const RotorGeometry geometry = RotorGeometry::x_configuration(c.arm_length_m);
-    auto* rotor_impl = new RotorForces(forces, body, geometry, c.torque_per_thrust_m());
+    auto* rotor_impl = new RotorForces(forces, body, geometry, c);
     const SimTK::Force::Custom rotor_force(forces, rotor_impl);  // takes ownership
     rotors = rotor_impl;
 
@@ -301,10 +355,14 @@ struct RigidBody::Impl {
       y0 = state.getY();
       derivative(k_stage[0]);  // realized kinematics of the previous step are reused here
       const double stage_weight[3] = {0.5 * h, 0.5 * h, h};
+      const double t_sub = state.getTime();
       for (int stage = 1; stage < 4; ++stage) {
         SimTK::Vector& y = state.updY();
         const SimTK::Vector& k = k_stage[stage - 1];
         for (int i = 0; i < n; ++i) y[i] = y0[i] + stage_weight[stage - 1] * k[i];
+        // A motor lag makes the thrust a function of time: each stage at its own time. Without
+        // one the forces do not depend on time, and the time stays put (the cheaper realize).
+        if (config.motor_time_constant_s > 0.0) state.updTime() = t_sub + stage_weight[stage - 1];
         derivative(k_stage[stage]);
       }
       SimTK::Vector& y = state.updY();
