@@ -348,10 +348,10 @@ void check_consistency(const Scenario& s) {
   }
   // The ground is the plane z = 0: a start below the feet' resting height is inside it.
   if (s.vehicle.initial_position_m[2] < s.vehicle.gear_height_m) {
-    throw ParamError(f + ": vehicle.initial_position_m z = " +
-                     format_number(s.vehicle.initial_position_m[2]) +
-                     " is below the ground: at rest on the ground z is vehicle.gear_height_m = " +
-                     format_number(s.vehicle.gear_height_m));
+    throw ParamError(
+        f + ": vehicle.initial_position_m z = " + format_number(s.vehicle.initial_position_m[2]) +
+        " is below the ground: at rest on the ground z is vehicle.gear_height_m = " +
+        format_number(s.vehicle.gear_height_m));
   }
   if (s.run.duration_s <= s.run.settle_s) {
     throw ParamError(f + ": run.duration_s = " + format_number(s.run.duration_s) +

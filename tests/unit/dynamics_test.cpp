@@ -553,8 +553,8 @@ TEST(PlantTest, TheThrustFollowsItsCommandWithTheMotorTimeConstant) {
   run(body, 100, 0.01);
   // THEN v(1) = (4T/m)(1 - tau (1 - e^-1/tau)) - g: the exact lag, integrated by RK4 at
   // h / tau = 0.2 (4e-7 off), and closer with substeps (the lag itself is exact)
-  const double expected = 4.0 * t / c.mass_kg * (1.0 - tau * (1.0 - std::exp(-1.0 / tau))) -
-                          kGravity * 1.0;
+  const double expected =
+      4.0 * t / c.mass_kg * (1.0 - tau * (1.0 - std::exp(-1.0 / tau))) - kGravity * 1.0;
   EXPECT_NEAR(body.state().velocity_mps.z(), expected, 1e-6);
   VehicleConfig fine = c;
   fine.physics_substeps = 10;

@@ -2,7 +2,6 @@
 // the throttle and the real-time factor; the server serves the page and pushes over a WebSocket
 // on loopback.
 #include "viewer.hpp"
-#include "loopback_client.hpp"
 
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
@@ -16,6 +15,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
+
+#include "loopback_client.hpp"
 
 namespace uav::viewer {
 namespace {

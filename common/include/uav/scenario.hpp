@@ -49,7 +49,7 @@ struct VehicleConfig {
   double crash_speed_mps = 2.0;  // [m/s] a ground contact faster than this is a crash
   // Beyond the ideal plant, each off at 0 (RotorPy's Hummingbird: 0.005 s; drag 0.5e-2, 0.5e-2,
   // 1e-2 N/(m/s)^2; rotor drag k_d 1.19e-4, k_z 2.32e-4 N/(m/s)/(rad/s)).
-  double motor_time_constant_s = 0.0;              // [s] first-order motor lag
+  double motor_time_constant_s = 0.0;                // [s] first-order motor lag
   std::array<double, 3> drag_linear = {0, 0, 0};     // [N/(m/s)] per body axis
   std::array<double, 3> drag_quadratic = {0, 0, 0};  // [N/(m/s)^2] per body axis
   double rotor_drag_kd = 0.0;  // [N/(m/s)/(rad/s)] horizontal, per rotor speed

@@ -201,18 +201,17 @@ class DynamicsService final : public service::Service {
     command_tick_ = m.tick();
   }
 
-  // Contacts begun by the step to tick k (its state is the body's now), on sim/events: "crash" for a ground contact faster
-  // than vehicle.crash_speed_mps or any obstacle contact, else "touchdown". The speed is the
-  // vehicle's at the tick before the contact (the contact force then brakes it). A contact ends
-  // once the vehicle is clear by kReleaseM: resting does not make a new touchdown of each
-  // millimetre of settling.
+  // Contacts begun by the step to tick k (its state is the body's now), on sim/events: "crash" for
+  // a ground contact faster than vehicle.crash_speed_mps or any obstacle contact, else "touchdown".
+  // The speed is the vehicle's at the tick before the contact (the contact force then brakes it). A
+  // contact ends once the vehicle is clear by kReleaseM: resting does not make a new touchdown of
+  // each millimetre of settling.
   void check_contacts(std::int64_t k, const VehicleSample& v) {
     constexpr double kReleaseM = 0.005;
     const double lowest = body_.lowest_point_m();
     if (lowest < 0.0 && !on_ground_) {
       const bool crash = speed_before_ > s_.vehicle.crash_speed_mps;
-      event(k, crash ? "crash" : "touchdown",
-            "ground at " + format_number(speed_before_) + " m/s");
+      event(k, crash ? "crash" : "touchdown", "ground at " + format_number(speed_before_) + " m/s");
       on_ground_ = true;
     } else if (lowest > kReleaseM) {
       on_ground_ = false;
@@ -308,13 +307,13 @@ class DynamicsService final : public service::Service {
   service::AckInputs& acks_ =
       acks([this](const msg::LockstepAck& a) { on_ack(a); }, "every service's answers");
   std::vector<std::string> ready_roles_, tick_roles_;
-  std::map<std::string, std::int64_t> periods_;      // period in ticks of each role (hellos)
-  std::map<std::string, std::string> answer_topic_;  // of each role ("": on its ack topic)
+  std::map<std::string, std::int64_t> periods_;            // period in ticks of each role (hellos)
+  std::map<std::string, std::string> answer_topic_;        // of each role ("": on its ack topic)
   std::map<std::string, std::int64_t> answered_by_topic_;  // newest tick seen per answer topic
   service::Input<msg::Proximity>& proximity_answers_ = answers<msg::Proximity>();
   service::Input<msg::TargetState>& target_answers_ = answers<msg::TargetState>();
   service::Input<msg::AvoidanceCommand>& avoidance_answers_ = answers<msg::AvoidanceCommand>();
-  std::int64_t command_tick_ = -1;  // of the command the rotors hold
+  std::int64_t command_tick_ = -1;             // of the command the rotors hold
   std::optional<world::Clearance> clearance_;  // obstacle worlds only
   bool on_ground_ = false, on_obstacle_ = false;
   double speed_before_ = 0.0;

@@ -6,9 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <stdexcept>
-#include <limits>
 #include <string>
 #include <vector>
 
@@ -60,8 +60,8 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
         tau_s_(c.motor_time_constant_s),
         thrust_coefficient_(c.thrust_coefficient),
         drag_linear_(to_simtk(math::Vec3(c.drag_linear[0], c.drag_linear[1], c.drag_linear[2]))),
-        drag_quadratic_(to_simtk(
-            math::Vec3(c.drag_quadratic[0], c.drag_quadratic[1], c.drag_quadratic[2]))),
+        drag_quadratic_(
+            to_simtk(math::Vec3(c.drag_quadratic[0], c.drag_quadratic[1], c.drag_quadratic[2]))),
         rotor_drag_(c.rotor_drag_kd, c.rotor_drag_kd, c.rotor_drag_kz) {
     for (int i = 0; i < 4; ++i) {
       station_b_[i] = to_simtk(geometry.position_m[i]);
@@ -104,7 +104,8 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
     if (drag_) {
       const SimTK::Vec3 v_b = ~r_gb * body_.getBodyOriginVelocity(s);
       double spin_sum = 0.0;  // sum of the rotor speeds [rad/s]
-      for (int i = 0; i < 4; ++i) spin_sum += std::sqrt(std::max(thrust[i], 0.0) / thrust_coefficient_);
+      for (int i = 0; i < 4; ++i)
+        spin_sum += std::sqrt(std::max(thrust[i], 0.0) / thrust_coefficient_);
       SimTK::Vec3 f_b;
       for (int a = 0; a < 3; ++a) {
         f_b[a] = -drag_linear_[a] * v_b[a] - drag_quadratic_[a] * std::abs(v_b[a]) * v_b[a] -
@@ -154,10 +155,10 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
   const SimTK::GeneralForceSubsystem& forces_;
   SimTK::MobilizedBody body_;
   double torque_per_thrust_m_;
-  double tau_s_;                // motor time constant (0: none)
-  double thrust_coefficient_;   // k_f, for the rotor speeds of the rotor drag
+  double tau_s_;               // motor time constant (0: none)
+  double thrust_coefficient_;  // k_f, for the rotor speeds of the rotor drag
   SimTK::Vec3 drag_linear_, drag_quadratic_, rotor_drag_;
-  bool drag_ = false;           // any drag coefficient set
+  bool drag_ = false;  // any drag coefficient set
   SimTK::Vec3 station_b_[4];
   int spin_[4] = {0, 0, 0, 0};
   // Set once when the system's topology is realised (hence mutable: realizeTopology is const).
@@ -218,14 +219,14 @@ constexpr double kFrictionTransitionMps = 0.1;
 // zero depth for this stiffness), and the default Hertz smoothing (300 /m) would push 1.7 N per
 // foot at 1 cm above the ground. With these the force is below 0.06 N per foot 1 mm above the
 // surface, and exactly zero (tanh rounds to -1) from 6.5 mm above it.
-constexpr double kSmoothingConstant = 1e-10, kHertzSmoothing = 3000.0, kHuntCrossleySmoothing = 50.0;
+constexpr double kSmoothingConstant = 1e-10, kHertzSmoothing = 3000.0,
+                 kHuntCrossleySmoothing = 50.0;
 // Contact is stiff: within kContactBandM of the ground, a step takes RK4 substeps of at most
 // kContactSubstepS. Above the band every contact force is exactly zero and is not evaluated.
 constexpr double kContactBandM = 0.02;
 constexpr double kContactSubstepS = 0.0005;
 
-std::vector<ContactSphere> contact_spheres(const VehicleConfig& c,
-                                           const RotorGeometry& geometry) {
+std::vector<ContactSphere> contact_spheres(const VehicleConfig& c, const RotorGeometry& geometry) {
   std::vector<ContactSphere> spheres;
   for (int i = 0; i < 4; ++i) {
     const math::Vec3& p = geometry.position_m[i];
@@ -261,9 +262,9 @@ struct RigidBody::Impl {
     spheres = contact_spheres(c, geometry);
     for (const ContactSphere& sphere : spheres) {
       SimTK::SmoothSphereHalfSpaceForce contact(forces);
-      contact.setParameters(kGroundStiffness, kGroundDissipation, kStaticFriction,
-                            kDynamicFriction, kViscousFriction, kFrictionTransitionMps,
-                            kSmoothingConstant, kHertzSmoothing, kHuntCrossleySmoothing);
+      contact.setParameters(kGroundStiffness, kGroundDissipation, kStaticFriction, kDynamicFriction,
+                            kViscousFriction, kFrictionTransitionMps, kSmoothingConstant,
+                            kHertzSmoothing, kHuntCrossleySmoothing);
       contact.setContactSphereBody(body);
       contact.setContactSphereLocationInBody(sphere.centre_b);
       contact.setContactSphereRadius(sphere.radius_m);

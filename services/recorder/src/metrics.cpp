@@ -271,8 +271,9 @@ std::string to_json(const Metrics& m) {
   s << ",\n  \"service_time_us_per_tick\": {";
   first = true;
   for (const auto& [service, t] : m.service_time) {
-    s << (first ? "\n" : ",\n") << "    " << quoted(service) << ": {\"step\": "
-      << num(t.step_us_per_tick) << ", \"wait\": " << num(t.wait_us_per_tick) << "}";
+    s << (first ? "\n" : ",\n") << "    " << quoted(service)
+      << ": {\"step\": " << num(t.step_us_per_tick) << ", \"wait\": " << num(t.wait_us_per_tick)
+      << "}";
     first = false;
   }
   s << (first ? "}" : "\n  }") << "\n}\n";

@@ -353,8 +353,7 @@ class Recorder final : public service::Service {
     count("vehicle/state");
     to_mcap(m, m.time_s());
     state_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.euler_rad(),
-                   m.body_rates_radps(), m.euler_rates_radps(), m.motors_cut(),
-                   m.command_tick());
+                   m.body_rates_radps(), m.euler_rates_radps(), m.motors_cut(), m.command_tick());
     if (TickRecord* r = ticks_.at(m.tick(), m.time_s())) r->vehicle = from_msg(m);
     newest_state_tick_ = std::max(newest_state_tick_.value_or(m.tick()), m.tick());
     release_ticks();
@@ -643,7 +642,7 @@ class Recorder final : public service::Service {
   std::optional<std::int64_t> end_tick_;
   std::vector<Crash> crashes_;  // from sim/events, in order
   bool completed_ = false;      // sim/end said "completed"
-  bool closed_ = false;  // metrics.json written: the files take no more rows
+  bool closed_ = false;         // metrics.json written: the files take no more rows
   double last_time_s_ = 0.0;
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
   Csv clock_csv_, state_csv_, events_csv_, end_csv_, ack_csv_, target_csv_, proximity_csv_,

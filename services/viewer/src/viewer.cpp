@@ -386,8 +386,8 @@ Server::Server(std::string index_html, std::uint16_t port, std::function<std::st
   d.ws.set_close_handler(forget);
   d.ws.set_fail_handler(forget);
 
-  port_ = listen_and_run(d.ws, websocketpp::lib::asio::ip::make_address("127.0.0.1"), port,
-                         d.done, d.thread);
+  port_ = listen_and_run(d.ws, websocketpp::lib::asio::ip::make_address("127.0.0.1"), port, d.done,
+                         d.thread);
 }
 
 Server::~Server() { stop(); }

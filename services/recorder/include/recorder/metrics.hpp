@@ -41,9 +41,9 @@ struct MetricsConfig {
 struct Crash {
   std::int64_t tick = 0;
   double time_s = 0.0;
-  std::string what;      // "ground" or "obstacle"
+  std::string what;  // "ground" or "obstacle"
   double speed_mps = 0.0;
-  std::string text;      // the event's text
+  std::string text;  // the event's text
 };
 // Parses a crash event's text; nullopt when it is not one the dynamics writes.
 std::optional<Crash> parse_crash(std::int64_t tick, double time_s, const std::string& text);
