@@ -172,10 +172,11 @@ if [ "${#overrides[@]}" -gt 0 ]; then
   fi
   scenario="$derived"
 fi
-name=$("$bin/uav_scenario" info "$scenario" | sed -n 's/^name=//p')
-mode=$("$bin/uav_scenario" info "$scenario" | sed -n 's/^mode=//p')
-[ "$("$bin/uav_scenario" info "$scenario" | sed -n 's/^composed=//p')" = 1 ] && composed=1
-csv=$("$bin/uav_scenario" info "$scenario" | sed -n 's/^csv=//p')
+info=$("$bin/uav_scenario" info "$scenario")  # read once: each call loads the scenario
+name=$(sed -n 's/^name=//p' <<<"$info")
+mode=$(sed -n 's/^mode=//p' <<<"$info")
+[ "$(sed -n 's/^composed=//p' <<<"$info")" = 1 ] && composed=1
+csv=$(sed -n 's/^csv=//p' <<<"$info")
 
 declare -A exe=() swapped=()
 declare -a roles=()

@@ -296,21 +296,7 @@ class Client {
     if (fd_ >= 0) ::close(fd_);
   }
   const std::string& response() const { return response_; }
-  std::pair<int, std::string> frame() {
-    std::string h;
-    if (!recv_exact(fd_, h, 2)) return {-1, ""};
-    const int opcode = static_cast<unsigned char>(h[0]) & 0x0f;
-    std::uint64_t len = static_cast<unsigned char>(h[1]) & 0x7f;
-    std::string ext;
-    if (len == 126 || len == 127) {
-      if (!recv_exact(fd_, ext, len == 126 ? 2 : 8)) return {-1, ""};
-      len = 0;
-      for (unsigned char b : ext) len = (len << 8) | b;
-    }
-    std::string payload;
-    if (!recv_exact(fd_, payload, static_cast<std::size_t>(len))) return {-1, ""};
-    return {opcode, payload};
-  }
+  std::pair<int, std::string> frame() { return test::read_frame(fd_); }
   json text() {
     const auto f = frame();
     EXPECT_EQ(f.first, 1) << f.second;

@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 
 namespace uav::test {
 
@@ -50,6 +51,23 @@ inline bool recv_exact(int fd, std::string& out, std::size_t n) {
     got += static_cast<std::size_t>(r);
   }
   return true;
+}
+
+// One unmasked WebSocket frame from a server: {opcode, payload}; opcode -1 on a read error.
+inline std::pair<int, std::string> read_frame(int fd) {
+  std::string h;
+  if (!recv_exact(fd, h, 2)) return {-1, ""};
+  const int opcode = static_cast<unsigned char>(h[0]) & 0x0f;
+  std::uint64_t len = static_cast<unsigned char>(h[1]) & 0x7f;
+  std::string ext;
+  if (len == 126 || len == 127) {
+    if (!recv_exact(fd, ext, len == 126 ? 2 : 8)) return {-1, ""};
+    len = 0;
+    for (unsigned char b : ext) len = (len << 8) | b;
+  }
+  std::string payload;
+  if (!recv_exact(fd, payload, static_cast<std::size_t>(len))) return {-1, ""};
+  return {opcode, payload};
 }
 
 }  // namespace uav::test

@@ -264,22 +264,7 @@ class WsClient {
   }
   const std::string& response() const { return response_; }
   // Returns {opcode, payload}; opcode -1 on a read error.
-  std::pair<int, std::string> frame() {
-    std::string h;
-    if (!recv_exact(fd_, h, 2)) return {-1, ""};
-    const int opcode = static_cast<unsigned char>(h[0]) & 0x0f;
-    std::uint64_t len = static_cast<unsigned char>(h[1]) & 0x7f;
-    std::string ext;
-    if (len == 126 || len == 127) {
-      const std::size_t bytes = len == 126 ? 2 : 8;
-      if (!recv_exact(fd_, ext, bytes)) return {-1, ""};
-      len = 0;
-      for (unsigned char b : ext) len = (len << 8) | b;
-    }
-    std::string payload;
-    if (!recv_exact(fd_, payload, static_cast<std::size_t>(len))) return {-1, ""};
-    return {opcode, payload};
-  }
+  std::pair<int, std::string> frame() { return test::read_frame(fd_); }
   // Answers the server's close (a client frame is masked; an all-zero mask keeps it readable).
   void send_close() { send_all(fd_, std::string("\x88\x80\0\0\0\0", 6)); }
 

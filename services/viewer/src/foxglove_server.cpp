@@ -376,18 +376,12 @@ void Server::stop() {
   std::lock_guard<std::mutex> lock(d.stop_mutex);
   if (d.stopped) return;
   d.stopped = true;
-  // On the I/O thread, after any message already queued: the last scene goes out before the
-  // close.
-  websocketpp::lib::asio::post(d.ws.get_io_service(), [&d] {
-    websocketpp::lib::error_code ec;
-    d.ws.stop_listening(ec);
-    for (const auto& entry : d.clients) {
-      d.ws.close(entry.first, websocketpp::close::status::going_away, "viewer stopped", ec);
-    }
-  });
-  // The loop returns once every close handshake is done; a client that never answers is cut.
-  if (d.done.wait_for(std::chrono::seconds(2)) != std::future_status::ready) d.ws.stop();
-  if (d.thread.joinable()) d.thread.join();
+  close_and_join(
+      d.ws,
+      [&d](const auto& close) {
+        for (const auto& entry : d.clients) close(entry.first);
+      },
+      d.done, d.thread);
 }
 
 }  // namespace uav::viewer::foxglove

@@ -1,7 +1,9 @@
-// Starting a websocketpp server of the viewer (the page's and the Foxglove one): listen on
-// address:port (0: any free port), accept, and run its I/O loop on a thread of its own.
+// Starting and stopping a websocketpp server of the viewer (the page's and the Foxglove one):
+// listen on address:port (0: any free port), accept, and run its I/O loop on a thread of its
+// own; then close every connection and join that thread.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <future>
 #include <stdexcept>
@@ -40,6 +42,24 @@ std::uint16_t listen_and_run(WsServer& ws, const websocketpp::lib::asio::ip::add
     finished.set_value();
   });
   return bound;
+}
+
+// Stops listening and closes every connection (for_each_connection(f) calls f on each handle) on
+// the I/O thread, after what is already queued, so the last message goes out before the close.
+// The loop returns once every close handshake is done; a client that does not answer within
+// 2 s is cut. Then joins the thread.
+template <typename WsServer, typename ForEachConnection>
+void close_and_join(WsServer& ws, ForEachConnection for_each_connection, std::future<void>& done,
+                    std::thread& thread) {
+  websocketpp::lib::asio::post(ws.get_io_service(), [&ws, for_each_connection] {
+    websocketpp::lib::error_code ec;
+    ws.stop_listening(ec);
+    for_each_connection([&](const websocketpp::connection_hdl& hdl) {
+      ws.close(hdl, websocketpp::close::status::going_away, "viewer stopped", ec);
+    });
+  });
+  if (done.wait_for(std::chrono::seconds(2)) != std::future_status::ready) ws.stop();
+  if (thread.joinable()) thread.join();
 }
 
 }  // namespace uav::viewer
