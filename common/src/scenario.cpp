@@ -73,6 +73,10 @@ Schema vehicle_schema(VehicleConfig& c) {
               "rotor drag, horizontal: -k_d (sum of rotor speeds) v (0: none)")
       .number("rotor_drag_kz", &c.rotor_drag_kz, 0.0, 0.1, "N/(m/s)/(rad/s)",
               "rotor drag, vertical: -k_z (sum of rotor speeds) v_z (0: none)")
+      .flag("ground_effect", &c.ground_effect,
+            "thrust times 1 / (1 - (R / 4 z)^2) near the ground (Cheeseman-Bennett)")
+      .number("rotor_radius_m", &c.rotor_radius_m, 0.005, 1.0, "m",
+              "R: propeller radius, for the ground effect")
       .choice("integrator", &c.integrator,
               {{"fast", VehicleConfig::Integrator::kFast},
                {"reference", VehicleConfig::Integrator::kReference}},
@@ -163,8 +167,67 @@ Schema sensors_schema(SensorsConfig& c) {
       .number("self_radius", &c.self_radius_m, 0.0, 5.0, "m",
               "voxels closer than this to the centre are the vehicle itself (self-filter)")
       .number("noise_range_sigma", &c.noise_range_sigma_m, 0.0, 5.0, "m", "range noise sigma")
-      .number("noise_dropout", &c.noise_dropout, 0.0, 1.0, "", "probability a beam drops out")
-      .integer("noise_seed", &c.noise_seed, 0, 4294967295.0, "seed of the sensor noise");
+      .number("noise_dropout", &c.noise_dropout, 0.0, 1.0, "",
+              "probability a beam drops out (tof: at the full range, less nearer)")
+      .flag("tof", &c.tof,
+            "time-of-flight model: signal fail grows with range^2, sigma fail beyond 3 sigma")
+      .integer("noise_seed", &c.noise_seed, 0, 4294967295.0, "seed of the sensor noise")
+      .flag("imu", &c.imu, "an IMU on sensors/imu, every sensors tick")
+      .number("imu_gyro_noise_density", &c.imu_gyro_noise_density, 0.0, 1.0, "rad/s/sqrt(Hz)",
+              "gyro white noise")
+      .number("imu_gyro_random_walk", &c.imu_gyro_random_walk, 0.0, 1.0, "rad/s^2/sqrt(Hz)",
+              "gyro bias random walk")
+      .number("imu_gyro_bias_sigma", &c.imu_gyro_bias_sigma, 0.0, 1.0, "rad/s",
+              "gyro turn-on bias, per axis")
+      .number("imu_accel_noise_density", &c.imu_accel_noise_density, 0.0, 10.0, "m/s^2/sqrt(Hz)",
+              "accelerometer white noise")
+      .number("imu_accel_random_walk", &c.imu_accel_random_walk, 0.0, 10.0, "m/s^3/sqrt(Hz)",
+              "accelerometer bias random walk")
+      .number("imu_accel_bias_sigma", &c.imu_accel_bias_sigma, 0.0, 10.0, "m/s^2",
+              "accelerometer turn-on bias, per axis")
+      .number("position_rate_hz", &c.position_rate_hz, 0.0, 1000.0, "Hz",
+              "position fix on sensors/position (0: none); the sensors' rate must be a multiple")
+      .vector("position_sigma_m", &c.position_sigma_m, 0.0, 100.0, "m",
+              "position fix noise per world axis")
+      .number("position_latency_s", &c.position_latency_s, 0.0, 2.0, "s",
+              "a fix is measured this long before the tick that delivers it")
+      .number("altimeter_rate_hz", &c.altimeter_rate_hz, 0.0, 1000.0, "Hz",
+              "altimeter on sensors/altimeter (0: none); the sensors' rate must be a multiple")
+      .number("altimeter_sigma_m", &c.altimeter_sigma_m, 0.0, 100.0, "m", "altimeter noise");
+  return s;
+}
+
+Schema wind_schema(WindConfig& c) {
+  Schema s("wind");
+  s.vector("mean_mps", &c.mean_mps, -50.0, 50.0, "m/s", "constant wind, world frame")
+      .number("gust_sigma_mps", &c.gust_sigma_mps, 0.0, 20.0, "m/s",
+              "Dryden turbulence intensity per axis (0: no gusts)")
+      .number("length_horizontal_m", &c.length_horizontal_m, 0.1, 2000.0, "m",
+              "Dryden length scale L_u = L_v")
+      .number("length_vertical_m", &c.length_vertical_m, 0.1, 2000.0, "m",
+              "Dryden length scale L_w")
+      .integer("seed", &c.seed, 0, 4294967295.0, "seed of the gusts");
+  return s;
+}
+
+Schema estimator_schema(EstimatorConfig& c) {
+  Schema s("estimator");
+  s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
+           "its tick rate: 0 is run.rate_hz; must equal the sensors' rate (one IMU sample a step)")
+      .number("initial_position_sigma_m", &c.initial_position_sigma_m, 1e-4, 100.0, "m",
+              "initial position uncertainty, 1 sigma")
+      .number("initial_velocity_sigma_mps", &c.initial_velocity_sigma_mps, 1e-4, 100.0, "m/s",
+              "initial velocity uncertainty, 1 sigma")
+      .number("initial_attitude_sigma_rad", &c.initial_attitude_sigma_rad, 1e-5, 3.0, "rad",
+              "initial attitude uncertainty, 1 sigma")
+      .vector("initial_position_error_m", &c.initial_position_error_m, -100.0, 100.0, "m",
+              "the initial guess is the declared start plus this (convergence tests)")
+      .number("position_gate", &c.position_gate, 0.1, 1e6, "",
+              "chi-square gate on a fix's normalised innovation (3 dof)")
+      .number("altimeter_gate", &c.altimeter_gate, 0.1, 1e6, "",
+              "chi-square gate on an altimeter sample's normalised innovation (1 dof)")
+      .number("history_s", &c.history_s, 0.0, 5.0, "s",
+              "how far back a delayed measurement can be fused (rewound and replayed)");
   return s;
 }
 
@@ -359,7 +422,7 @@ void check_consistency(const Scenario& s) {
                      " (the metrics skip the first settle_s: nothing would be measured)");
   }
   // Multi-rate: each service steps every period_ticks ticks, a whole number.
-  for (const char* role : {"sensors", "target", "avoidance", "controller"}) {
+  for (const char* role : {"sensors", "target", "avoidance", "controller", "estimator"}) {
     const double rate = s.rate_hz(role);
     const double ratio = s.run.rate_hz / rate;
     if (std::abs(ratio - std::round(ratio)) > 1e-9 || ratio < 1.0) {
@@ -380,6 +443,39 @@ void check_consistency(const Scenario& s) {
                      " is larger than vehicle.radius_m = " + format_number(s.vehicle.radius_m) +
                      ": the self-filter would hide obstacles touching the vehicle");
   }
+  // Navigation sensors: each measurement falls on a sensors tick; the estimator steps on each IMU
+  // sample and needs the IMU and a position fix.
+  const double sensors_rate = s.rate_hz("sensors");
+  for (const auto& [key, rate] :
+       {std::pair<const char*, double>{"position_rate_hz", s.sensors.position_rate_hz},
+        {"altimeter_rate_hz", s.sensors.altimeter_rate_hz}}) {
+    if (rate <= 0.0) continue;
+    const double ratio = sensors_rate / rate;
+    if (std::abs(ratio - std::round(ratio)) > 1e-9 || ratio < 1.0) {
+      throw ParamError(f + ": sensors." + key + " = " + format_number(rate) +
+                       " does not divide the sensors' rate " + format_number(sensors_rate) +
+                       " Hz into a whole number of ticks");
+    }
+  }
+  // The EKF needs its sensors; the truth passed through (uav_estimator_truth) needs none.
+  if (s.services.has("estimator") &&
+      stem_of(s.services.executables.at("estimator")) != "uav_estimator_truth") {
+    if (!s.services.has("sensors") || !s.sensors.imu || !(s.sensors.position_rate_hz > 0.0)) {
+      throw ParamError(f +
+                       ": services.estimator needs services.sensors with sensors.imu: true "
+                       "and sensors.position_rate_hz > 0 (it fuses the IMU and a fix)");
+    }
+    if (s.rate_hz("estimator") != sensors_rate) {
+      throw ParamError(f + ": estimator.rate_hz = " + format_number(s.rate_hz("estimator")) +
+                       " differs from the sensors' rate " + format_number(sensors_rate) +
+                       " Hz: the estimator steps on each IMU sample");
+    }
+    if (s.estimator.history_s + 1e-12 < s.sensors.position_latency_s) {
+      throw ParamError(f + ": estimator.history_s = " + format_number(s.estimator.history_s) +
+                       " is shorter than sensors.position_latency_s = " +
+                       format_number(s.sensors.position_latency_s) + ": no fix could be fused");
+    }
+  }
   if (s.services.has("sensors") && s.world.empty()) {
     throw ParamError(f + ": services.sensors is named but the world has no obstacles or map_file");
   }
@@ -398,6 +494,7 @@ double Scenario::rate_hz(const std::string& role) const {
   if (role == "target") rate = target.rate_hz;
   if (role == "avoidance") rate = avoidance.rate_hz;
   if (role == "controller") rate = controller.rate_hz;
+  if (role == "estimator") rate = estimator.rate_hz;
   return rate > 0.0 ? rate : run.rate_hz;
 }
 
@@ -427,7 +524,8 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
   s.file = file;
   s.run.name = stem_of(file);
   const std::set<std::string> sections = {"run",     "vehicle",   "target", "controller",
-                                          "sensors", "avoidance", "world",  "services"};
+                                          "sensors", "avoidance", "wind",   "estimator",
+                                          "world",   "services"};
   std::map<std::string, int> seen;  // section -> line, to refuse a section given twice
   for (const auto& kv : root) {
     if (!kv.first.IsScalar()) throw ParamError(file + ": a section name must be a name");
@@ -440,7 +538,7 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
     if (!sections.count(key)) {
       throw ParamError(file + ":" + std::to_string(kv.first.Mark().line + 1) + ": " + key +
                        ": unknown section (sections: run, vehicle, target, controller, sensors, "
-                       "avoidance, world, services)");
+                       "avoidance, wind, estimator, world, services)");
     }
   }
   run_schema(s.run).apply(root["run"], file);
@@ -449,6 +547,8 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
   controller_schema(s.controller).apply(root["controller"], file);
   sensors_schema(s.sensors).apply(root["sensors"], file);
   avoidance_schema(s.avoidance).apply(root["avoidance"], file);
+  wind_schema(s.wind).apply(root["wind"], file);
+  estimator_schema(s.estimator).apply(root["estimator"], file);
   load_world(root["world"], file, s.world);
   load_services(root["services"], file, s.services);
   check_consistency(s);
@@ -479,6 +579,8 @@ std::string describe_parameters() {
   out += controller_schema(s.controller).describe();
   out += sensors_schema(s.sensors).describe();
   out += avoidance_schema(s.avoidance).describe();
+  out += wind_schema(s.wind).describe();
+  out += estimator_schema(s.estimator).describe();
   out += world_schema(s.world).describe();
   return out;
 }

@@ -3,7 +3,7 @@
 find_package(Simbody REQUIRED)
 
 # uav_world: obstacle contacts are crashes, told from the same map as the recorder's clearance.
-uav_add_service(dynamics SOURCES src/rigid_body.cpp LINK uav_world)
+uav_add_service(dynamics SOURCES src/rigid_body.cpp src/wind.cpp LINK uav_world)
 target_link_libraries(dynamics_lib PRIVATE SimTKsimbody SimTKmath SimTKcommon)
 
 # Simbody's headers give its State classes extra bookkeeping members unless NDEBUG is defined, so
@@ -17,6 +17,9 @@ if(_simbody_configs MATCHES "RELEASE|RELWITHDEBINFO|MINSIZEREL")
 else()
   target_compile_options(dynamics_lib PRIVATE -UNDEBUG)
 endif()
+
+# Dryden wind (a world input the dynamics draws): its own statistical test.
+uav_add_unit_test(wind_test ${PROJECT_SOURCE_DIR}/tests/unit/wind_test.cpp dynamics_lib)
 
 # The replay test reads its recorded flight from tests/unit/fixtures.
 target_compile_definitions(dynamics_test PRIVATE UAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -51,6 +51,11 @@ TEST(TopicTable, EveryMessageTypeIsInTheTableAndEveryRowHasAType) {
   expect_in_table<msg::MotorCommand>(seen);
   expect_in_table<msg::ControlDebug>(seen);
   expect_in_table<msg::ControlStatus>(seen);
+  expect_in_table<msg::ImuSample>(seen);
+  expect_in_table<msg::PositionFix>(seen);
+  expect_in_table<msg::AltimeterSample>(seen);
+  expect_in_table<msg::WindState>(seen);
+  expect_in_table<msg::VehicleEstimate>(seen);
   for (const auto& row : table::topics())
     EXPECT_EQ(seen.count(std::string(row.name)), 1u) << row.name;
 }

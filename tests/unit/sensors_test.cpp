@@ -1,10 +1,15 @@
 // Unit tests of the proximity beams (uav::sensors::ProximitySensors): beam directions and order,
 // ranges to known faces (exact entry into the hit voxel, not its centre), beams turning with yaw
 // and tilting with roll and pitch, the range limit d0, the self-filter, and the seeded noise
-// (repeatable, seed-dependent, dropout, draws independent of what is hit).
+// (repeatable, seed-dependent, dropout, draws independent of what is hit, unchanged by the tof
+// model's arrival), the statuses, and the time-of-flight model (signal fails growing with the
+// square of the range, sigma fails beyond 3 sigma, at their probabilities).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -340,6 +345,168 @@ TEST(NoiseTest, DropoutSuppressesHits) {
     for (std::size_t b = 0; b < kBeamCount; ++b) hits += r[b].hit ? 1 : 0;
   }
   EXPECT_NEAR(hits / (4.0 * casts), 0.7, 0.04);
+}
+
+TEST(NoiseTest, WithoutTofTheReadingsAreThoseOfBeforeTheModel) {
+  // GIVEN the noisy sensors of the seed test (seed 7, sigma 5 cm, dropout 0.2) in the room, cast
+  // from 200 poses turning through the beams' directions
+  const auto map = room();
+  ProximitySensors noisy_sensors(*map, noisy(7, 0.05, 0.2));
+  ProximitySensors ideal(*map, kIdeal);
+  int hits = 0;
+  double sum = 0.0;
+  for (int n = 0; n < 200; ++n) {
+    const VehicleSample v = at({0.01 * (n % 20), 0.01, 1.01}, 0.0, 0.0, 0.05 * n);
+    const auto r = noisy_sensors.cast(v);
+    const auto truth = ideal.cast(v);
+    for (std::size_t b = 0; b < kBeamCount; ++b) {
+      hits += r[b].hit ? 1 : 0;
+      sum += r[b].range_m;
+      // THEN each status tells what happened: a hit is valid, a beam whose ideal reading hit but
+      // that reports nothing dropped out (a signal fail), and the others saw nothing in range
+      const BeamStatus expected = r[b].hit       ? BeamStatus::kValid
+                                  : truth[b].hit ? BeamStatus::kSignalFail
+                                                 : BeamStatus::kOutOfRange;
+      EXPECT_EQ(r[b].status, expected) << n << " " << kBeamNames[b];
+      EXPECT_EQ(truth[b].status, truth[b].hit ? BeamStatus::kValid : BeamStatus::kOutOfRange);
+    }
+  }
+  // AND the readings are those the implementation gave before the tof model and the status
+  // existed (recorded from it: 312 hits, ranges summing to 2246.5119151239805 m): the same draws
+  // in the same order. (A changed draw would move the sum by centimetres; 1e-9 leaves room for
+  // another libm's last bits in log and cos.)
+  EXPECT_EQ(hits, 312);
+  EXPECT_NEAR(sum, 2246.5119151239805, 1e-9);
+}
+
+SensorsConfig tof(std::uint32_t seed, double sigma, double dropout) {
+  SensorsConfig c = noisy(seed, sigma, dropout);
+  c.tof = true;
+  return c;
+}
+
+// Obstacles at three ranges from kVehicle: N at 0.5 m, E at 1.01 m, S at 1.4 m (d0 = 1.5 m);
+// nothing on W or the diagonals.
+std::unique_ptr<octomap::OcTree> three_ranges() {
+  return map_of({box({0.7, 0.0, 1.0}, {0.4, 0.4, 0.4}), box({0.0, -1.2, 1.0}, {0.4, 0.4, 0.4}),
+                 box({-1.6, 0.0, 1.0}, {0.4, 0.4, 0.4})});
+}
+
+TEST(TofTest, SignalFailsGrowWithTheSquareOfTheRange) {
+  // GIVEN the tof model with dropout 0.5 (at the full range) and no range noise, before
+  // obstacles at 0.5, 1.01 and 1.4 m
+  const auto map = three_ranges();
+  ProximitySensors ideal(*map, kIdeal);
+  const auto truth = ideal.cast(at(kVehicle));
+  ASSERT_NEAR(truth[kNorth].range_m, 0.5, 1e-6);
+  ASSERT_NEAR(truth[kEast].range_m, 1.01, 1e-6);
+  ASSERT_NEAR(truth[kSouth].range_m, 1.4, 1e-6);
+  ProximitySensors sensors(*map, tof(4, 0.0, 0.5));
+  const int casts = 20000;
+  std::array<int, kBeamCount> signal_fails{}, valid{};
+  for (int i = 0; i < casts; ++i) {
+    const auto r = sensors.cast(at(kVehicle));
+    for (std::size_t b = 0; b < kBeamCount; ++b) {
+      if (!truth[b].hit) {
+        // THEN a beam with nothing in range is always out of range
+        ASSERT_EQ(r[b].status, BeamStatus::kOutOfRange) << kBeamNames[b];
+        ASSERT_FALSE(r[b].hit);
+        continue;
+      }
+      // AND a hitting beam is either valid, at its exact range (no noise), or a signal fail
+      // reporting nothing; never a sigma fail without range noise
+      ASSERT_NE(r[b].status, BeamStatus::kSigmaFail);
+      if (r[b].status == BeamStatus::kValid) {
+        ++valid[b];
+        ASSERT_TRUE(r[b].hit);
+        ASSERT_EQ(r[b].range_m, truth[b].range_m);
+      } else {
+        ++signal_fails[b];
+        ASSERT_EQ(r[b].status, BeamStatus::kSignalFail);
+        expect_no_hit(r[b], 1.5, kBeamNames[b]);
+      }
+    }
+  }
+  // AND each beam fails at its rate 0.5 (r / 1.5)^2: 5.6% at 0.5 m, 22.7% at 1.01 m, 43.6% at
+  // 1.4 m (20000 trials each: binomial standard errors 0.16 to 0.35 points; allow four)
+  for (const std::size_t b : {kNorth, kEast, kSouth}) {
+    const double share = truth[b].range_m / 1.5;
+    const double p = 0.5 * share * share;
+    const double rate = static_cast<double>(signal_fails[b]) / casts;
+    std::printf("%s at %.2f m: signal fail rate %.4f (expected %.4f)\n", kBeamNames[b],
+                truth[b].range_m, rate, p);
+    EXPECT_NEAR(rate, p, 4.0 * std::sqrt(p * (1.0 - p) / casts)) << kBeamNames[b];
+    EXPECT_EQ(valid[b] + signal_fails[b], casts);
+  }
+}
+
+TEST(TofTest, NoiseBeyondThreeSigmaIsASigmaFail) {
+  // GIVEN the tof model with 5 cm range noise and no dropout, in the room (four beams hitting)
+  const auto map = room();
+  ProximitySensors ideal(*map, kIdeal);
+  const auto truth = ideal.cast(at({0.01, 0.01, 1.01}));
+  ProximitySensors sensors(*map, tof(9, 0.05, 0.0));
+  const int casts = 40000;
+  int trials = 0, sigma_fails = 0;
+  double worst = 0.0;
+  for (int i = 0; i < casts; ++i) {
+    const auto r = sensors.cast(at({0.01, 0.01, 1.01}));
+    for (std::size_t b = 0; b < kBeamCount; ++b) {
+      if (!truth[b].hit) {
+        ASSERT_EQ(r[b].status, BeamStatus::kOutOfRange);
+        continue;
+      }
+      ++trials;
+      // THEN a hitting beam is a sigma fail (reporting nothing) or a valid range within 3 sigma
+      // of the ideal one; without dropout never a signal fail
+      ASSERT_NE(r[b].status, BeamStatus::kSignalFail);
+      if (r[b].status == BeamStatus::kSigmaFail) {
+        ++sigma_fails;
+        expect_no_hit(r[b], 1.5, kBeamNames[b]);
+      } else {
+        ASSERT_TRUE(r[b].hit);
+        worst = std::max(worst, std::abs(r[b].range_m - truth[b].range_m));
+      }
+    }
+  }
+  EXPECT_LE(worst, 3.0 * 0.05 + 1e-12);
+  EXPECT_GT(worst, 2.5 * 0.05);  // (the gate, not a narrower spread, bounds it)
+  // AND sigma fails come at the rate of a normal draw beyond 3 sigma, P(|z| > 3) = 0.270%
+  // (160000 trials: 432 expected, Poisson standard deviation 21; allow four)
+  const double p = std::erfc(3.0 / std::sqrt(2.0));
+  std::printf("sigma fails %d of %d: rate %.5f (expected %.5f)\n", sigma_fails, trials,
+              static_cast<double>(sigma_fails) / trials, p);
+  EXPECT_NEAR(sigma_fails, p * trials, 4.0 * std::sqrt(p * trials));
+}
+
+TEST(TofTest, SignalFailTakesPrecedenceAndTheDrawsAreThoseOfTheDefaultModel) {
+  // GIVEN the tof model and the default one with the same seed, noise and dropout, in the room
+  const auto map = room();
+  ProximitySensors with_tof(*map, tof(21, 0.05, 0.3)), without(*map, noisy(21, 0.05, 0.3));
+  int agree = 0, compared = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const VehicleSample v = at({0.01, 0.01, 1.01});
+    const auto a = with_tof.cast(v), b = without.cast(v);
+    for (std::size_t k = 0; k < kBeamCount; ++k) {
+      // THEN nothing in range is out of range in both
+      if (b[k].status == BeamStatus::kOutOfRange) {
+        EXPECT_EQ(a[k].status, BeamStatus::kOutOfRange);
+        continue;
+      }
+      ++compared;
+      // AND they take the same draws: a tof signal fail (u < p (r / d0)^2) is always a default
+      // dropout (u < p), whatever the noise draw says (signal fail first), and a valid tof
+      // reading that the default model also kept has the very same noisy range
+      if (a[k].status == BeamStatus::kSignalFail) {
+        EXPECT_EQ(b[k].status, BeamStatus::kSignalFail);
+      }
+      if (a[k].status == BeamStatus::kValid && b[k].status == BeamStatus::kValid) {
+        EXPECT_EQ(a[k].range_m, b[k].range_m);
+        ++agree;
+      }
+    }
+  }
+  EXPECT_GT(agree, compared / 3);  // (the comparison did happen)
 }
 
 TEST(ProximityConfigTest, InvalidSettingsAreRefused) {

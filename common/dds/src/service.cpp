@@ -358,7 +358,7 @@ void Service::wait_matched() {
       period = 1;
       const int writers = count(p.topic, true, names);
       input_writers_[i] = writers;
-      input_periods_[i] = period;
+      input_periods_[i] = p.period_ticks > 0 ? p.period_ticks : period;
       if (writers == 0 && p.need == Need::kRequired &&
           (p.tick == Tick::kCurrent || p.tick == Tick::kPrevious)) {
         throw dds::DdsError(role_ + " reads " + p.topic +
@@ -467,7 +467,8 @@ bool Service::gather(std::int64_t tick, TickInfo& info) {
     auto& in = *inputs_[i];
     const Tick t = in.port().tick;
     if (t == Tick::kEvery) continue;
-    if (ls && t == Tick::kPrevious && input_writers_[i] == 0) continue;  // absent
+    // Absent: an optional input no service of the run writes (a required one failed readiness).
+    if ((t == Tick::kPrevious || t == Tick::kCurrent) && input_writers_[i] == 0) continue;
     // Realtime: the first kCurrent input is the trigger (a new sample of it is a tick); every
     // other input contributes its newest sample.
     const bool trigger = t == Tick::kCurrent && !trigger_seen;

@@ -54,6 +54,10 @@ struct VehicleConfig {
   std::array<double, 3> drag_quadratic = {0, 0, 0};  // [N/(m/s)^2] per body axis
   double rotor_drag_kd = 0.0;  // [N/(m/s)/(rad/s)] horizontal, per rotor speed
   double rotor_drag_kz = 0.0;  // [N/(m/s)/(rad/s)] vertical, per rotor speed
+  // Ground effect (Cheeseman and Bennett): each rotor's thrust times 1 / (1 - (R / 4 z)^2) at
+  // height z of its hub, R = rotor_radius_m, with z floored at R / 2 (a factor of 4/3 at most).
+  bool ground_effect = false;
+  double rotor_radius_m = 0.0635;  // [m] propeller radius (a 5 inch propeller)
   // fast: fixed-step Runge-Kutta 4 on Simbody's equations of motion, physics_substeps per tick;
   // reference: Simbody's error-controlled Runge-Kutta-Merson (1e-8) restarted every tick, the
   // yardstick of fast (one-step difference ~1e-10 at 100 Hz) at about seven times the cost.
@@ -149,7 +153,64 @@ struct SensorsConfig {
   double self_radius_m = 0.35;  // [m] voxels closer than this to the centre are the vehicle
   double noise_range_sigma_m = 0.0;
   double noise_dropout = 0.0;  // [-] probability a beam reports nothing
+  // Time-of-flight model (VL53L1X class): the probability of a signal fail grows with the square
+  // of the range, noise_dropout at the full range (a weaker return); a reading whose noise draw
+  // exceeds 3 sigma is flagged sigma fail; either reports no hit, with its status.
+  bool tof = false;
   std::uint32_t noise_seed = 1;
+  // Navigation sensors (report 6.2), each off unless enabled; every sample carries its
+  // measurement time. IMU: every sensors tick, the mean specific force and body rate over the
+  // tick (a delta-velocity, delta-angle IMU) with white noise and a bias random walk (PX4's
+  // ADIS16448 defaults).
+  bool imu = false;
+  double imu_gyro_noise_density = 3.39e-4;  // [rad/s/sqrt(Hz)]
+  double imu_gyro_random_walk = 3.88e-5;    // [rad/s^2/sqrt(Hz)]
+  double imu_gyro_bias_sigma = 1.0e-3;      // [rad/s] turn-on bias, per axis
+  double imu_accel_noise_density = 4.0e-3;  // [m/s^2/sqrt(Hz)]
+  double imu_accel_random_walk = 6.0e-3;    // [m/s^3/sqrt(Hz)]
+  double imu_accel_bias_sigma = 0.05;       // [m/s^2] turn-on bias, per axis
+  // Position fix (GNSS- or motion-capture-like): at position_rate_hz (0: none) with Gaussian
+  // noise per world axis, measured position_latency_s before the tick that delivers it.
+  double position_rate_hz = 0.0;
+  std::array<double, 3> position_sigma_m = {0.03, 0.03, 0.05};
+  double position_latency_s = 0.0;
+  // Altimeter: the height of the centre of mass above the ground plane, at altimeter_rate_hz
+  // (0: none), with Gaussian noise.
+  double altimeter_rate_hz = 0.0;
+  double altimeter_sigma_m = 0.02;
+  bool navigation() const { return imu || position_rate_hz > 0.0 || altimeter_rate_hz > 0.0; }
+};
+
+// Wind (report 6.2), a world input the dynamics draws and publishes on world/wind: a constant
+// mean plus Dryden turbulence (MIL-F-8785C forms: longitudinal first order, lateral and vertical
+// second order), seeded. Off while the mean is zero and gust_sigma_mps is 0.
+struct WindConfig {
+  std::array<double, 3> mean_mps = {0.0, 0.0, 0.0};  // [m/s] world frame
+  double gust_sigma_mps = 0.0;                       // [m/s] turbulence intensity per axis
+  // [m] Dryden length scales: longitudinal and lateral (L_u = L_v), vertical (L_w); the
+  // low-altitude values at 1.5 m are about 11.6 m and 1.5 m.
+  double length_horizontal_m = 11.6;
+  double length_vertical_m = 1.5;
+  std::uint32_t seed = 1;
+  bool enabled() const {
+    return gust_sigma_mps > 0.0 || mean_mps[0] != 0.0 || mean_mps[1] != 0.0 || mean_mps[2] != 0.0;
+  }
+};
+
+// The estimator (role estimator): an error-state EKF over IMU, position fix and altimeter. Its
+// process and measurement noises are the sensors section's declared ones.
+struct EstimatorConfig {
+  double rate_hz = 0.0;  // [Hz] must equal the sensors' rate (one IMU sample per step)
+  // Initial uncertainty (1 sigma) and the error of the initial guess (the vehicle's declared
+  // start pose plus this), to test convergence.
+  double initial_position_sigma_m = 0.5;
+  double initial_velocity_sigma_mps = 0.2;
+  double initial_attitude_sigma_rad = 0.05;
+  std::array<double, 3> initial_position_error_m = {0.0, 0.0, 0.0};
+  // Chi-square gates on the normalised innovation: a fix or altimeter sample beyond is rejected.
+  double position_gate = 16.27;   // 3 degrees of freedom, 99.9 %
+  double altimeter_gate = 10.83;  // 1 degree of freedom, 99.9 %
+  double history_s = 0.5;         // [s] how far back a delayed measurement can be fused
 };
 
 struct AvoidanceConfig {
@@ -215,6 +276,8 @@ struct Scenario {
   ControllerConfig controller;
   SensorsConfig sensors;
   AvoidanceConfig avoidance;
+  WindConfig wind;
+  EstimatorConfig estimator;
   WorldConfig world;
   ServicesConfig services;
 

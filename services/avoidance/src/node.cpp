@@ -1,5 +1,8 @@
 // uav_avoidance: the vortex field and its heuristics (report section 4) over the beams' hits.
+#include <deque>
+
 #include "avoidance/vortex_field.hpp"
+#include "uav/beams.hpp"
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
 
@@ -21,10 +24,31 @@ class AvoidanceService final : public service::Service {
  private:
   void step(const service::TickInfo& t) override {
     Input in;
-    in.vehicle = from_msg(*state_);
+    in.vehicle = estimate_ ? from_msg(**estimate_) : from_msg(**state_);
     in.has_target = static_cast<bool>(target_);
     if (in.has_target) in.target = from_msg(*target_);
-    if (beams_) {
+    if (estimate_) {
+      poses_.push_back(in.vehicle);
+      if (poses_.size() > kPosesKept) poses_.pop_front();
+    }
+    if (beams_ && estimate_) {
+      // Flying on an estimate: each range from the estimated pose along the beam's body
+      // direction (the beams start at the centre), as a real vehicle knows its sensors. The pose
+      // is the estimate of the beams' own tick when this service stepped on it, else the newest.
+      const VehicleSample* pose = &poses_.back();
+      for (const VehicleSample& p : poses_) {
+        if (p.tick == beams_->tick()) pose = &p;
+      }
+      const math::Mat3 r = math::rotation_from_euler(pose->euler_rad);
+      for (std::size_t i = 0; i < kBeamCount; ++i) {
+        const auto& b = beams_->beams()[i];
+        if (!b.hit()) continue;
+        // The sensors' own expression: with the truth for an estimate, the same points bit for bit.
+        const math::Vec3 dir = (r * beam_direction_body(i)).normalized();
+        const math::Vec3 p = pose->position_m + b.range_m() * dir;
+        in.hits_m.emplace_back(p.x(), p.y());
+      }
+    } else if (beams_) {
       for (const auto& b : beams_->beams()) {
         if (b.hit()) in.hits_m.emplace_back(b.hit_point_m()[0], b.hit_point_m()[1]);
       }
@@ -40,7 +64,11 @@ class AvoidanceService final : public service::Service {
     command_.write(m);
   }
 
-  service::Input<msg::VehicleState>& state_ = input<msg::VehicleState>(service::Tick::kCurrent);
+  const bool estimated_ = scenario().services.has("estimator");
+  service::Input<msg::VehicleEstimate>* estimate_ = input_if<msg::VehicleEstimate>(
+      estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs with an estimator");
+  service::Input<msg::VehicleState>* state_ = input_if<msg::VehicleState>(
+      !estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs without one");
   service::Input<msg::TargetState>& target_ = input<msg::TargetState>(
       service::Tick::kPrevious, service::Need::kOptional, "the direction of the vortex");
   service::Input<msg::Proximity>& beams_ = input<msg::Proximity>(
@@ -49,6 +77,8 @@ class AvoidanceService final : public service::Service {
       answer<msg::AvoidanceCommand>("each tick: its answer");
   VortexField field_;
   bool has_sensors_;
+  static constexpr std::size_t kPosesKept = 8;
+  std::deque<VehicleSample> poses_;  // the estimates of the last steps, the newest last
 };
 
 }  // namespace

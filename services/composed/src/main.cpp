@@ -31,6 +31,10 @@ service::Factory factory();
 namespace recorder {
 service::Factory factory();
 }
+namespace estimator {
+service::Factory factory();
+service::Factory truth_factory();
+}  // namespace estimator
 }  // namespace uav
 
 namespace {
@@ -41,10 +45,10 @@ const char* kAbout =
     "It plays every role of the scenario whose executable it can host, or those of --roles.\n";
 
 std::vector<uav::service::Factory> hosted() {
-  return {uav::dynamics::factory(),        uav::sensors::factory(),
-          uav::target::scripted_factory(), uav::target::planner_factory(),
-          uav::avoidance::factory(),       uav::controller::factory(),
-          uav::recorder::factory()};
+  return {
+      uav::dynamics::factory(),       uav::sensors::factory(),   uav::target::scripted_factory(),
+      uav::target::planner_factory(), uav::avoidance::factory(), uav::controller::factory(),
+      uav::recorder::factory(),       uav::estimator::factory(), uav::estimator::truth_factory()};
 }
 
 std::string basename(const std::string& path) { return path.substr(path.find_last_of('/') + 1); }

@@ -51,7 +51,9 @@ class ControllerService final : public service::Service {
   void step(const service::TickInfo& t) override {
     const std::uint32_t id = vehicle_id();
     Input in;
-    in.vehicle = from_msg(*state_);
+    // The estimate when the run has an estimator (it knows nothing of the motors: the truth's
+    // motors_cut and command_tick stay unknown to the controller), else the truth.
+    in.vehicle = estimate_ ? from_msg(**estimate_) : from_msg(**state_);
     in.has_target = static_cast<bool>(target_);
     if (in.has_target) in.target = from_msg(*target_);
     in.avoidance_expected = has_avoidance_;
@@ -71,7 +73,11 @@ class ControllerService final : public service::Service {
     motors_.write(m);
   }
 
-  service::Input<msg::VehicleState>& state_ = input<msg::VehicleState>(service::Tick::kCurrent);
+  const bool estimated_ = scenario().services.has("estimator");
+  service::Input<msg::VehicleEstimate>* estimate_ = input_if<msg::VehicleEstimate>(
+      estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs with an estimator");
+  service::Input<msg::VehicleState>* state_ = input_if<msg::VehicleState>(
+      !estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs without one");
   service::Input<msg::TargetState>& target_ = input<msg::TargetState>(
       service::Tick::kPrevious, service::Need::kOptional, "one tick of latency");
   service::Input<msg::AvoidanceCommand>& avoidance_ = input<msg::AvoidanceCommand>(

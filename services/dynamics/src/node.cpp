@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "dynamics/rigid_body.hpp"
+#include "dynamics/wind.hpp"
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
 #include "uav/topic_table.hpp"
@@ -24,7 +25,9 @@ const char* kAbout =
     "realtime: steps on the wall clock with the latest command; the motors hold it for\n"
     "vehicle.motor_timeout_s, then stop until a new one comes (an ESC re-arming).\n"
     "The ground is the plane z = 0; a ground contact faster than vehicle.crash_speed_mps\n"
-    "or any obstacle contact is a crash, told on sim/events.\n";
+    "or any obstacle contact is a crash, told on sim/events.\n"
+    "Wind (the wind: section): a mean plus Dryden gusts, seeded, applied through the drag and\n"
+    "published on world/wind each tick.\n";
 
 using Clock = std::chrono::steady_clock;
 
@@ -34,6 +37,7 @@ class DynamicsService final : public service::Service {
       : Service("dynamics", o, service::Kind::kMaster), s_(scenario()), body_(s_.vehicle) {
     // Obstacle contacts from the same map and radius as the recorder's clearance.
     if (!s_.world.empty()) clearance_.emplace(*world::build_map(s_.world));
+    if (s_.wind.enabled()) wind_.emplace(s_.wind, s_.run.dt());
     on_ground_ = body_.lowest_point_m() <= 0.0;  // started on its feet: no touchdown to tell
   }
 
@@ -121,6 +125,7 @@ class DynamicsService final : public service::Service {
         }
       }
       body_.step(dt);
+      if (wind_) wind_->step();
       // The master's step: publishing the tick and integrating it, waiting excluded.
       timing().step_s +=
           std::chrono::duration<double>(Clock::now() - tick_start).count() - waited_s;
@@ -246,6 +251,18 @@ class DynamicsService final : public service::Service {
     // Tick N = ticks is only the end marker: no service answers it, so the recording of every
     // topic ends at tick N-1 whatever the timing.
     if (!end) state_.write(m);
+    if (wind_ && !end) {
+      // The wind of the step from k to k + 1, held over it as the thrusts are.
+      const math::Vec3 w = wind_->velocity();
+      body_.set_wind(w);
+      msg::WindState ws;
+      ws.vehicle_id(s_.run.vehicle_id);
+      ws.tick(k);
+      ws.time_s(c.time_s());
+      ws.velocity_mps(to_array(w));
+      ws.mean_mps(to_array(wind_->mean()));
+      wind_out_.write(ws);
+    }
     clock_.write(c);
     return v;
   }
@@ -302,6 +319,8 @@ class DynamicsService final : public service::Service {
   service::Output<msg::SimEvent>& events_ =
       output<msg::SimEvent>("start, end, motors cut/armed, touchdowns, crashes, faults");
   service::Output<msg::SimEnd>& end_ = output<msg::SimEnd>("latched, once at the end");
+  service::Output<msg::WindState>& wind_out_ =
+      output<msg::WindState>("each tick of a run with wind");
   service::Input<msg::MotorCommand>& motors_ = input<msg::MotorCommand>(
       service::Tick::kCurrent, service::Need::kRequired, "the rotor thrusts for tick k");
   service::AckInputs& acks_ =
@@ -313,8 +332,10 @@ class DynamicsService final : public service::Service {
   service::Input<msg::Proximity>& proximity_answers_ = answers<msg::Proximity>();
   service::Input<msg::TargetState>& target_answers_ = answers<msg::TargetState>();
   service::Input<msg::AvoidanceCommand>& avoidance_answers_ = answers<msg::AvoidanceCommand>();
+  service::Input<msg::VehicleEstimate>& estimate_answers_ = answers<msg::VehicleEstimate>();
   std::int64_t command_tick_ = -1;             // of the command the rotors hold
   std::optional<world::Clearance> clearance_;  // obstacle worlds only
+  std::optional<Wind> wind_;                   // runs with wind only
   bool on_ground_ = false, on_obstacle_ = false;
   double speed_before_ = 0.0;
   Clock::time_point wall_start_ = Clock::now();

@@ -62,7 +62,9 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
         drag_linear_(to_simtk(math::Vec3(c.drag_linear[0], c.drag_linear[1], c.drag_linear[2]))),
         drag_quadratic_(
             to_simtk(math::Vec3(c.drag_quadratic[0], c.drag_quadratic[1], c.drag_quadratic[2]))),
-        rotor_drag_(c.rotor_drag_kd, c.rotor_drag_kd, c.rotor_drag_kz) {
+        rotor_drag_(c.rotor_drag_kd, c.rotor_drag_kd, c.rotor_drag_kz),
+        ground_effect_(c.ground_effect),
+        rotor_radius_m_(c.rotor_radius_m) {
     for (int i = 0; i < 4; ++i) {
       station_b_[i] = to_simtk(geometry.position_m[i]);
       spin_[i] = geometry.spin[i];
@@ -82,6 +84,8 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
         s, SimTK::Stage::Dynamics, new SimTK::Value<SimTK::Vec3>(SimTK::Vec3(0)));
     torque_body_index_ = forces_.allocateDiscreteVariable(
         s, SimTK::Stage::Dynamics, new SimTK::Value<SimTK::Vec3>(SimTK::Vec3(0)));
+    wind_index_ = forces_.allocateDiscreteVariable(s, SimTK::Stage::Dynamics,
+                                                   new SimTK::Value<SimTK::Vec3>(SimTK::Vec3(0)));
   }
 
   void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>& body_forces,
@@ -91,10 +95,18 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
     const SimTK::Rotation& r_gb = body_.getBodyRotation(s);
     const SimTK::Vec3 axis_g = r_gb.z();  // body +z in the world frame: every rotor pushes along it
     double torque_z_b = 0.0;
+    const SimTK::Vec3& origin_g = body_.getBodyOriginLocation(s);
     for (int i = 0; i < 4; ++i) {
       // Applied at the rotor, so the moment arm produces the roll and pitch torques physically
       // instead of through a hand-written allocation matrix.
-      body_.applyForceToBodyPoint(s, station_b_[i], thrust[i] * axis_g, body_forces);
+      double t = thrust[i];
+      if (ground_effect_) {
+        // Cheeseman-Bennett at the hub's height, floored at R / 2 (factor 4/3 at most).
+        const double z = std::max((origin_g + r_gb * station_b_[i])[2], rotor_radius_m_ / 2.0);
+        const double ratio = rotor_radius_m_ / (4.0 * z);
+        t /= 1.0 - ratio * ratio;
+      }
+      body_.applyForceToBodyPoint(s, station_b_[i], t * axis_g, body_forces);
       torque_z_b += -spin_[i] * torque_per_thrust_m_ * thrust[i];
     }
     const SimTK::Vec3 torque_b = SimTK::Vec3(0, 0, torque_z_b) + torque_body_nm(s);
@@ -102,7 +114,8 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
     // The body origin is the centre of mass, so this force adds no torque.
     body_.applyForceToBodyPoint(s, SimTK::Vec3(0), force_world_n(s), body_forces);
     if (drag_) {
-      const SimTK::Vec3 v_b = ~r_gb * body_.getBodyOriginVelocity(s);
+      // Drag acts on the velocity through the air: the body's less the wind's.
+      const SimTK::Vec3 v_b = ~r_gb * (body_.getBodyOriginVelocity(s) - wind_world(s));
       double spin_sum = 0.0;  // sum of the rotor speeds [rad/s]
       for (int i = 0; i < 4; ++i)
         spin_sum += std::sqrt(std::max(thrust[i], 0.0) / thrust_coefficient_);
@@ -126,6 +139,12 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
   }
   const SimTK::Vec3& torque_body_nm(const SimTK::State& s) const {
     return forces_.getDiscreteVariable(s, torque_body_index_).getValue<SimTK::Vec3>();
+  }
+  const SimTK::Vec3& wind_world(const SimTK::State& s) const {
+    return forces_.getDiscreteVariable(s, wind_index_).getValue<SimTK::Vec3>();
+  }
+  void set_wind(SimTK::State& s, const SimTK::Vec3& wind_g) const {
+    forces_.updDiscreteVariable(s, wind_index_).updValue<SimTK::Vec3>() = wind_g;
   }
   // The rotors' thrust at the state's time: the command, or with a motor lag on its way to it.
   SimTK::Vec4 thrust_now(const SimTK::State& s) const {
@@ -159,6 +178,8 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
   double thrust_coefficient_;  // k_f, for the rotor speeds of the rotor drag
   SimTK::Vec3 drag_linear_, drag_quadratic_, rotor_drag_;
   bool drag_ = false;  // any drag coefficient set
+  bool ground_effect_ = false;
+  double rotor_radius_m_ = 0.0;
   SimTK::Vec3 station_b_[4];
   int spin_[4] = {0, 0, 0, 0};
   // Set once when the system's topology is realised (hence mutable: realizeTopology is const).
@@ -167,6 +188,7 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
   mutable SimTK::DiscreteVariableIndex lag_time_index_;
   mutable SimTK::DiscreteVariableIndex force_world_index_;
   mutable SimTK::DiscreteVariableIndex torque_body_index_;
+  mutable SimTK::DiscreteVariableIndex wind_index_;
 };
 
 void validate(const VehicleConfig& c) {
@@ -450,6 +472,11 @@ void RigidBody::set_external_wrench_for_test(const math::Vec3& force_world_n,
     throw std::invalid_argument("RigidBody: external wrench must be finite");
   }
   impl_->rotors->set_wrench(impl_->state, to_simtk(force_world_n), to_simtk(torque_body_nm));
+}
+
+void RigidBody::set_wind(const math::Vec3& wind_world_mps) {
+  if (!finite(wind_world_mps)) throw std::invalid_argument("RigidBody: wind must be finite");
+  impl_->rotors->set_wind(impl_->state, to_simtk(wind_world_mps));
 }
 
 void RigidBody::set_state(const VehicleSample& s) {

@@ -1,5 +1,7 @@
 #include "recorder/metrics.hpp"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -38,6 +40,7 @@ void MetricsAccumulator::add(const TickRecord& r) {
     in_contact_ = contact;
   }
   if (r.time_s < c_.settle_s) return;
+  if (r.estimate && r.vehicle) add_estimate(*r.estimate, *r.vehicle);
   if (r.tilt_saturated) {
     ++debug_ticks_;
     saturated_ += *r.tilt_saturated ? 1 : 0;
@@ -51,6 +54,30 @@ void MetricsAccumulator::add(const TickRecord& r) {
       std::max(m_.altitude_max_error_m,
                std::abs(r.vehicle->position_m.z() - (r.target->position_m.z() + c_.height_m)));
   ++n_;
+}
+
+void MetricsAccumulator::add_estimate(const EstimateRecord& e, const VehicleSample& truth) {
+  const math::Vec3 dp = truth.position_m - e.vehicle.position_m;
+  const math::Vec3 dv = truth.velocity_mps - e.vehicle.velocity_mps;
+  // The world-frame rotation taking the estimate to the truth: the filter's attitude error.
+  const Eigen::AngleAxisd da(math::rotation_from_euler(truth.euler_rad) *
+                             math::rotation_from_euler(e.vehicle.euler_rad).transpose());
+  const math::Vec3 dtheta = da.angle() * da.axis();
+  ++est_.ticks;
+  est_p2_ += dp.squaredNorm();
+  est_v2_ += dv.squaredNorm();
+  est_a2_ += da.angle() * da.angle();
+  est_.position_max_m = std::max(est_.position_max_m, dp.norm());
+  est_.velocity_max_mps = std::max(est_.velocity_max_mps, dv.norm());
+  est_.attitude_max_rad = std::max(est_.attitude_max_rad, std::abs(da.angle()));
+  const Eigen::LLT<Eigen::Matrix<double, 9, 9>> llt(e.covariance);
+  if (llt.info() != Eigen::Success) return;  // the truth passed through: no covariance
+  Eigen::Matrix<double, 9, 1> err;
+  err << dp, dv, dtheta;
+  const double nees = err.dot(llt.solve(err));
+  ++est_.nees_ticks;
+  nees_sum_ += nees;
+  if (nees >= 2.700 && nees <= 19.023) ++nees_in_;  // chi-square, 9 dof, 2.5 % and 97.5 %
 }
 
 Metrics MetricsAccumulator::result(std::int64_t steps, double sim_time_s,
@@ -67,6 +94,18 @@ Metrics MetricsAccumulator::result(std::int64_t steps, double sim_time_s,
   if (n_ > 0) {
     m.distance_mean_m = sum_ / static_cast<double>(n_);
     m.distance_rms_error_m = std::sqrt(sum_sq_ / static_cast<double>(n_));
+  }
+  if (est_.ticks > 0) {
+    EstimationMetrics e = est_;
+    const double n = static_cast<double>(est_.ticks);
+    e.position_rms_m = std::sqrt(est_p2_ / n);
+    e.velocity_rms_mps = std::sqrt(est_v2_ / n);
+    e.attitude_rms_rad = std::sqrt(est_a2_ / n);
+    if (est_.nees_ticks > 0) {
+      e.nees_mean = nees_sum_ / static_cast<double>(est_.nees_ticks);
+      e.nees_within_95 = static_cast<double>(nees_in_) / static_cast<double>(est_.nees_ticks);
+    }
+    m.estimation = e;
   }
   if (debug_ticks_ > 0) {
     m.tilt_saturation_fraction =
@@ -276,7 +315,23 @@ std::string to_json(const Metrics& m) {
       << "}";
     first = false;
   }
-  s << (first ? "}" : "\n  }") << "\n}\n";
+  s << (first ? "}" : "\n  }");
+  s << ",\n  \"estimation\": ";
+  if (m.estimation) {
+    const EstimationMetrics& e = *m.estimation;
+    s << "{\"ticks\": " << e.ticks << ", \"position_rms_m\": " << num(e.position_rms_m)
+      << ", \"position_max_m\": " << num(e.position_max_m)
+      << ", \"velocity_rms_mps\": " << num(e.velocity_rms_mps)
+      << ", \"velocity_max_mps\": " << num(e.velocity_max_mps)
+      << ", \"attitude_rms_rad\": " << num(e.attitude_rms_rad)
+      << ", \"attitude_max_rad\": " << num(e.attitude_max_rad)
+      << ", \"nees_ticks\": " << e.nees_ticks
+      << ", \"nees_mean\": " << (e.nees_ticks > 0 ? num(e.nees_mean) : "null")
+      << ", \"nees_within_95\": " << (e.nees_ticks > 0 ? num(e.nees_within_95) : "null") << "}";
+  } else {
+    s << "null";
+  }
+  s << "\n}\n";
   return s.str();
 }
 

@@ -159,12 +159,33 @@ class Recorder final : public service::Service {
                    "tick,time_s,setpoint_x_m,setpoint_y_m,setpoint_z_m,error_x_m,error_y_m,"
                    "collective_thrust_n,roll_cmd_rad,pitch_cmd_rad,yaw_cmd_rad,torque_x_nm,"
                    "torque_y_nm,torque_z_nm,max_tilt_rad,tilt_saturated,avoidance_weight"),
-        status_csv_(dir_ + "/control_status.csv", "tick,time_s,stage,reason") {}
+        status_csv_(dir_ + "/control_status.csv", "tick,time_s,stage,reason"),
+        wind_csv_(dir_ + "/world_wind.csv",
+                  "tick,time_s,vx_mps,vy_mps,vz_mps,mean_x_mps,"
+                  "mean_y_mps,mean_z_mps"),
+        imu_csv_(dir_ + "/sensors_imu.csv",
+                 "tick,time_s,dt_s,ax_mps2,ay_mps2,az_mps2,gx_radps,gy_radps,gz_radps"),
+        fix_csv_(dir_ + "/sensors_position.csv",
+                 "tick,time_s,measurement_time_s,x_m,y_m,z_m,sigma_x_m,sigma_y_m,sigma_z_m"),
+        altimeter_csv_(dir_ + "/sensors_altimeter.csv",
+                       "tick,time_s,measurement_time_s,height_m,sigma_m"),
+        estimate_csv_(dir_ + "/vehicle_estimate.csv",
+                      "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,"
+                      "p_radps,q_radps,r_radps,bax_mps2,bay_mps2,baz_mps2,bgx_radps,bgy_radps,"
+                      "bgz_radps,sigma_x_m,sigma_y_m,sigma_z_m,sigma_vx_mps,sigma_vy_mps,"
+                      "sigma_vz_mps,sigma_roll_rad,sigma_pitch_rad,sigma_yaw_rad,"
+                      "fixes_accepted,fixes_rejected,fix_nis") {}
   ~Recorder() override { drain(); }  // a run that failed before its metrics: end the writer
 
  private:
   void before_open() override {
-    for (Csv* c : csvs()) c->open(s_.run.csv);
+    for (Csv* c : base_csvs()) c->open(s_.run.csv);
+    // The files of the topics only some runs have, in those runs.
+    wind_csv_.open(s_.run.csv && s_.wind.enabled());
+    imu_csv_.open(s_.run.csv && s_.sensors.imu);
+    fix_csv_.open(s_.run.csv && s_.sensors.position_rate_hz > 0.0);
+    altimeter_csv_.open(s_.run.csv && s_.sensors.altimeter_rate_hz > 0.0);
+    estimate_csv_.open(s_.run.csv && s_.services.has("estimator"));
     mcap_.emplace(dir_ + "/run.mcap");
     worker_ = std::thread([this] { work(); });
   }
@@ -249,8 +270,16 @@ class Recorder final : public service::Service {
     throw std::runtime_error(write_failure());
   }
   std::vector<Csv*> csvs() {
+    std::vector<Csv*> all = base_csvs();
+    for (Csv* c : optional_csvs()) all.push_back(c);
+    return all;
+  }
+  std::vector<Csv*> base_csvs() {
     return {&clock_csv_,     &state_csv_,     &events_csv_, &end_csv_,   &ack_csv_,   &target_csv_,
             &proximity_csv_, &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_};
+  }
+  std::vector<Csv*> optional_csvs() {
+    return {&wind_csv_, &imu_csv_, &fix_csv_, &altimeter_csv_, &estimate_csv_};
   }
   // Waits until every queued sample is written, then ends the writing thread.
   void drain() {
@@ -483,6 +512,54 @@ class Recorder final : public service::Service {
     status_csv_.row(m.tick(), m.time_s(), m.stage().to_string(), m.reason().to_string());
   }
 
+  void on(const msg::WindState& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
+    count("world/wind");
+    to_mcap(m, m.time_s());
+    wind_csv_.row(m.tick(), m.time_s(), m.velocity_mps(), m.mean_mps());
+  }
+  void on(const msg::ImuSample& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
+    count("sensors/imu");
+    to_mcap(m, m.time_s());
+    imu_csv_.row(m.tick(), m.time_s(), m.dt_s(), m.accel_mps2(), m.gyro_radps());
+  }
+  void on(const msg::PositionFix& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
+    count("sensors/position");
+    to_mcap(m, m.time_s());
+    fix_csv_.row(m.tick(), m.time_s(), m.measurement_time_s(), m.position_m(), m.sigma_m());
+  }
+  void on(const msg::AltimeterSample& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
+    count("sensors/altimeter");
+    to_mcap(m, m.time_s());
+    altimeter_csv_.row(m.tick(), m.time_s(), m.measurement_time_s(), m.height_m(), m.sigma_m());
+  }
+  void on(const msg::VehicleEstimate& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
+    count("vehicle/estimate");
+    to_mcap(m, m.time_s());
+    std::array<double, 9> sigma{};
+    for (int i = 0; i < 9; ++i) sigma[i] = std::sqrt(std::max(0.0, m.covariance()[10 * i]));
+    estimate_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.euler_rad(),
+                      m.body_rates_radps(), m.accel_bias_mps2(), m.gyro_bias_radps(), sigma,
+                      m.fixes_accepted(), m.fixes_rejected(), m.fix_nis());
+    if (TickRecord* r = ticks_.at(m.tick(), m.time_s())) {
+      EstimateRecord e;
+      e.vehicle = from_msg(m);
+      for (int i = 0; i < 9; ++i) {
+        for (int j = 0; j < 9; ++j) e.covariance(i, j) = m.covariance()[9 * i + j];
+      }
+      r->estimate = e;
+    }
+  }
+
   void write_metrics() {
     drain();
     flush();
@@ -646,7 +723,8 @@ class Recorder final : public service::Service {
   double last_time_s_ = 0.0;
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
   Csv clock_csv_, state_csv_, events_csv_, end_csv_, ack_csv_, target_csv_, proximity_csv_,
-      avoidance_csv_, motors_csv_, debug_csv_, status_csv_;
+      avoidance_csv_, motors_csv_, debug_csv_, status_csv_, wind_csv_, imu_csv_, fix_csv_,
+      altimeter_csv_, estimate_csv_;
   std::optional<mcap::Writer> mcap_;
   std::map<std::string, std::pair<std::uint16_t, std::uint32_t>> mcap_channels_;  // id, sequence
   template <typename Msg>
@@ -678,6 +756,11 @@ class Recorder final : public service::Service {
   service::Input<msg::MotorCommand>& motors_ = record<msg::MotorCommand>();
   service::Input<msg::ControlDebug>& debug_ = record<msg::ControlDebug>();
   service::Input<msg::ControlStatus>& status_ = record<msg::ControlStatus>();
+  service::Input<msg::WindState>& wind_ = record<msg::WindState>();
+  service::Input<msg::ImuSample>& imu_ = record<msg::ImuSample>();
+  service::Input<msg::PositionFix>& fix_ = record<msg::PositionFix>();
+  service::Input<msg::AltimeterSample>& altimeter_ = record<msg::AltimeterSample>();
+  service::Input<msg::VehicleEstimate>& estimate_ = record<msg::VehicleEstimate>();
 };
 
 }  // namespace

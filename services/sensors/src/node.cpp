@@ -4,6 +4,7 @@
 #include <memory>
 #include <optional>
 
+#include "sensors/navigation.hpp"
 #include "sensors/proximity.hpp"
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
@@ -14,7 +15,9 @@ namespace {
 
 const char* kAbout =
     "uav_sensors: rasterises the scenario's world into an OctoMap and casts the eight\n"
-    "proximity beams N, S, E, W, NE, NW, SE, SW (fixed to the body) over it.\n";
+    "proximity beams N, S, E, W, NE, NW, SE, SW (fixed to the body) over it. With the\n"
+    "navigation sensors on (sensors.imu, position_rate_hz, altimeter_rate_hz): an IMU each\n"
+    "step, a delayed position fix and an altimeter, seeded, each with its measurement time.\n";
 
 constexpr std::size_t kMaxMapBytes = 4194304;  // the IDL bound of OctomapMsg::data
 
@@ -28,6 +31,7 @@ msg::Proximity to_proximity(const std::array<BeamReading, 8>& beams, const Vehic
   for (std::size_t i = 0; i < beams.size(); ++i) {
     msg::Beam& b = m.beams()[i];
     b.hit(beams[i].hit);
+    b.status(static_cast<std::uint8_t>(beams[i].status));
     b.range_m(beams[i].range_m);
     b.origin_m(to_array(beams[i].origin_m));
     b.direction(to_array(beams[i].direction));
@@ -47,6 +51,9 @@ class SensorsService final : public service::Service {
     const Scenario& s = scenario();
     map_ = world::build_map(s.world);
     sensors_.emplace(*map_, s.sensors);
+    if (s.sensors.navigation()) {
+      navigation_.emplace(s.sensors, s.run.rate_hz, s.run.dt() * period_ticks());
+    }
     msg::OctomapMsg m;
     m.vehicle_id(vehicle_id());
     m.tick(-1);
@@ -66,17 +73,57 @@ class SensorsService final : public service::Service {
 
   void step(const service::TickInfo&) override {
     const VehicleSample vehicle = from_msg(*state_);
+    if (navigation_) publish(navigation_->step(vehicle));
     msg::Proximity m =
         to_proximity(sensors_->cast(vehicle), vehicle, vehicle_id(), scenario().sensors.range_m);
     beams_.write(m);
   }
 
+  void publish(const NavigationReadings& r) {
+    const std::uint32_t id = vehicle_id();
+    if (r.imu) {
+      msg::ImuSample m;
+      m.vehicle_id(id);
+      m.tick(r.imu->tick);
+      m.time_s(r.imu->time_s);
+      m.dt_s(r.imu->dt_s);
+      m.accel_mps2(to_array(r.imu->accel_mps2));
+      m.gyro_radps(to_array(r.imu->gyro_radps));
+      imu_.write(m);
+    }
+    if (r.fix) {
+      msg::PositionFix m;
+      m.vehicle_id(id);
+      m.tick(r.fix->tick);
+      m.time_s(r.fix->time_s);
+      m.measurement_time_s(r.fix->measurement_time_s);
+      m.position_m(to_array(r.fix->position_m));
+      m.sigma_m(to_array(r.fix->sigma_m));
+      fix_.write(m);
+    }
+    if (r.altimeter) {
+      msg::AltimeterSample m;
+      m.vehicle_id(id);
+      m.tick(r.altimeter->tick);
+      m.time_s(r.altimeter->time_s);
+      m.measurement_time_s(r.altimeter->measurement_time_s);
+      m.height_m(r.altimeter->height_m);
+      m.sigma_m(r.altimeter->sigma_m);
+      altimeter_.write(m);
+    }
+  }
+
   service::Input<msg::VehicleState>& state_ =
       input<msg::VehicleState>(service::Tick::kCurrent, service::Need::kRequired, "beam origins");
   service::Output<msg::OctomapMsg>& map_out_ = output<msg::OctomapMsg>("latched, once");
+  service::Output<msg::ImuSample>& imu_ = output<msg::ImuSample>("each step (sensors.imu)");
+  service::Output<msg::PositionFix>& fix_ = output<msg::PositionFix>("at sensors.position_rate_hz");
+  service::Output<msg::AltimeterSample>& altimeter_ =
+      output<msg::AltimeterSample>("at sensors.altimeter_rate_hz");
   service::Output<msg::Proximity>& beams_ = answer<msg::Proximity>("each tick: its answer");
   std::unique_ptr<octomap::OcTree> map_;
   std::optional<ProximitySensors> sensors_;
+  std::optional<NavigationSensors> navigation_;
 };
 
 }  // namespace

@@ -66,6 +66,7 @@ ProximitySensors::ProximitySensors(const octomap::OcTree& map, const SensorsConf
 
 BeamReading ProximitySensors::cast_beam(const Vec3& origin, const Vec3& direction) const {
   BeamReading r;
+  r.status = BeamStatus::kOutOfRange;
   r.origin_m = origin;
   r.direction = direction;
   r.range_m = config_.range_m;
@@ -95,6 +96,7 @@ BeamReading ProximitySensors::cast_beam(const Vec3& origin, const Vec3& directio
           std::max(start, entry_distance(origin, direction, centre - half, centre + half));
       if (range <= config_.range_m) {
         r.hit = true;
+        r.status = BeamStatus::kValid;
         r.range_m = range;
       }
     }
@@ -130,15 +132,25 @@ std::array<BeamReading, kBeamCount> ProximitySensors::cast(const VehicleSample& 
     BeamReading& r = readings[b];
     r = cast_beam(vehicle.position_m, (body_to_world * beam_direction_body(b)).normalized());
     // Draw every number a beam may need before looking at the reading, so the sequence of draws
-    // does not depend on what was hit.
-    const bool dropped = dropout && uniform() < config_.noise_dropout;
-    const double noise = range_noise ? config_.noise_range_sigma_m * standard_normal() : 0.0;
-    if (!r.hit) continue;
-    if (dropped) {
+    // does not depend on what was hit (nor on the model: tof uses the same two draws).
+    const double u = dropout ? uniform() : 1.0;
+    const double z = range_noise ? standard_normal() : 0.0;
+    if (!r.hit) continue;  // kOutOfRange from cast_beam
+    bool dropped, sigma_fail = false;
+    if (config_.tof) {
+      // A weaker return from farther away: the signal fails with probability p (r / d0)^2.
+      const double share = r.range_m / config_.range_m;
+      dropped = u < config_.noise_dropout * share * share;
+      sigma_fail = std::abs(z) > 3.0;
+    } else {
+      dropped = u < config_.noise_dropout;
+    }
+    if (dropped || sigma_fail) {
       r.hit = false;
+      r.status = dropped ? BeamStatus::kSignalFail : BeamStatus::kSigmaFail;
       r.range_m = config_.range_m;
     } else {
-      r.range_m = std::clamp(r.range_m + noise, 0.0, config_.range_m);
+      r.range_m = std::clamp(r.range_m + config_.noise_range_sigma_m * z, 0.0, config_.range_m);
     }
     r.hit_point_m = r.origin_m + r.range_m * r.direction;
   }

@@ -43,6 +43,20 @@ inline VehicleSample from_msg(const msg::VehicleState& m) {
   return s;
 }
 
+// An estimate as the vehicle sample the controller and avoidance fly on (motors_cut false and no
+// command tick: the estimator knows neither).
+inline VehicleSample from_msg(const msg::VehicleEstimate& m) {
+  VehicleSample s;
+  s.tick = m.tick();
+  s.time_s = m.time_s();
+  s.position_m = to_vec(m.position_m());
+  s.velocity_mps = to_vec(m.velocity_mps());
+  s.euler_rad = to_vec(m.euler_rad());
+  s.body_rates_radps = to_vec(m.body_rates_radps());
+  s.euler_rates_radps = to_vec(m.euler_rates_radps());
+  return s;
+}
+
 inline msg::TargetState to_msg(const TargetSample& t, std::uint32_t vehicle_id) {
   msg::TargetState m;
   m.vehicle_id(vehicle_id);

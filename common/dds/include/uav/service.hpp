@@ -68,6 +68,10 @@ struct Port {
   Tick tick = Tick::kNewest;
   Need need = Need::kRequired;
   std::string note;
+  // An input of a topic written more sparsely than its writer steps (a 20 Hz position fix from
+  // 200 Hz sensors): its samples are tagged with the multiples of this many ticks, which the
+  // scenario fixes for every service alike; 0: every step of its writer.
+  std::uint32_t period_ticks = 0;
 };
 
 // The tick a step runs for.
@@ -117,6 +121,8 @@ class PortBase {
   PortBase(const PortBase&) = delete;
   PortBase& operator=(const PortBase&) = delete;
   const Port& port() const { return port_; }
+  // See Port::period_ticks; declared with the port, before the service runs.
+  void set_period_ticks(std::uint32_t p) { port_.period_ticks = p; }
   virtual void open(dds::Participant& participant, const std::string& profile) = 0;
   virtual void close() = 0;
   virtual int matched() const = 0;
@@ -158,6 +164,10 @@ class Input final : public detail::InputBase {
   template <typename T>
   struct HasTick<T, std::void_t<decltype(std::declval<const T&>().tick())>> : std::true_type {};
   static constexpr bool kTicked = HasTick<Msg>::value;
+  template <typename T, typename = void>
+  struct HasTime : std::false_type {};
+  template <typename T>
+  struct HasTime<T, std::void_t<decltype(std::declval<const T&>().time_s())>> : std::true_type {};
 
  public:
   using Callback = std::function<void(const Msg&)>;
@@ -213,7 +223,7 @@ class Input final : public detail::InputBase {
   }
   std::uint64_t superseded() const override { return reader_ ? reader_->superseded() : 0; }
   std::optional<TickInfo> stamp() const override {
-    if constexpr (std::is_same_v<Msg, msg::SimClock> || std::is_same_v<Msg, msg::VehicleState>) {
+    if constexpr (kTicked && HasTime<Msg>::value) {
       if (value_) return TickInfo{value_->tick(), value_->time_s(), 0.0};
     }
     return std::nullopt;
@@ -280,6 +290,15 @@ class Service {
     static_assert(!std::is_same_v<Msg, msg::LockstepAck>, "acks are read with acks()");
     return add_input<Msg>(tick, need, std::move(note), nullptr);
   }
+  // An input that only some runs have (the controller reads vehicle/estimate in a run with an
+  // estimator, vehicle/state otherwise): declared when `present`, nullptr otherwise. --help and
+  // --ports, which describe every run, list it always.
+  template <typename Msg>
+  Input<Msg>* input_if(bool present, Tick tick, Need need = Need::kRequired,
+                       std::string note = {}) {
+    if (!present && !describing()) return nullptr;
+    return &input<Msg>(tick, need, std::move(note));
+  }
   // Every sample of `Msg` to `each`, from the listener thread (lock what it touches).
   template <typename Msg>
   Input<Msg>& input(std::function<void(const Msg&)> each, std::string note = {}) {
@@ -343,6 +362,8 @@ class Service {
   std::string answer_topic_of(const std::string& service) const;
   const ServiceOptions& options() const { return options_; }
   bool lockstep() const { return options_.scenario.run.mode == TimeMode::kLockstep; }
+  // Made for --help or --ports (no scenario file, no run): describing every run at once.
+  bool describing() const { return options_.scenario_file.empty(); }
   std::uint32_t vehicle_id() const { return options_.scenario.run.vehicle_id; }
   dds::Participant& participant() { return *participant_; }
   // Answers `tick` on this role's ack topic (table::ack_topic).

@@ -86,6 +86,11 @@ UAV_TOPIC(AvoidanceCommand, "avoidance/command");
 UAV_TOPIC(MotorCommand, "control/motors");
 UAV_TOPIC(ControlDebug, "control/debug");
 UAV_TOPIC(ControlStatus, "control/status");
+UAV_TOPIC(ImuSample, "sensors/imu");
+UAV_TOPIC(PositionFix, "sensors/position");
+UAV_TOPIC(AltimeterSample, "sensors/altimeter");
+UAV_TOPIC(WindState, "world/wind");
+UAV_TOPIC(VehicleEstimate, "vehicle/estimate");
 
 #undef UAV_TOPIC
 

@@ -102,6 +102,52 @@ inline std::string invalid_reason(const msg::Proximity& m) {
   return "";
 }
 
+inline std::string invalid_reason(const msg::ImuSample& m) {
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  if (!detail::in(m.dt_s(), 0.0, 10.0)) return "dt_s out of [0, 10] s";
+  if (!detail::all_in(m.accel_mps2(), -1e4, 1e4)) return "accel_mps2 out of range";
+  if (!detail::all_in(m.gyro_radps(), -kMaxRate_radps, kMaxRate_radps)) return "gyro_radps";
+  return "";
+}
+inline std::string invalid_reason(const msg::PositionFix& m) {
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  if (!detail::in(m.measurement_time_s(), 0.0, m.time_s())) return "measurement_time_s";
+  if (!detail::all_in(m.position_m(), -kMaxPosition_m, kMaxPosition_m)) return "position_m";
+  if (!detail::all_in(m.sigma_m(), 0.0, 1e4)) return "sigma_m out of range";
+  return "";
+}
+inline std::string invalid_reason(const msg::AltimeterSample& m) {
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  if (!detail::in(m.measurement_time_s(), 0.0, m.time_s())) return "measurement_time_s";
+  if (!detail::in(m.height_m(), -kMaxPosition_m, kMaxPosition_m)) return "height_m";
+  if (!detail::in(m.sigma_m(), 0.0, 1e4)) return "sigma_m out of range";
+  return "";
+}
+inline std::string invalid_reason(const msg::WindState& m) {
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  if (!detail::all_in(m.velocity_mps(), -kMaxSpeed_mps, kMaxSpeed_mps)) return "velocity_mps";
+  if (!detail::all_in(m.mean_mps(), -kMaxSpeed_mps, kMaxSpeed_mps)) return "mean_mps";
+  return "";
+}
+inline std::string invalid_reason(const msg::VehicleEstimate& m) {
+  using detail::all_in;
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  const double pi = 3.14159265358979323846 + kAngleSlack_rad;
+  if (!all_in(m.position_m(), -kMaxPosition_m, kMaxPosition_m)) return "position_m out of range";
+  if (!all_in(m.velocity_mps(), -kMaxSpeed_mps, kMaxSpeed_mps)) return "velocity_mps out of range";
+  if (!all_in(m.euler_rad(), -pi, pi) || std::abs(m.euler_rad()[1]) > pi / 2) {
+    return "euler_rad outside the ZYX ranges";
+  }
+  if (!all_in(m.body_rates_radps(), -kMaxRate_radps, kMaxRate_radps)) return "body rates";
+  for (double v : m.euler_rates_radps()) {
+    if (!std::isfinite(v)) return "euler_rates_radps not finite";
+  }
+  for (double v : m.covariance()) {
+    if (!std::isfinite(v)) return "covariance not finite";
+  }
+  return "";
+}
+
 inline std::string invalid_reason(const msg::ControlDebug& m) {
   return detail::common(m.tick(), m.time_s());
 }

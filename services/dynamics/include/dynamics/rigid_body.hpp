@@ -8,7 +8,9 @@
 // Frames follow uav/math.hpp: world z up, body FLU, attitude published as ZYX Euler angles.
 // Rotor positions and spin directions come from uav/rotors.hpp. Each rotor pushes T_i along body
 // +z at its position and reacts on the body with -spin_i * (k_tau / k_f) * T_i about body z.
-// Inputs (thrusts, test wrench) are held constant over a step(), like a zero-order hold.
+// With vehicle.ground_effect each rotor's thrust is scaled by Cheeseman and Bennett's factor at
+// its hub's height (the reaction torque follows the commanded thrust).
+// Inputs (thrusts, wind, test wrench) are held constant over a step(), like a zero-order hold.
 //
 // config.integrator picks how a step() is integrated: kFast (default) takes
 // config.physics_substeps fixed Runge-Kutta 4 steps on the engine's equations of motion;
@@ -49,6 +51,11 @@ class RigidBody {
   // world frame applied at the centre of mass, and a torque in the body frame. Held until changed.
   void set_external_wrench_for_test(const math::Vec3& force_world_n,
                                     const math::Vec3& torque_body_nm);
+
+  // The wind, world frame [m/s], held until changed: the drag acts on the velocity through the
+  // air (the body's less the wind's), so without drag coefficients the wind does nothing. Throws
+  // std::invalid_argument unless finite.
+  void set_wind(const math::Vec3& wind_world_mps);
 
   // Overwrites position, world velocity, attitude (ZYX Euler) and body rates. The sample's time,
   // tick, Euler rates (derived from the body rates) and motors_cut flag are ignored. Throws

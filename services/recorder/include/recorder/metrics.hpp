@@ -4,6 +4,7 @@
 // per tick, however long the run.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -16,13 +17,36 @@
 
 namespace uav::recorder {
 
+// The estimator's output at a tick: the sample it flies on and the 9 x 9 covariance of position,
+// velocity and attitude (a world-frame small rotation).
+struct EstimateRecord {
+  VehicleSample vehicle;
+  Eigen::Matrix<double, 9, 9> covariance = Eigen::Matrix<double, 9, 9>::Zero();
+};
+
 struct TickRecord {
   std::int64_t tick = 0;
   double time_s = 0.0;
   std::optional<VehicleSample> vehicle;
   std::optional<TargetSample> target;
-  std::optional<bool> tilt_saturated;  // from control/debug
-  std::optional<double> clearance_m;   // surface to nearest occupied voxel (obstacle worlds)
+  std::optional<bool> tilt_saturated;      // from control/debug
+  std::optional<double> clearance_m;       // surface to nearest occupied voxel (obstacle worlds)
+  std::optional<EstimateRecord> estimate;  // vehicle/estimate (runs with an estimator)
+};
+
+// The estimate against the truth, after settle_s: RMS and largest error of position [m],
+// velocity [m/s] and attitude (the angle of R_true R_est^T [rad]), and, where the covariance is
+// positive definite (not the truth passed through), the normalised estimation error squared of
+// the 9 errors: its mean (9 for a consistent filter) and the fraction of ticks inside its
+// two-sided 95 % chi-square bounds [2.70, 19.02].
+struct EstimationMetrics {
+  std::int64_t ticks = 0;
+  double position_rms_m = 0.0, position_max_m = 0.0;
+  double velocity_rms_mps = 0.0, velocity_max_mps = 0.0;
+  double attitude_rms_rad = 0.0, attitude_max_rad = 0.0;
+  std::int64_t nees_ticks = 0;
+  double nees_mean = 0.0;
+  double nees_within_95 = 0.0;
 };
 
 struct MetricsConfig {
@@ -111,6 +135,7 @@ struct Metrics {
     double wait_us_per_tick = 0.0;
   };
   std::map<std::string, ServiceTime> service_time;
+  std::optional<EstimationMetrics> estimation;  // runs with an estimator
 };
 
 // Horizontal distance vehicle-target: the report's 2D distance (section 5.1).
@@ -127,12 +152,17 @@ class MetricsAccumulator {
   std::int64_t ticks() const { return ticks_; }
 
  private:
+  void add_estimate(const EstimateRecord& e, const VehicleSample& truth);
   MetricsConfig c_;
   Metrics m_;  // the running maxima, minima and counts
   double sum_ = 0.0, sum_sq_ = 0.0;
   std::int64_t n_ = 0, saturated_ = 0, debug_ticks_ = 0, ticks_ = 0;
   bool in_contact_ = false;
   std::int64_t last_command_ = -1;
+  // Estimation: sums of squares and the NEES over the ticks after settle with an estimate.
+  EstimationMetrics est_;
+  double est_p2_ = 0.0, est_v2_ = 0.0, est_a2_ = 0.0, nees_sum_ = 0.0;
+  std::int64_t nees_in_ = 0;
 };
 
 // The same over a whole run at once (the records in tick order).

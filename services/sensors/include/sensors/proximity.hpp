@@ -2,8 +2,8 @@
 //
 //   input   the map (occupied voxels; everything else unknown), SensorsConfig, and one vehicle
 //           sample per call (position and ZYX attitude)
-//   output  per beam, in the order N, S, E, W, NE, NW, SE, SW: whether it hit, the range from the
-//           vehicle centre, the world origin and unit direction, and the hit point
+//   output  per beam, in the order N, S, E, W, NE, NW, SE, SW: whether it hit and its status, the
+//           range from the vehicle centre, the world origin and unit direction, and the hit point
 //
 // The beams are fixed to the body: they start at the vehicle centre and turn with yaw and tilt
 // with roll and pitch (world direction = R(roll, pitch, yaw) * body direction). N is forward
@@ -26,12 +26,22 @@
 // seeded with noise_seed, a fixed number per beam and call whatever the beams hit, and are turned
 // into uniform and Gaussian numbers by code of our own (Box-Muller), so the same seed and the
 // same sequence of calls give the same readings with any standard library.
+//
+// Time-of-flight model (tof, a VL53L1X-class ranger; the same draws as above): a hit at ideal
+// range r fails with probability p (r / range_m)^2 (a weaker return from farther away: p at the
+// full range) with status kSignalFail; otherwise, when its noise draw lies beyond 3 sigma, it
+// fails with status kSigmaFail (an outlier the ranger flags instead of reporting); otherwise
+// it is a valid noisy range. A failed beam reports no hit (range = range_m), as a dropped one.
+//
+// Status: kValid for a hit, kOutOfRange when nothing is within range, kSignalFail for a beam that
+// hit but dropped out (both models), kSigmaFail (tof only) as above.
 #pragma once
 
 #include <octomap/OcTree.h>
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <random>
 
 #include "uav/math.hpp"
@@ -59,8 +69,17 @@ inline constexpr std::array<const char*, kBeamCount> kBeamNames = {"N",  "S",  "
 // Unit direction of a beam in the body frame (FLU).
 math::Vec3 beam_direction_body(std::size_t beam);
 
+// The ranger's verdict on a reading (VL53L1X-like range status codes).
+enum class BeamStatus : std::uint8_t {
+  kValid = 0,       // a hit, range_m valid
+  kSigmaFail = 1,   // tof: the noise draw beyond 3 sigma, no hit reported
+  kSignalFail = 2,  // dropped out (tof: probability growing with range^2), no hit reported
+  kOutOfRange = 4,  // nothing within range_m
+};
+
 struct BeamReading {
   bool hit = false;
+  BeamStatus status = BeamStatus::kOutOfRange;
   double range_m = 0.0;                         // [m] from origin; range_max when no hit
   math::Vec3 origin_m = math::Vec3::Zero();     // world frame, the vehicle centre
   math::Vec3 direction = math::Vec3::UnitX();   // world frame, unit
