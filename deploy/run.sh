@@ -510,7 +510,11 @@ if [ "$figures" -eq 0 ]; then
   :  # --no-figures: neither the figures nor the report page (a sweep's runs)
 elif [ -f "$out/vehicle_state.csv" ] && [ -s "$out/vehicle_state.csv" ]; then
   if "$tools/plot" "$out" >"$logs/plot.log" 2>&1; then
-    echo "figures: $out/{trajectory,distance,forces,controls}.png"
+    if [ -f "$out/estimation.png" ]; then
+      echo "figures: $out/{trajectory,distance,forces,controls,estimation}.png"
+    else
+      echo "figures: $out/{trajectory,distance,forces,controls}.png"
+    fi
   else
     echo "run.sh: tools/plot failed (see $logs/plot.log)" >&2
   fi

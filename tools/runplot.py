@@ -341,6 +341,10 @@ class Run:
         self.footprint = table("world_footprint.csv")
         self.clearance = table("vehicle_clearance.csv")
         self.events = table("sim_events.csv")
+        # Runs with an estimator, wind or a position fix (scenario 5).
+        self.estimate = table("vehicle_estimate.csv")
+        self.wind = table("world_wind.csv")
+        self.fixes = table("sensors_position.csv")
         for name, t in (("vehicle_state.csv", self.vehicle), ("target_state.csv", self.target),
                         ("control_debug.csv", self.debug)):
             if name in required and (t is None or "time_s" not in t):
