@@ -179,6 +179,40 @@ TEST(Params, AHugeFileIsRefusedBeforeItIsParsed) {
   std::remove(path.c_str());
 }
 
+TEST(Params, TheEstimatorAndItsSensorsAreCheckedTogether) {
+  // GIVEN a run with the EKF as its estimator
+  const std::string base =
+      "services: {dynamics: uav_dynamics, controller: uav_controller, sensors: uav_sensors, "
+      "estimator: uav_estimator}\nworld: {obstacles: [{type: box, center: [5, 0, 1], size: [1, "
+      "1, 2]}]}\n";
+  // THEN it needs the IMU and a fix, naming the keys
+  EXPECT_NE(expect_refused(base).find("sensors.imu"), std::string::npos);
+  const std::string sensors = "sensors: {imu: true, position_rate_hz: 20";
+  // AND a fix rate must divide the sensors' rate, the estimator step with the sensors, and its
+  // history reach back as far as the fix's latency
+  EXPECT_NE(expect_refused(base + "sensors: {imu: true, position_rate_hz: 30}\n")
+                .find("sensors.position_rate_hz = 30"),
+            std::string::npos);
+  EXPECT_NE(expect_refused(base + sensors + "}\nestimator: {rate_hz: 50}\n")
+                .find("estimator.rate_hz = 50"),
+            std::string::npos);
+  EXPECT_NE(
+      expect_refused(base + sensors + ", position_latency_s: 0.8}\n").find("estimator.history_s"),
+      std::string::npos);
+  EXPECT_NO_THROW(Scenario::parse(base + sensors + "}\n", "ok.yaml"));
+  // AND the truth passed through needs no sensors; unknown wind keys are refused
+  EXPECT_NO_THROW(
+      Scenario::parse("services: {dynamics: uav_dynamics, controller: uav_controller, estimator: "
+                      "uav_estimator_truth}\n",
+                      "truth.yaml"));
+  EXPECT_NE(expect_refused(std::string(kMinimal) + "wind: {gust: 1}\n").find("gust"),
+            std::string::npos);
+  const Scenario w =
+      Scenario::parse(std::string(kMinimal) + "wind: {mean_mps: [0, 3, 0]}\n", "w.yaml");
+  EXPECT_TRUE(w.wind.enabled());
+  EXPECT_FALSE(Scenario::parse(kMinimal, "calm.yaml").wind.enabled());
+}
+
 TEST(Params, MissingFileIsNamed) {
   try {
     Scenario::load("no/such/file.yaml");

@@ -614,6 +614,51 @@ TEST(PlantTest, RotorDragGrowsWithTheRotorSpeeds) {
   EXPECT_NEAR(body.state().velocity_mps.z(), 0.0, 1e-9);
 }
 
+TEST(PlantTest, TheWindDragsABodyAtRestToTheWindsSpeed) {
+  // GIVEN a level body at rest, linear drag 0.5 N/(m/s) on x and y, in a 3 m/s wind along y
+  VehicleConfig c = high_vehicle();
+  c.drag_linear = {0.5, 0.5, 0.0};
+  RigidBody body(c);
+  body.set_wind(Vec3(0.0, 3.0, 0.0));
+  // WHEN 2 s are integrated (gravity free: a test wrench holds the weight)
+  body.set_external_wrench_for_test(Vec3(0.0, 0.0, c.mass_kg * kGravity), Vec3::Zero());
+  run(body, 200, 0.01);
+  // THEN the drag acts on the velocity through the air: v_y = 3 (1 - e^(-k t / m)), v_x = 0
+  EXPECT_NEAR(body.state().velocity_mps.y(), 3.0 * (1.0 - std::exp(-0.5 * 2.0 / c.mass_kg)), 1e-7);
+  EXPECT_NEAR(body.state().velocity_mps.x(), 0.0, 1e-12);
+  // AND without drag the same wind does nothing
+  RigidBody bare(high_vehicle());
+  bare.set_wind(Vec3(0.0, 3.0, 0.0));
+  run(bare, 100, 0.01);
+  EXPECT_EQ(bare.state().velocity_mps.y(), 0.0);
+  EXPECT_THROW(body.set_wind(Vec3(kNaN, 0.0, 0.0)), std::invalid_argument);
+}
+
+TEST(PlantTest, TheGroundEffectLiftsAHoverNearTheGround) {
+  // GIVEN hover thrust, level, with the rotor hubs at z = R (one rotor radius above the ground)
+  VehicleConfig c = high_vehicle();
+  c.ground_effect = true;
+  c.rotor_radius_m = 0.1;
+  RigidBody body(c);
+  VehicleSample s = body.state();
+  s.position_m = Vec3(0.0, 0.0, 0.1);
+  body.set_state(s);
+  const double t = hover_thrust(c);
+  body.set_motor_thrusts({t, t, t, t});
+  // WHEN one short step is taken (far from the feet' contact: the gear is 5 cm below)
+  body.step(0.001);
+  // THEN the thrust is m g / (1 - (R / 4 z)^2) = m g 16/15: an upward acceleration of g / 15
+  EXPECT_NEAR(body.state().velocity_mps.z(), kGravity / 15.0 * 0.001, 1e-6);
+  // AND high up the same command hovers
+  VehicleConfig high = high_vehicle();
+  high.ground_effect = true;
+  high.rotor_radius_m = 0.1;
+  RigidBody far(high);
+  far.set_motor_thrusts({t, t, t, t});
+  far.step(0.001);
+  EXPECT_NEAR(far.state().velocity_mps.z(), 0.0, 1e-6);
+}
+
 TEST(RigidBodyTest, RejectsInvalidArguments) {
   // GIVEN a body
   const VehicleConfig c;

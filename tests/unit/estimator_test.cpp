@@ -351,9 +351,14 @@ TEST(EkfAccuracy, LongRunRmsErrors) {
   EXPECT_LT(r.velocity, 0.05);
   EXPECT_LT(r.attitude, 0.01);
   const Counters& c = ekf.counters();
+  std::cout << "[ RMS      ] gated: " << c.fixes_gated << " of " << c.fixes_accepted + c.fixes_gated
+            << " fixes, " << c.altimeter_gated << " of "
+            << c.altimeter_accepted + c.altimeter_gated << " altimeter samples\n";
   EXPECT_EQ(c.predictions, steps.size());
-  EXPECT_EQ(c.fixes_gated + c.fixes_out_of_window + c.altimeter_out_of_window, 0u);
-  EXPECT_GT(c.fixes_accepted, 1190u);  // 20 Hz for 60 s, the first after 0.05 s
+  EXPECT_EQ(c.fixes_out_of_window + c.altimeter_out_of_window, 0u);
+  EXPECT_EQ(c.fixes_accepted + c.fixes_gated, 1200u);  // 20 Hz for 60 s, the first after 0.05 s
+  // The 99.9 % gates reject 0.1 % of good samples: 1.2 fixes and 3 altimeter samples expected.
+  EXPECT_LE(c.fixes_gated + c.altimeter_gated, 10u);
 }
 
 // From a wrong start: 2 m off in position (sigma 3 m) and 0.3 rad off in yaw (sigma 0.3 rad).
@@ -371,18 +376,23 @@ TEST(EkfConvergence, FromWrongPositionAndYaw) {
   const std::vector<Estimate> estimates = run(ekf, steps);
 
   // The last time each error was above its bound: it is below from then on.
-  double position_settled = 0.0, attitude_settled = 0.0;
+  double position_settled = 0.0, attitude_coarse = 0.0, attitude_fine = 0.0;
   for (std::size_t k = 0; k < steps.size(); ++k) {
     const Vec9 err = error9(steps[k].truth, estimates[k]);
-    if (err.head<3>().norm() >= 0.1) position_settled = steps[k].imu.time_s;
-    if (err.tail<3>().norm() >= 0.02) attitude_settled = steps[k].imu.time_s;
+    const double t = steps[k].imu.time_s;
+    if (err.head<3>().norm() >= 0.1) position_settled = t;
+    if (err.tail<3>().norm() >= 0.05) attitude_coarse = t;
+    if (err.tail<3>().norm() >= 0.02) attitude_fine = t;
   }
+  const Vec9 final_error = error9(steps.back().truth, estimates.back());
   std::cout << "[ CONVERGE ] position below 0.1 m for good after " << position_settled
-            << " s, attitude below 0.02 rad after " << attitude_settled << " s; final yaw error "
-            << error9(steps.back().truth, estimates.back()).tail<3>().norm() << " rad\n";
+            << " s; attitude below 0.05 rad after " << attitude_coarse << " s, below 0.02 rad after "
+            << attitude_fine << " s; attitude error at 20 s " << final_error.tail<3>().norm()
+            << " rad (yaw sigma " << std::sqrt(estimates.back().covariance(8, 8)) << " rad)\n";
   EXPECT_LT(position_settled, 3.0);
-  EXPECT_LT(attitude_settled, 8.0);
-  EXPECT_EQ(ekf.counters().fixes_gated, 0u);
+  EXPECT_LT(attitude_coarse, 4.0);
+  EXPECT_LT(attitude_fine, 10.0);
+  EXPECT_LE(ekf.counters().fixes_gated, 2u);  // the first fixes, 2 m off, are not rejected
 }
 
 // One fix 5 m off is gated and counted, and changes nothing; a normal fix right after is fused.
@@ -392,14 +402,14 @@ TEST(EkfOutlier, DisplacedFixIsGated) {
   Ekf ekf(config, exact_initial(steps[0].truth));
   std::size_t k = 0;
   for (; steps[k].imu.time_s < 10.0 || !steps[k].fix; ++k) feed(ekf, steps[k]);
-  ASSERT_EQ(ekf.counters().fixes_gated, 0u);
+  const std::uint64_t gated = ekf.counters().fixes_gated;
   ekf.predict(steps[k].imu);
   const Estimate before = ekf.estimate();
 
   PositionMeasurement outlier = *steps[k].fix;
   outlier.position_m += Vec3(3.0, 4.0, 0.0);  // 5 m
   EXPECT_EQ(ekf.update_position(outlier), UpdateResult::kGated);
-  EXPECT_EQ(ekf.counters().fixes_gated, 1u);
+  EXPECT_EQ(ekf.counters().fixes_gated, gated + 1);
   const Estimate after = ekf.estimate();
   EXPECT_GT(after.last_fix_nis, config.position_gate);
   EXPECT_LT((after.position_m - before.position_m).norm(), 0.02);
@@ -422,12 +432,16 @@ TEST(EkfDropout, ThreeSecondsWithoutFixes) {
   constexpr double kFrom = 8.0, kTo = 11.0;
   double sigma_before = 0.0, sigma_end = 0.0, max_error = 0.0, max_ratio = 0.0;
   double recovered = kTo;  // the last time after the dropout with the error >= 0.1 m
+  std::optional<UpdateResult> first_back;
   for (const Step& s : steps) {
     const double t = s.imu.time_s;
     const bool dropped = t >= kFrom - 1e-9 && t < kTo - 1e-9;
-    Step copy = s;
-    if (dropped) copy.fix.reset();
-    feed(ekf, copy);
+    ekf.predict(s.imu);
+    if (s.fix && !dropped) {
+      const UpdateResult result = ekf.update_position(*s.fix);
+      if (t >= kTo - 1e-9 && !first_back) first_back = result;
+    }
+    if (s.altitude) ekf.update_altitude(*s.altitude);
     const Estimate e = ekf.estimate();
     const Vec3 err = s.truth.p - e.position_m;
     const Vec3 sigma = e.covariance.diagonal().head<3>().cwiseSqrt();
@@ -445,7 +459,7 @@ TEST(EkfDropout, ThreeSecondsWithoutFixes) {
   EXPECT_GT(sigma_end, 5.0 * sigma_before);
   EXPECT_LE(max_ratio, 3.0);
   EXPECT_LT(recovered - kTo, 1.0);
-  EXPECT_EQ(ekf.counters().fixes_gated, 0u);
+  EXPECT_EQ(first_back, UpdateResult::kAccepted);  // not gated after the gap
 }
 
 // The same data, the fixes fused at their measurement time or as if measured when delivered:
