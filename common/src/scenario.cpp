@@ -210,6 +210,50 @@ Schema wind_schema(WindConfig& c) {
   return s;
 }
 
+Schema detector_schema(DetectorConfig& c) {
+  Schema s("detector");
+  s.number("rate_hz", &c.rate_hz, 0.1, 1000.0, "Hz",
+           "frames per second; run.rate_hz must be a multiple")
+      .number("fov_horizontal_rad", &c.fov_horizontal_rad, 0.01, 3.1, "rad",
+              "field of view, full horizontal angle")
+      .number("fov_vertical_rad", &c.fov_vertical_rad, 0.01, 3.1, "rad",
+              "field of view, full vertical angle")
+      .number("camera_pitch_rad", &c.camera_pitch_rad, -1.5, 1.5, "rad",
+              "optical axis below the body x axis")
+      .number("range_m", &c.range_m, 0.1, 1000.0, "m", "nothing farther is seen")
+      .number("latency_s", &c.latency_s, 0.0, 2.0, "s",
+              "a frame shows the world this long before it arrives")
+      .number("bearing_sigma_rad", &c.bearing_sigma_rad, 0.0, 1.0, "rad", "bearing noise")
+      .number("range_sigma_per_m", &c.range_sigma_per_m, 0.0, 1.0, "",
+              "range noise sigma per metre of range")
+      .number("detection_probability", &c.detection_probability, 0.0, 1.0, "",
+              "probability of seeing a visible person at zero range")
+      .number("detection_probability_far", &c.detection_probability_far, 0.0, 1.0, "",
+              "the same at range_m (linear between)")
+      .number("false_detections", &c.false_detections, 0.0, 10.0, "",
+              "expected false detections per frame")
+      .number("target_height_m", &c.target_height_m, 0.0, 3.0, "m",
+              "the point of the person the camera sees")
+      .integer("seed", &c.seed, 0, 4294967295.0, "seed of the detector's draws");
+  return s;
+}
+
+Schema tracker_schema(TrackerConfig& c) {
+  Schema s("tracker");
+  s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
+           "its tick rate: 0 is run.rate_hz; else run.rate_hz must be a multiple of it")
+      .number("acceleration_psd", &c.acceleration_psd, 1e-6, 1e3, "m^2/s^3",
+              "white acceleration of the person (constant-velocity model)")
+      .number("gate", &c.gate, 0.1, 1e6, "", "chi-square gate on a detection (2 dof)")
+      .number("lost_timeout_s", &c.lost_timeout_s, 0.01, 60.0, "s",
+              "no accepted detection for this long: the track is lost")
+      .number("reacquire_radius_m", &c.reacquire_radius_m, 0.01, 100.0, "m",
+              "lost: a detection this near the prediction restarts the track")
+      .number("initial_velocity_sigma_mps", &c.initial_velocity_sigma_mps, 1e-3, 100.0, "m/s",
+              "velocity uncertainty of a new track");
+  return s;
+}
+
 Schema estimator_schema(EstimatorConfig& c) {
   Schema s("estimator");
   s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
@@ -257,7 +301,17 @@ Schema avoidance_schema(AvoidanceConfig& c) {
       .number("d_on", &c.d_on, 0.0, 50.0, "m", "activation distance")
       .number("d_off", &c.d_off, 0.0, 50.0, "m", "deactivation distance (> d_on)")
       .number("d_soft", &c.d_soft, 0.0, 50.0, "m", "soft entry band")
-      .flag("hysteresis", &c.hysteresis, "avoid-mode hysteresis on (section 4.6)");
+      .flag("hysteresis", &c.hysteresis, "avoid-mode hysteresis on (section 4.6)")
+      .flag("moving_obstacles", &c.moving_obstacles,
+            "a moving obstacle's velocity turns the vortex behind it (report 6.2)")
+      .number("moving_lookahead_s", &c.moving_lookahead_s, 0.0, 10.0, "s",
+              "an approaching obstacle is felt as if this long nearer")
+      .number("moving_min_speed_mps", &c.moving_min_speed_mps, 0.0, 10.0, "m/s",
+              "slower obstacles count as static")
+      .flag("adaptive_influence", &c.adaptive_influence,
+            "doorways: d0 shrinks between opposite walls, no vortex there (report 6.2)")
+      .number("adaptive_margin_m", &c.adaptive_margin_m, 0.0, 5.0, "m",
+              "the shrunk d0 is the centred clearance plus this");
   return s;
 }
 
@@ -303,6 +357,63 @@ std::string stem_of(const std::string& path) {
   return dot == std::string::npos ? base : base.substr(0, dot);
 }
 
+Schema walker_schema(Walker& w, const std::string& where) {
+  Schema s(where);
+  s.number("radius", &w.radius_m, 0.05, 10.0, "m", "cylinder radius")
+      .number("height", &w.height_m, 0.1, 10.0, "m", "cylinder height from the ground")
+      .number("speed", &w.speed_mps, 0.0, 20.0, "m/s", "walking speed along its path")
+      .choice("mode", &w.mode,
+              {{"loop", Walker::Mode::kLoop},
+               {"back_and_forth", Walker::Mode::kBackAndForth},
+               {"random", Walker::Mode::kRandom}},
+              "loop, back_and_forth between the ends, or random between drawn points")
+      .number("start", &w.start_s, 0.0, 1e6, "s", "stands at its first waypoint until then")
+      .integer("seed", &w.seed, 0, 4294967295.0, "random: seed of its points")
+      .vector("bounds", &w.bounds_m, -1e4, 1e4, "m", "random: xmin xmax ymin ymax");
+  return s;
+}
+
+// world.walkers: [{radius, height, speed, mode, waypoints: [[x, y], ...], start, seed, bounds}]
+void load_walkers(const YAML::Node& walkers, const std::string& file, WorldConfig& world) {
+  if (!walkers.IsSequence()) throw ParamError(file + ": world.walkers: expected a list of walkers");
+  std::size_t i = 0;
+  for (auto it = walkers.begin(); it != walkers.end(); ++it, ++i) {
+    const std::string where = "world.walkers[" + std::to_string(i) + "]";
+    const YAML::Node w = *it;
+    if (!w.IsMap()) throw ParamError(file + ": " + where + ": expected a map");
+    Walker walker;
+    YAML::Node rest = YAML::Clone(w);
+    const YAML::Node points = w["waypoints"];
+    if (!points || !points.IsSequence() || points.size() == 0) {
+      throw ParamError(file + ": " + where + ".waypoints: expected a list of [x, y] points");
+    }
+    rest.remove("waypoints");
+    for (std::size_t j = 0; j < points.size(); ++j) {
+      const YAML::Node p = points[j];
+      const std::string at = where + ".waypoints[" + std::to_string(j) + "]";
+      if (!p.IsSequence() || p.size() != 2) {
+        throw ParamError(file + ": " + at + ": expected [x, y]");
+      }
+      std::array<double, 2> xy{};
+      for (std::size_t k = 0; k < 2; ++k) {
+        double v = 0.0;
+        if (!YAML::convert<double>::decode(p[k], v) || !std::isfinite(v) || std::abs(v) > 1e4) {
+          throw ParamError(file + ": " + at + ": " + (p[k].IsScalar() ? p[k].Scalar() : "?") +
+                           " is not a coordinate in [-1e4, 1e4] m");
+        }
+        xy[k] = v;
+      }
+      walker.waypoints_m.push_back(xy);
+    }
+    walker_schema(walker, where).apply(rest, file);
+    const auto& b = walker.bounds_m;
+    if (walker.mode == Walker::Mode::kRandom && (b[0] >= b[1] || b[2] >= b[3])) {
+      throw ParamError(file + ": " + where + ".bounds must be xmin < xmax, ymin < ymax");
+    }
+    world.walkers.push_back(walker);
+  }
+}
+
 void load_world(const YAML::Node& node, const std::string& file, WorldConfig& world) {
   if (!node || node.IsNull()) return;
   YAML::Node scalars = YAML::Clone(node);
@@ -310,6 +421,10 @@ void load_world(const YAML::Node& node, const std::string& file, WorldConfig& wo
   if (node.IsMap() && node["obstacles"]) {
     obstacles = node["obstacles"];
     scalars.remove("obstacles");
+  }
+  if (node.IsMap() && node["walkers"]) {
+    load_walkers(node["walkers"], file, world);
+    scalars.remove("walkers");
   }
   world_schema(world).apply(scalars, file);
   if (!obstacles) return;
@@ -422,7 +537,8 @@ void check_consistency(const Scenario& s) {
                      " (the metrics skip the first settle_s: nothing would be measured)");
   }
   // Multi-rate: each service steps every period_ticks ticks, a whole number.
-  for (const char* role : {"sensors", "target", "avoidance", "controller", "estimator"}) {
+  for (const char* role :
+       {"sensors", "target", "avoidance", "controller", "estimator", "detector", "tracker"}) {
     const double rate = s.rate_hz(role);
     const double ratio = s.run.rate_hz / rate;
     if (std::abs(ratio - std::round(ratio)) > 1e-9 || ratio < 1.0) {
@@ -495,6 +611,8 @@ double Scenario::rate_hz(const std::string& role) const {
   if (role == "avoidance") rate = avoidance.rate_hz;
   if (role == "controller") rate = controller.rate_hz;
   if (role == "estimator") rate = estimator.rate_hz;
+  if (role == "detector") rate = detector.rate_hz;
+  if (role == "tracker") rate = tracker.rate_hz;
   return rate > 0.0 ? rate : run.rate_hz;
 }
 
@@ -525,7 +643,7 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
   s.run.name = stem_of(file);
   const std::set<std::string> sections = {"run",     "vehicle",   "target", "controller",
                                           "sensors", "avoidance", "wind",   "estimator",
-                                          "world",   "services"};
+                                          "detector", "tracker", "world",  "services"};
   std::map<std::string, int> seen;  // section -> line, to refuse a section given twice
   for (const auto& kv : root) {
     if (!kv.first.IsScalar()) throw ParamError(file + ": a section name must be a name");
@@ -538,7 +656,7 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
     if (!sections.count(key)) {
       throw ParamError(file + ":" + std::to_string(kv.first.Mark().line + 1) + ": " + key +
                        ": unknown section (sections: run, vehicle, target, controller, sensors, "
-                       "avoidance, wind, estimator, world, services)");
+                       "avoidance, wind, estimator, detector, tracker, world, services)");
     }
   }
   run_schema(s.run).apply(root["run"], file);
@@ -549,6 +667,8 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
   avoidance_schema(s.avoidance).apply(root["avoidance"], file);
   wind_schema(s.wind).apply(root["wind"], file);
   estimator_schema(s.estimator).apply(root["estimator"], file);
+  detector_schema(s.detector).apply(root["detector"], file);
+  tracker_schema(s.tracker).apply(root["tracker"], file);
   load_world(root["world"], file, s.world);
   load_services(root["services"], file, s.services);
   check_consistency(s);
@@ -581,6 +701,8 @@ std::string describe_parameters() {
   out += avoidance_schema(s.avoidance).describe();
   out += wind_schema(s.wind).describe();
   out += estimator_schema(s.estimator).describe();
+  out += detector_schema(s.detector).describe();
+  out += tracker_schema(s.tracker).describe();
   out += world_schema(s.world).describe();
   return out;
 }

@@ -27,8 +27,8 @@ using Mat9 = Eigen::Matrix<double, 9, 9>;
 
 constexpr double kRateHz = 200.0;
 constexpr double kDt = 1.0 / kRateHz;
-constexpr int kFixPeriodSteps = 10;      // 20 Hz
-constexpr int kFixLatencySteps = 10;     // 0.05 s
+constexpr int kFixPeriodSteps = 10;       // 20 Hz
+constexpr int kFixLatencySteps = 10;      // 0.05 s
 constexpr int kAltimeterPeriodSteps = 4;  // 50 Hz
 const Vec3 kFixSigma(0.03, 0.03, 0.05);
 constexpr double kAltimeterSigma = 0.02;
@@ -114,7 +114,8 @@ std::vector<Step> simulate(std::uint32_t seed, double duration_s) {
       // No interval yet: the instantaneous rate and the specific force of the state at rest.
       const double rate_sigma = std::sqrt(kRateHz);
       imu.dt_s = 0.0;
-      imu.gyro_radps = s.truth.body_rate + bg + c.gyro_noise_density * rate_sigma * imu_noise.vec3();
+      imu.gyro_radps =
+          s.truth.body_rate + bg + c.gyro_noise_density * rate_sigma * imu_noise.vec3();
       imu.accel_mps2 = s.truth.R.transpose() * (-kGravityVector) + ba +
                        c.accel_noise_density * rate_sigma * imu_noise.vec3();
     } else {
@@ -292,8 +293,7 @@ TEST(EkfConsistency, MonteCarloNeesWithinChiSquareBounds) {
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::cout << "[ NEES     ] " << kRuns << " runs x " << kDuration << " s in " << seconds
-            << " s\n";
+  std::cout << "[ NEES     ] " << kRuns << " runs x " << kDuration << " s in " << seconds << " s\n";
 
   for (int b = 0; b < kBlocks; ++b) {
     const double lo = chi_square_quantile(dof[b] * kRuns, -kZ975) / kRuns;
@@ -309,8 +309,8 @@ TEST(EkfConsistency, MonteCarloNeesWithinChiSquareBounds) {
     const double fraction = static_cast<double>(inside) / sums[b].size();
     const double pooled = static_cast<double>(pooled_inside[b]) / pooled_count;
     std::cout << "[ NEES     ] " << name[b] << ": mean " << mean << " (dof " << dof[b] << "); "
-              << kRuns << "-run average inside [" << lo << ", " << hi << "] at "
-              << 100.0 * fraction << " % of " << sums[b].size() << " times; single NEES inside "
+              << kRuns << "-run average inside [" << lo << ", " << hi << "] at " << 100.0 * fraction
+              << " % of " << sums[b].size() << " times; single NEES inside "
               << "their 95 % interval: " << 100.0 * pooled << " %\n";
     if (b == 0) {
       EXPECT_GE(fraction, 0.90) << name[b];
@@ -336,14 +336,14 @@ TEST(EkfAccuracy, LongRunRmsErrors) {
   int n = 0;
   for (std::size_t k = 0; k < steps.size(); k += 20) {
     if (steps[k].imu.time_s < 2.0) continue;
-    nees_sum += nees(error9(steps[k].truth, estimates[k]),
-                     estimates[k].covariance.topLeftCorner<9, 9>());
+    nees_sum +=
+        nees(error9(steps[k].truth, estimates[k]), estimates[k].covariance.topLeftCorner<9, 9>());
     ++n;
   }
   const Estimate& last = estimates.back();
   std::cout << "[ RMS      ] 60 s after 2 s: position " << r.position << " m, velocity "
-            << r.velocity << " m/s, attitude " << r.attitude << " rad; mean NEES "
-            << nees_sum / n << " (9 dof); accel bias error "
+            << r.velocity << " m/s, attitude " << r.attitude << " rad; mean NEES " << nees_sum / n
+            << " (9 dof); accel bias error "
             << (steps.back().accel_bias - last.accel_bias_mps2).norm() << " m/s^2, gyro bias error "
             << (steps.back().gyro_bias - last.gyro_bias_radps).norm() << " rad/s; filter "
             << seconds << " s for " << steps.size() << " samples\n";
@@ -352,8 +352,8 @@ TEST(EkfAccuracy, LongRunRmsErrors) {
   EXPECT_LT(r.attitude, 0.01);
   const Counters& c = ekf.counters();
   std::cout << "[ RMS      ] gated: " << c.fixes_gated << " of " << c.fixes_accepted + c.fixes_gated
-            << " fixes, " << c.altimeter_gated << " of "
-            << c.altimeter_accepted + c.altimeter_gated << " altimeter samples\n";
+            << " fixes, " << c.altimeter_gated << " of " << c.altimeter_accepted + c.altimeter_gated
+            << " altimeter samples\n";
   EXPECT_EQ(c.predictions, steps.size());
   EXPECT_EQ(c.fixes_out_of_window + c.altimeter_out_of_window, 0u);
   EXPECT_EQ(c.fixes_accepted + c.fixes_gated, 1200u);  // 20 Hz for 60 s, the first after 0.05 s
@@ -386,9 +386,10 @@ TEST(EkfConvergence, FromWrongPositionAndYaw) {
   }
   const Vec9 final_error = error9(steps.back().truth, estimates.back());
   std::cout << "[ CONVERGE ] position below 0.1 m for good after " << position_settled
-            << " s; attitude below 0.05 rad after " << attitude_coarse << " s, below 0.02 rad after "
-            << attitude_fine << " s; attitude error at 20 s " << final_error.tail<3>().norm()
-            << " rad (yaw sigma " << std::sqrt(estimates.back().covariance(8, 8)) << " rad)\n";
+            << " s; attitude below 0.05 rad after " << attitude_coarse
+            << " s, below 0.02 rad after " << attitude_fine << " s; attitude error at 20 s "
+            << final_error.tail<3>().norm() << " rad (yaw sigma "
+            << std::sqrt(estimates.back().covariance(8, 8)) << " rad)\n";
   EXPECT_LT(position_settled, 3.0);
   EXPECT_LT(attitude_coarse, 4.0);
   EXPECT_LT(attitude_fine, 10.0);
@@ -558,7 +559,8 @@ TEST(EkfDelayed, OutOfWindow) {
   EXPECT_TRUE(after.position_m == before.position_m);
   EXPECT_TRUE(after.covariance == before.covariance);
 
-  const std::size_t oldest = steps.size() - 1 - static_cast<std::size_t>(std::lround(config.history_s / kDt));
+  const std::size_t oldest =
+      steps.size() - 1 - static_cast<std::size_t>(std::lround(config.history_s / kDt));
   fix.time_s = steps[oldest].imu.time_s;
   fix.position_m = steps[oldest].truth.p;
   EXPECT_EQ(ekf.update_position(fix), UpdateResult::kAccepted);

@@ -240,6 +240,17 @@ struct AvoidanceConfig {
   double d_off = 1.2;   // [m]
   double d_soft = 0.4;  // [m]
   bool hysteresis = true;
+  // Moving obstacles (report 6.2: "account for the velocity vector of moving obstacles"): a hit
+  // on an obstacle moving faster than moving_min_speed_mps turns the vortex to pass behind it,
+  // and one approaching is felt as if moving_lookahead_s nearer (avoidance/vortex_field.hpp).
+  bool moving_obstacles = false;
+  double moving_lookahead_s = 0.6;      // [s]
+  double moving_min_speed_mps = 0.2;    // [m/s]
+  // Doorways and corridors (report 6.2: "an adaptive influence radius d0"): with hits on
+  // opposite sides, d0 shrinks to the centred clearance plus adaptive_margin_m and the vortex,
+  // which cannot take the vehicle round a wall it is between, is left out.
+  bool adaptive_influence = false;
+  double adaptive_margin_m = 0.15;      // [m]
 };
 
 struct Obstacle {
@@ -255,9 +266,55 @@ struct Obstacle {
   double thickness_m = 0.2;                    // wall
 };
 
+// The detector (role detector, report 6.2: "an onboard computer vision module"): a camera on
+// the vehicle that sees the person, publishing detections only, never the truth.
+struct DetectorConfig {
+  double rate_hz = 20.0;            // [Hz] frames; run.rate_hz must be a multiple
+  double fov_horizontal_rad = 1.2;  // [rad] full angle
+  double fov_vertical_rad = 0.9;    // [rad] full angle
+  double camera_pitch_rad = 0.5;    // [rad] optical axis below the body x axis
+  double range_m = 12.0;            // [m] nothing farther is seen
+  double latency_s = 0.05;          // [s] a frame shows the world this long before it arrives
+  double bearing_sigma_rad = 0.01;  // [rad] per bearing angle
+  double range_sigma_per_m = 0.03;  // [-] range noise sigma per metre of range
+  double detection_probability = 0.98;      // [-] at zero range
+  double detection_probability_far = 0.6;   // [-] at range_m (linear between)
+  double false_detections = 0.05;   // [-] expected false detections per frame (Poisson)
+  double target_height_m = 1.0;     // [m] the point of the person it sees (the chest)
+  std::uint32_t seed = 1;
+};
+
+// The tracker (role tracker): a constant-velocity Kalman filter from detections to
+// target/track, the controller's target when the run has one.
+struct TrackerConfig {
+  double rate_hz = 0.0;               // [Hz] 0: run.rate_hz
+  double acceleration_psd = 0.5;      // [m^2/s^3] white acceleration of the person (CV model)
+  double gate = 9.21;                 // chi-square, 2 dof, 99 %: a detection beyond is rejected
+  double lost_timeout_s = 1.0;        // [s] no detection for this long: the track is lost
+  double reacquire_radius_m = 3.0;    // [m] lost: a detection this near the prediction restarts it
+  double initial_velocity_sigma_mps = 1.0;
+};
+
+// A walker (report 6.2's moving obstacles): a person-sized cylinder walking a path at a constant
+// speed, seeded or given; its place is a function of the time alone (uav/walkers.hpp), so every
+// service computes the same walkers from the scenario.
+struct Walker {
+  double radius_m = 0.3;
+  double height_m = 1.8;
+  double speed_mps = 1.0;
+  // loop: back to the first waypoint and on; back_and_forth: turns at each end; random: a walk
+  // between points drawn (seed) in bounds, the waypoints then give only its start.
+  enum class Mode { kLoop, kBackAndForth, kRandom } mode = Mode::kBackAndForth;
+  std::vector<std::array<double, 2>> waypoints_m;  // [m] world x, y; at least one
+  double start_s = 0.0;  // [s] it stands at its first waypoint until then
+  std::uint32_t seed = 1;
+  std::array<double, 4> bounds_m = {-5.0, 25.0, -10.0, 10.0};  // random: xmin xmax ymin ymax
+};
+
 struct WorldConfig {
   double resolution_m = 0.05;
   std::vector<Obstacle> obstacles;
+  std::vector<Walker> walkers;
   std::string map_file;  // an existing .bt/.ot file instead of primitives (empty: none)
   bool empty() const { return obstacles.empty() && map_file.empty(); }
 };
@@ -278,6 +335,8 @@ struct Scenario {
   AvoidanceConfig avoidance;
   WindConfig wind;
   EstimatorConfig estimator;
+  DetectorConfig detector;
+  TrackerConfig tracker;
   WorldConfig world;
   ServicesConfig services;
 

@@ -319,9 +319,15 @@ UpdateResult Ekf::update_position(const PositionMeasurement& fix) {
 
   const UpdateResult result = at_time(fix, &last_fix_nis_);
   switch (result) {
-    case UpdateResult::kAccepted: ++counters_.fixes_accepted; break;
-    case UpdateResult::kGated: ++counters_.fixes_gated; break;
-    case UpdateResult::kOutOfWindow: ++counters_.fixes_out_of_window; break;
+    case UpdateResult::kAccepted:
+      ++counters_.fixes_accepted;
+      break;
+    case UpdateResult::kGated:
+      ++counters_.fixes_gated;
+      break;
+    case UpdateResult::kOutOfWindow:
+      ++counters_.fixes_out_of_window;
+      break;
   }
   return result;
 }
@@ -335,9 +341,15 @@ UpdateResult Ekf::update_altitude(const AltitudeMeasurement& altitude) {
   double nis = 0.0;
   const UpdateResult result = at_time(altitude, &nis);
   switch (result) {
-    case UpdateResult::kAccepted: ++counters_.altimeter_accepted; break;
-    case UpdateResult::kGated: ++counters_.altimeter_gated; break;
-    case UpdateResult::kOutOfWindow: ++counters_.altimeter_out_of_window; break;
+    case UpdateResult::kAccepted:
+      ++counters_.altimeter_accepted;
+      break;
+    case UpdateResult::kGated:
+      ++counters_.altimeter_gated;
+      break;
+    case UpdateResult::kOutOfWindow:
+      ++counters_.altimeter_out_of_window;
+      break;
   }
   return result;
 }

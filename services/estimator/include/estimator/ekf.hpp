@@ -57,19 +57,19 @@ struct EkfConfig {
   double initial_position_sigma_m = 0.5;
   double initial_velocity_sigma_mps = 0.2;
   double initial_attitude_sigma_rad = 0.05;
-  double initial_gyro_bias_sigma = 1.0e-3;   // [rad/s]
-  double initial_accel_bias_sigma = 0.05;    // [m/s^2]
-  double position_gate = 16.27;              // chi-square, 3 dof
-  double altimeter_gate = 10.83;             // chi-square, 1 dof
-  double history_s = 0.5;                    // [s]
+  double initial_gyro_bias_sigma = 1.0e-3;  // [rad/s]
+  double initial_accel_bias_sigma = 0.05;   // [m/s^2]
+  double position_gate = 16.27;             // chi-square, 3 dof
+  double altimeter_gate = 10.83;            // chi-square, 1 dof
+  double history_s = 0.5;                   // [s]
 
   // The scenario's figures: the noises of its sensors section, the rest of its estimator section.
   static EkfConfig from(const SensorsConfig& sensors, const EstimatorConfig& estimator);
 };
 
 struct ImuMeasurement {
-  double time_s = 0.0;  // [s] end of the interval
-  double dt_s = 0.0;    // [s] its length (0: the first sample, no motion to integrate)
+  double time_s = 0.0;             // [s] end of the interval
+  double dt_s = 0.0;               // [s] its length (0: the first sample, no motion to integrate)
   Vec3 accel_mps2 = Vec3::Zero();  // mean specific force over the interval, body frame
   Vec3 gyro_radps = Vec3::Zero();  // mean body rate over the interval
 };
@@ -107,12 +107,12 @@ struct Estimate {
   Vec3 position_m = Vec3::Zero();
   Vec3 velocity_mps = Vec3::Zero();
   Eigen::Quaterniond attitude = Eigen::Quaterniond::Identity();  // body to world
-  Vec3 euler_rad = Vec3::Zero();         // ZYX roll, pitch, yaw of attitude
+  Vec3 euler_rad = Vec3::Zero();                                 // ZYX roll, pitch, yaw of attitude
   Vec3 body_rates_radps = Vec3::Zero();  // the newest gyro sample less the bias estimate
   Vec3 accel_bias_mps2 = Vec3::Zero();
   Vec3 gyro_bias_radps = Vec3::Zero();
   Mat15 covariance = Mat15::Zero();  // error state dp, dv, dtheta, db_a, db_g
-  double last_fix_nis = 0.0;         // normalised innovation squared of the newest fix (fused or not)
+  double last_fix_nis = 0.0;  // normalised innovation squared of the newest fix (fused or not)
 };
 
 class Ekf {

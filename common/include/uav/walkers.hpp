@@ -1,0 +1,63 @@
+// The walkers of a world (report 6.2's moving obstacles): person-sized cylinders that walk their
+// paths at constant speed. A walker's place is a function of the scenario and the time alone, so
+// the sensors (beams), the detector (occlusion), the dynamics (contacts), the recorder
+// (clearance) and the target service (which publishes them on world/walkers) all see the same
+// walkers without waiting for one another.
+//
+// A path is the walker's waypoints as a polyline, walked at speed_mps from start_s on (standing at
+// the first waypoint before): loop closes it back to the first point, back_and_forth turns at each
+// end, random walks between 256 points drawn uniformly in bounds_m from its seed (std::mt19937 and
+// our own mapping to [0, 1), the same with any standard library), starting at the first waypoint,
+// then loops. Its velocity is the walking velocity of the segment it is on (zero while standing).
+//
+// Walkers move, so they are not in the OctoMap: a ray meets one where it enters its cylinder
+// (radius_m, from the ground to height_m), an exact intersection.
+#pragma once
+
+#include <cstddef>
+#include <optional>
+#include <vector>
+
+#include "uav/math.hpp"
+#include "uav/scenario.hpp"
+
+namespace uav {
+
+struct WalkerState {
+  math::Vec2 position_m = math::Vec2::Zero();    // centre of its base, world frame
+  math::Vec2 velocity_mps = math::Vec2::Zero();  // world frame
+};
+
+class WalkerPath {
+ public:
+  explicit WalkerPath(const Walker& walker);
+  WalkerState at(double time_s) const;
+  const Walker& walker() const { return walker_; }
+
+ private:
+  Walker walker_;
+  std::vector<math::Vec2> points_;  // the polyline walked (loop: closed back to the first)
+  std::vector<double> arc_;         // arc length at each point
+};
+
+// One path per walker of the world, in order.
+std::vector<WalkerPath> walker_paths(const WorldConfig& world);
+
+struct WalkerHit {
+  std::size_t walker = 0;  // its index in the world
+  double range_m = 0.0;    // from the ray's origin to where it enters the cylinder
+  WalkerState state;
+};
+
+// The first walker cylinder a ray meets within [min_range_m, max_range_m] at time_s, if any;
+// `direction` is a unit vector. An origin inside a cylinder meets it at min_range_m.
+std::optional<WalkerHit> cast_walkers(const std::vector<WalkerPath>& walkers, double time_s,
+                                      const math::Vec3& origin, const math::Vec3& direction,
+                                      double min_range_m, double max_range_m);
+
+// Distance from a point to the surface of the nearest walker at time_s (negative inside one);
+// nullopt without walkers. The cylinders' tops count: above a walker, the distance is to its top.
+std::optional<double> walker_clearance(const std::vector<WalkerPath>& walkers, double time_s,
+                                       const math::Vec3& point);
+
+}  // namespace uav
