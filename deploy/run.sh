@@ -31,8 +31,9 @@ usage: $prog [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--
   --out DIR  run directory (default: runs/<scenario>-<date>-<time>, under the source tree, or
              under the current directory when installed)
   --swap ROLE=EXECUTABLE
-             play ROLE (dynamics, sensors, target, estimator, avoidance, controller,
-             recorder) with another executable: a name in the binary directory or a path
+             play ROLE (dynamics, sensors, target, estimator, detector, tracker, avoidance,
+             controller, recorder) with another executable: a name in the binary directory or
+             a path
   --domain N DDS domain id (default: \$UAV_DOMAIN, else 0)
   --view     also start the live view (uav_viewer) and print its address (loopback only)
   --composed run every service of ours in one process (uav_composed), one thread each; a
@@ -348,10 +349,11 @@ case "$run_id" in
   ''|*[!A-Za-z0-9._-]*) echo "run.sh: UAV_RUN_ID=$run_id: use 1 to 64 of A-Z a-z 0-9 . _ -" >&2; exit 2 ;;
 esac
 [ "${#run_id}" -le 64 ] || { echo "run.sh: UAV_RUN_ID is longer than 64 characters" >&2; exit 2; }
-# Realtime: dynamics and the control path (sensors, estimator, avoidance, controller, or the one composed
-# process) run under SCHED_FIFO where the OS allows it (root, or CAP_SYS_NICE), so that other
-# work on the machine cannot hold a tick or a command back. UAV_SCHED=normal leaves them to the
-# normal scheduler. Their threads inherit the policy; every one of them blocks between ticks.
+# Realtime: dynamics and the control path (sensors, estimator, detector, tracker, avoidance,
+# controller, or the one composed process) run under SCHED_FIFO where the OS allows it (root, or
+# CAP_SYS_NICE), so that other work on the machine cannot hold a tick or a command back.
+# UAV_SCHED=normal leaves them to the normal scheduler. Their threads inherit the policy; every
+# one of them blocks between ticks.
 declare -a fifo=()
 sched="${UAV_SCHED:-fifo}"
 case "$sched" in fifo|normal) ;; *) echo "run.sh: UAV_SCHED=$sched: use fifo or normal" >&2; exit 2 ;; esac
@@ -371,7 +373,9 @@ start_service() {  # role; the log is appended to, so a restart keeps what came 
   exec {log_fd}> >(log_lines "$1" "$logs/$1.log")
   loggers+=("$!")
   [ "$1" = composed ] && extra=(--roles "$composed_roles")
-  case "$1" in dynamics|sensors|estimator|avoidance|controller|composed) prefix=("${fifo[@]}") ;; esac
+  case "$1" in
+    dynamics|sensors|estimator|detector|tracker|avoidance|controller|composed) prefix=("${fifo[@]}") ;;
+  esac
   "${prefix[@]}" "${exe[$1]}" --scenario "$scenario" --domain "$domain" --out "$out" --run-id "$run_id" \
     "${extra[@]}" >&"$log_fd" 2>&1 {log_fd}>&- &
   pid[$1]=$!

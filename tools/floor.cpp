@@ -103,7 +103,7 @@ RunResult run_once(const Scenario& s, const octomap::OcTree& map, const Walker& 
   // The outputs of tick k-1, read at tick k.
   std::optional<TargetSample> target_prev;
   std::optional<AvoidanceSample> avoidance_prev;
-  std::optional<std::array<sensors::BeamReading, sensors::kBeamCount>> beams_prev;
+  std::optional<std::array<sensors::BeamReading, kBeamCount>> beams_prev;
   double beams_prev_time_s = 0.0;
 
   Meter m_dynamics, m_sensors, m_target, m_avoidance, m_controller;
@@ -126,7 +126,7 @@ RunResult run_once(const Scenario& s, const octomap::OcTree& map, const Walker& 
         return p;
       });
     }
-    std::optional<std::array<sensors::BeamReading, sensors::kBeamCount>> beams_now;
+    std::optional<std::array<sensors::BeamReading, kBeamCount>> beams_now;
     if (has_sensors) beams_now = m_sensors([&] { return sensors.cast(vehicle); });
 
     std::optional<AvoidanceSample> avoidance_now;

@@ -412,6 +412,10 @@ void load_walkers(const YAML::Node& walkers, const std::string& file, WorldConfi
     }
     world.walkers.push_back(walker);
   }
+  if (world.walkers.size() > 64) {
+    throw ParamError(file + ": world.walkers: " + std::to_string(world.walkers.size()) +
+                     " walkers, more than world/walkers carries (64)");
+  }
 }
 
 void load_world(const YAML::Node& node, const std::string& file, WorldConfig& world) {
@@ -641,9 +645,9 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
   Scenario s;
   s.file = file;
   s.run.name = stem_of(file);
-  const std::set<std::string> sections = {"run",     "vehicle",   "target", "controller",
-                                          "sensors", "avoidance", "wind",   "estimator",
-                                          "detector", "tracker", "world",  "services"};
+  const std::set<std::string> sections = {"run",      "vehicle",   "target", "controller",
+                                          "sensors",  "avoidance", "wind",   "estimator",
+                                          "detector", "tracker",   "world",  "services"};
   std::map<std::string, int> seen;  // section -> line, to refuse a section given twice
   for (const auto& kv : root) {
     if (!kv.first.IsScalar()) throw ParamError(file + ": a section name must be a name");

@@ -31,8 +31,12 @@ class Scenario1(unittest.TestCase):
         for topic in ("vehicle/state", "control/motors", "control/debug", "target/state"):
             self.assertEqual(m["samples_received"][topic], 3000, topic)
         self.assertEqual(m["samples_received"]["sim/clock"], 3001)
-        # ... and every sample a writer counted was received (lockstep: no loss at all).
-        self.assertEqual(m["samples_written"], m["samples_received"])
+        # ... and every sample a writer counted was received (lockstep: no loss at all). A topic
+        # a service declares but this run never uses (world/wind without wind) is written 0
+        # times and received 0 times.
+        written = {t: n for t, n in m["samples_written"].items() if n > 0}
+        self.assertEqual(written, m["samples_received"])
+        self.assertEqual(m["samples_written"].get("world/wind"), 0)
         self.assertEqual(m["samples_lost_total"], 0)
         # The MCAP recording reads back: every channel with an omgidl schema, the counts of
         # metrics.json, log times monotonic per channel (uav_mcap_info exits 1 otherwise).

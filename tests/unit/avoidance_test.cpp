@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
+#include <random>
 #include <vector>
 
 #include "avoidance/vortex_field.hpp"
@@ -620,6 +622,673 @@ TEST(ClassicalField, WithoutShapingTheForceIsSectionFourOneAndUnbounded) {
   c.shaping = true;
   VortexField shaped(c, ControllerConfig{});
   EXPECT_LE(shaped.step(in, 0.01).repulsive.norm(), c.repulsive_gain + 1e-12);
+}
+
+}  // namespace
+}  // namespace uav::avoidance
+
+// =============================================================================================
+// Extensions of report section 6.2: moving obstacles and the adaptive influence of doorways.
+
+namespace uav::avoidance {
+namespace {
+
+// The field as it was before the extensions (a verbatim copy of the step and of the functions it
+// calls), the reference for "both switches off changes nothing, bit for bit".
+namespace legacy {
+
+double cube(double x) { return x * x * x; }
+
+double activation(double clearance_m, const AvoidanceConfig& config) {
+  const double influence = config.influence_m;
+  const double min_distance = config.min_distance_m;
+  const double shaped = std::max(clearance_m, min_distance);
+  if (influence <= min_distance) return shaped < influence ? 1.0 : 0.0;
+  return std::clamp((influence - shaped) / (influence - min_distance), 0.0, 1.0);
+}
+
+double classical_strength(double range_m, const AvoidanceConfig& config) {
+  const double d0 = config.influence_m + config.drone_radius_m;
+  if (range_m >= d0) return 0.0;
+  return (1.0 / range_m - 1.0 / d0) / (range_m * range_m);
+}
+
+double blending_weight(double closest_clearance_m, const AvoidanceConfig& config) {
+  const double entry = closest_clearance_m + config.d_soft;
+  if (config.d_off <= config.d_on) return entry < config.d_off ? 1.0 : 0.0;
+  return cube(std::clamp((config.d_off - entry) / (config.d_off - config.d_on), 0.0, 1.0));
+}
+
+int rotation_direction(const Vec2& to_obstacle, const Vec2& to_target) {
+  const double cross = to_obstacle.x() * to_target.y() - to_obstacle.y() * to_target.x();
+  return cross < 0.0 ? -1 : 1;
+}
+
+Vec2 virtual_target(const TargetSample& target, const ControllerConfig& follow) {
+  const double c = std::cos(target.yaw_rad);
+  const double s = std::sin(target.yaw_rad);
+  const double d = follow.follow_distance_m;
+  const double l = follow.lateral_offset_m;
+  return {target.position_m.x() - d * c - l * s, target.position_m.y() - d * s + l * c};
+}
+
+struct Contribution {
+  Vec2 direction = Vec2::Zero();
+  double clearance = 0.0;
+  double strength = 0.0;
+  Vec2 repulsive = Vec2::Zero();
+  Vec2 vortex = Vec2::Zero();
+};
+
+class Field {
+ public:
+  Field(const AvoidanceConfig& config, const ControllerConfig& follow)
+      : config_(config), follow_(follow) {}
+
+  void reset() {
+    avoid_mode_ = false;
+    repulsive_ = Vec2::Zero();
+    vortex_ = Vec2::Zero();
+  }
+
+  AvoidanceSample step(const Input& in, double dt_s) {
+    AvoidanceSample out;
+    out.tick = in.vehicle.tick;
+    out.time_s = in.vehicle.time_s;
+    const Vec2 position = in.vehicle.position_m.head<2>();
+    const Vec2 velocity = in.vehicle.velocity_mps.head<2>();
+    Vec2 to_target = Vec2::Zero();
+    if (in.has_target) {
+      to_target = virtual_target(in.target, follow_) - position;
+    } else if (velocity.norm() > kMinDirectionSpeed_mps) {
+      to_target = velocity;
+    }
+    bool found = false;
+    Contribution closest;
+    Vec2 raw_repulsive = Vec2::Zero();
+    Vec2 raw_vortex = Vec2::Zero();
+    for (const Vec2& hit : in.hits_m) {
+      const Vec2 offset = hit - position;
+      const double range = offset.norm();
+      if (!(range > kMinHitRange_m)) continue;
+      Contribution c;
+      c.direction = offset / range;
+      c.clearance = std::max(range - config_.drone_radius_m, 0.0);
+      c.strength = config_.shaping ? cube(activation(c.clearance, config_))
+                                   : classical_strength(range, config_);
+      c.repulsive = -config_.repulsive_gain * c.strength * c.direction;
+      const Vec2 tangent(-c.direction.y(), c.direction.x());
+      c.vortex =
+          config_.vortex_gain * c.strength * rotation_direction(c.direction, to_target) * tangent;
+      if (!found || c.clearance < closest.clearance) closest = c;
+      found = true;
+      raw_repulsive += c.repulsive;
+      raw_vortex += c.vortex;
+    }
+    if (config_.combine == AvoidanceConfig::Combine::kClosest) {
+      raw_repulsive = found ? closest.repulsive : Vec2::Zero();
+      raw_vortex = found ? closest.vortex : Vec2::Zero();
+    }
+    out.obstacle_found = found;
+    out.closest_distance_m = found ? closest.clearance : -1.0;
+    if (!config_.enabled) {
+      reset();
+      return out;
+    }
+    if (!config_.hysteresis) {
+      avoid_mode_ = found && closest.clearance < config_.influence_m;
+    } else if (avoid_mode_) {
+      if (!found || closest.clearance > config_.d_off) avoid_mode_ = false;
+    } else {
+      if (found && closest.clearance < config_.d_on) avoid_mode_ = true;
+    }
+    out.avoid_mode = avoid_mode_;
+    if (!avoid_mode_) {
+      raw_repulsive = Vec2::Zero();
+      raw_vortex = Vec2::Zero();
+    }
+    if (config_.smoothing) {
+      const double alpha = std::clamp(config_.smoothing_factor, 0.0, 1.0);
+      const double a = dt_s > 0.0 ? 1.0 - std::pow(1.0 - alpha, dt_s / kReportStep_s) : 0.0;
+      repulsive_ = (1.0 - a) * repulsive_ + a * raw_repulsive;
+      vortex_ = (1.0 - a) * vortex_ + a * raw_vortex;
+    } else {
+      repulsive_ = raw_repulsive;
+      vortex_ = raw_vortex;
+    }
+    out.repulsive = repulsive_;
+    out.vortex = vortex_;
+    if (config_.damping && avoid_mode_) {
+      const double approach_mps = std::max(0.0, velocity.dot(closest.direction));
+      out.repulsive -= config_.damping_gain * (approach_mps / kDampingSpeed_mps) *
+                       closest.strength * closest.direction;
+    }
+    out.force = out.repulsive + out.vortex;
+    if (config_.saturation) {
+      const double limit = config_.max_force;
+      out.force = out.force.cwiseMax(-limit).cwiseMin(limit);
+    }
+    out.blend_weight =
+        config_.blending && avoid_mode_ ? blending_weight(closest.clearance, config_) : 0.0;
+    return out;
+  }
+
+ private:
+  AvoidanceConfig config_;
+  ControllerConfig follow_;
+  bool avoid_mode_ = false;
+  Vec2 repulsive_ = Vec2::Zero();
+  Vec2 vortex_ = Vec2::Zero();
+};
+
+}  // namespace legacy
+
+// A random but reproducible tick: the vehicle somewhere near the origin, with or without a target,
+// 0 to 10 hits from contact to beyond d0, and as many obstacle velocities (some fast, some slow,
+// some missing), so that every branch of the extensions would have something to act on.
+Input random_input(std::mt19937& rng, std::int64_t tick) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::uniform_real_distribution<double> clearance(-0.2, 2.0);
+  std::uniform_int_distribution<int> count(0, 10);
+  Input in;
+  in.vehicle.tick = tick;
+  in.vehicle.time_s = 0.01 * static_cast<double>(tick);
+  in.vehicle.position_m = Vec3(unit(rng), unit(rng), 1.5);
+  in.vehicle.velocity_mps = Vec3(1.5 * unit(rng), 1.5 * unit(rng), 0.0);
+  in.has_target = unit(rng) > -0.6;
+  in.target.position_m = Vec3(5.0 * unit(rng), 5.0 * unit(rng), 0.0);
+  in.target.yaw_rad = math::kPi * unit(rng);
+  const Vec2 q = in.vehicle.position_m.head<2>();
+  const int n = count(rng);
+  for (int i = 0; i < n; ++i) {
+    const double a = math::kPi * unit(rng);
+    in.hits_m.push_back(q + (0.35 + clearance(rng)) * Vec2(std::cos(a), std::sin(a)));
+    if (unit(rng) > -0.8) in.hit_velocities_mps.push_back(2.0 * Vec2(unit(rng), unit(rng)));
+  }
+  return in;
+}
+
+std::vector<AvoidanceConfig> configs_to_compare() {
+  std::vector<AvoidanceConfig> configs;
+  configs.push_back(AvoidanceConfig{});  // scenario 3: every heuristic on, closest
+  AvoidanceConfig sum;
+  sum.combine = AvoidanceConfig::Combine::kSum;
+  configs.push_back(sum);
+  configs.push_back(raw_field());
+  AvoidanceConfig classical = raw_field();  // scenario 2
+  classical.shaping = false;
+  configs.push_back(classical);
+  AvoidanceConfig no_hysteresis;
+  no_hysteresis.hysteresis = false;
+  configs.push_back(no_hysteresis);
+  return configs;
+}
+
+TEST(Extensions, SwitchedOffEveryOutputIsBitForBitThePreExtensionField) {
+  // GIVEN both extensions off (the default) and a random sequence of inputs that carry obstacle
+  // velocities, some fast
+  for (const AvoidanceConfig& c : configs_to_compare()) {
+    ASSERT_FALSE(c.moving_obstacles);
+    ASSERT_FALSE(c.adaptive_influence);
+    VortexField given(c, ControllerConfig{});
+    VortexField bare_field(c, ControllerConfig{});
+    legacy::Field reference(c, ControllerConfig{});
+    std::mt19937 rng(20240607);
+    int avoiding = 0;
+    for (int k = 0; k < 3000; ++k) {
+      const Input in = random_input(rng, k);
+      Input bare = in;
+      bare.hit_velocities_mps.clear();
+      const double dt = k % 3 == 0 ? kReportDt : kControlDt;
+      const AvoidanceSample a = given.step(in, dt);
+      const AvoidanceSample b = bare_field.step(bare, dt);
+      const AvoidanceSample r = reference.step(bare, dt);
+      // THEN the outputs are those of the same field without velocities, and those of the field
+      // before the extensions, bit for bit
+      ASSERT_TRUE(identical(a, b)) << k;
+      ASSERT_TRUE(identical(a, r)) << k;
+      avoiding += a.avoid_mode ? 1 : 0;
+    }
+    EXPECT_GT(avoiding, 300);  // the sequence exercises the field
+  }
+}
+
+TEST(Extensions, OnButWithNothingToActOnTheyChangeNothing) {
+  // GIVEN both extensions on, obstacles that do not move (velocities zero or missing) and hits
+  // on one wall only, approached and left along the scripted pass
+  AvoidanceConfig on;
+  on.moving_obstacles = true;
+  on.adaptive_influence = true;
+  VortexField extended(on, ControllerConfig{});
+  legacy::Field reference(AvoidanceConfig{}, ControllerConfig{});
+  int avoiding = 0;
+  for (int k = 0; k < 400; ++k) {
+    const double t = k * kControlDt;
+    const Vec2 q(0.8 * t, 0.2 * std::sin(t));
+    Input in = input_with({});
+    in.vehicle.tick = k;
+    in.vehicle.position_m = Vec3(q.x(), q.y(), 1.5);
+    in.vehicle.velocity_mps = Vec3(0.8, 0.2 * std::cos(t), 0.0);
+    in.target.position_m = Vec3(q.x() + 2.4, 0.0, 0.0);
+    for (int i = 0; i < 12; ++i) {
+      const Vec2 post(0.5 * i, 0.75);  // a wall on the left, seen as a row of points
+      if ((post - q).norm() < 1.6) {
+        in.hits_m.push_back(post);
+        if (i % 2 == 0) in.hit_velocities_mps.push_back(Vec2::Zero());
+      }
+    }
+    const AvoidanceSample a = extended.step(in, kControlDt);
+    // THEN the output is the pre-extension field's, bit for bit
+    ASSERT_TRUE(identical(a, reference.step(in, kControlDt))) << k;
+    avoiding += a.avoid_mode ? 1 : 0;
+  }
+  EXPECT_GT(avoiding, 50);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Moving obstacles
+
+AvoidanceConfig moving_field() {
+  AvoidanceConfig c = raw_field();
+  c.moving_obstacles = true;
+  return c;
+}
+
+Input with_velocities(Input in, const std::vector<Vec2>& velocities) {
+  in.hit_velocities_mps = velocities;
+  return in;
+}
+
+TEST(MovingObstacle, ACrossingObstacleIsPassedBehind) {
+  // GIVEN the way forward is +x and a walker 20 degrees ahead-left, crossing to the right (-y)
+  AvoidanceConfig c = moving_field();
+  const Vec2 walker = hit_at(0.5, deg(20.0), c);
+  const Vec2 crossing_right(0.0, -1.0);
+  const Input seen = input_with({walker});
+  const AvoidanceSample moving = one_step(c, with_velocities(seen, {crossing_right}));
+  const AvoidanceSample still = one_step(c, with_velocities(seen, {Vec2::Zero()}));
+  // THEN the target-side rule would pass it on its right (-y, test Vortex above), into its path;
+  // moving, the vortex turns the vehicle to its left (+y), behind it, against its motion
+  EXPECT_LT(still.vortex.y(), -0.1);
+  EXPECT_GT(moving.vortex.y(), 0.1);
+  EXPECT_LT(moving.vortex.dot(crossing_right), 0.0);
+  // AND without look-ahead the strength is the same, only rho flips
+  c.moving_lookahead_s = 0.0;
+  const AvoidanceSample flipped = one_step(c, with_velocities(seen, {crossing_right}));
+  EXPECT_NEAR((flipped.vortex + still.vortex).norm(), 0.0, kTight);
+  EXPECT_NEAR((flipped.repulsive - still.repulsive).norm(), 0.0, kTight);
+  // AND the mirror image: a walker ahead-right crossing to the left is passed on its right
+  const Input right = input_with({hit_at(0.5, deg(-20.0), c)});
+  EXPECT_GT(one_step(c, right).vortex.y(), 0.1);
+  EXPECT_LT(one_step(c, with_velocities(right, {Vec2(0.0, 1.0)})).vortex.y(), -0.1);
+  EXPECT_EQ(behind_rotation_direction(Vec2(1.0, 0.0), Vec2(0.0, -1.0)), 1);
+  EXPECT_EQ(behind_rotation_direction(Vec2(1.0, 0.0), Vec2(0.0, 1.0)), -1);
+}
+
+TEST(MovingObstacle, TheSameGeometryStaticOrWithTheSwitchOffKeepsTheTargetSideRule) {
+  AvoidanceConfig c = moving_field();
+  const Input seen = input_with({hit_at(0.5, deg(20.0), c)});
+  const AvoidanceSample reference = one_step(raw_field(), seen);
+  ASSERT_LT(reference.vortex.y(), -0.1);
+  // static (zero velocity, or none given): today's field exactly
+  EXPECT_TRUE(identical(one_step(c, with_velocities(seen, {Vec2::Zero()})), reference));
+  EXPECT_TRUE(identical(one_step(c, seen), reference));
+  // moving, but moving_obstacles off: today's field exactly
+  EXPECT_TRUE(
+      identical(one_step(raw_field(), with_velocities(seen, {Vec2(0.0, -1.0)})), reference));
+}
+
+TEST(MovingObstacle, AWalkerComingStraightAtTheVehicleKeepsTheTargetSideRule) {
+  // GIVEN a walker 20 degrees ahead-left coming straight at the vehicle: no crossing speed
+  const AvoidanceConfig c = moving_field();
+  const Input seen = input_with({hit_at(0.5, deg(20.0), c)});
+  const Vec2 at_vehicle = -Vec2(std::cos(deg(20.0)), std::sin(deg(20.0)));
+  const AvoidanceSample head_on = one_step(c, with_velocities(seen, {at_vehicle}));
+  // THEN it is passed on the target's side, like a static one (with the look-ahead's strength)
+  EXPECT_LT(head_on.vortex.y(), -0.1);
+  EXPECT_GT(head_on.repulsive.norm(), one_step(raw_field(), seen).repulsive.norm());
+}
+
+TEST(MovingObstacle, AnApproachingObstacleBeyondD0AlreadyActivatesTheField) {
+  // GIVEN an obstacle dead ahead at 1.7 m clearance, beyond d0 = 1.5 m, walking at the vehicle
+  // at 1 m/s while the vehicle flies at it at 0.5 m/s: the gap closes at a = 1.5 m/s
+  const AvoidanceConfig c = moving_field();
+  const Input seen = input_with({hit_at(1.7, 0.0, c)}, Vec2(0.5, 0.0));
+  const AvoidanceSample approaching = one_step(c, with_velocities(seen, {Vec2(-1.0, 0.0)}));
+  const AvoidanceSample still = one_step(c, with_velocities(seen, {Vec2::Zero()}));
+  // THEN it is felt 1.5 * 0.6 = 0.9 m nearer, at d' = 0.8 m (sigma = 0.56), the static one not
+  EXPECT_EQ(still.force, Vec2::Zero());
+  EXPECT_NEAR(approach_speed(Vec2(1.0, 0.0), Vec2(-1.0, 0.0), Vec2(0.5, 0.0)), 1.5, kTight);
+  EXPECT_NEAR(approaching.repulsive.x(), -0.8 * std::pow(activation(0.8, c), 3), 1e-12);
+  EXPECT_GT(approaching.force.norm(), 0.1);
+  // AND the clearance reported is still the real one
+  EXPECT_NEAR(approaching.closest_distance_m, 1.7, 1e-12);
+  EXPECT_NEAR(still.closest_distance_m, 1.7, 1e-12);
+}
+
+TEST(MovingObstacle, TheLookAheadStartsTheAvoidModeAndTheBlendingEarlier) {
+  // GIVEN every heuristic on, an obstacle at 0.9 m (beyond d_on = 0.6 m) closing at 1 m/s
+  AvoidanceConfig c;
+  c.moving_obstacles = true;
+  const Input seen = input_with({hit_at(0.9, 0.0, c)});
+  const AvoidanceSample approaching = one_step(c, with_velocities(seen, {Vec2(-1.0, 0.0)}));
+  const AvoidanceSample still = one_step(c, seen);
+  // THEN with d' = 0.3 m the avoid mode is on and w is that of 0.3 m; static it stays off
+  EXPECT_TRUE(approaching.avoid_mode);
+  EXPECT_NEAR(approaching.blend_weight, blending_weight(0.3, c), 1e-12);
+  EXPECT_GT(approaching.blend_weight, 0.5);
+  EXPECT_FALSE(still.avoid_mode);
+  EXPECT_EQ(still.blend_weight, 0.0);
+  EXPECT_NEAR(approaching.closest_distance_m, 0.9, 1e-12);
+}
+
+TEST(MovingObstacle, TheLookAheadPicksTheClosestHit) {
+  // GIVEN a static post at 0.6 m to the right and a walker at 0.9 m ahead-left closing at 1 m/s
+  const AvoidanceConfig c = moving_field();
+  const Vec2 post = hit_at(0.6, deg(-60.0), c);
+  const Vec2 walker = hit_at(0.9, deg(30.0), c);
+  const Vec2 towards = -Vec2(std::cos(deg(30.0)), std::sin(deg(30.0)));
+  const AvoidanceSample out =
+      one_step(c, with_velocities(input_with({post, walker}), {Vec2::Zero(), towards}));
+  // THEN the walker, felt at 0.3 m, is the one the field answers (repulsion away from it) while
+  // the real closest clearance is the post's
+  EXPECT_NEAR(out.repulsive.x(), -0.8 * std::pow(activation(0.3, c), 3) * std::cos(deg(30.0)),
+              1e-12);
+  EXPECT_LT(out.repulsive.y(), 0.0);
+  EXPECT_NEAR(out.closest_distance_m, 0.6, 1e-12);
+}
+
+TEST(MovingObstacle, ARecedingOrPassingObstacleGetsNoLookAhead) {
+  // GIVEN the raw field and the vehicle flying at 0.5 m/s toward an obstacle ahead at 0.7 m
+  const AvoidanceConfig c = moving_field();
+  const Input seen = input_with({hit_at(0.7, 0.0, c)}, Vec2(0.5, 0.0));
+  const AvoidanceSample still = one_step(c, seen);
+  // WHEN it walks away faster than the vehicle follows THEN the field is the static one exactly
+  EXPECT_EQ(approach_speed(Vec2(1.0, 0.0), Vec2(1.0, 0.0), Vec2(0.5, 0.0)), 0.0);
+  EXPECT_TRUE(identical(one_step(c, with_velocities(seen, {Vec2(1.0, 0.0)})), still));
+  // AND walking away slower than the vehicle closes the gap: the look-ahead counts the relative
+  // speed, 0.5 - 0.3 = 0.2 m/s, 0.12 m
+  const AvoidanceSample slower = one_step(c, with_velocities(seen, {Vec2(0.3, 0.0)}));
+  EXPECT_NEAR(slower.repulsive.x(), -0.8 * std::pow(activation(0.7 - 0.12, c), 3), 1e-12);
+  // AND with the avoid mode's hysteresis the receding one does not trigger it earlier either
+  AvoidanceConfig all;
+  all.moving_obstacles = true;
+  const Input far = input_with({hit_at(0.9, 0.0, all)});
+  EXPECT_FALSE(one_step(all, with_velocities(far, {Vec2(1.0, 0.0)})).avoid_mode);
+}
+
+TEST(MovingObstacle, BelowTheMinimumSpeedItIsStaticBitForBit) {
+  // GIVEN obstacle velocities just below moving_min_speed_mps (0.2 m/s) on the scripted pass
+  AvoidanceConfig c;
+  c.moving_obstacles = true;
+  VortexField slow(c, ControllerConfig{});
+  legacy::Field reference(AvoidanceConfig{}, ControllerConfig{});
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> angle(-math::kPi, math::kPi);
+  int avoiding = 0;
+  for (int k = 0; k < 400; ++k) {
+    const double t = k * kControlDt;
+    const Vec2 q(0.8 * t, 0.3 * std::sin(t));
+    Input in = input_with({});
+    in.vehicle.tick = k;
+    in.vehicle.position_m = Vec3(q.x(), q.y(), 1.5);
+    in.vehicle.velocity_mps = Vec3(0.8, 0.3 * std::cos(t), 0.0);
+    in.target.position_m = Vec3(q.x() + 1.2, 0.0, 0.0);
+    for (int i = 0; i < 8; ++i) {
+      const Vec2 pole(1.0 + 0.7 * i, (i % 2 == 0 ? 0.8 : -0.9));
+      if ((pole - q).norm() < 1.8) {
+        in.hits_m.push_back(pole);
+        const double a = angle(rng);
+        in.hit_velocities_mps.push_back(0.199 * Vec2(std::cos(a), std::sin(a)));
+      }
+    }
+    const AvoidanceSample out = slow.step(in, kControlDt);
+    // THEN the field is the static one, bit for bit
+    ASSERT_TRUE(identical(out, reference.step(in, kControlDt))) << k;
+    avoiding += out.avoid_mode ? 1 : 0;
+  }
+  EXPECT_GT(avoiding, 20);
+  // AND just above the threshold the same walker counts as moving
+  const Input crossing = input_with({hit_at(0.5, deg(20.0), c)});
+  EXPECT_LT(one_step(moving_field(), with_velocities(crossing, {Vec2(0.0, -0.199)})).vortex.y(),
+            0.0);
+  EXPECT_GT(one_step(moving_field(), with_velocities(crossing, {Vec2(0.0, -0.25)})).vortex.y(),
+            0.0);
+}
+
+TEST(MovingObstacle, NonFiniteOrMissingVelocitiesAreStatic) {
+  const AvoidanceConfig c = moving_field();
+  const Input seen = input_with({hit_at(0.5, deg(20.0), c), hit_at(0.8, deg(-50.0), c)});
+  const AvoidanceSample reference = one_step(raw_field(), seen);
+  const double inf = std::numeric_limits<double>::infinity();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(
+      identical(one_step(c, with_velocities(seen, {Vec2(inf, 0.0), Vec2(nan, 1.0)})), reference));
+  EXPECT_TRUE(identical(one_step(c, with_velocities(seen, {Vec2::Zero()})), reference));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Doorways
+
+constexpr double kDoorHalfWidth_m = 0.65;  // a 1.3 m door: 0.3 m clearance each side, centred
+constexpr double kBeamRange_m = 1.6;
+
+// What the 8 horizontal beams (45 degrees apart, world-aligned, range 1.6 m from the centre) see
+// of two walls y = +-half_width between x_from and x_to.
+std::vector<Vec2> door_hits(const Vec2& q, double half_width = kDoorHalfWidth_m,
+                            double x_from = -1.0, double x_to = 4.0) {
+  std::vector<Vec2> hits;
+  for (int b = 0; b < 8; ++b) {
+    const Vec2 d(std::cos(b * math::kPi / 4.0), std::sin(b * math::kPi / 4.0));
+    if (std::abs(d.y()) < 1e-9) continue;  // along the walls
+    const double t = ((d.y() > 0.0 ? half_width : -half_width) - q.y()) / d.y();
+    const Vec2 p = q + t * d;
+    if (t > 0.0 && t <= kBeamRange_m && p.x() > x_from && p.x() < x_to) hits.push_back(p);
+  }
+  return hits;
+}
+
+// The vehicle at `q` in the door, following a target 2.4 m ahead on the door's centre line.
+Input in_door(const Vec2& q, const Vec2& velocity = Vec2::Zero()) {
+  Input in = input_with(door_hits(q), velocity);
+  in.vehicle.position_m = Vec3(q.x(), q.y(), 1.5);
+  in.target.position_m = Vec3(q.x() + 2.4, 0.0, 0.0);
+  return in;
+}
+
+AvoidanceConfig adaptive_field() {
+  AvoidanceConfig c = raw_field();
+  c.adaptive_influence = true;
+  return c;
+}
+
+TEST(Doorway, TheInfluenceShrinksToTheCentredClearancePlusTheMargin) {
+  const AvoidanceConfig c;  // margin 0.15, d_min 0.25, d0 1.5
+  EXPECT_NEAR(doorway_influence(0.3, c), 0.45, kTight);
+  EXPECT_NEAR(doorway_influence(0.0, c), 0.251, kTight);  // never below d_min + 1 mm
+  EXPECT_EQ(doorway_influence(2.0, c), 1.5);              // never beyond d0
+  // the pair test: opposite beyond 150 degrees, and beside the way forward (+x)
+  const Vec2 left(0.0, 1.0);
+  EXPECT_TRUE(doorway_pair(left, Vec2(0.0, -1.0), Vec2(1.0, 0.0)));
+  EXPECT_TRUE(doorway_pair(left, Vec2(std::sin(deg(25.0)), -std::cos(deg(25.0))), Vec2(1, 0)));
+  EXPECT_FALSE(doorway_pair(left, Vec2(std::sin(deg(35.0)), -std::cos(deg(35.0))), Vec2(1, 0)));
+  EXPECT_FALSE(doorway_pair(Vec2(1.0, 0.0), Vec2(-1.0, 0.0), Vec2(1.0, 0.0)));  // ahead, behind
+  EXPECT_TRUE(doorway_pair(Vec2(1.0, 0.0), Vec2(-1.0, 0.0), Vec2::Zero()));     // no way known
+}
+
+TEST(Doorway, CentredBetweenTwoWallsThereIsNoVortexAndNoNetLateralForce) {
+  // GIVEN a vehicle centred in a 1.3 m door: the side beams see both walls at 0.3 m
+  const Input in = in_door(Vec2(1.0, 0.0));
+  ASSERT_EQ(in.hits_m.size(), 6u);
+  const AvoidanceSample without = one_step(raw_field(), in);
+  for (const bool sum : {false, true}) {
+    AvoidanceConfig c = adaptive_field();
+    if (sum) c.combine = AvoidanceConfig::Combine::kSum;
+    const AvoidanceSample out = one_step(c, in);
+    // THEN the vortex is left out and the two walls' pushes cancel
+    EXPECT_EQ(out.vortex, Vec2::Zero()) << sum;
+    EXPECT_NEAR(out.force.norm(), 0.0, 1e-12) << sum;
+    EXPECT_NEAR(out.closest_distance_m, 0.3, 1e-12);
+  }
+  // AND without the adaptive influence the closest wall alone pushes toward the other one, with
+  // the vortex on top
+  EXPECT_NEAR(std::abs(without.repulsive.y()), 0.8 * std::pow(activation(0.3, raw_field()), 3),
+              1e-12);
+  EXPECT_GT(without.vortex.norm(), 0.3);
+}
+
+TEST(Doorway, FiveCentimetresOffCentreTheWallsPushBackWithTheShrunkInfluence) {
+  // GIVEN the vehicle 5 cm left of the centre: the left wall at 0.25 m (sigma 1 with d0' = 0.45)
+  // and the right one at 0.35 m (sigma 0.5)
+  const AvoidanceConfig c = adaptive_field();
+  const AvoidanceSample left = one_step(c, in_door(Vec2(1.0, 0.05)));
+  const AvoidanceSample right = one_step(c, in_door(Vec2(1.0, -0.05)));
+  // THEN the net push is toward the centre: k_rep (1 - 0.5^3) = 0.7 (d0' = 0.45 exactly)
+  EXPECT_NEAR(left.force.y(), -0.8 * (1.0 - 0.125), 1e-12);
+  EXPECT_NEAR(right.force.y(), 0.8 * (1.0 - 0.125), 1e-12);
+  EXPECT_NEAR(left.force.x(), 0.0, 1e-12);
+  EXPECT_EQ(left.vortex, Vec2::Zero());
+  // AND it grows monotonically with the offset, on both sides, up to 15 cm (the far wall's
+  // sigma reaches zero at d0')
+  double previous = 0.0;
+  for (int mm = 5; mm <= 150; mm += 5) {
+    const double e = mm * 1e-3;
+    const double push = -one_step(c, in_door(Vec2(1.0, e))).force.y();
+    const double mirror = one_step(c, in_door(Vec2(1.0, -e))).force.y();
+    EXPECT_GT(push, previous) << mm;
+    EXPECT_NEAR(push, mirror, 1e-12) << mm;
+    previous = push;
+  }
+}
+
+TEST(Doorway, TheDoorwayDampingIsCriticalForTheWallsCentring) {
+  // GIVEN the 1.3 m door: K = 2 k_rep 3 sigma^2 / (d0' - d_min) = 2 0.8 3 0.5625 / 0.2 = 13.5
+  const AvoidanceConfig c = adaptive_field();
+  EXPECT_NEAR(doorway_stiffness(0.3, c), 13.5, 1e-12);
+  EXPECT_NEAR(doorway_damping(0.3, c, 3.0), 2.0 * std::sqrt(13.5 / 3.0), 1e-12);
+  EXPECT_EQ(doorway_damping(0.3, c, 0.0), 0.0);
+  // K is the slope of the net push at the centre
+  const double e = 1e-4;
+  const double slope = -one_step(c, in_door(Vec2(1.0, e))).force.y() / e;
+  EXPECT_NEAR(slope, 13.5, 1e-3);
+  // WHEN centred and drifting sideways at 0.1 m/s THEN the doorway damping opposes the drift
+  const AvoidanceSample drifting = one_step(c, in_door(Vec2(1.0, 0.0), Vec2(0.8, 0.1)));
+  EXPECT_NEAR(drifting.force.y(), -0.1 * doorway_damping(0.3, c, 3.0), 1e-12);
+  EXPECT_NEAR(drifting.force.x(), 0.0, 1e-12);
+  // AND flying straight through it adds nothing
+  EXPECT_NEAR(one_step(c, in_door(Vec2(1.0, 0.0), Vec2(0.8, 0.0))).force.norm(), 0.0, 1e-12);
+}
+
+TEST(Doorway, OneWallACornerOrAnObstacleAheadOfAWallAreNotADoorway) {
+  const AvoidanceConfig on = adaptive_field();
+  const AvoidanceConfig off = raw_field();
+  // a single wall on the left at 0.3 m: the beams see it at 45, 90 and 135 degrees
+  const Input one_wall = input_with({Vec2(-0.65, 0.65), Vec2(0.0, 0.65), Vec2(0.65, 0.65)});
+  EXPECT_TRUE(identical(one_step(on, one_wall), one_step(off, one_wall)));
+  // a corner: a wall on the left and one ahead, 135 degrees at most between the hits
+  const Input corner =
+      input_with({Vec2(0.0, 0.65), Vec2(0.65, 0.65), Vec2(0.8, 0.0), Vec2(0.8, -0.8)});
+  EXPECT_TRUE(identical(one_step(on, corner), one_step(off, corner)));
+  // an obstacle ahead and a wall behind: opposite, but along the way forward, so the vortex
+  // still takes the vehicle round the obstacle
+  const Input ahead_behind = input_with({hit_at(0.4, 0.0, on), hit_at(0.5, math::kPi, on)});
+  const AvoidanceSample kept = one_step(on, ahead_behind);
+  EXPECT_TRUE(identical(kept, one_step(off, ahead_behind)));
+  EXPECT_GT(kept.vortex.norm(), 0.1);
+  // walls too far apart to matter (c + margin >= d0): not a doorway, the vortex stays
+  AvoidanceConfig narrow = on;
+  narrow.influence_m = 0.4;
+  const Input wide = in_door(Vec2(1.0, 0.05));
+  AvoidanceConfig narrow_off = narrow;
+  narrow_off.adaptive_influence = false;
+  EXPECT_TRUE(identical(one_step(narrow, wide), one_step(narrow_off, wide)));
+}
+
+TEST(Doorway, AMovingObstacleIsNotAWall) {
+  // GIVEN both extensions on and hits left and right, the left one a walker crossing ahead
+  AvoidanceConfig c = adaptive_field();
+  c.moving_obstacles = true;
+  const Input in = in_door(Vec2(1.0, 0.05));
+  std::vector<Vec2> velocities(in.hits_m.size(), Vec2::Zero());
+  for (std::size_t i = 0; i < in.hits_m.size(); ++i) {
+    if (in.hits_m[i].y() > 0.0) velocities[i] = Vec2(1.0, 0.0);
+  }
+  const AvoidanceSample out = one_step(c, with_velocities(in, velocities));
+  // THEN there is no doorway: the vortex is there
+  EXPECT_GT(out.vortex.norm(), 0.1);
+  EXPECT_EQ(one_step(c, in).vortex, Vec2::Zero());  // all static: a doorway
+}
+
+// Closed loop: a point mass flies along a 1.3 m door 3 m deep, x'' = avoidance_accel_gain F,
+// seeing the walls through the 8 beams. Returns the lateral velocity's sign changes (counted
+// between excursions beyond `deadband` m/s), the farthest it gets past the centre to the other
+// side, the largest |y| over the last metre, the smallest clearance and the exit speed.
+struct DoorPass {
+  int sign_changes = 0;
+  int raw_sign_changes = 0;
+  double overshoot_m = 0.0;
+  double last_metre_m = 0.0;
+  double min_clearance_m = 1e9;
+  double exit_speed_mps = 0.0;
+};
+
+DoorPass fly_door(const AvoidanceConfig& c, double y0, double deadband = 0.01) {
+  const ControllerConfig follow;  // avoidance_accel_gain 3 m/s^2 per unit force
+  VortexField field(c, follow);
+  Vec2 q(0.0, y0);
+  Vec2 v(0.8, 0.0);
+  DoorPass pass;
+  double last = 0.0;
+  double last_raw = 0.0;
+  for (int k = 0; q.x() < 3.0 && k < 2000; ++k) {
+    Input in = in_door(q, v);
+    in.vehicle.tick = k;
+    const AvoidanceSample out = field.step(in, kControlDt);
+    v += follow.avoidance_accel_gain * out.force * kControlDt;
+    q += v * kControlDt;
+    if (std::abs(v.y()) > deadband) {
+      if (last != 0.0 && (v.y() > 0.0) != (last > 0.0)) ++pass.sign_changes;
+      last = v.y();
+    }
+    if (v.y() != 0.0) {
+      if (last_raw != 0.0 && (v.y() > 0.0) != (last_raw > 0.0)) ++pass.raw_sign_changes;
+      last_raw = v.y();
+    }
+    pass.overshoot_m = std::max(pass.overshoot_m, y0 > 0.0 ? -q.y() : q.y());
+    if (q.x() > 2.0) pass.last_metre_m = std::max(pass.last_metre_m, std::abs(q.y()));
+    pass.min_clearance_m =
+        std::min(pass.min_clearance_m, kDoorHalfWidth_m - 0.35 - std::abs(q.y()));
+  }
+  pass.exit_speed_mps = v.norm();
+  return pass;
+}
+
+TEST(Doorway, APointMassPassesTheDoorWithoutOscillating) {
+  // GIVEN scenario 3's field (every heuristic on) with the adaptive influence, a point mass
+  // entering the door 10 cm off centre at 0.8 m/s
+  AvoidanceConfig c;
+  c.adaptive_influence = true;
+  const DoorPass on = fly_door(c, 0.1);
+  // THEN it settles on the centre line: one overshoot of at most 2 cm, back, and then it stays
+  // (at most two sign changes of the lateral velocity beyond 1 cm/s), never nearer a wall than
+  // where it started, at the speed it came in
+  EXPECT_LE(on.sign_changes, 2);
+  EXPECT_LT(on.overshoot_m, 0.02);
+  EXPECT_LT(on.last_metre_m, 0.005);
+  EXPECT_GE(on.min_clearance_m, 0.2 - 1e-9);
+  EXPECT_NEAR(on.exit_speed_mps, 0.8, 0.01);
+  // AND from the other side, or farther off, the same
+  const DoorPass mirrored = fly_door(c, -0.1);
+  EXPECT_EQ(mirrored.sign_changes, on.sign_changes);
+  EXPECT_NEAR(mirrored.overshoot_m, on.overshoot_m, 1e-9);
+  const DoorPass farther = fly_door(c, 0.15);
+  EXPECT_LE(farther.sign_changes, 2);
+  EXPECT_LT(farther.overshoot_m, 0.03);
+  // AND without it the closest wall alone bats the vehicle across the door: it swings well past
+  // the centre, toward the other wall
+  AvoidanceConfig off;
+  const DoorPass without = fly_door(off, 0.1);
+  EXPECT_GT(without.overshoot_m, 0.1);
 }
 
 }  // namespace

@@ -56,6 +56,9 @@ TEST(TopicTable, EveryMessageTypeIsInTheTableAndEveryRowHasAType) {
   expect_in_table<msg::AltimeterSample>(seen);
   expect_in_table<msg::WindState>(seen);
   expect_in_table<msg::VehicleEstimate>(seen);
+  expect_in_table<msg::TargetDetections>(seen);
+  expect_in_table<msg::TargetTrack>(seen);
+  expect_in_table<msg::WalkerStates>(seen);
   for (const auto& row : table::topics())
     EXPECT_EQ(seen.count(std::string(row.name)), 1u) << row.name;
 }

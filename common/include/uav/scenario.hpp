@@ -244,13 +244,13 @@ struct AvoidanceConfig {
   // on an obstacle moving faster than moving_min_speed_mps turns the vortex to pass behind it,
   // and one approaching is felt as if moving_lookahead_s nearer (avoidance/vortex_field.hpp).
   bool moving_obstacles = false;
-  double moving_lookahead_s = 0.6;      // [s]
-  double moving_min_speed_mps = 0.2;    // [m/s]
+  double moving_lookahead_s = 0.6;    // [s]
+  double moving_min_speed_mps = 0.2;  // [m/s]
   // Doorways and corridors (report 6.2: "an adaptive influence radius d0"): with hits on
   // opposite sides, d0 shrinks to the centred clearance plus adaptive_margin_m and the vortex,
   // which cannot take the vehicle round a wall it is between, is left out.
   bool adaptive_influence = false;
-  double adaptive_margin_m = 0.15;      // [m]
+  double adaptive_margin_m = 0.15;  // [m]
 };
 
 struct Obstacle {
@@ -269,29 +269,29 @@ struct Obstacle {
 // The detector (role detector, report 6.2: "an onboard computer vision module"): a camera on
 // the vehicle that sees the person, publishing detections only, never the truth.
 struct DetectorConfig {
-  double rate_hz = 20.0;            // [Hz] frames; run.rate_hz must be a multiple
-  double fov_horizontal_rad = 1.2;  // [rad] full angle
-  double fov_vertical_rad = 0.9;    // [rad] full angle
-  double camera_pitch_rad = 0.5;    // [rad] optical axis below the body x axis
-  double range_m = 12.0;            // [m] nothing farther is seen
-  double latency_s = 0.05;          // [s] a frame shows the world this long before it arrives
-  double bearing_sigma_rad = 0.01;  // [rad] per bearing angle
-  double range_sigma_per_m = 0.03;  // [-] range noise sigma per metre of range
-  double detection_probability = 0.98;      // [-] at zero range
-  double detection_probability_far = 0.6;   // [-] at range_m (linear between)
-  double false_detections = 0.05;   // [-] expected false detections per frame (Poisson)
-  double target_height_m = 1.0;     // [m] the point of the person it sees (the chest)
+  double rate_hz = 20.0;                // [Hz] frames; run.rate_hz must be a multiple
+  double fov_horizontal_rad = 1.2;      // [rad] full angle
+  double fov_vertical_rad = 0.9;        // [rad] full angle
+  double camera_pitch_rad = 0.5;        // [rad] optical axis below the body x axis
+  double range_m = 12.0;                // [m] nothing farther is seen
+  double latency_s = 0.05;              // [s] a frame shows the world this long before it arrives
+  double bearing_sigma_rad = 0.01;      // [rad] per bearing angle
+  double range_sigma_per_m = 0.03;      // [-] range noise sigma per metre of range
+  double detection_probability = 0.98;  // [-] at zero range
+  double detection_probability_far = 0.6;  // [-] at range_m (linear between)
+  double false_detections = 0.05;          // [-] expected false detections per frame (Poisson)
+  double target_height_m = 1.0;            // [m] the point of the person it sees (the chest)
   std::uint32_t seed = 1;
 };
 
 // The tracker (role tracker): a constant-velocity Kalman filter from detections to
 // target/track, the controller's target when the run has one.
 struct TrackerConfig {
-  double rate_hz = 0.0;               // [Hz] 0: run.rate_hz
-  double acceleration_psd = 0.5;      // [m^2/s^3] white acceleration of the person (CV model)
-  double gate = 9.21;                 // chi-square, 2 dof, 99 %: a detection beyond is rejected
-  double lost_timeout_s = 1.0;        // [s] no detection for this long: the track is lost
-  double reacquire_radius_m = 3.0;    // [m] lost: a detection this near the prediction restarts it
+  double rate_hz = 0.0;             // [Hz] 0: run.rate_hz
+  double acceleration_psd = 0.5;    // [m^2/s^3] white acceleration of the person (CV model)
+  double gate = 13.82;              // chi-square, 2 dof, 99.9 %: a detection beyond is rejected
+  double lost_timeout_s = 1.0;      // [s] no detection for this long: the track is lost
+  double reacquire_radius_m = 3.0;  // [m] lost: a detection this near the prediction restarts it
   double initial_velocity_sigma_mps = 1.0;
 };
 
@@ -306,7 +306,7 @@ struct Walker {
   // between points drawn (seed) in bounds, the waypoints then give only its start.
   enum class Mode { kLoop, kBackAndForth, kRandom } mode = Mode::kBackAndForth;
   std::vector<std::array<double, 2>> waypoints_m;  // [m] world x, y; at least one
-  double start_s = 0.0;  // [s] it stands at its first waypoint until then
+  double start_s = 0.0;                            // [s] it stands at its first waypoint until then
   std::uint32_t seed = 1;
   std::array<double, 4> bounds_m = {-5.0, 25.0, -10.0, 10.0};  // random: xmin xmax ymin ymax
 };

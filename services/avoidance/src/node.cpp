@@ -47,10 +47,13 @@ class AvoidanceService final : public service::Service {
         const math::Vec3 dir = (r * beam_direction_body(i)).normalized();
         const math::Vec3 p = pose->position_m + b.range_m() * dir;
         in.hits_m.emplace_back(p.x(), p.y());
+        in.hit_velocities_mps.emplace_back(b.hit_velocity_mps()[0], b.hit_velocity_mps()[1]);
       }
     } else if (beams_) {
       for (const auto& b : beams_->beams()) {
-        if (b.hit()) in.hits_m.emplace_back(b.hit_point_m()[0], b.hit_point_m()[1]);
+        if (!b.hit()) continue;
+        in.hits_m.emplace_back(b.hit_point_m()[0], b.hit_point_m()[1]);
+        in.hit_velocities_mps.emplace_back(b.hit_velocity_mps()[0], b.hit_velocity_mps()[1]);
       }
     }
     AvoidanceSample out = field_.step(in, t.dt_s);

@@ -35,6 +35,12 @@ namespace estimator {
 service::Factory factory();
 service::Factory truth_factory();
 }  // namespace estimator
+namespace detector {
+service::Factory factory();
+}
+namespace tracker {
+service::Factory factory();
+}
 }  // namespace uav
 
 namespace {
@@ -48,7 +54,8 @@ std::vector<uav::service::Factory> hosted() {
   return {
       uav::dynamics::factory(),       uav::sensors::factory(),   uav::target::scripted_factory(),
       uav::target::planner_factory(), uav::avoidance::factory(), uav::controller::factory(),
-      uav::recorder::factory(),       uav::estimator::factory(), uav::estimator::truth_factory()};
+      uav::recorder::factory(),       uav::estimator::factory(), uav::estimator::truth_factory(),
+      uav::detector::factory(),       uav::tracker::factory()};
 }
 
 std::string basename(const std::string& path) { return path.substr(path.find_last_of('/') + 1); }

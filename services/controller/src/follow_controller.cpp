@@ -117,21 +117,23 @@ Stage FollowController::choose_stage(const Input& in, const char** reason) const
     *reason = "no target yet";
     return Stage::kWait;
   }
-  const double age = now - in.target.time_s;
+  const double age = now - in.target_seen_s.value_or(in.target.time_s);
   if (age <= config_.target_timeout_s) {
     *reason = "";
     return Stage::kFollow;
   }
-  *reason = "target/state is late (target lost)";
+  *reason = in.target_seen_s ? "no detection of the person (track lost)"
+                             : "target/state is late (target lost)";
   if (age <= config_.target_timeout_s + config_.predict_s) return Stage::kPredict;
   if (age <= config_.target_timeout_s + config_.predict_s + config_.hold_s) return Stage::kHold;
   return Stage::kLand;
 }
 
 namespace {
-constexpr double kTrailSpacing_m = 0.02;  // crumbs of the walked path
-constexpr double kTrailJump_m = 5.0;      // a target that jumps this far starts a new trail
-constexpr double kTrailKeep_m = 2.0;      // history kept beyond the follow distance
+constexpr double kLookMinDistance_m = 0.3;  // nearer, the direction to the person is noise
+constexpr double kTrailSpacing_m = 0.02;    // crumbs of the walked path
+constexpr double kTrailJump_m = 5.0;        // a target that jumps this far starts a new trail
+constexpr double kTrailKeep_m = 2.0;        // history kept beyond the follow distance
 }  // namespace
 
 FollowController::TrailPoint FollowController::trail_point(const TargetSample& t) {
@@ -218,6 +220,9 @@ Output FollowController::step(const Input& in, double dt_s) {
     predicted.position_m += age * in.target.velocity_mps;
     predicted.yaw_rad = math::wrap_angle(in.target.yaw_rad + age * in.target.yaw_rate_radps);
   }
+  // A tracked person: the camera (the body x axis) looks at the track.
+  const math::Vec2 to_person = predicted.position_m.head<2>() - v.position_m.head<2>();
+  const bool look = following && in.target_seen_s && to_person.norm() > kLookMinDistance_m;
   if (following && config_.setpoint == ControllerConfig::Setpoint::kTrail) {
     hold_.reset();
     const TargetSample& t = predicted;
@@ -233,6 +238,7 @@ Output FollowController::step(const Input& in, double dt_s) {
       setpoint_velocity = math::Vec3(speed * point.direction.x(), speed * point.direction.y(), 0.0);
       yaw_rate_setpoint = t.yaw_rate_radps;
     }
+    if (look) yaw_setpoint = std::atan2(to_person.y(), to_person.x());
   } else if (following) {
     hold_.reset();
     trail_.clear();
@@ -249,6 +255,7 @@ Output FollowController::step(const Input& in, double dt_s) {
           t.velocity_mps + math::Vec3(d * w * s - l * w * c, -d * w * c - l * w * s, 0.0);
       yaw_rate_setpoint = w;
     }
+    if (look) yaw_setpoint = std::atan2(to_person.y(), to_person.x());
   } else {
     if (!hold_) hold_ = Hold{v.position_m, yaw};
     setpoint = hold_->position_m;

@@ -10,7 +10,9 @@ const char* kAbout =
     "uav_controller: cascaded altitude / position / attitude / yaw control and the mixer.\n"
     "Failsafe: target late -> predict, hold, land; avoidance or beams late -> hold position\n"
     "(controller.target_timeout, predict, hold, land_speed, sensing_timeout). No target yet:\n"
-    "holds where it is; no avoidance service in the run: avoidance is zero.\n";
+    "holds where it is; no avoidance service in the run: avoidance is zero.\n"
+    "With a tracker in the run it follows target/track, its failsafe acting on the track's\n"
+    "age, and points the camera (body x) at the person.\n";
 
 msg::MotorCommand motors_msg(const Output& out, const VehicleSample& v, std::uint32_t id) {
   msg::MotorCommand m;
@@ -54,8 +56,22 @@ class ControllerService final : public service::Service {
     // The estimate when the run has an estimator (it knows nothing of the motors: the truth's
     // motors_cut and command_tick stay unknown to the controller), else the truth.
     in.vehicle = estimate_ ? from_msg(**estimate_) : from_msg(**state_);
-    in.has_target = static_cast<bool>(target_);
-    if (in.has_target) in.target = from_msg(*target_);
+    if (track_) {
+      // The tracker's person: a target once it has a track at all; stale as its detections.
+      const msg::TargetTrack* k = track_->get();
+      in.has_target = k != nullptr && k->initialised();
+      if (in.has_target) {
+        in.target.tick = k->tick();
+        in.target.time_s = k->time_s();
+        in.target.position_m = to_vec(k->position_m());
+        in.target.velocity_mps = to_vec(k->velocity_mps());
+        in.target.yaw_rad = k->yaw_rad();
+        in.target_seen_s = k->last_detection_s();
+      }
+    } else {
+      in.has_target = static_cast<bool>(*target_);
+      if (in.has_target) in.target = from_msg(**target_);
+    }
     in.avoidance_expected = has_avoidance_;
     in.has_avoidance = static_cast<bool>(avoidance_);
     if (in.has_avoidance) in.avoidance = from_msg(*avoidance_);
@@ -78,8 +94,13 @@ class ControllerService final : public service::Service {
       estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs with an estimator");
   service::Input<msg::VehicleState>* state_ = input_if<msg::VehicleState>(
       !estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs without one");
-  service::Input<msg::TargetState>& target_ = input<msg::TargetState>(
-      service::Tick::kPrevious, service::Need::kOptional, "one tick of latency");
+  const bool tracked_ = scenario().services.has("tracker");
+  service::Input<msg::TargetTrack>* track_ =
+      input_if<msg::TargetTrack>(tracked_, service::Tick::kPrevious, service::Need::kRequired,
+                                 "one tick of latency; runs with a tracker");
+  service::Input<msg::TargetState>* target_ =
+      input_if<msg::TargetState>(!tracked_, service::Tick::kPrevious, service::Need::kOptional,
+                                 "one tick of latency; runs without a tracker");
   service::Input<msg::AvoidanceCommand>& avoidance_ = input<msg::AvoidanceCommand>(
       service::Tick::kPrevious, service::Need::kOptional, "one tick of latency");
   service::Output<msg::ControlDebug>& debug_ = output<msg::ControlDebug>("each tick");

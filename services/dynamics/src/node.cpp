@@ -13,6 +13,7 @@
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
 #include "uav/topic_table.hpp"
+#include "uav/walkers.hpp"
 #include "uav/world.hpp"
 
 namespace uav::dynamics {
@@ -25,7 +26,7 @@ const char* kAbout =
     "realtime: steps on the wall clock with the latest command; the motors hold it for\n"
     "vehicle.motor_timeout_s, then stop until a new one comes (an ESC re-arming).\n"
     "The ground is the plane z = 0; a ground contact faster than vehicle.crash_speed_mps\n"
-    "or any obstacle contact is a crash, told on sim/events.\n"
+    "or any obstacle or walker contact is a crash, told on sim/events.\n"
     "Wind (the wind: section): a mean plus Dryden gusts, seeded, applied through the drag and\n"
     "published on world/wind each tick.\n";
 
@@ -38,6 +39,7 @@ class DynamicsService final : public service::Service {
     // Obstacle contacts from the same map and radius as the recorder's clearance.
     if (!s_.world.empty()) clearance_.emplace(*world::build_map(s_.world));
     if (s_.wind.enabled()) wind_.emplace(s_.wind, s_.run.dt());
+    walkers_ = walker_paths(s_.world);
     on_ground_ = body_.lowest_point_m() <= 0.0;  // started on its feet: no touchdown to tell
   }
 
@@ -231,6 +233,17 @@ class DynamicsService final : public service::Service {
       }
       on_obstacle_ = c < 0.0;
     }
+    if (!walkers_.empty()) {
+      // A walker is an obstacle that moves: the vehicle's sphere against its cylinder.
+      const double c = *walker_clearance(walkers_, v.time_s, v.position_m) - s_.vehicle.radius_m;
+      if (c < 0.0 && !on_walker_) {
+        event(k, "crash",
+              "walker at " + format_number(v.velocity_mps.norm()) + " m/s, clearance " +
+                  format_number(c) + " m at (" + format_number(v.position_m.x()) + ", " +
+                  format_number(v.position_m.y()) + ", " + format_number(v.position_m.z()) + ")");
+      }
+      on_walker_ = c < 0.0;
+    }
     speed_before_ = v.velocity_mps.norm();
   }
 
@@ -333,10 +346,13 @@ class DynamicsService final : public service::Service {
   service::Input<msg::TargetState>& target_answers_ = answers<msg::TargetState>();
   service::Input<msg::AvoidanceCommand>& avoidance_answers_ = answers<msg::AvoidanceCommand>();
   service::Input<msg::VehicleEstimate>& estimate_answers_ = answers<msg::VehicleEstimate>();
+  service::Input<msg::TargetDetections>& detector_answers_ = answers<msg::TargetDetections>();
+  service::Input<msg::TargetTrack>& tracker_answers_ = answers<msg::TargetTrack>();
   std::int64_t command_tick_ = -1;             // of the command the rotors hold
   std::optional<world::Clearance> clearance_;  // obstacle worlds only
   std::optional<Wind> wind_;                   // runs with wind only
-  bool on_ground_ = false, on_obstacle_ = false;
+  std::vector<WalkerPath> walkers_;
+  bool on_ground_ = false, on_obstacle_ = false, on_walker_ = false;
   double speed_before_ = 0.0;
   Clock::time_point wall_start_ = Clock::now();
   Clock::time_point last_progress_{};

@@ -39,8 +39,13 @@ void MetricsAccumulator::add(const TickRecord& r) {
     if (contact && !in_contact_) ++m_.collisions;
     in_contact_ = contact;
   }
+  if (r.walker_clearance_m) {
+    m_.min_walker_clearance_m =
+        std::min(m_.min_walker_clearance_m.value_or(*r.walker_clearance_m), *r.walker_clearance_m);
+  }
   if (r.time_s < c_.settle_s) return;
   if (r.estimate && r.vehicle) add_estimate(*r.estimate, *r.vehicle);
+  if (r.track && r.target) add_track(*r.track, *r.target, r.time_s);
   if (r.tilt_saturated) {
     ++debug_ticks_;
     saturated_ += *r.tilt_saturated ? 1 : 0;
@@ -80,6 +85,30 @@ void MetricsAccumulator::add_estimate(const EstimateRecord& e, const VehicleSamp
   if (nees >= 2.700 && nees <= 19.023) ++nees_in_;  // chi-square, 9 dof, 2.5 % and 97.5 %
 }
 
+void MetricsAccumulator::add_track(const TrackRecord& t, const TargetSample& truth, double time_s) {
+  ++trk_.ticks;
+  const bool lost = t.lost || !t.initialised;
+  if (lost) {
+    trk_.time_lost_s += c_.dt_s;
+    if (!lost_since_s_) {
+      lost_since_s_ = time_s;
+      ++trk_.lost_episodes;
+    }
+    return;
+  }
+  if (lost_since_s_) {
+    const double took = time_s - *lost_since_s_;
+    trk_.reacquire_max_s = std::max(trk_.reacquire_max_s, took);
+    trk_reacquired_sum_ += took;
+    ++trk_reacquired_;
+    lost_since_s_.reset();
+  }
+  const double e = (t.position_m - truth.position_m.head<2>()).norm();
+  trk_e2_ += e * e;
+  ++trk_n_;
+  trk_.error_max_m = std::max(trk_.error_max_m, e);
+}
+
 Metrics MetricsAccumulator::result(std::int64_t steps, double sim_time_s,
                                    double wall_time_s) const {
   Metrics m = m_;
@@ -94,6 +123,15 @@ Metrics MetricsAccumulator::result(std::int64_t steps, double sim_time_s,
   if (n_ > 0) {
     m.distance_mean_m = sum_ / static_cast<double>(n_);
     m.distance_rms_error_m = std::sqrt(sum_sq_ / static_cast<double>(n_));
+  }
+  if (trk_.ticks > 0) {
+    TrackingMetrics t = trk_;
+    if (trk_n_ > 0) t.error_rms_m = std::sqrt(trk_e2_ / static_cast<double>(trk_n_));
+    if (trk_reacquired_ > 0) {
+      t.reacquire_mean_s = trk_reacquired_sum_ / static_cast<double>(trk_reacquired_);
+    }
+    t.lost_at_end = lost_since_s_.has_value();
+    m.tracking = t;
   }
   if (est_.ticks > 0) {
     EstimationMetrics e = est_;
@@ -161,7 +199,7 @@ std::optional<Crash> parse_crash(std::int64_t tick, double time_s, const std::st
   std::istringstream in(text);
   std::string at;
   if (!(in >> c.what >> at >> c.speed_mps) || at != "at") return std::nullopt;
-  if (c.what != "ground" && c.what != "obstacle") return std::nullopt;
+  if (c.what != "ground" && c.what != "obstacle" && c.what != "walker") return std::nullopt;
   return c;
 }
 
@@ -331,6 +369,20 @@ std::string to_json(const Metrics& m) {
   } else {
     s << "null";
   }
+  s << ",\n  \"tracking\": ";
+  if (m.tracking) {
+    const TrackingMetrics& t = *m.tracking;
+    s << "{\"ticks\": " << t.ticks << ", \"error_rms_m\": " << num(t.error_rms_m)
+      << ", \"error_max_m\": " << num(t.error_max_m) << ", \"time_lost_s\": " << num(t.time_lost_s)
+      << ", \"lost_episodes\": " << t.lost_episodes
+      << ", \"reacquire_max_s\": " << num(t.reacquire_max_s)
+      << ", \"reacquire_mean_s\": " << num(t.reacquire_mean_s)
+      << ", \"lost_at_end\": " << (t.lost_at_end ? "true" : "false") << "}";
+  } else {
+    s << "null";
+  }
+  s << ",\n  \"min_walker_clearance_m\": "
+    << (m.min_walker_clearance_m ? num(*m.min_walker_clearance_m) : "null");
   s << "\n}\n";
   return s.str();
 }

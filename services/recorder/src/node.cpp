@@ -27,6 +27,7 @@
 #include "uav/fatal.hpp"
 #include "uav/mcap.hpp"
 #include "uav/service.hpp"
+#include "uav/walkers.hpp"
 #include "uav/world.hpp"
 
 namespace uav::recorder {
@@ -174,7 +175,16 @@ class Recorder final : public service::Service {
                       "p_radps,q_radps,r_radps,bax_mps2,bay_mps2,baz_mps2,bgx_radps,bgy_radps,"
                       "bgz_radps,sigma_x_m,sigma_y_m,sigma_z_m,sigma_vx_mps,sigma_vy_mps,"
                       "sigma_vz_mps,sigma_roll_rad,sigma_pitch_rad,sigma_yaw_rad,"
-                      "fixes_accepted,fixes_rejected,fix_nis") {}
+                      "fixes_accepted,fixes_rejected,fix_nis"),
+        detections_csv_(dir_ + "/sensors_detections.csv",
+                        "tick,time_s,measurement_time_s,count,azimuth_rad,elevation_rad,range_m,"
+                        "sigma_bearing_rad,sigma_range_m"),
+        track_csv_(dir_ + "/target_track.csv",
+                   "tick,time_s,initialised,lost,last_detection_s,x_m,y_m,z_m,vx_mps,vy_mps,"
+                   "vz_mps,yaw_rad,sigma_x_m,sigma_y_m,accepted,rejected"),
+        walkers_csv_(dir_ + "/world_walkers.csv",
+                     "tick,time_s,walker,x_m,y_m,vx_mps,vy_mps,radius_m,height_m"),
+        walkers_(walker_paths(s_.world)) {}
   ~Recorder() override { drain(); }  // a run that failed before its metrics: end the writer
 
  private:
@@ -186,6 +196,9 @@ class Recorder final : public service::Service {
     fix_csv_.open(s_.run.csv && s_.sensors.position_rate_hz > 0.0);
     altimeter_csv_.open(s_.run.csv && s_.sensors.altimeter_rate_hz > 0.0);
     estimate_csv_.open(s_.run.csv && s_.services.has("estimator"));
+    detections_csv_.open(s_.run.csv && s_.services.has("detector"));
+    track_csv_.open(s_.run.csv && s_.services.has("tracker"));
+    walkers_csv_.open(s_.run.csv && !s_.world.walkers.empty());
     mcap_.emplace(dir_ + "/run.mcap");
     worker_ = std::thread([this] { work(); });
   }
@@ -279,7 +292,8 @@ class Recorder final : public service::Service {
             &proximity_csv_, &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_};
   }
   std::vector<Csv*> optional_csvs() {
-    return {&wind_csv_, &imu_csv_, &fix_csv_, &altimeter_csv_, &estimate_csv_};
+    return {&wind_csv_,     &imu_csv_,        &fix_csv_,   &altimeter_csv_,
+            &estimate_csv_, &detections_csv_, &track_csv_, &walkers_csv_};
   }
   // Waits until every queued sample is written, then ends the writing thread.
   void drain() {
@@ -560,6 +574,48 @@ class Recorder final : public service::Service {
     }
   }
 
+  void on(const msg::TargetDetections& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
+    count("sensors/detections");
+    to_mcap(m, m.time_s());
+    const std::size_t n = m.detections().size();
+    if (n == 0)
+      detections_csv_.row(m.tick(), m.time_s(), m.measurement_time_s(), 0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for (const msg::Detection& d : m.detections()) {
+      detections_csv_.row(m.tick(), m.time_s(), m.measurement_time_s(), n, d.azimuth_rad(),
+                          d.elevation_rad(), d.range_m(), d.sigma_bearing_rad(), d.sigma_range_m());
+    }
+  }
+  void on(const msg::TargetTrack& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
+    count("target/track");
+    to_mcap(m, m.time_s());
+    track_csv_.row(m.tick(), m.time_s(), m.initialised(), m.lost(), m.last_detection_s(),
+                   m.position_m(), m.velocity_mps(), m.yaw_rad(),
+                   std::sqrt(std::max(0.0, m.covariance()[0])),
+                   std::sqrt(std::max(0.0, m.covariance()[5])), m.accepted(), m.rejected());
+    if (TickRecord* r = ticks_.at(m.tick(), m.time_s())) {
+      TrackRecord t;
+      t.initialised = m.initialised();
+      t.lost = m.lost();
+      t.position_m = math::Vec2(m.position_m()[0], m.position_m()[1]);
+      r->track = t;
+    }
+  }
+  void on(const msg::WalkerStates& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
+    count("world/walkers");
+    to_mcap(m, m.time_s());
+    for (std::size_t i = 0; i < m.walkers().size(); ++i) {
+      const msg::WalkerInfo& w = m.walkers()[i];
+      walkers_csv_.row(m.tick(), m.time_s(), i, w.position_m(), w.velocity_mps(), w.radius_m(),
+                       w.height_m());
+    }
+  }
+
   void write_metrics() {
     drain();
     flush();
@@ -680,6 +736,11 @@ class Recorder final : public service::Service {
       r.clearance_m = clearance_->clearance(r.vehicle->position_m, s_.vehicle.radius_m);
       clearance_csv_.row(r.tick, r.time_s, *r.clearance_m);
     }
+    if (r.vehicle && !walkers_.empty()) {
+      // The walkers are a function of the time: their clearance needs no sample of them.
+      r.walker_clearance_m =
+          *walker_clearance(walkers_, r.time_s, r.vehicle->position_m) - s_.vehicle.radius_m;
+    }
     metrics_.add(r);
   }
 
@@ -724,7 +785,8 @@ class Recorder final : public service::Service {
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
   Csv clock_csv_, state_csv_, events_csv_, end_csv_, ack_csv_, target_csv_, proximity_csv_,
       avoidance_csv_, motors_csv_, debug_csv_, status_csv_, wind_csv_, imu_csv_, fix_csv_,
-      altimeter_csv_, estimate_csv_;
+      altimeter_csv_, estimate_csv_, detections_csv_, track_csv_, walkers_csv_;
+  std::vector<WalkerPath> walkers_;
   std::optional<mcap::Writer> mcap_;
   std::map<std::string, std::pair<std::uint16_t, std::uint32_t>> mcap_channels_;  // id, sequence
   template <typename Msg>
@@ -761,6 +823,9 @@ class Recorder final : public service::Service {
   service::Input<msg::PositionFix>& fix_ = record<msg::PositionFix>();
   service::Input<msg::AltimeterSample>& altimeter_ = record<msg::AltimeterSample>();
   service::Input<msg::VehicleEstimate>& estimate_ = record<msg::VehicleEstimate>();
+  service::Input<msg::TargetDetections>& detections_ = record<msg::TargetDetections>();
+  service::Input<msg::TargetTrack>& track_ = record<msg::TargetTrack>();
+  service::Input<msg::WalkerStates>& walkers_in_ = record<msg::WalkerStates>();
 };
 
 }  // namespace

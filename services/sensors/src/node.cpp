@@ -36,6 +36,7 @@ msg::Proximity to_proximity(const std::array<BeamReading, 8>& beams, const Vehic
     b.origin_m(to_array(beams[i].origin_m));
     b.direction(to_array(beams[i].direction));
     b.hit_point_m(to_array(beams[i].hit_point_m));
+    b.hit_velocity_mps(to_array(beams[i].hit_velocity_mps));
   }
   return m;
 }
@@ -50,7 +51,7 @@ class SensorsService final : public service::Service {
   void on_open() override {
     const Scenario& s = scenario();
     map_ = world::build_map(s.world);
-    sensors_.emplace(*map_, s.sensors);
+    sensors_.emplace(*map_, s.sensors, walker_paths(s.world));
     if (s.sensors.navigation()) {
       navigation_.emplace(s.sensors, s.run.rate_hz, s.run.dt() * period_ticks());
     }

@@ -28,32 +28,9 @@ double entry_distance(const Vec3& origin, const Vec3& direction, const Vec3& lo,
 
 }  // namespace
 
-math::Vec3 beam_direction_body(std::size_t beam) {
-  const double d = std::sqrt(0.5);
-  switch (beam) {
-    case kNorth:
-      return {1.0, 0.0, 0.0};
-    case kSouth:
-      return {-1.0, 0.0, 0.0};
-    case kEast:
-      return {0.0, -1.0, 0.0};
-    case kWest:
-      return {0.0, 1.0, 0.0};
-    case kNorthEast:
-      return {d, -d, 0.0};
-    case kNorthWest:
-      return {d, d, 0.0};
-    case kSouthEast:
-      return {-d, -d, 0.0};
-    case kSouthWest:
-      return {-d, d, 0.0};
-    default:
-      throw std::out_of_range("beam_direction_body: no beam " + std::to_string(beam));
-  }
-}
-
-ProximitySensors::ProximitySensors(const octomap::OcTree& map, const SensorsConfig& config)
-    : map_(map), config_(config), generator_(config.noise_seed) {
+ProximitySensors::ProximitySensors(const octomap::OcTree& map, const SensorsConfig& config,
+                                   std::vector<WalkerPath> walkers)
+    : map_(map), config_(config), walkers_(std::move(walkers)), generator_(config.noise_seed) {
   if (!(config.range_m > 0.0)) throw std::invalid_argument("sensors: range_m must be positive");
   if (!(config.self_radius_m >= 0.0)) {
     throw std::invalid_argument("sensors: self_radius_m must not be negative");
@@ -131,6 +108,17 @@ std::array<BeamReading, kBeamCount> ProximitySensors::cast(const VehicleSample& 
   for (std::size_t b = 0; b < kBeamCount; ++b) {
     BeamReading& r = readings[b];
     r = cast_beam(vehicle.position_m, (body_to_world * beam_direction_body(b)).normalized());
+    if (!walkers_.empty()) {
+      const auto w = cast_walkers(walkers_, vehicle.time_s, r.origin_m, r.direction,
+                                  config_.self_radius_m, config_.range_m);
+      if (w && (!r.hit || w->range_m < r.range_m)) {
+        r.hit = true;
+        r.status = BeamStatus::kValid;
+        r.range_m = w->range_m;
+        r.hit_point_m = r.origin_m + r.range_m * r.direction;
+        r.hit_velocity_mps = w->state.velocity_mps;
+      }
+    }
     // Draw every number a beam may need before looking at the reading, so the sequence of draws
     // does not depend on what was hit (nor on the model: tof uses the same two draws).
     const double u = dropout ? uniform() : 1.0;
@@ -149,6 +137,7 @@ std::array<BeamReading, kBeamCount> ProximitySensors::cast(const VehicleSample& 
       r.hit = false;
       r.status = dropped ? BeamStatus::kSignalFail : BeamStatus::kSigmaFail;
       r.range_m = config_.range_m;
+      r.hit_velocity_mps.setZero();
     } else {
       r.range_m = std::clamp(r.range_m + config_.noise_range_sigma_m * z, 0.0, config_.range_m);
     }

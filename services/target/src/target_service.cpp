@@ -27,8 +27,24 @@ void TargetService::step(const service::TickInfo& t) {
   TargetSample s = at(t.time_s);
   s.tick = t.tick;
   s.time_s = t.time_s;
+  if (!walkers_.empty()) {
+    msg::WalkerStates w;
+    w.vehicle_id(vehicle_id());
+    w.tick(t.tick);
+    w.time_s(t.time_s);
+    for (const WalkerPath& p : walkers_) {
+      const WalkerState st = p.at(t.time_s);
+      msg::WalkerInfo info;
+      info.position_m(to_array(st.position_m));
+      info.velocity_mps(to_array(st.velocity_mps));
+      info.radius_m(p.walker().radius_m);
+      info.height_m(p.walker().height_m);
+      w.walkers().push_back(info);
+    }
+    walkers_out_.write(w);
+  }
   msg::TargetState m = to_msg(s, vehicle_id());
-  state_.write(m);
+  state_.write(m);  // its answer, last
 }
 
 }  // namespace uav::target

@@ -1,7 +1,7 @@
 // The target role's DDS side, shared by both target executables: once the path is known (on_open
 // of the subclass), publish it latched, then answer every sim/clock tick with the person's state
-// at that time. The target is a function of simulation time only: it never waits for anything
-// but the clock.
+// at that time, and the world's walkers (the other people, moving obstacles) on world/walkers.
+// The target is a function of simulation time only: it never waits for anything but the clock.
 #pragma once
 
 #include <string>
@@ -9,12 +9,14 @@
 
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
+#include "uav/walkers.hpp"
 
 namespace uav::target {
 
 class TargetService : public service::Service {
  public:
-  explicit TargetService(const ServiceOptions& o) : Service("target", o, service::Kind::kTicking) {}
+  explicit TargetService(const ServiceOptions& o)
+      : Service("target", o, service::Kind::kTicking), walkers_(walker_paths(scenario().world)) {}
 
  protected:
   // The person at simulation time t [s] (tick and time_s are set by the caller).
@@ -29,6 +31,9 @@ class TargetService : public service::Service {
       input<msg::SimClock>(service::Tick::kCurrent, service::Need::kRequired, "each tick");
   service::Output<msg::TargetState>& state_ = answer<msg::TargetState>("each tick: its answer");
   service::Output<msg::TargetPath>& path_ = output<msg::TargetPath>("latched, once");
+  service::Output<msg::WalkerStates>& walkers_out_ =
+      output<msg::WalkerStates>("each tick of a world with walkers");
+  std::vector<WalkerPath> walkers_;
 };
 
 }  // namespace uav::target

@@ -148,6 +148,39 @@ inline std::string invalid_reason(const msg::VehicleEstimate& m) {
   return "";
 }
 
+inline std::string invalid_reason(const msg::TargetDetections& m) {
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  if (!detail::in(m.measurement_time_s(), 0.0, m.time_s())) return "measurement_time_s";
+  for (const auto& d : m.detections()) {
+    if (!detail::in(d.azimuth_rad(), -10.0, 10.0) || !detail::in(d.elevation_rad(), -10.0, 10.0))
+      return "detection bearing out of range";
+    if (!detail::in(d.range_m(), 0.0, kMaxPosition_m)) return "detection range out of range";
+    if (!detail::in(d.sigma_bearing_rad(), 0.0, 10.0) || !detail::in(d.sigma_range_m(), 0.0, 1e4))
+      return "detection sigma out of range";
+  }
+  return "";
+}
+inline std::string invalid_reason(const msg::TargetTrack& m) {
+  using detail::all_in;
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  if (!all_in(m.position_m(), -kMaxPosition_m, kMaxPosition_m)) return "position_m out of range";
+  if (!all_in(m.velocity_mps(), -kMaxSpeed_mps, kMaxSpeed_mps)) return "velocity_mps out of range";
+  if (!detail::in(m.yaw_rad(), -10.0, 10.0)) return "yaw_rad out of range";
+  for (double v : m.covariance()) {
+    if (!std::isfinite(v)) return "covariance not finite";
+  }
+  return "";
+}
+inline std::string invalid_reason(const msg::WalkerStates& m) {
+  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+  for (const auto& w : m.walkers()) {
+    if (!detail::all_in(w.position_m(), -kMaxPosition_m, kMaxPosition_m) ||
+        !detail::all_in(w.velocity_mps(), -kMaxSpeed_mps, kMaxSpeed_mps))
+      return "walker out of range";
+  }
+  return "";
+}
+
 inline std::string invalid_reason(const msg::ControlDebug& m) {
   return detail::common(m.tick(), m.time_s());
 }

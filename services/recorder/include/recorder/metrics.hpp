@@ -24,14 +24,36 @@ struct EstimateRecord {
   Eigen::Matrix<double, 9, 9> covariance = Eigen::Matrix<double, 9, 9>::Zero();
 };
 
+// The tracker's person at a tick (target/track).
+struct TrackRecord {
+  bool initialised = false;
+  bool lost = true;
+  math::Vec2 position_m = math::Vec2::Zero();
+};
+
 struct TickRecord {
   std::int64_t tick = 0;
   double time_s = 0.0;
   std::optional<VehicleSample> vehicle;
   std::optional<TargetSample> target;
-  std::optional<bool> tilt_saturated;      // from control/debug
-  std::optional<double> clearance_m;       // surface to nearest occupied voxel (obstacle worlds)
-  std::optional<EstimateRecord> estimate;  // vehicle/estimate (runs with an estimator)
+  std::optional<bool> tilt_saturated;        // from control/debug
+  std::optional<double> clearance_m;         // surface to nearest occupied voxel (obstacle worlds)
+  std::optional<EstimateRecord> estimate;    // vehicle/estimate (runs with an estimator)
+  std::optional<TrackRecord> track;          // target/track (runs with a tracker)
+  std::optional<double> walker_clearance_m;  // surface to the nearest walker (worlds with walkers)
+};
+
+// The tracker's person against the truth, after settle_s: the horizontal error of the track while
+// it is not lost (RMS, largest), the time it was lost (or not yet started), the lost episodes and
+// how long each took to be reacquired (largest, mean; an episode still running at the end is
+// counted in lost_at_end, not in the reacquisition times).
+struct TrackingMetrics {
+  std::int64_t ticks = 0;
+  double error_rms_m = 0.0, error_max_m = 0.0;
+  double time_lost_s = 0.0;
+  std::int64_t lost_episodes = 0;
+  double reacquire_max_s = 0.0, reacquire_mean_s = 0.0;
+  bool lost_at_end = false;
 };
 
 // The estimate against the truth, after settle_s: RMS and largest error of position [m],
@@ -61,7 +83,7 @@ struct MetricsConfig {
 };
 
 // A crash as the dynamics told it on sim/events (kind "crash"): "ground at 3.2 m/s", or
-// "obstacle at 0.8 m/s, clearance -0.01 m at (x, y, z)".
+// "obstacle at 0.8 m/s, clearance -0.01 m at (x, y, z)", or "walker at ..." (a moving obstacle).
 struct Crash {
   std::int64_t tick = 0;
   double time_s = 0.0;
@@ -135,7 +157,9 @@ struct Metrics {
     double wait_us_per_tick = 0.0;
   };
   std::map<std::string, ServiceTime> service_time;
-  std::optional<EstimationMetrics> estimation;  // runs with an estimator
+  std::optional<EstimationMetrics> estimation;   // runs with an estimator
+  std::optional<TrackingMetrics> tracking;       // runs with a tracker
+  std::optional<double> min_walker_clearance_m;  // worlds with walkers: the whole run
 };
 
 // Horizontal distance vehicle-target: the report's 2D distance (section 5.1).
@@ -163,6 +187,12 @@ class MetricsAccumulator {
   EstimationMetrics est_;
   double est_p2_ = 0.0, est_v2_ = 0.0, est_a2_ = 0.0, nees_sum_ = 0.0;
   std::int64_t nees_in_ = 0;
+  // Tracking.
+  void add_track(const TrackRecord& t, const TargetSample& truth, double time_s);
+  TrackingMetrics trk_;
+  double trk_e2_ = 0.0, trk_reacquired_sum_ = 0.0;
+  std::int64_t trk_n_ = 0, trk_reacquired_ = 0;
+  std::optional<double> lost_since_s_;
 };
 
 // The same over a whole run at once (the records in tick order).

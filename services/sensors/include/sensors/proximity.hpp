@@ -44,30 +44,16 @@
 #include <cstdint>
 #include <random>
 
+#include "uav/beams.hpp"
 #include "uav/math.hpp"
 #include "uav/scenario.hpp"
 #include "uav/types.hpp"
+#include "uav/walkers.hpp"
 
 namespace uav::sensors {
 
-// Beam indices, in the report's order.
-enum Beam : std::size_t {
-  kNorth = 0,
-  kSouth,
-  kEast,
-  kWest,
-  kNorthEast,
-  kNorthWest,
-  kSouthEast,
-  kSouthWest,
-  kBeamCount
-};
-
-inline constexpr std::array<const char*, kBeamCount> kBeamNames = {"N",  "S",  "E",  "W",
-                                                                   "NE", "NW", "SE", "SW"};
-
-// Unit direction of a beam in the body frame (FLU).
-math::Vec3 beam_direction_body(std::size_t beam);
+// The beams' indices, names and body directions are the project's (uav/beams.hpp): the
+// avoidance turns ranges back into points with the same directions.
 
 // The ranger's verdict on a reading (VL53L1X-like range status codes).
 enum class BeamStatus : std::uint8_t {
@@ -80,16 +66,20 @@ enum class BeamStatus : std::uint8_t {
 struct BeamReading {
   bool hit = false;
   BeamStatus status = BeamStatus::kOutOfRange;
-  double range_m = 0.0;                         // [m] from origin; range_max when no hit
-  math::Vec3 origin_m = math::Vec3::Zero();     // world frame, the vehicle centre
-  math::Vec3 direction = math::Vec3::UnitX();   // world frame, unit
-  math::Vec3 hit_point_m = math::Vec3::Zero();  // origin + range * direction
+  double range_m = 0.0;                              // [m] from origin; range_max when no hit
+  math::Vec3 origin_m = math::Vec3::Zero();          // world frame, the vehicle centre
+  math::Vec3 direction = math::Vec3::UnitX();        // world frame, unit
+  math::Vec3 hit_point_m = math::Vec3::Zero();       // origin + range * direction
+  math::Vec2 hit_velocity_mps = math::Vec2::Zero();  // of what it hit: a walker's; 0 static
 };
 
 class ProximitySensors {
  public:
-  // Keeps a reference to the map: it must outlive the sensors.
-  ProximitySensors(const octomap::OcTree& map, const SensorsConfig& config);
+  // Keeps a reference to the map: it must outlive the sensors. The walkers (moving cylinders,
+  // not in the map) are met where a beam enters them (uav/walkers.hpp), at the vehicle sample's
+  // time; a walker nearer than the map's hit is the beam's hit, with the walker's velocity.
+  ProximitySensors(const octomap::OcTree& map, const SensorsConfig& config,
+                   std::vector<WalkerPath> walkers = {});
 
   // Casts all eight beams from the vehicle's pose. Not const: the noise generator advances.
   // Throws std::invalid_argument when the position or attitude is not finite.
@@ -106,6 +96,7 @@ class ProximitySensors {
 
   const octomap::OcTree& map_;
   SensorsConfig config_;
+  std::vector<WalkerPath> walkers_;
   std::mt19937 generator_;
 };
 

@@ -1,0 +1,82 @@
+// uav_tracker: the constant-velocity Kalman filter of the person (tracker/tracker.hpp) over the
+// detector's frames, placed with the vehicle's pose of their measurement time (the estimate when
+// the run has an estimator, else the truth); target/track each tick, which the controller
+// follows when the run has a tracker.
+#include <cmath>
+#include <optional>
+
+#include "tracker/tracker.hpp"
+#include "uav/convert.hpp"
+#include "uav/service.hpp"
+
+namespace uav::tracker {
+namespace {
+
+const char* kAbout =
+    "uav_tracker: a constant-velocity Kalman filter turning the detector's frames into the\n"
+    "person's track (position, velocity, covariance) with a lost flag, on target/track.\n"
+    "Detections are gated; a lost track restarts on a detection near its prediction.\n";
+
+class TrackerService final : public service::Service {
+ public:
+  explicit TrackerService(const ServiceOptions& o)
+      : Service("tracker", o, service::Kind::kTicking), tracker_(scenario().tracker) {}
+
+ private:
+  void step(const service::TickInfo& t) override {
+    const VehicleSample v = estimate_ ? from_msg(**estimate_) : from_msg(**state_);
+    tracker_.add_pose(v);
+    if (frames_ && frames_->tick() != last_frame_) {
+      last_frame_ = frames_->tick();
+      std::vector<DetectionIn> in;
+      for (const msg::Detection& d : frames_->detections()) {
+        DetectionIn x;
+        x.azimuth_rad = d.azimuth_rad();
+        x.elevation_rad = d.elevation_rad();
+        x.range_m = d.range_m();
+        x.sigma_bearing_rad = d.sigma_bearing_rad();
+        x.sigma_range_m = d.sigma_range_m();
+        in.push_back(x);
+      }
+      tracker_.update(frames_->measurement_time_s(), in);
+    }
+    const Track k = tracker_.estimate(v.time_s);
+    // The heading of the walk, held while the person (nearly) stands.
+    if (k.velocity_mps.norm() > 0.2) yaw_ = std::atan2(k.velocity_mps.y(), k.velocity_mps.x());
+    msg::TargetTrack m;
+    m.vehicle_id(vehicle_id());
+    m.tick(t.tick);
+    m.time_s(v.time_s);
+    m.initialised(k.initialised);
+    m.lost(k.lost);
+    m.last_detection_s(k.last_detection_s);
+    m.position_m({k.position_m.x(), k.position_m.y(), 0.0});
+    m.velocity_mps({k.velocity_mps.x(), k.velocity_mps.y(), 0.0});
+    m.yaw_rad(yaw_);
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) m.covariance()[4 * i + j] = k.covariance(i, j);
+    }
+    m.accepted(static_cast<std::uint32_t>(k.accepted));
+    m.rejected(static_cast<std::uint32_t>(k.rejected));
+    track_.write(m);
+  }
+
+  const bool estimated_ = scenario().services.has("estimator");
+  service::Input<msg::VehicleEstimate>* estimate_ = input_if<msg::VehicleEstimate>(
+      estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs with an estimator");
+  service::Input<msg::VehicleState>* state_ = input_if<msg::VehicleState>(
+      !estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs without one");
+  service::Input<msg::TargetDetections>& frames_ = input<msg::TargetDetections>(
+      service::Tick::kCurrent, service::Need::kRequired, "the detector's frames");
+  service::Output<msg::TargetTrack>& track_ = answer<msg::TargetTrack>("each tick: its answer");
+  Tracker tracker_;
+  std::int64_t last_frame_ = -1;
+  double yaw_ = scenario().target.heading_rad;
+};
+
+}  // namespace
+}  // namespace uav::tracker
+
+namespace uav::tracker {
+service::Factory factory() { return service::factory_of<TrackerService>("uav_tracker", kAbout); }
+}  // namespace uav::tracker
