@@ -421,8 +421,11 @@ void load_walkers(const YAML::Node& walkers, const std::string& file, WorldConfi
 void load_world(const YAML::Node& node, const std::string& file, WorldConfig& world) {
   if (!node || node.IsNull()) return;
   YAML::Node scalars = YAML::Clone(node);
+  // A default YAML::Node is a defined null node, true as a condition: whether the key is there
+  // is kept apart (a world of walkers alone has no obstacles).
   YAML::Node obstacles;
-  if (node.IsMap() && node["obstacles"]) {
+  const bool has_obstacles = node.IsMap() && node["obstacles"];
+  if (has_obstacles) {
     obstacles = node["obstacles"];
     scalars.remove("obstacles");
   }
@@ -431,7 +434,7 @@ void load_world(const YAML::Node& node, const std::string& file, WorldConfig& wo
     scalars.remove("walkers");
   }
   world_schema(world).apply(scalars, file);
-  if (!obstacles) return;
+  if (!has_obstacles) return;
   if (!obstacles.IsSequence()) {
     throw ParamError(file + ": world.obstacles: expected a list of obstacles");
   }

@@ -1,7 +1,7 @@
 # Scenario 6 (report 6.2: "replacing the ground-truth position data ... with an onboard computer
 # vision module"): the person is seen only by a camera-like detector (20 Hz, 50 ms latency,
-# noise, false detections) and followed through a tracker. Wide blocks across the walk make the
-# person turn round their corners, where they hide the person from the vehicle behind: the track
+# noise, false detections) and followed through a tracker. Past each of two doors the person turns
+# at once behind a wall, which hides them from the vehicle still before the door: the track
 # is lost, the controller predicts and then holds, and the person is reacquired as the vehicle
 # comes round the corner.
 run:
@@ -61,13 +61,22 @@ avoidance:
   d_soft: 0.4
   hysteresis: true
 
+tracker:
+  # An occlusion shorter than a second would never count as lost at the default; the
+  # controller's failsafe predicts after 0.25 s either way (controller.target_timeout).
+  lost_timeout_s: 0.3
+
 world:
   resolution: 0.05
-  # Blocks reaching in from alternate sides, 3 m tall: the walk weaves round their ends.
+  # Two walls across the walk, each with a 1.3 m door near one side: past each door the person
+  # turns along the wall's far face, where the wall hides them from the vehicle still behind it.
   obstacles:
-    - {type: box, center: [5.0, -1.0, 1.5], size: [2.0, 3.2, 3.0]}
-    - {type: box, center: [10.0, 1.0, 1.5], size: [2.0, 3.2, 3.0]}
-    - {type: box, center: [15.0, -1.0, 1.5], size: [2.0, 3.2, 3.0]}
+    - {type: wall, from: [6.0, -2.6], to: [6.0, -1.75], thickness: 0.3, height: 3.0}
+    - {type: wall, from: [6.0, -0.45], to: [6.0, 2.6], thickness: 0.3, height: 3.0}
+    - {type: wall, from: [12.0, -2.6], to: [12.0, 0.45], thickness: 0.3, height: 3.0}
+    - {type: wall, from: [12.0, 1.75], to: [12.0, 2.6], thickness: 0.3, height: 3.0}
+    - {type: box, center: [7.9, -1.2, 1.5], size: [0.6, 2.8, 3.0]}
+    - {type: box, center: [13.9, 1.2, 1.5], size: [0.6, 2.8, 3.0]}
 
 services:
   recorder: uav_recorder

@@ -14,6 +14,7 @@
 #include "uav/math.hpp"
 #include "uav/scenario.hpp"
 #include "uav/topic_table.hpp"
+#include "uav/walkers.hpp"
 
 namespace uav {
 namespace {
@@ -211,6 +212,83 @@ TEST(Params, TheEstimatorAndItsSensorsAreCheckedTogether) {
       Scenario::parse(std::string(kMinimal) + "wind: {mean_mps: [0, 3, 0]}\n", "w.yaml");
   EXPECT_TRUE(w.wind.enabled());
   EXPECT_FALSE(Scenario::parse(kMinimal, "calm.yaml").wind.enabled());
+}
+
+TEST(Walkers, WalkTheirPathsAtTheirSpeed) {
+  // GIVEN a walker back and forth between (0, 0) and (4, 0) at 1 m/s from t = 1 s
+  Walker w;
+  w.speed_mps = 1.0;
+  w.start_s = 1.0;
+  w.waypoints_m = {{0.0, 0.0}, {4.0, 0.0}};
+  const WalkerPath p(w);
+  // THEN it stands until 1 s, walks out, turns at the end and walks back
+  EXPECT_EQ(p.at(0.5).position_m, math::Vec2(0.0, 0.0));
+  EXPECT_EQ(p.at(0.5).velocity_mps, math::Vec2::Zero());
+  EXPECT_NEAR(p.at(3.0).position_m.x(), 2.0, 1e-12);
+  EXPECT_NEAR(p.at(3.0).velocity_mps.x(), 1.0, 1e-12);
+  EXPECT_NEAR(p.at(6.0).position_m.x(), 3.0, 1e-12);  // 5 m walked: 1 m back from the end
+  EXPECT_NEAR(p.at(6.0).velocity_mps.x(), -1.0, 1e-12);
+  // AND a loop closes back to the first point; a random walk is the same for the same seed
+  w.mode = Walker::Mode::kLoop;
+  w.waypoints_m = {{0.0, 0.0}, {2.0, 0.0}, {2.0, 2.0}};
+  const WalkerPath loop(w);
+  EXPECT_NEAR(
+      (loop.at(1.0 + 2.0 + 2.0 + std::sqrt(8.0) + 0.5).position_m - math::Vec2(0.5, 0.0)).norm(),
+      0.0, 1e-9);
+  w.mode = Walker::Mode::kRandom;
+  w.seed = 7;
+  const WalkerPath r1(w), r2(w);
+  EXPECT_EQ(r1.at(20.0).position_m, r2.at(20.0).position_m);
+  w.seed = 8;
+  EXPECT_NE(WalkerPath(w).at(20.0).position_m, r1.at(20.0).position_m);
+  for (double t = 0.0; t < 200.0; t += 7.3) {
+    const math::Vec2 q = r1.at(t).position_m;
+    if (t > 30.0) {  // after its first leg from the first waypoint: inside its bounds
+      EXPECT_GE(q.x(), w.bounds_m[0] - 1e-9);
+      EXPECT_LE(q.x(), w.bounds_m[1] + 1e-9);
+    }
+  }
+}
+
+TEST(Walkers, RaysMeetTheirCylindersAndClearanceIsToTheSurface) {
+  Walker w;
+  w.radius_m = 0.3;
+  w.height_m = 1.8;
+  w.speed_mps = 0.0;
+  w.waypoints_m = {{3.0, 0.0}};
+  const std::vector<WalkerPath> ws = {WalkerPath(w)};
+  // A horizontal ray at 1.5 m enters the cylinder at x = 2.7; one above its top misses.
+  const auto hit = cast_walkers(ws, 0.0, math::Vec3(0, 0, 1.5), math::Vec3(1, 0, 0), 0.0, 10.0);
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_NEAR(hit->range_m, 2.7, 1e-12);
+  EXPECT_FALSE(cast_walkers(ws, 0.0, math::Vec3(0, 0, 2.0), math::Vec3(1, 0, 0), 0.0, 10.0));
+  EXPECT_FALSE(cast_walkers(ws, 0.0, math::Vec3(0, 0, 1.5), math::Vec3(1, 0, 0), 0.0, 2.5));
+  EXPECT_FALSE(cast_walkers(ws, 0.0, math::Vec3(0, 0, 1.5), math::Vec3(0, 1, 0), 0.0, 10.0));
+  // Clearance: beside, above and inside.
+  EXPECT_NEAR(*walker_clearance(ws, 0.0, math::Vec3(1.0, 0.0, 1.0)), 1.7, 1e-12);
+  EXPECT_NEAR(*walker_clearance(ws, 0.0, math::Vec3(3.0, 0.0, 2.3)), 0.5, 1e-12);
+  EXPECT_LT(*walker_clearance(ws, 0.0, math::Vec3(3.1, 0.0, 1.0)), 0.0);
+  EXPECT_FALSE(walker_clearance({}, 0.0, math::Vec3::Zero()).has_value());
+}
+
+TEST(Params, WalkersAreReadAndCheckedNamingTheEntry) {
+  const Scenario s = Scenario::parse(
+      std::string(kMinimal) +
+          "world: {walkers: [{speed: 0.8, waypoints: [[0, -3], [0, 3]], start: 2}]}\n",
+      "w.yaml");
+  ASSERT_EQ(s.world.walkers.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.world.walkers[0].speed_mps, 0.8);
+  EXPECT_EQ(s.world.walkers[0].waypoints_m.size(), 2u);
+  EXPECT_NE(expect_refused(std::string(kMinimal) + "world: {walkers: [{speed: 1}]}\n")
+                .find("world.walkers[0].waypoints"),
+            std::string::npos);
+  EXPECT_NE(expect_refused(std::string(kMinimal) + "world: {walkers: [{waypoints: [[0, x]]}]}\n")
+                .find("world.walkers[0].waypoints[0]"),
+            std::string::npos);
+  EXPECT_NE(
+      expect_refused(std::string(kMinimal) + "world: {walkers: [{waypoints: [[0, 0]], pace: 2}]}\n")
+          .find("pace"),
+      std::string::npos);
 }
 
 TEST(Params, MissingFileIsNamed) {

@@ -277,5 +277,44 @@ TEST(CommandGaps, TheAgeOfTheHeldCommandAndTheStaleTicks) {
   EXPECT_EQ(m.stale_command_ticks, 29 + 29);
 }
 
+TEST(Tracking, TheTrackAgainstTheTruthTimeLostAndReacquisitions) {
+  // GIVEN 10 s at 100 Hz, settling 5 s; a track 3 cm off the person, lost from 6.0 to 6.5 s and
+  // from 8.0 s to the end, and walker clearances falling to -0.02 m once (during settling too)
+  std::map<std::int64_t, TickRecord> ticks;
+  for (std::int64_t k = 0; k < 1000; ++k) {
+    TickRecord r = record(k, 0.01, 1.2, false);
+    TrackRecord t;
+    t.initialised = true;
+    t.lost = (k >= 600 && k < 650) || k >= 800;
+    t.position_m = math::Vec2(0.03, 0.0);
+    r.track = t;
+    r.walker_clearance_m = k == 100 ? -0.02 : 0.5;
+    ticks[k] = r;
+  }
+  MetricsConfig c;
+  c.dt_s = 0.01;
+  c.settle_s = 5.0;
+  const Metrics m = compute_metrics(ticks, c, 1000, 10.0, 1.0);
+  // THEN the error is 3 cm while tracked, 2.5 s lost in two episodes, one reacquired after 0.5 s
+  // and one lost at the end; the walker clearance counts over the whole run
+  ASSERT_TRUE(m.tracking);
+  EXPECT_NEAR(m.tracking->error_rms_m, 0.03, 1e-12);
+  EXPECT_NEAR(m.tracking->error_max_m, 0.03, 1e-12);
+  EXPECT_NEAR(m.tracking->time_lost_s, 0.5 + 2.0, 1e-9);
+  EXPECT_EQ(m.tracking->lost_episodes, 2);
+  EXPECT_NEAR(m.tracking->reacquire_max_s, 0.5, 1e-9);
+  EXPECT_NEAR(m.tracking->reacquire_mean_s, 0.5, 1e-9);
+  EXPECT_TRUE(m.tracking->lost_at_end);
+  ASSERT_TRUE(m.min_walker_clearance_m);
+  EXPECT_DOUBLE_EQ(*m.min_walker_clearance_m, -0.02);
+  const std::string json = to_json(m);
+  EXPECT_NE(json.find("\"lost_episodes\": 2"), std::string::npos);
+  EXPECT_NE(json.find("\"min_walker_clearance_m\": -0.02"), std::string::npos);
+  // AND a walker crash event is a crash
+  const auto crash = parse_crash(5, 0.05, "walker at 0.4 m/s, clearance -0.01 m at (1, 2, 3)");
+  ASSERT_TRUE(crash);
+  EXPECT_EQ(crash->what, "walker");
+}
+
 }  // namespace
 }  // namespace uav::recorder

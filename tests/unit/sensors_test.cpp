@@ -173,6 +173,37 @@ TEST(ProximityTest, PitchTurnsAMissOverAShortBoxIntoAHit) {
   EXPECT_FALSE(sensors.cast(at(kVehicle, 0.0, -20 * kDeg))[kNorth].hit);
 }
 
+TEST(ProximityTest, AWalkerIsSeenWhereItIsWithItsVelocity) {
+  // GIVEN an empty map and a walker crossing ahead: from (1.0, -2.0) to (1.0, 2.0) at 1 m/s
+  const auto map = map_of({});
+  Walker w;
+  w.radius_m = 0.3;
+  w.speed_mps = 1.0;
+  w.waypoints_m = {{1.0, -2.0}, {1.0, 2.0}};
+  ProximitySensors sensors(*map, kIdeal, {WalkerPath(w)});
+  // WHEN the vehicle looks at t = 2 s (the walker on the N beam's line) and at t = 0.5 s
+  VehicleSample v = at(kVehicle);
+  v.time_s = 2.0;
+  const auto r = sensors.cast(v);
+  // THEN the N beam meets its cylinder at 1.0 - 0.3 (from the centre, 1 cm off its axis) with the
+  // walker's velocity; the beams it does not cross see nothing
+  EXPECT_TRUE(r[kNorth].hit);
+  EXPECT_NEAR(r[kNorth].range_m, 1.0 - std::sqrt(0.09 - 0.01 * 0.01), 1e-9);
+  EXPECT_NEAR(r[kNorth].hit_velocity_mps.y(), 1.0, 1e-12);
+  EXPECT_FALSE(r[kSouth].hit);
+  EXPECT_EQ(r[kSouth].hit_velocity_mps, math::Vec2::Zero());
+  v.time_s = 0.5;  // the walker at y = -1.5: out of the N beam, beyond the range of the others
+  EXPECT_FALSE(sensors.cast(v)[kNorth].hit);
+  // AND a nearer voxel hides a walker behind it (the first thing met is what the beam sees)
+  const auto wall = map_of({box({0.7, 0.0, 1.0}, {0.1, 1.0, 2.0})});
+  ProximitySensors behind(*wall, kIdeal, {WalkerPath(w)});
+  v.time_s = 2.0;
+  const auto rb = behind.cast(v);
+  EXPECT_TRUE(rb[kNorth].hit);
+  EXPECT_LT(rb[kNorth].range_m, 0.7);
+  EXPECT_EQ(rb[kNorth].hit_velocity_mps, math::Vec2::Zero());
+}
+
 TEST(ProximityTest, NothingBeyondTheRangeIsReported) {
   // GIVEN a face at x = 1.5 m and d0 = 1.5 m
   const auto map = map_of({box({1.7, 0.0, 1.0}, {0.4, 0.4, 0.4})});
