@@ -171,6 +171,9 @@ Schema sensors_schema(SensorsConfig& c) {
               "probability a beam drops out (tof: at the full range, less nearer)")
       .flag("tof", &c.tof,
             "time-of-flight model: signal fail grows with range^2, sigma fail beyond 3 sigma")
+      .number("beam_fov_rad", &c.beam_fov_rad, 0.0, 0.78, "rad",
+              "a beam's horizontal field of view (0: a single ray; VL53L1X: 0.47)")
+      .integer("beam_rays", &c.beam_rays, 2, 33, "rays across a beam's field of view")
       .integer("noise_seed", &c.noise_seed, 0, 4294967295.0, "seed of the sensor noise")
       .flag("imu", &c.imu, "an IMU on sensors/imu, every sensors tick")
       .number("imu_gyro_noise_density", &c.imu_gyro_noise_density, 0.0, 1.0, "rad/s/sqrt(Hz)",

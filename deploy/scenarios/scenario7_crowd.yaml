@@ -42,6 +42,10 @@ controller:
 sensors:
   range: 1.6          # [m] beam length from the centre: influence + drone radius = 1.55, +5 cm
   self_radius: 0.35
+  # Each beam a 27 degree cone, as a VL53L1X sees: a walker between two beam axes is still seen
+  # (a single ray per beam misses a 0.3 m walker at 1.3 m, and the vehicle walked into one).
+  beam_fov_rad: 0.47
+  beam_rays: 5
 
 avoidance:
   repulsive_gain: 0.7

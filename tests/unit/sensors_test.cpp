@@ -204,6 +204,26 @@ TEST(ProximityTest, AWalkerIsSeenWhereItIsWithItsVelocity) {
   EXPECT_EQ(rb[kNorth].hit_velocity_mps, math::Vec2::Zero());
 }
 
+TEST(ProximityTest, AFieldOfViewSeesAThinPostBetweenTwoBeamAxes) {
+  // GIVEN a 0.1 m post at bearing -12 degrees, 1.0 m away: off the N axis by more than its
+  // half-width (2.9 degrees), inside N's 27 degree cone (its edge ray at -13.5)
+  const double a = -12.0 * kDeg;
+  const auto map = map_of({box({std::cos(a), 0.01 + std::sin(a), 1.0}, {0.1, 0.1, 2.0})});
+  // THEN a single ray per beam misses it, and a 27 degree cone (5 rays) sees it on N, its
+  // range along the axis that of the nearest ray
+  ProximitySensors ray(*map, kIdeal);
+  for (const auto& b : ray.cast(at(kVehicle))) EXPECT_FALSE(b.hit);
+  SensorsConfig cone = kIdeal;
+  cone.beam_fov_rad = 0.47;
+  cone.beam_rays = 5;
+  ProximitySensors wide(*map, cone);
+  const auto r = wide.cast(at(kVehicle));
+  EXPECT_TRUE(r[kNorth].hit);
+  for (std::size_t b = kSouth; b < kBeamCount; ++b) EXPECT_FALSE(r[b].hit) << kBeamNames[b];
+  EXPECT_GT(r[kNorth].range_m, 0.9);
+  EXPECT_LT(r[kNorth].range_m, 1.0);
+}
+
 TEST(ProximityTest, NothingBeyondTheRangeIsReported) {
   // GIVEN a face at x = 1.5 m and d0 = 1.5 m
   const auto map = map_of({box({1.7, 0.0, 1.0}, {0.4, 0.4, 0.4})});

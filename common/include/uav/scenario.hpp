@@ -157,6 +157,11 @@ struct SensorsConfig {
   // of the range, noise_dropout at the full range (a weaker return); a reading whose noise draw
   // exceeds 3 sigma is flagged sigma fail; either reports no hit, with its status.
   bool tof = false;
+  // A beam's field of view (a VL53L1X sees a 27 degree cone, 0.47 rad): beam_rays rays spread
+  // evenly across beam_fov_rad in the horizontal plane, the beam's range the nearest of them
+  // (along its axis). 0: one ray, the report's beam.
+  double beam_fov_rad = 0.0;
+  std::uint32_t beam_rays = 5;
   std::uint32_t noise_seed = 1;
   // Navigation sensors (report 6.2), each off unless enabled; every sample carries its
   // measurement time. IMU: every sensors tick, the mean specific force and body rate over the

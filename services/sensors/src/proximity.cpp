@@ -1,5 +1,6 @@
 #include "sensors/proximity.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -107,18 +108,36 @@ std::array<BeamReading, kBeamCount> ProximitySensors::cast(const VehicleSample& 
   std::array<BeamReading, kBeamCount> readings;
   for (std::size_t b = 0; b < kBeamCount; ++b) {
     BeamReading& r = readings[b];
-    r = cast_beam(vehicle.position_m, (body_to_world * beam_direction_body(b)).normalized());
-    if (!walkers_.empty()) {
-      const auto w = cast_walkers(walkers_, vehicle.time_s, r.origin_m, r.direction,
-                                  config_.self_radius_m, config_.range_m);
-      if (w && (!r.hit || w->range_m < r.range_m)) {
-        r.hit = true;
-        r.status = BeamStatus::kValid;
-        r.range_m = w->range_m;
-        r.hit_point_m = r.origin_m + r.range_m * r.direction;
-        r.hit_velocity_mps = w->state.velocity_mps;
+    const Vec3 axis_b = beam_direction_body(b);
+    r = cast_beam(vehicle.position_m, (body_to_world * axis_b).normalized());
+    // A field of view: rays across it in the body's horizontal plane; the nearest one's range,
+    // along the axis (a ranger reports a distance, not where in its cone it came from).
+    const int rays = config_.beam_fov_rad > 0.0 ? static_cast<int>(config_.beam_rays) : 1;
+    for (int i = 0; i < rays; ++i) {
+      Vec3 dir = r.direction;
+      if (rays > 1) {
+        const double off = config_.beam_fov_rad * (static_cast<double>(i) / (rays - 1) - 0.5);
+        dir = (body_to_world * (Eigen::AngleAxisd(off, Vec3::UnitZ()) * axis_b)).normalized();
+        const BeamReading side = cast_beam(vehicle.position_m, dir);
+        if (side.hit && (!r.hit || side.range_m < r.range_m)) {
+          r.hit = true;
+          r.status = BeamStatus::kValid;
+          r.range_m = side.range_m;
+          r.hit_velocity_mps.setZero();  // a wall nearer than a walker another ray met
+        }
+      }
+      if (!walkers_.empty()) {
+        const auto w = cast_walkers(walkers_, vehicle.time_s, r.origin_m, dir,
+                                    config_.self_radius_m, config_.range_m);
+        if (w && (!r.hit || w->range_m < r.range_m)) {
+          r.hit = true;
+          r.status = BeamStatus::kValid;
+          r.range_m = w->range_m;
+          r.hit_velocity_mps = w->state.velocity_mps;
+        }
       }
     }
+    r.hit_point_m = r.origin_m + r.range_m * r.direction;
     // Draw every number a beam may need before looking at the reading, so the sequence of draws
     // does not depend on what was hit (nor on the model: tof uses the same two draws).
     const double u = dropout ? uniform() : 1.0;

@@ -13,6 +13,11 @@
 // cube (an exact ray-box intersection with that voxel, not its centre), if that is at most
 // range_m (d0); otherwise no hit and range = range_m.
 //
+// Field of view (sensors.beam_fov_rad, off at 0): a beam is beam_rays rays spread evenly across
+// its field of view in the body's horizontal plane, and reports the nearest of their ranges along
+// its axis (a time-of-flight ranger gives a distance, not where in its cone it came from), so a
+// thin obstacle between two beam axes is still seen. Each ray is a cast of its own.
+//
 // Self-filter: the vehicle's own body is the ball of self_radius_m around its centre. A beam is
 // examined only from self_radius_m outward, as if the sensor sat on the hull: a voxel the beam
 // crosses only inside that ball is never reported, and a voxel reaching from inside the ball to
