@@ -290,7 +290,7 @@ struct DetectorConfig {
 };
 
 // The tracker (role tracker): a constant-velocity Kalman filter from detections to
-// target/track, the controller's target when the run has one.
+// target/estimate, the controller's target when the run has one.
 struct TrackerConfig {
   double rate_hz = 0.0;             // [Hz] 0: run.rate_hz
   double acceleration_psd = 0.5;    // [m^2/s^3] white acceleration of the person (CV model)

@@ -11,7 +11,7 @@ const char* kAbout =
     "Failsafe: target late -> predict, hold, land; avoidance or beams late -> hold position\n"
     "(controller.target_timeout, predict, hold, land_speed, sensing_timeout). No target yet:\n"
     "holds where it is; no avoidance service in the run: avoidance is zero.\n"
-    "With a tracker in the run it follows target/track, its failsafe acting on the track's\n"
+    "With a tracker in the run it follows target/estimate, its failsafe acting on the track's\n"
     "age, and points the camera (body x) at the person.\n";
 
 msg::MotorCommand motors_msg(const Output& out, const VehicleSample& v, std::uint32_t id) {

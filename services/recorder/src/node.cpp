@@ -179,7 +179,7 @@ class Recorder final : public service::Service {
         detections_csv_(dir_ + "/sensors_detections.csv",
                         "tick,time_s,measurement_time_s,count,azimuth_rad,elevation_rad,range_m,"
                         "sigma_bearing_rad,sigma_range_m"),
-        track_csv_(dir_ + "/target_track.csv",
+        track_csv_(dir_ + "/target_estimate.csv",
                    "tick,time_s,initialised,lost,last_detection_s,x_m,y_m,z_m,vx_mps,vy_mps,"
                    "vz_mps,yaw_rad,sigma_x_m,sigma_y_m,accepted,rejected"),
         walkers_csv_(dir_ + "/world_walkers.csv",
@@ -590,7 +590,7 @@ class Recorder final : public service::Service {
   void on(const msg::TargetTrack& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("target/track");
+    count("target/estimate");
     to_mcap(m, m.time_s());
     track_csv_.row(m.tick(), m.time_s(), m.initialised(), m.lost(), m.last_detection_s(),
                    m.position_m(), m.velocity_mps(), m.yaw_rad(),

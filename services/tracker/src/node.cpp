@@ -1,6 +1,6 @@
 // uav_tracker: the constant-velocity Kalman filter of the person (tracker/tracker.hpp) over the
 // detector's frames, placed with the vehicle's pose of their measurement time (the estimate when
-// the run has an estimator, else the truth); target/track each tick, which the controller
+// the run has an estimator, else the truth); target/estimate each tick, which the controller
 // follows when the run has a tracker.
 #include <cmath>
 #include <optional>
@@ -14,7 +14,7 @@ namespace {
 
 const char* kAbout =
     "uav_tracker: a constant-velocity Kalman filter turning the detector's frames into the\n"
-    "person's track (position, velocity, covariance) with a lost flag, on target/track.\n"
+    "person's track (position, velocity, covariance) with a lost flag, on target/estimate.\n"
     "Detections are gated; a lost track restarts on a detection near its prediction.\n";
 
 class TrackerService final : public service::Service {

@@ -92,7 +92,7 @@ UAV_TOPIC(AltimeterSample, "sensors/altimeter");
 UAV_TOPIC(WindState, "world/wind");
 UAV_TOPIC(VehicleEstimate, "vehicle/estimate");
 UAV_TOPIC(TargetDetections, "sensors/detections");
-UAV_TOPIC(TargetTrack, "target/track");
+UAV_TOPIC(TargetTrack, "target/estimate");
 UAV_TOPIC(WalkerStates, "world/walkers");
 
 #undef UAV_TOPIC

@@ -134,7 +134,7 @@ struct Input {
   bool has_avoidance = false;  // an avoidance sample was ever received (avoidance is the newest)
   AvoidanceSample avoidance;
   bool avoidance_expected = false;  // the run has an avoidance service: without it we are blind
-  // The target is a tracker's track (target/track): the measurement time of its newest accepted
+  // The target is a tracker's track (target/estimate): the measurement time of its newest accepted
   // detection. The failsafe then acts on the track's age (now - this), not on the sample's: a
   // track predicted on without detections is a target going stale. And the yaw points the
   // camera at the track, so that the person stays in view.

@@ -24,7 +24,7 @@ struct EstimateRecord {
   Eigen::Matrix<double, 9, 9> covariance = Eigen::Matrix<double, 9, 9>::Zero();
 };
 
-// The tracker's person at a tick (target/track).
+// The tracker's person at a tick (target/estimate).
 struct TrackRecord {
   bool initialised = false;
   bool lost = true;
@@ -39,7 +39,7 @@ struct TickRecord {
   std::optional<bool> tilt_saturated;        // from control/debug
   std::optional<double> clearance_m;         // surface to nearest occupied voxel (obstacle worlds)
   std::optional<EstimateRecord> estimate;    // vehicle/estimate (runs with an estimator)
-  std::optional<TrackRecord> track;          // target/track (runs with a tracker)
+  std::optional<TrackRecord> track;          // target/estimate (runs with a tracker)
   std::optional<double> walker_clearance_m;  // surface to the nearest walker (worlds with walkers)
 };
 
