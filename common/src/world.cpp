@@ -390,4 +390,48 @@ double Clearance::clearance(const math::Vec3& p, double vehicle_radius_m) const 
   return distance_to_nearest(p) - vehicle_radius_m;
 }
 
+namespace {
+// Distance along origin + t * direction at which the ray enters the cube [lo, hi] (slab method);
+// 0 when the origin is inside.
+double entry_distance(const math::Vec3& origin, const math::Vec3& direction, const math::Vec3& lo,
+                      const math::Vec3& hi) {
+  double enter = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    if (direction[a] == 0.0) continue;
+    const double t_lo = (lo[a] - origin[a]) / direction[a];
+    const double t_hi = (hi[a] - origin[a]) / direction[a];
+    enter = std::max(enter, std::min(t_lo, t_hi));
+  }
+  return enter;
+}
+}  // namespace
+
+std::optional<double> first_occupied(const octomap::OcTree& map, const math::Vec3& origin,
+                                     const math::Vec3& direction, double start_m,
+                                     double max_range_m) {
+  if (!(start_m < max_range_m)) return std::nullopt;
+  const math::Vec3 from = origin + start_m * direction;
+  const double res = map.getResolution();
+  // castRay stops at the first voxel whose centre is farther than its limit. A voxel entered
+  // within the range has its centre at most half a voxel diagonal (0.87 res) beyond the entry
+  // point, so a limit one voxel past the range sees every such voxel; the exact entry decides.
+  octomap::point3d end;
+  const bool occupied = map.castRay(
+      octomap::point3d(static_cast<float>(from.x()), static_cast<float>(from.y()),
+                       static_cast<float>(from.z())),
+      octomap::point3d(static_cast<float>(direction.x()), static_cast<float>(direction.y()),
+                       static_cast<float>(direction.z())),
+      end, /*ignoreUnknownCells=*/true, max_range_m - start_m + res);
+  if (!occupied) return std::nullopt;
+  // end is the centre of the hit voxel (keyToCoord per axis is double; the point3d overload
+  // would round to float); never less than start_m (a voxel straddling it touches the start).
+  const octomap::OcTreeKey key = map.coordToKey(end);
+  const math::Vec3 centre(map.keyToCoord(key[0]), map.keyToCoord(key[1]), map.keyToCoord(key[2]));
+  const math::Vec3 half = math::Vec3::Constant(0.5 * res);
+  const double range =
+      std::max(start_m, entry_distance(origin, direction, centre - half, centre + half));
+  if (range <= max_range_m) return range;
+  return std::nullopt;
+}
+
 }  // namespace uav::world

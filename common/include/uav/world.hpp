@@ -23,6 +23,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "uav/math.hpp"
@@ -45,6 +46,15 @@ std::vector<std::uint8_t> to_bytes(const octomap::OcTree& map);
 
 // Parses an OctoMap binary stream; throws std::runtime_error when it is not one.
 std::unique_ptr<octomap::OcTree> from_bytes(const std::vector<std::uint8_t>& bytes);
+
+// The first occupied voxel along a ray: the ray from origin + start_m * direction (unit), cast
+// by OctoMap (unknown cells are free) one voxel beyond max_range_m, and the distance from `origin`
+// at which it enters that voxel's cube (the slab method: its face, not its centre), at least
+// start_m; nullopt when none is entered within max_range_m. The sensors' beams (start: the hull)
+// and the detector's line of sight (start: 0) ask it.
+std::optional<double> first_occupied(const octomap::OcTree& map, const math::Vec3& origin,
+                                     const math::Vec3& direction, double start_m,
+                                     double max_range_m);
 
 // Distance queries against the occupied voxels of a map. The constructor copies every occupied
 // leaf (a pruned leaf stays one larger cube) into a uniform grid of coarse cells; a query visits

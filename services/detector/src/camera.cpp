@@ -22,25 +22,14 @@
 #include <string>
 #include <utility>
 
+#include "uav/world.hpp"
+
 namespace uav::detector {
 
 namespace {
 
 using math::Mat3;
 using math::Vec3;
-
-// Distance along origin + t * direction at which the ray enters the cube [lo, hi] (slab method);
-// 0 when the origin is inside (as services/sensors/src/proximity.cpp).
-double entry_distance(const Vec3& origin, const Vec3& direction, const Vec3& lo, const Vec3& hi) {
-  double enter = 0.0;
-  for (int a = 0; a < 3; ++a) {
-    if (direction[a] == 0.0) continue;
-    const double t_lo = (lo[a] - origin[a]) / direction[a];
-    const double t_hi = (hi[a] - origin[a]) / direction[a];
-    enter = std::max(enter, std::min(t_lo, t_hi));
-  }
-  return enter;
-}
 
 // R_bc: camera to body, a rotation by `pitch` about body y.
 Mat3 camera_to_body(double pitch) {
@@ -152,24 +141,8 @@ std::optional<Frame> Camera::step(const VehicleSample& vehicle, const TargetSamp
     const Vec3 direction = line / range;
     bool blocked = false;
     if (map_ != nullptr) {
-      // castRay stops at the first voxel whose centre lies beyond its limit; a voxel entered
-      // before the person has its centre at most 0.87 voxel beyond the entry, so a limit one
-      // voxel past the person sees every such voxel, and the exact entry decides.
-      const double res = map_->getResolution();
-      octomap::point3d end;
-      const bool hit = map_->castRay(
-          octomap::point3d(static_cast<float>(camera.x()), static_cast<float>(camera.y()),
-                           static_cast<float>(camera.z())),
-          octomap::point3d(static_cast<float>(direction.x()), static_cast<float>(direction.y()),
-                           static_cast<float>(direction.z())),
-          end, /*ignoreUnknownCells=*/true, range + res);
-      if (hit) {
-        const octomap::OcTreeKey key = map_->coordToKey(end);
-        const Vec3 centre(map_->keyToCoord(key[0]), map_->keyToCoord(key[1]),
-                          map_->keyToCoord(key[2]));
-        const Vec3 half = Vec3::Constant(0.5 * res);
-        blocked = entry_distance(camera, direction, centre - half, centre + half) < range;
-      }
+      const auto wall = world::first_occupied(*map_, camera, direction, 0.0, range);
+      blocked = wall.has_value() && *wall < range;
     }
     if (!blocked && !walkers_.empty()) {
       const auto walker =

@@ -7,25 +7,13 @@
 #include <stdexcept>
 #include <string>
 
+#include "uav/world.hpp"
+
 namespace uav::sensors {
 
 namespace {
 
 using math::Vec3;
-
-// Distance along origin + t * direction at which the ray enters the cube [lo, hi] (slab method);
-// 0 when the origin is inside. The cast has already found that the ray crosses the cube, so the
-// slabs overlap; a parallel axis gives no constraint.
-double entry_distance(const Vec3& origin, const Vec3& direction, const Vec3& lo, const Vec3& hi) {
-  double enter = 0.0;
-  for (int a = 0; a < 3; ++a) {
-    if (direction[a] == 0.0) continue;
-    const double t_lo = (lo[a] - origin[a]) / direction[a];
-    const double t_hi = (hi[a] - origin[a]) / direction[a];
-    enter = std::max(enter, std::min(t_lo, t_hi));
-  }
-  return enter;
-}
 
 }  // namespace
 
@@ -50,33 +38,10 @@ BeamReading ProximitySensors::cast_beam(const Vec3& origin, const Vec3& directio
   r.range_m = config_.range_m;
   const double start = config_.self_radius_m;
   if (start < config_.range_m) {
-    const Vec3 from = origin + start * direction;
-    const double res = map_.getResolution();
-    // castRay stops at the first voxel whose centre is farther than its limit. A voxel entered
-    // within d0 has its centre at most half a voxel diagonal (0.87 res) beyond the entry point,
-    // so a limit one voxel past d0 sees every such voxel; the exact entry is checked below.
-    const double cast_limit = config_.range_m - start + res;
-    octomap::point3d end;
-    const bool occupied = map_.castRay(
-        octomap::point3d(static_cast<float>(from.x()), static_cast<float>(from.y()),
-                         static_cast<float>(from.z())),
-        octomap::point3d(static_cast<float>(direction.x()), static_cast<float>(direction.y()),
-                         static_cast<float>(direction.z())),
-        end, /*ignoreUnknownCells=*/true, cast_limit);
-    if (occupied) {
-      // end is the centre of the hit voxel; the range is where the beam enters its cube, and
-      // never less than the hull (a voxel straddling it is touching the vehicle).
-      // (keyToCoord per axis is double; the point3d overload would round to float.)
-      const octomap::OcTreeKey key = map_.coordToKey(end);
-      const Vec3 centre(map_.keyToCoord(key[0]), map_.keyToCoord(key[1]), map_.keyToCoord(key[2]));
-      const Vec3 half = Vec3::Constant(0.5 * res);
-      const double range =
-          std::max(start, entry_distance(origin, direction, centre - half, centre + half));
-      if (range <= config_.range_m) {
-        r.hit = true;
-        r.status = BeamStatus::kValid;
-        r.range_m = range;
-      }
+    if (const auto range = world::first_occupied(map_, origin, direction, start, config_.range_m)) {
+      r.hit = true;
+      r.status = BeamStatus::kValid;
+      r.range_m = *range;
     }
   }
   r.hit_point_m = origin + r.range_m * direction;

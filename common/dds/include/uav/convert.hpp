@@ -29,7 +29,9 @@ inline msg::VehicleState to_msg(const VehicleSample& s, std::uint32_t vehicle_id
   return m;
 }
 
-inline VehicleSample from_msg(const msg::VehicleState& m) {
+// The pose, velocity and rates of a vehicle/state or vehicle/estimate sample.
+template <typename M>
+VehicleSample vehicle_from_msg(const M& m) {
   VehicleSample s;
   s.tick = m.tick();
   s.time_s = m.time_s();
@@ -38,6 +40,11 @@ inline VehicleSample from_msg(const msg::VehicleState& m) {
   s.euler_rad = to_vec(m.euler_rad());
   s.body_rates_radps = to_vec(m.body_rates_radps());
   s.euler_rates_radps = to_vec(m.euler_rates_radps());
+  return s;
+}
+
+inline VehicleSample from_msg(const msg::VehicleState& m) {
+  VehicleSample s = vehicle_from_msg(m);
   s.motors_cut = m.motors_cut();
   s.command_tick = m.command_tick();
   return s;
@@ -45,17 +52,7 @@ inline VehicleSample from_msg(const msg::VehicleState& m) {
 
 // An estimate as the vehicle sample the controller and avoidance fly on (motors_cut false and no
 // command tick: the estimator knows neither).
-inline VehicleSample from_msg(const msg::VehicleEstimate& m) {
-  VehicleSample s;
-  s.tick = m.tick();
-  s.time_s = m.time_s();
-  s.position_m = to_vec(m.position_m());
-  s.velocity_mps = to_vec(m.velocity_mps());
-  s.euler_rad = to_vec(m.euler_rad());
-  s.body_rates_radps = to_vec(m.body_rates_radps());
-  s.euler_rates_radps = to_vec(m.euler_rates_radps());
-  return s;
-}
+inline VehicleSample from_msg(const msg::VehicleEstimate& m) { return vehicle_from_msg(m); }
 
 inline msg::TargetState to_msg(const TargetSample& t, std::uint32_t vehicle_id) {
   msg::TargetState m;

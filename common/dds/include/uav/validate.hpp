@@ -41,9 +41,11 @@ inline std::string invalid_reason(const msg::SimClock& m) {
   return "";
 }
 
-inline std::string invalid_reason(const msg::VehicleState& m) {
-  using detail::all_in;
-  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
+namespace detail {
+// The pose, velocity and rates of a vehicle/state or vehicle/estimate sample.
+template <typename M>
+std::string vehicle_reason(const M& m) {
+  if (auto r = common(m.tick(), m.time_s()); !r.empty()) return r;
   const double pi = 3.14159265358979323846 + kAngleSlack_rad;
   if (!all_in(m.position_m(), -kMaxPosition_m, kMaxPosition_m)) return "position_m out of range";
   if (!all_in(m.velocity_mps(), -kMaxSpeed_mps, kMaxSpeed_mps)) return "velocity_mps out of range";
@@ -57,6 +59,9 @@ inline std::string invalid_reason(const msg::VehicleState& m) {
   }
   return "";
 }
+}  // namespace detail
+
+inline std::string invalid_reason(const msg::VehicleState& m) { return detail::vehicle_reason(m); }
 
 inline std::string invalid_reason(const msg::TargetState& m) {
   using detail::all_in;
@@ -130,18 +135,7 @@ inline std::string invalid_reason(const msg::WindState& m) {
   return "";
 }
 inline std::string invalid_reason(const msg::VehicleEstimate& m) {
-  using detail::all_in;
-  if (auto r = detail::common(m.tick(), m.time_s()); !r.empty()) return r;
-  const double pi = 3.14159265358979323846 + kAngleSlack_rad;
-  if (!all_in(m.position_m(), -kMaxPosition_m, kMaxPosition_m)) return "position_m out of range";
-  if (!all_in(m.velocity_mps(), -kMaxSpeed_mps, kMaxSpeed_mps)) return "velocity_mps out of range";
-  if (!all_in(m.euler_rad(), -pi, pi) || std::abs(m.euler_rad()[1]) > pi / 2) {
-    return "euler_rad outside the ZYX ranges";
-  }
-  if (!all_in(m.body_rates_radps(), -kMaxRate_radps, kMaxRate_radps)) return "body rates";
-  for (double v : m.euler_rates_radps()) {
-    if (!std::isfinite(v)) return "euler_rates_radps not finite";
-  }
+  if (auto r = detail::vehicle_reason(m); !r.empty()) return r;
   for (double v : m.covariance()) {
     if (!std::isfinite(v)) return "covariance not finite";
   }
