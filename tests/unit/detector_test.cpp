@@ -25,12 +25,14 @@
 #include "uav/types.hpp"
 #include "uav/walkers.hpp"
 #include "uav/world.hpp"
+#include "world_fixtures.hpp"
 
 namespace uav::detector {
 namespace {
 
 using math::kPi;
 using math::Vec3;
+using test::box;
 
 constexpr double kRunRate = 100.0;
 constexpr double kStep = 1.0 / kRunRate;
@@ -99,19 +101,8 @@ std::vector<Detection> true_detections(const Frame& f) {
   return out;
 }
 
-Obstacle box(Vec3 centre, Vec3 size) {
-  Obstacle o;
-  o.kind = Obstacle::Kind::kBox;
-  o.center_m = {centre.x(), centre.y(), centre.z()};
-  o.size_m = {size.x(), size.y(), size.z()};
-  return o;
-}
-
 std::unique_ptr<octomap::OcTree> map_of(std::vector<Obstacle> obstacles) {
-  WorldConfig w;
-  w.resolution_m = kRes;
-  w.obstacles = std::move(obstacles);
-  return world::build_map(w);
+  return test::map_of(std::move(obstacles), kRes);
 }
 
 std::vector<WalkerPath> standing_walker(double x, double y) {

@@ -21,29 +21,20 @@
 #include "uav/scenario.hpp"
 #include "uav/types.hpp"
 #include "uav/world.hpp"
+#include "world_fixtures.hpp"
 
 namespace uav::sensors {
 namespace {
 
 using math::kPi;
 using math::Vec3;
+using test::box;
 
 constexpr double kRes = 0.05;
 constexpr double kDeg = kPi / 180.0;
 
-Obstacle box(Vec3 centre, Vec3 size) {
-  Obstacle o;
-  o.kind = Obstacle::Kind::kBox;
-  o.center_m = {centre.x(), centre.y(), centre.z()};
-  o.size_m = {size.x(), size.y(), size.z()};
-  return o;
-}
-
 std::unique_ptr<octomap::OcTree> map_of(std::vector<Obstacle> obstacles) {
-  WorldConfig w;
-  w.resolution_m = kRes;
-  w.obstacles = std::move(obstacles);
-  return world::build_map(w);
+  return test::map_of(std::move(obstacles), kRes);
 }
 
 VehicleSample at(Vec3 position, double roll = 0.0, double pitch = 0.0, double yaw = 0.0) {

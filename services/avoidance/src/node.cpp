@@ -24,14 +24,14 @@ class AvoidanceService final : public service::Service {
  private:
   void step(const service::TickInfo& t) override {
     Input in;
-    in.vehicle = estimate_ ? from_msg(**estimate_) : from_msg(**state_);
+    in.vehicle = vehicle_.sample();
     in.has_target = static_cast<bool>(target_);
     if (in.has_target) in.target = from_msg(*target_);
-    if (estimate_) {
+    if (vehicle_.estimated()) {
       poses_.push_back(in.vehicle);
       if (poses_.size() > kPosesKept) poses_.pop_front();
     }
-    if (beams_ && estimate_) {
+    if (beams_ && vehicle_.estimated()) {
       // Flying on an estimate: each range from the estimated pose along the beam's body
       // direction (the beams start at the centre), as a real vehicle knows its sensors. The pose
       // is the estimate of the beams' own tick when this service stepped on it, else the newest.
@@ -67,11 +67,7 @@ class AvoidanceService final : public service::Service {
     command_.write(m);
   }
 
-  const bool estimated_ = scenario().services.has("estimator");
-  service::Input<msg::VehicleEstimate>* estimate_ = input_if<msg::VehicleEstimate>(
-      estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs with an estimator");
-  service::Input<msg::VehicleState>* state_ = input_if<msg::VehicleState>(
-      !estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs without one");
+  const service::VehicleInput vehicle_ = vehicle_input();
   service::Input<msg::TargetState>& target_ = input<msg::TargetState>(
       service::Tick::kPrevious, service::Need::kOptional, "the direction of the vortex");
   service::Input<msg::Proximity>& beams_ = input<msg::Proximity>(

@@ -55,17 +55,13 @@ class ControllerService final : public service::Service {
     Input in;
     // The estimate when the run has an estimator (it knows nothing of the motors: the truth's
     // motors_cut and command_tick stay unknown to the controller), else the truth.
-    in.vehicle = estimate_ ? from_msg(**estimate_) : from_msg(**state_);
+    in.vehicle = vehicle_.sample();
     if (track_) {
       // The tracker's person: a target once it has a track at all; stale as its detections.
       const msg::TargetTrack* k = track_->get();
       in.has_target = k != nullptr && k->initialised();
       if (in.has_target) {
-        in.target.tick = k->tick();
-        in.target.time_s = k->time_s();
-        in.target.position_m = to_vec(k->position_m());
-        in.target.velocity_mps = to_vec(k->velocity_mps());
-        in.target.yaw_rad = k->yaw_rad();
+        in.target = from_msg(*k);
         in.target_seen_s = k->last_detection_s();
       }
     } else {
@@ -89,11 +85,7 @@ class ControllerService final : public service::Service {
     motors_.write(m);
   }
 
-  const bool estimated_ = scenario().services.has("estimator");
-  service::Input<msg::VehicleEstimate>* estimate_ = input_if<msg::VehicleEstimate>(
-      estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs with an estimator");
-  service::Input<msg::VehicleState>* state_ = input_if<msg::VehicleState>(
-      !estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs without one");
+  const service::VehicleInput vehicle_ = vehicle_input();
   const bool tracked_ = scenario().services.has("tracker");
   service::Input<msg::TargetTrack>* track_ =
       input_if<msg::TargetTrack>(tracked_, service::Tick::kPrevious, service::Need::kRequired,

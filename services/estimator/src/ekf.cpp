@@ -68,6 +68,23 @@ void require_finite(const Vec3& v, const std::string& what) {
   for (int i = 0; i < 3; ++i) require(std::isfinite(v[i]), what, v[i], "must be finite");
 }
 
+// Counts an update's result in the counter of its kind, and passes it on.
+UpdateResult counted(UpdateResult result, std::uint64_t& accepted, std::uint64_t& gated,
+                     std::uint64_t& out_of_window) {
+  switch (result) {
+    case UpdateResult::kAccepted:
+      ++accepted;
+      break;
+    case UpdateResult::kGated:
+      ++gated;
+      break;
+    case UpdateResult::kOutOfWindow:
+      ++out_of_window;
+      break;
+  }
+  return result;
+}
+
 void validate(const EkfConfig& c) {
   require_non_negative(c.gyro_noise_density, "gyro_noise_density");
   require_non_negative(c.gyro_random_walk, "gyro_random_walk");
@@ -317,19 +334,8 @@ UpdateResult Ekf::update_position(const PositionMeasurement& fix) {
   require_finite(fix.position_m, "fix position_m");
   for (int i = 0; i < 3; ++i) require_non_negative(fix.sigma_m[i], "fix sigma_m");
 
-  const UpdateResult result = at_time(fix, &last_fix_nis_);
-  switch (result) {
-    case UpdateResult::kAccepted:
-      ++counters_.fixes_accepted;
-      break;
-    case UpdateResult::kGated:
-      ++counters_.fixes_gated;
-      break;
-    case UpdateResult::kOutOfWindow:
-      ++counters_.fixes_out_of_window;
-      break;
-  }
-  return result;
+  return counted(at_time(fix, &last_fix_nis_), counters_.fixes_accepted, counters_.fixes_gated,
+                 counters_.fixes_out_of_window);
 }
 
 UpdateResult Ekf::update_altitude(const AltitudeMeasurement& altitude) {
@@ -339,19 +345,8 @@ UpdateResult Ekf::update_altitude(const AltitudeMeasurement& altitude) {
   require_non_negative(altitude.sigma_m, "altimeter sigma_m");
 
   double nis = 0.0;
-  const UpdateResult result = at_time(altitude, &nis);
-  switch (result) {
-    case UpdateResult::kAccepted:
-      ++counters_.altimeter_accepted;
-      break;
-    case UpdateResult::kGated:
-      ++counters_.altimeter_gated;
-      break;
-    case UpdateResult::kOutOfWindow:
-      ++counters_.altimeter_out_of_window;
-      break;
-  }
-  return result;
+  return counted(at_time(altitude, &nis), counters_.altimeter_accepted, counters_.altimeter_gated,
+                 counters_.altimeter_out_of_window);
 }
 
 Estimate Ekf::estimate() const {

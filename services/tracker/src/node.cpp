@@ -24,7 +24,7 @@ class TrackerService final : public service::Service {
 
  private:
   void step(const service::TickInfo& t) override {
-    const VehicleSample v = estimate_ ? from_msg(**estimate_) : from_msg(**state_);
+    const VehicleSample v = vehicle_.sample();
     tracker_.add_pose(v);
     if (frames_ && frames_->tick() != last_frame_) {
       last_frame_ = frames_->tick();
@@ -61,11 +61,7 @@ class TrackerService final : public service::Service {
     track_.write(m);
   }
 
-  const bool estimated_ = scenario().services.has("estimator");
-  service::Input<msg::VehicleEstimate>* estimate_ = input_if<msg::VehicleEstimate>(
-      estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs with an estimator");
-  service::Input<msg::VehicleState>* state_ = input_if<msg::VehicleState>(
-      !estimated_, service::Tick::kCurrent, service::Need::kRequired, "runs without one");
+  const service::VehicleInput vehicle_ = vehicle_input();
   service::Input<msg::TargetDetections>& frames_ = input<msg::TargetDetections>(
       service::Tick::kCurrent, service::Need::kRequired, "the detector's frames");
   service::Output<msg::TargetTrack>& track_ = answer<msg::TargetTrack>("each tick: its answer");

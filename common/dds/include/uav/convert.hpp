@@ -68,18 +68,29 @@ inline msg::TargetState to_msg(const TargetSample& t, std::uint32_t vehicle_id) 
   return m;
 }
 
-inline TargetSample from_msg(const msg::TargetState& m) {
+// The position, velocity and heading of a target/state or target/estimate sample.
+template <typename M>
+TargetSample target_from_msg(const M& m) {
   TargetSample t;
   t.tick = m.tick();
   t.time_s = m.time_s();
   t.position_m = to_vec(m.position_m());
   t.velocity_mps = to_vec(m.velocity_mps());
   t.yaw_rad = m.yaw_rad();
+  return t;
+}
+
+inline TargetSample from_msg(const msg::TargetState& m) {
+  TargetSample t = target_from_msg(m);
   t.yaw_rate_radps = m.yaw_rate_radps();
   t.path_length_m = m.path_length_m();
   t.finished = m.finished();
   return t;
 }
+
+// The tracker's person as the target sample the controller follows (predicted to the track's
+// tick; its yaw the heading of its velocity).
+inline TargetSample from_msg(const msg::TargetTrack& m) { return target_from_msg(m); }
 
 inline msg::AvoidanceCommand to_msg(const AvoidanceSample& a, std::uint32_t vehicle_id) {
   msg::AvoidanceCommand m;

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "uav/cli.hpp"
+#include "uav/convert.hpp"
 #include "uav/dds.hpp"
 #include "uav/topic_table.hpp"
 
@@ -254,6 +255,17 @@ class Output final : public detail::OutputBase {
   std::unique_ptr<dds::Writer<Msg>> writer_;
 };
 
+// The vehicle a service flies on, tick k: vehicle/estimate in a run with an estimator, else the
+// truth on vehicle/state (Service::vehicle_input()). A run declares one of the two; --help and
+// --ports, which describe every run, list both.
+struct VehicleInput {
+  Input<msg::VehicleEstimate>* estimate = nullptr;
+  Input<msg::VehicleState>* truth = nullptr;
+  bool estimated() const { return estimate != nullptr; }
+  // The sample of the tick (a step only runs once it is there).
+  VehicleSample sample() const { return estimate ? from_msg(**estimate) : from_msg(**truth); }
+};
+
 // The readers of every role's ack topic (table::ack_topics()), declared by Service::acks().
 struct AckInputs {
   std::vector<Input<msg::LockstepAck>*> topics;
@@ -298,6 +310,15 @@ class Service {
                        std::string note = {}) {
     if (!present && !describing()) return nullptr;
     return &input<Msg>(tick, need, std::move(note));
+  }
+  // The vehicle this service flies on (VehicleInput), declared here.
+  VehicleInput vehicle_input() {
+    const bool estimated = scenario().services.has("estimator");
+    // Braced initialisers run in order: the estimate's port is declared first, as it is listed.
+    return VehicleInput{input_if<msg::VehicleEstimate>(estimated, Tick::kCurrent, Need::kRequired,
+                                                       "runs with an estimator"),
+                        input_if<msg::VehicleState>(!estimated, Tick::kCurrent, Need::kRequired,
+                                                    "runs without one")};
   }
   // Every sample of `Msg` to `each`, from the listener thread (lock what it touches).
   template <typename Msg>
