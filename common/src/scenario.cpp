@@ -86,8 +86,8 @@ Schema vehicle_schema(VehicleConfig& c) {
   return s;
 }
 
-Schema target_schema(TargetConfig& c) {
-  Schema s("target");
+Schema target_schema(TargetConfig& c, const std::string& section = "target") {
+  Schema s(section);
   s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
            "its tick rate: 0 is run.rate_hz; else run.rate_hz must be a multiple of it");
   s.choice("type", &c.kind,
@@ -421,6 +421,97 @@ void load_walkers(const YAML::Node& walkers, const std::string& file, WorldConfi
   }
 }
 
+Schema vehicle_spec_schema(VehicleSpec& v, std::uint32_t& follows, const std::string& where) {
+  Schema s(where);
+  s.integer("id", &v.id, 0, 1e9, "its DDS key, vehicle_id (default: run.vehicle_id + its index)")
+      .vector("initial_position_m", &v.initial_position_m, -1e4, 1e4, "m",
+              "start position, world frame (default: vehicle.initial_position_m)")
+      .number("initial_yaw_rad", &v.initial_yaw_rad, -math::kPi, math::kPi, "rad",
+              "start yaw (default: vehicle.initial_yaw_rad)")
+      .integer("follows", &follows, 0, 1e9,
+               "the id of a vehicle whose person it follows too (default: the first vehicle's)")
+      .vector("formation_m", &v.formation_m, -100.0, 100.0, "m",
+              "behind, left, up: added to its follow point, in the person's heading frame");
+  return s;
+}
+
+// vehicles: [{id, initial_position_m, initial_yaw_rad, target: {...} | follows: ID, formation_m}]
+// A vehicle with `target` follows a person of its own: the target section with those keys
+// changed; any other follows the person of the vehicle `follows` names (default: the first).
+void load_vehicles(const YAML::Node& node, const std::string& file, Scenario& s) {
+  const TargetConfig base = s.target;
+  VehicleSpec first;
+  first.id = s.run.vehicle_id;
+  first.initial_position_m = s.vehicle.initial_position_m;
+  first.initial_yaw_rad = s.vehicle.initial_yaw_rad;
+  if (!node) return;
+  if (!node.IsSequence() || node.size() == 0) {
+    throw ParamError(file + ": vehicles: expected a list of vehicles, at least one");
+  }
+  if (node.size() > 64) {
+    throw ParamError(file + ": vehicles: " + std::to_string(node.size()) +
+                     " vehicles, more than a run may have (64)");
+  }
+  std::vector<std::uint32_t> follows(node.size(), 0);
+  for (std::size_t i = 0; i < node.size(); ++i) {
+    const std::string where = "vehicles[" + std::to_string(i) + "]";
+    const YAML::Node v = node[i];
+    if (!v.IsMap()) throw ParamError(file + ": " + where + ": expected a map");
+    VehicleSpec spec = first;
+    spec.id = s.run.vehicle_id + static_cast<std::uint32_t>(i);
+    YAML::Node rest = YAML::Clone(v);
+    const bool own = static_cast<bool>(v["target"]);
+    if (own) rest.remove("target");
+    vehicle_spec_schema(spec, follows[i], where).apply(rest, file);
+    if (own && follows[i] != 0) {
+      throw ParamError(file + ": " + where +
+                       ": both target and follows: a vehicle follows one person");
+    }
+    if (own || i == 0) {
+      if (i == 0 && follows[i] != 0) {
+        throw ParamError(file + ": " + where +
+                         ".follows: the first vehicle follows the target "
+                         "section's person (give it target: keys to change it)");
+      }
+      TargetConfig person = base;
+      if (own) target_schema(person, where + ".target").apply(v["target"], file);
+      if (i == 0) {
+        s.target = person;
+      } else {
+        spec.person = s.people_count();
+        s.more_people.push_back(person);
+      }
+    } else {
+      follows[i] = follows[i] == 0 ? s.vehicles.front().id : follows[i];
+    }
+    for (const VehicleSpec& other : s.vehicles) {
+      if (other.id == spec.id) {
+        throw ParamError(file + ": " + where + ".id = " + std::to_string(spec.id) +
+                         ": another vehicle has that id");
+      }
+    }
+    s.vehicles.push_back(spec);
+  }
+  for (std::size_t i = 0; i < s.vehicles.size(); ++i) {
+    if (follows[i] == 0) continue;
+    const std::string where = "vehicles[" + std::to_string(i) + "].follows";
+    std::size_t j = 0;
+    while (j < s.vehicles.size() && s.vehicles[j].id != follows[i]) ++j;
+    if (j == s.vehicles.size()) {
+      throw ParamError(file + ": " + where + " = " + std::to_string(follows[i]) +
+                       ": no vehicle has that id");
+    }
+    if (follows[j] != 0) {
+      throw ParamError(file + ": " + where + " = " + std::to_string(follows[i]) +
+                       ": that vehicle follows another's person itself (name the one it follows)");
+    }
+    s.vehicles[i].person = s.vehicles[j].person;
+  }
+  s.run.vehicle_id = s.vehicles.front().id;
+  s.vehicle.initial_position_m = s.vehicles.front().initial_position_m;
+  s.vehicle.initial_yaw_rad = s.vehicles.front().initial_yaw_rad;
+}
+
 void load_world(const YAML::Node& node, const std::string& file, WorldConfig& world) {
   if (!node || node.IsNull()) return;
   YAML::Node scalars = YAML::Clone(node);
@@ -521,11 +612,14 @@ void check_consistency(const Scenario& s) {
         f + ": avoidance.min_distance = " + format_number(s.avoidance.min_distance_m) +
         " must be less than avoidance.influence = " + format_number(s.avoidance.influence_m));
   }
-  const auto& b = s.target.bounds_m;
-  if (b[0] >= b[1] || b[2] >= b[3]) {
-    throw ParamError(f + ": target.bounds = [" + format_number(b[0]) + ", " + format_number(b[1]) +
-                     ", " + format_number(b[2]) + ", " + format_number(b[3]) +
-                     "] must be xmin < xmax, ymin < ymax");
+  for (std::size_t i = 0; i < s.people_count(); ++i) {
+    const auto& b = s.person(i).bounds_m;
+    if (b[0] >= b[1] || b[2] >= b[3]) {
+      throw ParamError(f + ": " + (i == 0 ? std::string("target") : "a vehicle's target") +
+                       ".bounds = [" + format_number(b[0]) + ", " + format_number(b[1]) + ", " +
+                       format_number(b[2]) + ", " + format_number(b[3]) +
+                       "] must be xmin < xmax, ymin < ymax");
+    }
   }
   const double hover_n = s.vehicle.mass_kg * math::kGravity;
   if (4.0 * s.vehicle.max_motor_thrust_n < 1.2 * hover_n) {
@@ -535,11 +629,27 @@ void check_consistency(const Scenario& s) {
         " (4 rotors need at least 1.2 m g = " + format_number(1.2 * hover_n) + " N)");
   }
   // The ground is the plane z = 0: a start below the feet' resting height is inside it.
-  if (s.vehicle.initial_position_m[2] < s.vehicle.gear_height_m) {
-    throw ParamError(
-        f + ": vehicle.initial_position_m z = " + format_number(s.vehicle.initial_position_m[2]) +
-        " is below the ground: at rest on the ground z is vehicle.gear_height_m = " +
-        format_number(s.vehicle.gear_height_m));
+  for (std::size_t i = 0; i < s.vehicle_count(); ++i) {
+    const auto& p = s.vehicle_spec(i).initial_position_m;
+    const std::string key =
+        s.vehicles.empty() ? std::string("vehicle") : "vehicles[" + std::to_string(i) + "]";
+    if (p[2] < s.vehicle.gear_height_m) {
+      throw ParamError(f + ": " + key + ".initial_position_m z = " + format_number(p[2]) +
+                       " is below the ground: at rest on the ground z is vehicle.gear_height_m = " +
+                       format_number(s.vehicle.gear_height_m));
+    }
+    // Vehicles are obstacles to each other: two starting in contact would crash at tick 0.
+    for (std::size_t j = 0; j < i; ++j) {
+      const auto& q = s.vehicle_spec(j).initial_position_m;
+      const double d = std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                                 (p[2] - q[2]) * (p[2] - q[2]));
+      if (d <= 2.0 * s.vehicle.radius_m) {
+        throw ParamError(f + ": " + key + ".initial_position_m is " + format_number(d) +
+                         " m from vehicles[" + std::to_string(j) +
+                         "]'s: vehicles must start more than 2 vehicle.radius_m = " +
+                         format_number(2.0 * s.vehicle.radius_m) + " m apart");
+      }
+    }
   }
   if (s.run.duration_s <= s.run.settle_s) {
     throw ParamError(f + ": run.duration_s = " + format_number(s.run.duration_s) +
@@ -605,8 +715,10 @@ void check_consistency(const Scenario& s) {
   if (s.services.has("sensors") && s.world.empty()) {
     throw ParamError(f + ": services.sensors is named but the world has no obstacles or map_file");
   }
-  if (s.target.kind == TargetKind::kPlanner && !s.services.has("sensors")) {
-    throw ParamError(f + ": target.type = planner needs the map: add services.sensors");
+  for (std::size_t p = 0; p < s.people_count(); ++p) {
+    if (s.person(p).kind == TargetKind::kPlanner && !s.services.has("sensors")) {
+      throw ParamError(f + ": target.type = planner needs the map: add services.sensors");
+    }
   }
 }
 
@@ -630,6 +742,40 @@ std::uint32_t Scenario::period_ticks(const std::string& role) const {
   return static_cast<std::uint32_t>(std::llround(run.rate_hz / rate_hz(role)));
 }
 
+VehicleSpec Scenario::vehicle_spec(std::size_t i) const {
+  if (!vehicles.empty()) return vehicles.at(i);
+  if (i != 0) throw std::out_of_range("a run of one vehicle has no vehicle " + std::to_string(i));
+  VehicleSpec v;
+  v.id = run.vehicle_id;
+  v.initial_position_m = vehicle.initial_position_m;
+  v.initial_yaw_rad = vehicle.initial_yaw_rad;
+  return v;
+}
+
+std::size_t Scenario::vehicle_index(std::uint32_t id) const {
+  for (std::size_t i = 0; i < vehicle_count(); ++i) {
+    if (vehicle_spec(i).id == id) return i;
+  }
+  throw ParamError(file + ": the run has no vehicle " + std::to_string(id));
+}
+
+VehicleConfig Scenario::vehicle_of(std::size_t i) const {
+  VehicleConfig c = vehicle;
+  const VehicleSpec v = vehicle_spec(i);
+  c.initial_position_m = v.initial_position_m;
+  c.initial_yaw_rad = v.initial_yaw_rad;
+  return c;
+}
+
+ControllerConfig Scenario::controller_of(std::size_t i) const {
+  ControllerConfig c = controller;
+  const auto f = vehicle_spec(i).formation_m;
+  c.follow_distance_m += f[0];
+  c.lateral_offset_m += f[1];
+  c.height_m += f[2];
+  return c;
+}
+
 Scenario Scenario::parse(const std::string& text, const std::string& file) {
   // Anything yaml-cpp throws beyond the syntax (a conversion the checks above missed) is still a
   // refusal naming the file, never an escaping exception (found by tests/fuzz/fuzz_scenario).
@@ -651,9 +797,9 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
   Scenario s;
   s.file = file;
   s.run.name = stem_of(file);
-  const std::set<std::string> sections = {"run",      "vehicle",   "target", "controller",
-                                          "sensors",  "avoidance", "wind",   "estimator",
-                                          "detector", "tracker",   "world",  "services"};
+  const std::set<std::string> sections = {
+      "run",       "vehicle",  "target",  "controller", "sensors",  "avoidance", "wind",
+      "estimator", "detector", "tracker", "world",      "services", "vehicles"};
   std::map<std::string, int> seen;  // section -> line, to refuse a section given twice
   for (const auto& kv : root) {
     if (!kv.first.IsScalar()) throw ParamError(file + ": a section name must be a name");
@@ -666,7 +812,7 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
     if (!sections.count(key)) {
       throw ParamError(file + ":" + std::to_string(kv.first.Mark().line + 1) + ": " + key +
                        ": unknown section (sections: run, vehicle, target, controller, sensors, "
-                       "avoidance, wind, estimator, detector, tracker, world, services)");
+                       "avoidance, wind, estimator, detector, tracker, world, services, vehicles)");
     }
   }
   run_schema(s.run).apply(root["run"], file);
@@ -681,6 +827,7 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
   tracker_schema(s.tracker).apply(root["tracker"], file);
   load_world(root["world"], file, s.world);
   load_services(root["services"], file, s.services);
+  load_vehicles(root["vehicles"], file, s);
   check_consistency(s);
   return s;
 }

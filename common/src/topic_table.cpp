@@ -149,6 +149,11 @@ std::string role_list() {
   return s;
 }
 
+bool per_vehicle(std::string_view topic) {
+  return topic != "sim/clock" && topic != "sim/end" && topic != "sim/hello" &&
+         topic.substr(0, 6) != "world/";
+}
+
 bool is_observer(std::string_view service) { return service.substr(0, 8) == "observer"; }
 
 }  // namespace uav::table

@@ -59,8 +59,8 @@ WalkerState WalkerPath::at(double time_s) const {
   std::size_t i = static_cast<std::size_t>(std::max<std::ptrdiff_t>(it - arc_.begin(), 1)) - 1;
   i = std::min(i, points_.size() - 2);
   const double len = arc_[i + 1] - arc_[i];
-  const math::Vec2 dir = len > 0.0 ? math::Vec2((points_[i + 1] - points_[i]) / len)
-                                   : math::Vec2::Zero();
+  const math::Vec2 dir =
+      len > 0.0 ? math::Vec2((points_[i + 1] - points_[i]) / len) : math::Vec2::Zero();
   s.position_m = points_[i] + (d - arc_[i]) * dir;
   s.velocity_mps = sign * walker_.speed_mps * dir;
   return s;
@@ -71,6 +71,25 @@ std::vector<WalkerPath> walker_paths(const WorldConfig& world) {
   out.reserve(world.walkers.size());
   for (const Walker& w : world.walkers) out.emplace_back(w);
   return out;
+}
+
+std::optional<SphereHit> cast_spheres(const std::vector<MovingSphere>& spheres,
+                                      const math::Vec3& origin, const math::Vec3& direction,
+                                      double min_range_m, double max_range_m) {
+  std::optional<SphereHit> best;
+  for (std::size_t i = 0; i < spheres.size(); ++i) {
+    // |o + t d - c|^2 = r^2 with |d| = 1: t = -b -+ sqrt(b^2 - c).
+    const math::Vec3 o = origin - spheres[i].centre_m;
+    const double b = o.dot(direction);
+    const double c = o.squaredNorm() - spheres[i].radius_m * spheres[i].radius_m;
+    const double disc = b * b - c;
+    if (disc < 0.0) continue;
+    const double root = std::sqrt(disc);
+    const double enter = std::max(-b - root, min_range_m);
+    if (enter > -b + root || enter > max_range_m) continue;
+    if (!best || enter < best->range_m) best = SphereHit{i, enter};
+  }
+  return best;
 }
 
 std::optional<WalkerHit> cast_walkers(const std::vector<WalkerPath>& walkers, double time_s,

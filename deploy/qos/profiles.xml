@@ -20,7 +20,9 @@
                    matches a writer after it wrote skips what was written before, and the readiness
                    answer is written exactly then; keep-last 1000 per service so the recorder gets
                    all.
-     Heartbeats every 50 ms let writers drop acknowledged samples promptly. -->
+     Heartbeats every 50 ms let writers drop acknowledged samples promptly. Every profile allows
+     64 instances: vehicle_id is every topic's key, so a topic has an instance per vehicle (and
+     per service, for the acks and hellos), and a run has up to 64 vehicles. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <!-- UDPv4 only. The shared-memory transport is as fast here, but a process killed with
@@ -66,8 +68,8 @@
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>160000</max_samples>
-          <max_instances>8</max_instances>
+          <max_samples>1280000</max_samples>
+          <max_instances>64</max_instances>
           <max_samples_per_instance>20000</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
         </resourceLimitsQos>
@@ -88,6 +90,11 @@
     <data_reader profile_name="control">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>4096</max_samples>
+          <max_instances>64</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -100,8 +107,8 @@
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>160000</max_samples>
-          <max_instances>8</max_instances>
+          <max_samples>1280000</max_samples>
+          <max_instances>64</max_instances>
           <max_samples_per_instance>20000</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
         </resourceLimitsQos>
@@ -127,6 +134,11 @@
     <data_reader profile_name="watched">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>4096</max_samples>
+          <max_instances>64</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -144,8 +156,8 @@
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>160000</max_samples>
-          <max_instances>8</max_instances>
+          <max_samples>1280000</max_samples>
+          <max_instances>64</max_instances>
           <max_samples_per_instance>20000</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
         </resourceLimitsQos>
@@ -165,6 +177,11 @@
     <data_reader profile_name="telemetry">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>4096</max_samples>
+          <max_instances>64</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -174,6 +191,11 @@
     <data_writer profile_name="latched">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64</max_samples>
+          <max_instances>64</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -188,6 +210,11 @@
     <data_reader profile_name="latched">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64</max_samples>
+          <max_instances>64</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -199,6 +226,11 @@
     <data_writer profile_name="handshake">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64000</max_samples>
+          <max_instances>64</max_instances>
+          <max_samples_per_instance>1000</max_samples_per_instance>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -212,6 +244,11 @@
     <data_reader profile_name="handshake">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>4096</max_samples>
+          <max_instances>64</max_instances>
+          <max_samples_per_instance>64</max_samples_per_instance>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -222,6 +259,11 @@
     <data_writer profile_name="lifecycle">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>2</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>128</max_samples>
+          <max_instances>64</max_instances>
+          <max_samples_per_instance>2</max_samples_per_instance>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -235,6 +277,11 @@
     <data_reader profile_name="lifecycle">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>512</max_samples>
+          <max_instances>64</max_instances>
+          <max_samples_per_instance>8</max_samples_per_instance>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -244,6 +291,11 @@
     <data_reader profile_name="view">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>1024</max_samples>
+          <max_instances>64</max_instances>
+          <max_samples_per_instance>16</max_samples_per_instance>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
@@ -254,8 +306,8 @@
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>160000</max_samples>
-          <max_instances>8</max_instances>
+          <max_samples>1280000</max_samples>
+          <max_instances>64</max_instances>
           <max_samples_per_instance>20000</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
         </resourceLimitsQos>
@@ -270,7 +322,7 @@
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos>
-          <max_samples>160000</max_samples>
+          <max_samples>1280000</max_samples>
           <max_instances>16</max_instances>
           <max_samples_per_instance>10000</max_samples_per_instance>
           <allocated_samples>64</allocated_samples>
@@ -285,6 +337,11 @@
     <data_reader profile_name="record_latched">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos>
+          <max_samples>64</max_samples>
+          <max_instances>64</max_instances>
+          <max_samples_per_instance>1</max_samples_per_instance>
+        </resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>

@@ -163,7 +163,7 @@ class Master final : public service::Service {
       std::optional<msg::MotorCommand> m;
       const bool ok = wait(
           [&] {
-            if (!m) m = motors_.reader().take_tick(k);
+            if (!m) m = motors_.reader().take_tick(k, vehicle_id());
             return m.has_value() && acked(k);
           },
           10.0);

@@ -33,6 +33,9 @@ Service::Service(std::string role, const ServiceOptions& options, Kind kind, Rea
       kind_(kind),
       reader_qos_(reader_qos),
       period_(options.scenario.period_ticks(role_)) {
+  for (std::size_t i = 0; i < options.scenario.vehicle_count(); ++i) {
+    vehicle_ids_.push_back(options.scenario.vehicle_spec(i).id);
+  }
   try {
     executable_ = paths::program_name();
   } catch (const std::exception&) {
@@ -149,13 +152,16 @@ void Service::open() {
     hello_writer_ = std::make_unique<dds::Writer<msg::ServiceHello>>(*participant_,
                                                                      std::string(hello.lockstep));
   }
-  for (auto& in : inputs_) in->open(*participant_, profile_for(in->port()));
+  for (auto& in : inputs_) {
+    in->bind_vehicles(vehicle_ids_, &current_);
+    in->open(*participant_, profile_for(in->port()));
+  }
   for (auto& out : outputs_) out->open(*participant_, profile_for(out->port()));
 }
 
 void Service::announce(bool done) {
   msg::ServiceHello h;
-  h.vehicle_id(vehicle_id());
+  h.vehicle_id(run_vehicle_id());
   h.service(role_);
   h.executable(executable_.substr(0, 64));
   h.done(done);
@@ -196,7 +202,7 @@ void Service::announce(bool done) {
 }
 
 void Service::on_hello(const msg::ServiceHello& h) {
-  if (h.vehicle_id() != vehicle_id()) return;
+  if (h.vehicle_id() != run_vehicle_id()) return;
   {
     std::lock_guard<std::mutex> lock(peers_mutex_);
     Peer& peer = peers_[h.service().to_string()];
@@ -512,8 +518,22 @@ int Service::tick_loop() {
     // Waiting before tick 0 is the start of the run, not the cost of a tick.
     if (timing_.steps > 0)
       timing_.wait_s += std::chrono::duration<double>(start - waiting_since).count();
-    step(t);
-    if (lockstep() && !answers_by_output_) ack(t.tick);
+    // Each vehicle in turn, with its own samples (a vehicle without its sample of a kCurrent
+    // input, which only realtime can leave out, is not stepped).
+    for (std::size_t v = 0; v < vehicle_ids_.size(); ++v) {
+      bool held = true;
+      for (std::size_t i = 0; i < inputs_.size() && !lockstep(); ++i) {
+        if (inputs_[i]->port().tick == Tick::kCurrent && input_writers_[i] > 0) {
+          held = held && inputs_[i]->holds(v);
+        }
+      }
+      if (!held) continue;
+      current_ = v;
+      t.vehicle = v;
+      step(t);
+      if (lockstep() && !answers_by_output_) ack(t.tick);
+    }
+    current_ = 0;
     waiting_since = Clock::now();
     timing_.step_s += std::chrono::duration<double>(waiting_since - start).count();
     ++timing_.steps;

@@ -324,6 +324,19 @@ struct WorldConfig {
   bool empty() const { return obstacles.empty() && map_file.empty(); }
 };
 
+// One vehicle of the run (the vehicles: list; a scenario without one has a single vehicle, from
+// vehicle: and run.vehicle_id). Every vehicle shares the vehicle: section's airframe; each has its
+// own start and follows a person of Scenario::people, at its formation offset.
+struct VehicleSpec {
+  std::uint32_t id = 1;                                         // [-] its DDS key (vehicle_id)
+  std::array<double, 3> initial_position_m = {-2.0, 0.5, 0.2};  // [m] world frame
+  double initial_yaw_rad = 0.0;                                 // [rad]
+  std::size_t person = 0;  // whom it follows: an index of Scenario::people
+  // [m] behind, left, up: added to its follow point (controller.follow_distance_m,
+  // lateral_offset_m, height_m) in the person's heading frame.
+  std::array<double, 3> formation_m = {0.0, 0.0, 0.0};
+};
+
 // Role -> executable (a name under build/bin, or a path).
 struct ServicesConfig {
   std::map<std::string, std::string> executables;
@@ -344,6 +357,28 @@ struct Scenario {
   TrackerConfig tracker;
   WorldConfig world;
   ServicesConfig services;
+  // The vehicles: list; empty: one vehicle, from vehicle: and run.vehicle_id. vehicles[0] has
+  // run.vehicle_id, the id of the run's world topics (sim/clock, world/octomap, ...).
+  std::vector<VehicleSpec> vehicles;
+  // The people vehicles follow beyond the first, which is the target: section (VehicleSpec::person
+  // 0; person p > 0 is more_people[p - 1]).
+  std::vector<TargetConfig> more_people;
+
+  std::size_t vehicle_count() const { return vehicles.empty() ? 1 : vehicles.size(); }
+  std::size_t people_count() const { return 1 + more_people.size(); }
+  // Vehicle i (a scenario without vehicles: has vehicle 0 only, from vehicle: and run).
+  VehicleSpec vehicle_spec(std::size_t i) const;
+  // The index of the vehicle whose id is `id`; throws ParamError when the run has none.
+  std::size_t vehicle_index(std::uint32_t id) const;
+  // The vehicle: section with vehicle i's start.
+  VehicleConfig vehicle_of(std::size_t i) const;
+  // The controller: section with vehicle i's formation offset added to its follow point.
+  ControllerConfig controller_of(std::size_t i) const;
+  // Person p, and the person vehicle i follows.
+  const TargetConfig& person(std::size_t p) const {
+    return p == 0 ? target : more_people.at(p - 1);
+  }
+  const TargetConfig& target_of(std::size_t i) const { return person(vehicle_spec(i).person); }
 
   // The tick rate of a role [Hz] (run.rate_hz unless its section sets rate_hz), and its period
   // in ticks: it steps at the ticks that are multiples of it.

@@ -47,6 +47,10 @@ inline constexpr std::string_view kAckType = "uav::msg::LockstepAck";
 std::string ack_topic(std::string_view service);
 // Every ack topic of the table, in its order.
 std::vector<std::string> ack_topics();
+// Whether a topic's samples are per vehicle (each vehicle of a run has its own, keyed by
+// vehicle_id: vehicle/state, control/motors, the acks, ...) rather than of the run's world
+// (sim/clock, sim/end, sim/hello, world/*: one sample for the run, with the first vehicle's id).
+bool per_vehicle(std::string_view topic);
 // The profile of `row` in a realtime or lockstep run.
 std::string_view profile(const TopicRow& row, bool realtime);
 // The profile of a passive viewer's reader: best effort, so it never slows a writer.

@@ -55,6 +55,22 @@ std::optional<WalkerHit> cast_walkers(const std::vector<WalkerPath>& walkers, do
                                       const math::Vec3& origin, const math::Vec3& direction,
                                       double min_range_m, double max_range_m);
 
+// Another vehicle of the run, as the beams meet it: a sphere of the vehicle's radius, moving.
+struct MovingSphere {
+  math::Vec3 centre_m = math::Vec3::Zero();
+  double radius_m = 0.0;
+  math::Vec2 velocity_mps = math::Vec2::Zero();  // horizontal, world frame
+};
+struct SphereHit {
+  std::size_t sphere = 0;  // its index in the list
+  double range_m = 0.0;    // from the ray's origin to where it enters the sphere
+};
+// The first sphere a ray meets within [min_range_m, max_range_m], if any; `direction` is a unit
+// vector. An origin inside a sphere meets it at min_range_m.
+std::optional<SphereHit> cast_spheres(const std::vector<MovingSphere>& spheres,
+                                      const math::Vec3& origin, const math::Vec3& direction,
+                                      double min_range_m, double max_range_m);
+
 // Distance from a point to the surface of the nearest walker at time_s (negative inside one);
 // nullopt without walkers. The cylinders' tops count: above a walker, the distance is to its top.
 std::optional<double> walker_clearance(const std::vector<WalkerPath>& walkers, double time_s,

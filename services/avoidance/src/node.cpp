@@ -18,7 +18,10 @@ class AvoidanceService final : public service::Service {
  public:
   explicit AvoidanceService(const ServiceOptions& o)
       : Service("avoidance", o, service::Kind::kTicking),
-        field_(scenario().avoidance, scenario().controller),
+        fields_(per_vehicle<VortexField>([this](std::size_t i) {
+          return VortexField(scenario().avoidance, scenario().controller_of(i));
+        })),
+        poses_(vehicle_count()),
         has_sensors_(scenario().services.has("sensors")) {}
 
  private:
@@ -27,16 +30,17 @@ class AvoidanceService final : public service::Service {
     in.vehicle = vehicle_.sample();
     in.has_target = static_cast<bool>(target_);
     if (in.has_target) in.target = from_msg(*target_);
+    std::deque<VehicleSample>& poses = poses_[t.vehicle];
     if (vehicle_.estimated()) {
-      poses_.push_back(in.vehicle);
-      if (poses_.size() > kPosesKept) poses_.pop_front();
+      poses.push_back(in.vehicle);
+      if (poses.size() > kPosesKept) poses.pop_front();
     }
     if (beams_ && vehicle_.estimated()) {
       // Flying on an estimate: each range from the estimated pose along the beam's body
       // direction (the beams start at the centre), as a real vehicle knows its sensors. The pose
       // is the estimate of the beams' own tick when this service stepped on it, else the newest.
-      const VehicleSample* pose = &poses_.back();
-      for (const VehicleSample& p : poses_) {
+      const VehicleSample* pose = &poses.back();
+      for (const VehicleSample& p : poses) {
         if (p.tick == beams_->tick()) pose = &p;
       }
       const math::Mat3 r = math::rotation_from_euler(pose->euler_rad);
@@ -56,7 +60,7 @@ class AvoidanceService final : public service::Service {
         in.hit_velocities_mps.emplace_back(b.hit_velocity_mps()[0], b.hit_velocity_mps()[1]);
       }
     }
-    AvoidanceSample out = field_.step(in, t.dt_s);
+    AvoidanceSample out = fields_[t.vehicle].step(in, t.dt_s);
     out.tick = in.vehicle.tick;
     out.time_s = in.vehicle.time_s;
     // Beams older than the sensing timeout (sensors dead or hung) make the command blind: the
@@ -74,10 +78,11 @@ class AvoidanceService final : public service::Service {
       service::Tick::kPrevious, service::Need::kOptional, "the obstacle points");
   service::Output<msg::AvoidanceCommand>& command_ =
       answer<msg::AvoidanceCommand>("each tick: its answer");
-  VortexField field_;
+  std::vector<VortexField> fields_;  // per vehicle
   bool has_sensors_;
   static constexpr std::size_t kPosesKept = 8;
-  std::deque<VehicleSample> poses_;  // the estimates of the last steps, the newest last
+  // Per vehicle, the estimates of its last steps, the newest last.
+  std::vector<std::deque<VehicleSample>> poses_;
 };
 
 }  // namespace

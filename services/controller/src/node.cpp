@@ -46,7 +46,9 @@ class ControllerService final : public service::Service {
  public:
   explicit ControllerService(const ServiceOptions& o)
       : Service("controller", o, service::Kind::kTicking),
-        controller_(scenario().controller, scenario().vehicle),
+        controllers_(per_vehicle<FollowController>([this](std::size_t i) {
+          return FollowController(scenario().controller_of(i), scenario().vehicle_of(i));
+        })),
         has_avoidance_(scenario().services.has("avoidance")) {}
 
  private:
@@ -71,7 +73,7 @@ class ControllerService final : public service::Service {
     in.avoidance_expected = has_avoidance_;
     in.has_avoidance = static_cast<bool>(avoidance_);
     if (in.has_avoidance) in.avoidance = from_msg(*avoidance_);
-    const Output out = controller_.step(in, t.dt_s);
+    const Output out = controllers_[t.vehicle].step(in, t.dt_s);
     msg::MotorCommand m = motors_msg(out, in.vehicle, id);
     msg::ControlDebug d = debug_msg(out, in.vehicle, id, scenario().controller.max_tilt_rad);
     msg::ControlStatus st;
@@ -99,7 +101,7 @@ class ControllerService final : public service::Service {
   service::Output<msg::ControlStatus>& status_ = output<msg::ControlStatus>("each tick");
   service::Output<msg::MotorCommand>& motors_ =
       answer<msg::MotorCommand>("each tick, last: its answer");
-  FollowController controller_;
+  std::vector<FollowController> controllers_;  // per vehicle
   bool has_avoidance_;
 };
 

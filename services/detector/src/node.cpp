@@ -29,14 +29,19 @@ class DetectorService final : public service::Service {
   void on_open() override {
     const Scenario& s = scenario();
     if (!s.world.empty()) map_ = world::build_map(s.world);
-    camera_.emplace(s.detector, map_.get(), walker_paths(s.world), s.run.rate_hz,
-                    s.run.dt() * period_ticks());
+    // A camera per vehicle, each with its own draws (vehicle i: detector.seed + i).
+    for (std::size_t i = 0; i < vehicle_count(); ++i) {
+      DetectorConfig c = s.detector;
+      c.seed += static_cast<std::uint32_t>(i);
+      cameras_.emplace_back(c, map_.get(), walker_paths(s.world), s.run.rate_hz,
+                            s.run.dt() * period_ticks());
+    }
   }
 
-  void step(const service::TickInfo&) override {
+  void step(const service::TickInfo& tick) override {
     VehicleSample v = from_msg(*state_);
     TargetSample t = from_msg(*target_);
-    const std::optional<Frame> f = camera_->step(v, t);
+    const std::optional<Frame> f = cameras_[tick.vehicle].step(v, t);
     // Every step of the detector's rate is a frame (a frame may see nothing).
     msg::TargetDetections m;
     m.vehicle_id(vehicle_id());
@@ -65,14 +70,12 @@ class DetectorService final : public service::Service {
   service::Output<msg::TargetDetections>& frames_ =
       answer<msg::TargetDetections>("each frame: its answer");
   std::unique_ptr<octomap::OcTree> map_;
-  std::optional<Camera> camera_;
+  std::vector<Camera> cameras_;  // per vehicle
 };
 
 }  // namespace
 }  // namespace uav::detector
 
 namespace uav::detector {
-service::Factory factory() {
-  return service::factory_of<DetectorService>("uav_detector", kAbout);
-}
+service::Factory factory() { return service::factory_of<DetectorService>("uav_detector", kAbout); }
 }  // namespace uav::detector

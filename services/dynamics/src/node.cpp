@@ -5,7 +5,9 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include "dynamics/rigid_body.hpp"
@@ -26,21 +28,39 @@ const char* kAbout =
     "realtime: steps on the wall clock with the latest command; the motors hold it for\n"
     "vehicle.motor_timeout_s, then stop until a new one comes (an ESC re-arming).\n"
     "The ground is the plane z = 0; a ground contact faster than vehicle.crash_speed_mps\n"
-    "or any obstacle or walker contact is a crash, told on sim/events.\n"
+    "or any obstacle, walker or other vehicle contact is a crash, told on sim/events.\n"
+    "It integrates every vehicle of the run (the scenario's vehicles:), each its own body.\n"
     "Wind (the wind: section): a mean plus Dryden gusts, seeded, applied through the drag and\n"
     "published on world/wind each tick.\n";
 
 using Clock = std::chrono::steady_clock;
 
 class DynamicsService final : public service::Service {
+  // One vehicle of the run: its body, the command its rotors hold, and its contacts.
+  struct Vehicle {
+    Vehicle(const VehicleConfig& c, std::uint32_t vehicle_id) : body(c), id(vehicle_id) {}
+    RigidBody body;
+    std::uint32_t id;
+    std::int64_t command_tick = -1;  // of the command the rotors hold
+    Clock::time_point last_command = Clock::now();
+    bool have_command = false;
+    bool on_ground = false, on_obstacle = false, on_walker = false;
+    std::set<std::size_t> touching;  // the other vehicles it is in contact with
+    double speed_before = 0.0;
+  };
+
  public:
   explicit DynamicsService(const ServiceOptions& o)
-      : Service("dynamics", o, service::Kind::kMaster), s_(scenario()), body_(s_.vehicle) {
+      : Service("dynamics", o, service::Kind::kMaster), s_(scenario()) {
     // Obstacle contacts from the same map and radius as the recorder's clearance.
     if (!s_.world.empty()) clearance_.emplace(*world::build_map(s_.world));
     if (s_.wind.enabled()) wind_.emplace(s_.wind, s_.run.dt());
     walkers_ = walker_paths(s_.world);
-    on_ground_ = body_.lowest_point_m() <= 0.0;  // started on its feet: no touchdown to tell
+    for (std::size_t i = 0; i < s_.vehicle_count(); ++i) {
+      auto v = std::make_unique<Vehicle>(s_.vehicle_of(i), s_.vehicle_spec(i).id);
+      v->on_ground = v->body.lowest_point_m() <= 0.0;  // started on its feet: no touchdown
+      vehicles_.push_back(std::move(v));
+    }
   }
 
  private:
@@ -68,8 +88,7 @@ class DynamicsService final : public service::Service {
           std::string(lockstep ? "lockstep" : "realtime") + " run of " + std::to_string(ticks) +
               " ticks");
     wall_start_ = Clock::now();
-    auto last_command = Clock::now();
-    bool have_command = false;
+    for (auto& v : vehicles_) v->last_command = Clock::now();
     for (std::int64_t k = 0; k < ticks; ++k) {
       if (stopping()) {
         event(k, "end", "stopped by signal");
@@ -79,54 +98,68 @@ class DynamicsService final : public service::Service {
       const auto tick_start = Clock::now();
       auto wait_start = tick_start;
       double waited_s = 0.0;
-      const VehicleSample state = publish(k, false);
+      const std::vector<VehicleSample> states = publish(k, false);
       // Off the critical path: while the services work on tick k.
-      if (k > 0) check_contacts(k, state);
+      if (k > 0) check_contacts(k, states);
       if (lockstep) {
-        std::optional<msg::MotorCommand> command;
+        std::vector<std::optional<msg::MotorCommand>> commands(vehicles_.size());
         const bool motors_due = k % motor_period == 0;
         wait_start = Clock::now();
-        const bool answered = wait(
-            [&] {
-              if (!command && motors_due) command = motors_.reader().take_tick(k);
-              return (command.has_value() || !motors_due) && all_answered(k, tick_roles_);
-            },
-            s_.run.step_timeout_s);
+        const auto commanded = [&] {
+          bool all = true;
+          for (std::size_t i = 0; i < vehicles_.size(); ++i) {
+            if (!commands[i]) commands[i] = motors_.reader().take_tick(k, vehicles_[i]->id);
+            all = all && commands[i].has_value();
+          }
+          return all;
+        };
+        const bool answered =
+            wait([&] { return (!motors_due || commanded()) && all_answered(k, tick_roles_); },
+                 s_.run.step_timeout_s);
         waited_s = std::chrono::duration<double>(Clock::now() - wait_start).count();
         timing().wait_s += waited_s;
         if (!answered) {
           if (stopping()) continue;  // handled at the top of the loop
           std::string late = missing(k, tick_roles_);
-          if (!command && motors_due) {
-            late += (late.empty() ? "" : ", ") + who("controller") + " on control/motors";
+          for (std::size_t i = 0; i < vehicles_.size() && motors_due; ++i) {
+            if (commands[i]) continue;
+            late += (late.empty() ? "" : ", ") + who("controller") + " on control/motors" +
+                    of_vehicle(vehicles_[i]->id);
           }
           return fail(k, "tick " + std::to_string(k) + " not answered within " +
                              format_number(s_.run.step_timeout_s) + " s by: " + late);
         }
-        if (command) apply(*command);
+        for (std::size_t i = 0; i < vehicles_.size(); ++i) {
+          if (commands[i]) apply(*vehicles_[i], *commands[i]);
+        }
       } else {
-        if (auto command = motors_.reader().latest()) {
-          if (command->tick() != command_tick_) {
-            const double silent_s =
-                std::chrono::duration<double>(Clock::now() - last_command).count();
-            last_command = Clock::now();
-            have_command = true;
-            // A new command after the cut: the ESCs re-arm.
-            if (body_.state().motors_cut) {
-              body_.arm_motors();
-              event(k, "motors_armed",
-                    "control/motors back after " + format_number(silent_s) + " s");
+        for (auto& vp : vehicles_) {
+          Vehicle& v = *vp;
+          if (auto command = motors_.reader().latest(v.id)) {
+            if (command->tick() != v.command_tick) {
+              const double silent_s =
+                  std::chrono::duration<double>(Clock::now() - v.last_command).count();
+              v.last_command = Clock::now();
+              v.have_command = true;
+              // A new command after the cut: the ESCs re-arm.
+              if (v.body.state().motors_cut) {
+                v.body.arm_motors();
+                event(k, "motors_armed",
+                      "control/motors back after " + format_number(silent_s) + " s", v.id);
+              }
+              apply(v, *command);
             }
-            apply(*command);
+          }
+          const double silent_s =
+              std::chrono::duration<double>(Clock::now() - v.last_command).count();
+          if (v.have_command && !v.body.state().motors_cut &&
+              silent_s > s_.vehicle.motor_timeout_s) {
+            v.body.cut_motors();
+            event(k, "motors_cut", "no control/motors for " + format_number(silent_s) + " s", v.id);
           }
         }
-        const double silent_s = std::chrono::duration<double>(Clock::now() - last_command).count();
-        if (have_command && !body_.state().motors_cut && silent_s > s_.vehicle.motor_timeout_s) {
-          body_.cut_motors();
-          event(k, "motors_cut", "no control/motors for " + format_number(silent_s) + " s");
-        }
       }
-      body_.step(dt);
+      for (auto& v : vehicles_) v->body.step(dt);
       if (wind_) wind_->step();
       // The master's step: publishing the tick and integrating it, waiting excluded.
       timing().step_s +=
@@ -150,9 +183,26 @@ class DynamicsService final : public service::Service {
   // role, so a role answers only as itself.
   void on_ack(const msg::LockstepAck& a) {
     std::lock_guard<std::mutex> lock(mutex_);
-    const std::string role = a.service().to_string();
-    auto it = answered_.find(role);
-    if (it == answered_.end() || it->second < a.tick()) answered_[role] = a.tick();
+    std::int64_t& t =
+        answered_[a.service().to_string()].try_emplace(a.vehicle_id(), -2).first->second;
+    t = std::max<std::int64_t>(t, a.tick());
+  }
+  // Whether every vehicle's newest answer in `by_vehicle` is at least `tick`; readiness (tick < 0)
+  // is answered once for all.
+  bool every_vehicle(const std::map<std::uint32_t, std::int64_t>& by_vehicle,
+                     std::int64_t tick) const {
+    if (tick < 0) {
+      for (const auto& [id, t] : by_vehicle) {
+        (void)id;
+        if (t >= tick) return true;
+      }
+      return false;
+    }
+    for (const auto& v : vehicles_) {
+      const auto it = by_vehicle.find(v->id);
+      if (it == by_vehicle.end() || it->second < tick) return false;
+    }
+    return true;
   }
   // The tick `role` must have answered for tick k to go on: its last due tick (k < 0: k).
   std::int64_t due(const std::string& role, std::int64_t k) const {
@@ -167,10 +217,10 @@ class DynamicsService final : public service::Service {
     if (k >= 0 && a != answer_topic_.end() && !a->second.empty()) {
       if (a->second == "control/motors") return true;
       const auto it = answered_by_topic_.find(a->second);
-      return it != answered_by_topic_.end() && it->second >= due(role, k);
+      return it != answered_by_topic_.end() && every_vehicle(it->second, due(role, k));
     }
     const auto it = answered_.find(role);
-    return it != answered_.end() && it->second >= due(role, k);
+    return it != answered_.end() && every_vehicle(it->second, due(role, k));
   }
   bool all_answered(std::int64_t k, const std::vector<std::string>& roles) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -184,7 +234,8 @@ class DynamicsService final : public service::Service {
     return input<Msg>(
         [this](const Msg& m) {
           std::lock_guard<std::mutex> lock(mutex_);
-          std::int64_t& t = answered_by_topic_[Topic<Msg>::kName];
+          std::int64_t& t =
+              answered_by_topic_[Topic<Msg>::kName].try_emplace(m.vehicle_id(), -2).first->second;
           t = std::max<std::int64_t>(t, m.tick());
         },
         "answers of the ticks");
@@ -203,9 +254,13 @@ class DynamicsService final : public service::Service {
     return wait([&] { return all_answered(k, roles); }, timeout_s);
   }
 
-  void apply(const msg::MotorCommand& m) {
-    body_.set_motor_thrusts(m.thrust_n());
-    command_tick_ = m.tick();
+  void apply(Vehicle& v, const msg::MotorCommand& m) {
+    v.body.set_motor_thrusts(m.thrust_n());
+    v.command_tick = m.tick();
+  }
+  // " of vehicle ID" in a run of several, else "".
+  std::string of_vehicle(std::uint32_t id) const {
+    return vehicles_.size() > 1 ? " of vehicle " + std::to_string(id) : std::string();
   }
 
   // Contacts begun by the step to tick k (its state is the body's now), on sim/events: "crash" for
@@ -213,42 +268,64 @@ class DynamicsService final : public service::Service {
   // The speed is the vehicle's at the tick before the contact (the contact force then brakes it). A
   // contact ends once the vehicle is clear by kReleaseM: resting does not make a new touchdown of
   // each millimetre of settling.
-  void check_contacts(std::int64_t k, const VehicleSample& v) {
+  void check_contacts(std::int64_t k, const std::vector<VehicleSample>& states) {
     constexpr double kReleaseM = 0.005;
-    const double lowest = body_.lowest_point_m();
-    if (lowest < 0.0 && !on_ground_) {
-      const bool crash = speed_before_ > s_.vehicle.crash_speed_mps;
-      event(k, crash ? "crash" : "touchdown", "ground at " + format_number(speed_before_) + " m/s");
-      on_ground_ = true;
-    } else if (lowest > kReleaseM) {
-      on_ground_ = false;
-    }
-    if (clearance_) {
-      const double c = clearance_->clearance(v.position_m, s_.vehicle.radius_m);
-      if (c < 0.0 && !on_obstacle_) {
-        event(k, "crash",
-              "obstacle at " + format_number(v.velocity_mps.norm()) + " m/s, clearance " +
-                  format_number(c) + " m at (" + format_number(v.position_m.x()) + ", " +
-                  format_number(v.position_m.y()) + ", " + format_number(v.position_m.z()) + ")");
+    for (std::size_t i = 0; i < vehicles_.size(); ++i) {
+      Vehicle& vehicle = *vehicles_[i];
+      const VehicleSample& v = states[i];
+      const double lowest = vehicle.body.lowest_point_m();
+      if (lowest < 0.0 && !vehicle.on_ground) {
+        const bool crash = vehicle.speed_before > s_.vehicle.crash_speed_mps;
+        event(k, crash ? "crash" : "touchdown",
+              "ground at " + format_number(vehicle.speed_before) + " m/s", vehicle.id);
+        vehicle.on_ground = true;
+      } else if (lowest > kReleaseM) {
+        vehicle.on_ground = false;
       }
-      on_obstacle_ = c < 0.0;
-    }
-    if (!walkers_.empty()) {
-      // A walker is an obstacle that moves: the vehicle's sphere against its cylinder.
-      const double c = *walker_clearance(walkers_, v.time_s, v.position_m) - s_.vehicle.radius_m;
-      if (c < 0.0 && !on_walker_) {
-        event(k, "crash",
-              "walker at " + format_number(v.velocity_mps.norm()) + " m/s, clearance " +
-                  format_number(c) + " m at (" + format_number(v.position_m.x()) + ", " +
-                  format_number(v.position_m.y()) + ", " + format_number(v.position_m.z()) + ")");
+      if (clearance_) {
+        const double c = clearance_->clearance(v.position_m, s_.vehicle.radius_m);
+        if (c < 0.0 && !vehicle.on_obstacle) {
+          event(k, "crash", "obstacle at " + contact(v, c), vehicle.id);
+        }
+        vehicle.on_obstacle = c < 0.0;
       }
-      on_walker_ = c < 0.0;
+      if (!walkers_.empty()) {
+        // A walker is an obstacle that moves: the vehicle's sphere against its cylinder.
+        const double c = *walker_clearance(walkers_, v.time_s, v.position_m) - s_.vehicle.radius_m;
+        if (c < 0.0 && !vehicle.on_walker) {
+          event(k, "crash", "walker at " + contact(v, c), vehicle.id);
+        }
+        vehicle.on_walker = c < 0.0;
+      }
+      // Another vehicle is an obstacle too: two spheres of vehicle.radius_m. Each of the two
+      // tells the crash, naming the other.
+      for (std::size_t j = 0; j < vehicles_.size(); ++j) {
+        if (j == i) continue;
+        const double c = (v.position_m - states[j].position_m).norm() - 2.0 * s_.vehicle.radius_m;
+        const bool touching = c < 0.0;
+        if (touching && !vehicle.touching.count(j)) {
+          event(k, "crash", "vehicle " + std::to_string(vehicles_[j]->id) + " at " + contact(v, c),
+                vehicle.id);
+        }
+        if (touching) {
+          vehicle.touching.insert(j);
+        } else {
+          vehicle.touching.erase(j);
+        }
+      }
+      vehicle.speed_before = v.velocity_mps.norm();
     }
-    speed_before_ = v.velocity_mps.norm();
+  }
+  // "0.8 m/s, clearance -0.01 m at (x, y, z)": a contact's speed, depth and place.
+  static std::string contact(const VehicleSample& v, double clearance_m) {
+    return format_number(v.velocity_mps.norm()) + " m/s, clearance " + format_number(clearance_m) +
+           " m at (" + format_number(v.position_m.x()) + ", " + format_number(v.position_m.y()) +
+           ", " + format_number(v.position_m.z()) + ")";
   }
 
-  // Publishes tick k (end: only the end marker on sim/clock); returns the state it published.
-  VehicleSample publish(std::int64_t k, bool end) {
+  // Publishes tick k (end: only the end marker on sim/clock); returns the states it published,
+  // one per vehicle.
+  std::vector<VehicleSample> publish(std::int64_t k, bool end) {
     msg::SimClock c;
     c.vehicle_id(s_.run.vehicle_id);
     c.tick(k);
@@ -256,18 +333,25 @@ class DynamicsService final : public service::Service {
     c.dt_s(s_.run.dt());
     c.lockstep(s_.run.mode == TimeMode::kLockstep);
     c.end_of_run(end);
-    VehicleSample v = body_.state();
-    v.tick = k;
-    v.time_s = c.time_s();
-    v.command_tick = v.motors_cut ? -1 : command_tick_;
-    msg::VehicleState m = to_msg(v, s_.run.vehicle_id);
-    // Tick N = ticks is only the end marker: no service answers it, so the recording of every
-    // topic ends at tick N-1 whatever the timing.
-    if (!end) state_.write(m);
+    std::vector<VehicleSample> states;
+    states.reserve(vehicles_.size());
+    for (auto& vehicle : vehicles_) {
+      VehicleSample v = vehicle->body.state();
+      v.tick = k;
+      v.time_s = c.time_s();
+      v.command_tick = v.motors_cut ? -1 : vehicle->command_tick;
+      // Tick N = ticks is only the end marker: no service answers it, so the recording of every
+      // topic ends at tick N-1 whatever the timing.
+      if (!end) {
+        msg::VehicleState m = to_msg(v, vehicle->id);
+        state_.write(m);
+      }
+      states.push_back(v);
+    }
     if (wind_ && !end) {
-      // The wind of the step from k to k + 1, held over it as the thrusts are.
+      // The wind of the step from k to k + 1, held over it as the thrusts are; one wind for all.
       const math::Vec3 w = wind_->velocity();
-      body_.set_wind(w);
+      for (auto& vehicle : vehicles_) vehicle->body.set_wind(w);
       msg::WindState ws;
       ws.vehicle_id(s_.run.vehicle_id);
       ws.tick(k);
@@ -277,7 +361,7 @@ class DynamicsService final : public service::Service {
       wind_out_.write(ws);
     }
     clock_.write(c);
-    return v;
+    return states;
   }
 
   // The end marker; the skeleton then flushes every writer and says done.
@@ -291,9 +375,11 @@ class DynamicsService final : public service::Service {
     end_.write(e);
   }
 
-  void event(std::int64_t k, const std::string& kind, const std::string& text) {
+  // An event of vehicle `id` (0: of the run, told with the first vehicle's id).
+  void event(std::int64_t k, const std::string& kind, const std::string& text,
+             std::uint32_t id = 0) {
     msg::SimEvent e;
-    e.vehicle_id(s_.run.vehicle_id);
+    e.vehicle_id(id == 0 ? s_.run.vehicle_id : id);
     e.tick(k);
     e.time_s(static_cast<double>(k) * s_.run.dt());
     e.kind(kind);
@@ -325,8 +411,9 @@ class DynamicsService final : public service::Service {
 
   const Scenario& s_;
   std::mutex mutex_;
-  std::map<std::string, std::int64_t> answered_;
-  RigidBody body_;
+  // Per role, the newest tick each vehicle answered on its ack topic.
+  std::map<std::string, std::map<std::uint32_t, std::int64_t>> answered_;
+  std::vector<std::unique_ptr<Vehicle>> vehicles_;
   service::Output<msg::SimClock>& clock_ = output<msg::SimClock>("each tick; end_of_run last");
   service::Output<msg::VehicleState>& state_ = output<msg::VehicleState>("each tick");
   service::Output<msg::SimEvent>& events_ =
@@ -339,21 +426,19 @@ class DynamicsService final : public service::Service {
   service::AckInputs& acks_ =
       acks([this](const msg::LockstepAck& a) { on_ack(a); }, "every service's answers");
   std::vector<std::string> ready_roles_, tick_roles_;
-  std::map<std::string, std::int64_t> periods_;            // period in ticks of each role (hellos)
-  std::map<std::string, std::string> answer_topic_;        // of each role ("": on its ack topic)
-  std::map<std::string, std::int64_t> answered_by_topic_;  // newest tick seen per answer topic
+  std::map<std::string, std::int64_t> periods_;      // period in ticks of each role (hellos)
+  std::map<std::string, std::string> answer_topic_;  // of each role ("": on its ack topic)
+  // Per answer topic, the newest tick seen of each vehicle.
+  std::map<std::string, std::map<std::uint32_t, std::int64_t>> answered_by_topic_;
   service::Input<msg::Proximity>& proximity_answers_ = answers<msg::Proximity>();
   service::Input<msg::TargetState>& target_answers_ = answers<msg::TargetState>();
   service::Input<msg::AvoidanceCommand>& avoidance_answers_ = answers<msg::AvoidanceCommand>();
   service::Input<msg::VehicleEstimate>& estimate_answers_ = answers<msg::VehicleEstimate>();
   service::Input<msg::TargetDetections>& detector_answers_ = answers<msg::TargetDetections>();
   service::Input<msg::TargetTrack>& tracker_answers_ = answers<msg::TargetTrack>();
-  std::int64_t command_tick_ = -1;             // of the command the rotors hold
   std::optional<world::Clearance> clearance_;  // obstacle worlds only
   std::optional<Wind> wind_;                   // runs with wind only
   std::vector<WalkerPath> walkers_;
-  bool on_ground_ = false, on_obstacle_ = false, on_walker_ = false;
-  double speed_before_ = 0.0;
   Clock::time_point wall_start_ = Clock::now();
   Clock::time_point last_progress_{};
 };

@@ -40,7 +40,9 @@ class EstimatorService final : public service::Service {
   }
 
  private:
-  void step(const service::TickInfo&) override {
+  void step(const service::TickInfo& t) override {
+    Filter& filter = filters_[t.vehicle];
+    std::optional<Ekf>& ekf_ = filter.ekf;
     const msg::ImuSample& m = *imu_;
     ImuMeasurement imu;
     imu.time_s = m.time_s();
@@ -52,23 +54,23 @@ class EstimatorService final : public service::Service {
       const Scenario& s = scenario();
       InitialState init;
       init.time_s = imu.time_s;
-      init.position_m =
-          to_vec(s.vehicle.initial_position_m) + to_vec(s.estimator.initial_position_error_m);
-      init.euler_rad = math::Vec3(0.0, 0.0, s.vehicle.initial_yaw_rad);
+      const VehicleSpec v = s.vehicle_spec(t.vehicle);
+      init.position_m = to_vec(v.initial_position_m) + to_vec(s.estimator.initial_position_error_m);
+      init.euler_rad = math::Vec3(0.0, 0.0, v.initial_yaw_rad);
       ekf_.emplace(config_, init);
     }
     ekf_->predict(imu);
-    if (fix_ && fix_->tick() != last_fix_tick_) {
-      last_fix_tick_ = fix_->tick();
+    if (fix_ && fix_->tick() != filter.last_fix_tick) {
+      filter.last_fix_tick = fix_->tick();
       PositionMeasurement f;
       f.time_s = fix_->measurement_time_s();
       f.position_m = to_vec(fix_->position_m());
       f.sigma_m = to_vec(fix_->sigma_m());
       ekf_->update_position(f);
     }
-    if (altimeter_ && *altimeter_ && (*altimeter_)->tick() != last_altimeter_tick_) {
+    if (altimeter_ && *altimeter_ && (*altimeter_)->tick() != filter.last_altimeter_tick) {
       const msg::AltimeterSample& a = **altimeter_;
-      last_altimeter_tick_ = a.tick();
+      filter.last_altimeter_tick = a.tick();
       AltitudeMeasurement h;
       h.time_s = a.measurement_time_s();
       h.height_m = a.height_m();
@@ -109,8 +111,12 @@ class EstimatorService final : public service::Service {
   service::Output<msg::VehicleEstimate>& estimate_ =
       answer<msg::VehicleEstimate>("each step: its answer");
   EkfConfig config_;
-  std::optional<Ekf> ekf_;
-  std::int64_t last_fix_tick_ = -1, last_altimeter_tick_ = -1;
+  // One filter per vehicle, started on its first IMU sample.
+  struct Filter {
+    std::optional<Ekf> ekf;
+    std::int64_t last_fix_tick = -1, last_altimeter_tick = -1;
+  };
+  std::vector<Filter> filters_ = std::vector<Filter>(vehicle_count());
 };
 
 class TruthService final : public service::Service {

@@ -51,9 +51,15 @@ class SensorsService final : public service::Service {
   void on_open() override {
     const Scenario& s = scenario();
     map_ = world::build_map(s.world);
-    sensors_.emplace(*map_, s.sensors, walker_paths(s.world));
-    if (s.sensors.navigation()) {
-      navigation_.emplace(s.sensors, s.run.rate_hz, s.run.dt() * period_ticks());
+    // Per vehicle, each with its own noise: vehicle i's generators are seeded with its index
+    // added to the scenario's seeds (vehicle 0's are the single-vehicle run's).
+    for (std::size_t i = 0; i < vehicle_count(); ++i) {
+      SensorsConfig c = s.sensors;
+      c.noise_seed += static_cast<std::uint32_t>(i);
+      sensors_.emplace_back(*map_, c, walker_paths(s.world));
+      if (s.sensors.navigation()) {
+        navigation_.emplace_back(c, s.run.rate_hz, s.run.dt() * period_ticks());
+      }
     }
     msg::OctomapMsg m;
     m.vehicle_id(vehicle_id());
@@ -72,11 +78,20 @@ class SensorsService final : public service::Service {
               << map_->getResolution() << " m, " << m.data().size() << " bytes\n";
   }
 
-  void step(const service::TickInfo&) override {
+  void step(const service::TickInfo& t) override {
     const VehicleSample vehicle = from_msg(*state_);
-    if (navigation_) publish(navigation_->step(vehicle));
-    msg::Proximity m =
-        to_proximity(sensors_->cast(vehicle), vehicle, vehicle_id(), scenario().sensors.range_m);
+    if (!navigation_.empty()) publish(navigation_[t.vehicle].step(vehicle));
+    // The other vehicles of the tick: obstacles the beams meet.
+    std::vector<MovingSphere> others;
+    for (std::size_t i = 0; i < vehicle_count(); ++i) {
+      const msg::VehicleState* o = state_.of(i);
+      if (i == t.vehicle || o == nullptr) continue;
+      others.push_back({math::Vec3(o->position_m()[0], o->position_m()[1], o->position_m()[2]),
+                        scenario().vehicle.radius_m,
+                        math::Vec2(o->velocity_mps()[0], o->velocity_mps()[1])});
+    }
+    msg::Proximity m = to_proximity(sensors_[t.vehicle].cast(vehicle, others), vehicle,
+                                    vehicle_id(), scenario().sensors.range_m);
     beams_.write(m);
   }
 
@@ -123,8 +138,8 @@ class SensorsService final : public service::Service {
       output<msg::AltimeterSample>("at sensors.altimeter_rate_hz");
   service::Output<msg::Proximity>& beams_ = answer<msg::Proximity>("each tick: its answer");
   std::unique_ptr<octomap::OcTree> map_;
-  std::optional<ProximitySensors> sensors_;
-  std::optional<NavigationSensors> navigation_;
+  std::vector<ProximitySensors> sensors_;      // per vehicle
+  std::vector<NavigationSensors> navigation_;  // per vehicle (none without navigation sensors)
 };
 
 }  // namespace

@@ -61,7 +61,8 @@ double ProximitySensors::standard_normal() {
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * math::kPi * u2);
 }
 
-std::array<BeamReading, kBeamCount> ProximitySensors::cast(const VehicleSample& vehicle) {
+std::array<BeamReading, kBeamCount> ProximitySensors::cast(
+    const VehicleSample& vehicle, const std::vector<MovingSphere>& others) {
   if (!vehicle.position_m.allFinite() || !vehicle.euler_rad.allFinite()) {
     // A diverged state upstream: refuse loudly rather than publish beams from nowhere.
     throw std::invalid_argument("sensors: the vehicle pose of tick " +
@@ -99,6 +100,16 @@ std::array<BeamReading, kBeamCount> ProximitySensors::cast(const VehicleSample& 
           r.status = BeamStatus::kValid;
           r.range_m = w->range_m;
           r.hit_velocity_mps = w->state.velocity_mps;
+        }
+      }
+      if (!others.empty()) {
+        const auto o =
+            cast_spheres(others, r.origin_m, dir, config_.self_radius_m, config_.range_m);
+        if (o && (!r.hit || o->range_m < r.range_m)) {
+          r.hit = true;
+          r.status = BeamStatus::kValid;
+          r.range_m = o->range_m;
+          r.hit_velocity_mps = others[o->sphere].velocity_mps;
         }
       }
     }

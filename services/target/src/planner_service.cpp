@@ -42,28 +42,40 @@ class PlannerService final : public TargetService {
       map = world::from_bytes(*map_bytes_);
       map_bytes_.reset();
     }
-    const PlannedPath path = plan_path(*map, s.target);
-    std::cerr << "uav_target_planner: RRT-Connect (seed " << s.target.seed << ") found "
-              << path.waypoints.size() << " waypoints, " << path.length_m << " m\n";
-    walker_.emplace(path.smoothed, s.target.speed_mps, s.target.start_delay_s);
-    publish_path(path.smoothed, "rrt_connect");
+    // A path per person: planned in the static world (the walkers and vehicles move).
+    std::vector<PathWalker> walkers;
+    for (std::size_t p = 0; p < s.people_count(); ++p) {
+      const TargetConfig& person = s.person(p);
+      const PlannedPath path = plan_path(*map, person);
+      std::cerr << "uav_target_planner: RRT-Connect (seed " << person.seed << ") found "
+                << path.waypoints.size() << " waypoints, " << path.length_m << " m"
+                << (s.people_count() > 1 ? " for person " + std::to_string(p + 1) : "") << "\n";
+      walkers.emplace_back(path.smoothed, person.speed_mps, person.start_delay_s);
+      publish_path(p, path.smoothed, "rrt_connect");
+    }
+    std::lock_guard<std::mutex> lock(map_mutex_);
+    walkers_ = std::move(walkers);
   }
-  TargetSample at(double time_s) const override { return walker_->at(time_s); }
+  TargetSample at(std::size_t person, double time_s) const override {
+    return walkers_->at(person).at(time_s);
+  }
 
   std::mutex map_mutex_;
   std::optional<std::vector<std::uint8_t>> map_bytes_;
   service::Input<msg::OctomapMsg>& map_ = input<msg::OctomapMsg>(
       [this](const msg::OctomapMsg& m) {
         std::lock_guard<std::mutex> lock(map_mutex_);
-        if (!walker_) map_bytes_ = m.data();
+        if (!walkers_) map_bytes_ = m.data();
       },
       "latched: the map to plan in, waited for up to target.map_timeout");
-  std::optional<PathWalker> walker_;
+  std::optional<std::vector<PathWalker>> walkers_;  // per person, once planned
 };
 
 }  // namespace
 }  // namespace uav::target
 
 namespace uav::target {
-service::Factory planner_factory() { return service::factory_of<PlannerService>("uav_target_planner", kAbout); }
+service::Factory planner_factory() {
+  return service::factory_of<PlannerService>("uav_target_planner", kAbout);
+}
 }  // namespace uav::target

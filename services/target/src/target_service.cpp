@@ -5,12 +5,12 @@ namespace {
 constexpr std::size_t kMaxPathPoints = 8192;  // the IDL bound of TargetPath
 }
 
-void TargetService::publish_path(const std::vector<math::Vec2>& path, const std::string& planner) {
+void TargetService::publish_path(std::size_t person, const std::vector<math::Vec2>& path,
+                                 const std::string& planner) {
   msg::TargetPath m;
-  m.vehicle_id(vehicle_id());
   m.tick(-1);
   m.planner(planner);
-  m.seed(scenario().target.seed);
+  m.seed(scenario().person(person).seed);
   const std::size_t stride = path.size() / kMaxPathPoints + 1;
   for (std::size_t i = 0; i < path.size(); i += stride) {
     m.x_m().push_back(path[i].x());
@@ -20,14 +20,19 @@ void TargetService::publish_path(const std::vector<math::Vec2>& path, const std:
     m.x_m().push_back(path.back().x());
     m.y_m().push_back(path.back().y());
   }
-  path_.write(m);
+  for (std::size_t i = 0; i < scenario().vehicle_count(); ++i) {
+    const VehicleSpec v = scenario().vehicle_spec(i);
+    if (v.person != person) continue;
+    m.vehicle_id(v.id);
+    path_.write(m);
+  }
 }
 
 void TargetService::step(const service::TickInfo& t) {
-  TargetSample s = at(t.time_s);
+  TargetSample s = at(scenario().vehicle_spec(t.vehicle).person, t.time_s);
   s.tick = t.tick;
   s.time_s = t.time_s;
-  if (!walkers_.empty()) {
+  if (!walkers_.empty() && t.vehicle == 0) {  // of the world: once a tick
     msg::WalkerStates w;
     w.vehicle_id(vehicle_id());
     w.tick(t.tick);

@@ -1,6 +1,7 @@
-// The target role's DDS side, shared by both target executables: once the path is known (on_open
-// of the subclass), publish it latched, then answer every sim/clock tick with the person's state
-// at that time, and the world's walkers (the other people, moving obstacles) on world/walkers.
+// The target role's DDS side, shared by both target executables: once the paths are known (on_open
+// of the subclass, a path per person of the run), publish each vehicle's person's path latched,
+// then answer every sim/clock tick with each vehicle's person's state at that time, and the
+// world's walkers (the other people, moving obstacles) on world/walkers.
 // The target is a function of simulation time only: it never waits for anything but the clock.
 #pragma once
 
@@ -19,10 +20,12 @@ class TargetService : public service::Service {
       : Service("target", o, service::Kind::kTicking), walkers_(walker_paths(scenario().world)) {}
 
  protected:
-  // The person at simulation time t [s] (tick and time_s are set by the caller).
-  virtual TargetSample at(double time_s) const = 0;
-  // Publishes the path (latched); a longer path is decimated evenly to the IDL bound, ends kept.
-  void publish_path(const std::vector<math::Vec2>& path, const std::string& planner);
+  // Person p (Scenario::person) at simulation time t [s] (tick and time_s are set by the caller).
+  virtual TargetSample at(std::size_t person, double time_s) const = 0;
+  // Publishes person p's path (latched) as the path of each vehicle that follows that person; a
+  // longer path is decimated evenly to the IDL bound, ends kept.
+  void publish_path(std::size_t person, const std::vector<math::Vec2>& path,
+                    const std::string& planner);
 
  private:
   void step(const service::TickInfo& t) override;

@@ -20,14 +20,16 @@ const char* kAbout =
 class TrackerService final : public service::Service {
  public:
   explicit TrackerService(const ServiceOptions& o)
-      : Service("tracker", o, service::Kind::kTicking), tracker_(scenario().tracker) {}
+      : Service("tracker", o, service::Kind::kTicking) {}
 
  private:
   void step(const service::TickInfo& t) override {
     const VehicleSample v = vehicle_.sample();
+    Person& person = people_[t.vehicle];
+    Tracker& tracker_ = person.tracker;
     tracker_.add_pose(v);
-    if (frames_ && frames_->tick() != last_frame_) {
-      last_frame_ = frames_->tick();
+    if (frames_ && frames_->tick() != person.last_frame) {
+      person.last_frame = frames_->tick();
       std::vector<DetectionIn> in;
       for (const msg::Detection& d : frames_->detections()) {
         DetectionIn x;
@@ -42,7 +44,9 @@ class TrackerService final : public service::Service {
     }
     const Track k = tracker_.estimate(v.time_s);
     // The heading of the walk, held while the person (nearly) stands.
-    if (k.velocity_mps.norm() > 0.2) yaw_ = std::atan2(k.velocity_mps.y(), k.velocity_mps.x());
+    if (k.velocity_mps.norm() > 0.2) {
+      person.yaw_rad = std::atan2(k.velocity_mps.y(), k.velocity_mps.x());
+    }
     msg::TargetTrack m;
     m.vehicle_id(vehicle_id());
     m.tick(t.tick);
@@ -52,7 +56,7 @@ class TrackerService final : public service::Service {
     m.last_detection_s(k.last_detection_s);
     m.position_m({k.position_m.x(), k.position_m.y(), 0.0});
     m.velocity_mps({k.velocity_mps.x(), k.velocity_mps.y(), 0.0});
-    m.yaw_rad(yaw_);
+    m.yaw_rad(person.yaw_rad);
     for (int i = 0; i < 4; ++i) {
       for (int j = 0; j < 4; ++j) m.covariance()[4 * i + j] = k.covariance(i, j);
     }
@@ -65,9 +69,15 @@ class TrackerService final : public service::Service {
   service::Input<msg::TargetDetections>& frames_ = input<msg::TargetDetections>(
       service::Tick::kCurrent, service::Need::kRequired, "the detector's frames");
   service::Output<msg::TargetTrack>& track_ = answer<msg::TargetTrack>("each tick: its answer");
-  Tracker tracker_;
-  std::int64_t last_frame_ = -1;
-  double yaw_ = scenario().target.heading_rad;
+  // Per vehicle, the track of the person it follows.
+  struct Person {
+    Tracker tracker;
+    std::int64_t last_frame = -1;
+    double yaw_rad = 0.0;
+  };
+  std::vector<Person> people_ = per_vehicle<Person>([this](std::size_t i) {
+    return Person{Tracker(scenario().tracker), -1, scenario().target_of(i).heading_rad};
+  });
 };
 
 }  // namespace

@@ -230,15 +230,18 @@ class Reader : public fdds::DataReaderListener {
   // Sees every accepted sample first; returning false keeps it out of the inbox.
   using Filter = std::function<bool(const Msg&)>;
 
-  // On Msg's topic, or on `topic` (a type of several topics: the acks).
+  // On Msg's topic, or on `topic` (a type of several topics: the acks). A `keyed` reader keeps an
+  // inbox per vehicle_id (each of the calls below names the vehicle); any other, one inbox, and
+  // the calls' vehicle is ignored.
   Reader(Participant& p, const std::string& profile, Callback callback = nullptr,
          std::size_t inbox_depth = 64, Filter filter = nullptr,
-         const std::string& topic = Topic<Msg>::kName)
+         const std::string& topic = Topic<Msg>::kName, bool keyed = false)
       : participant_(p),
         topic_(topic),
         callback_(std::move(callback)),
         filter_(std::move(filter)),
-        depth_(inbox_depth) {
+        depth_(inbox_depth),
+        keyed_(keyed) {
     reader_ = p.subscriber()->create_datareader_with_profile(p.topic<Msg>(topic_), profile, this);
     if (reader_ == nullptr) {
       throw DdsError(p.name() + ": cannot create a reader on " + topic_ + " with QoS profile '" +
@@ -281,10 +284,11 @@ class Reader : public fdds::DataReaderListener {
         }
       } else {
         std::lock_guard<std::mutex> lock(mutex_);
-        inbox_.push_back({++arrived_, sample});
-        if (inbox_.size() > depth_) {
-          if (inbox_.front().first > handed_) ++superseded_;  // dropped before anyone took it
-          inbox_.pop_front();
+        Inbox& box = inbox(keyed_ ? sample.vehicle_id() : 0);
+        box.samples.push_back({++arrived_, sample});
+        if (box.samples.size() > depth_) {
+          if (box.samples.front().first > box.handed) ++superseded_;  // dropped, never taken
+          box.samples.pop_front();
         }
       }
     }
@@ -324,44 +328,53 @@ class Reader : public fdds::DataReaderListener {
     reader_->get_subscription_matched_status(s);
     return s.current_count;
   }
-  // The newest sample, if any (it stays in the inbox; the ones before it not taken yet are
+  // The newest sample of `vehicle`, if any (it stays in the inbox; the ones before it not taken
+  // yet are superseded).
+  std::optional<Msg> latest(std::uint32_t vehicle = 0) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    Inbox& box = inbox(vehicle);
+    if (box.samples.empty()) return std::nullopt;
+    hand_newest(box);
+    return box.samples.back().second;
+  }
+  // The newest sample of `vehicle`, emptying its inbox (the ones before it not taken yet are
   // superseded).
-  std::optional<Msg> latest() {
+  std::optional<Msg> take_newest(std::uint32_t vehicle = 0) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (inbox_.empty()) return std::nullopt;
-    hand_newest();
-    return inbox_.back().second;
-  }
-  // The newest sample, emptying the inbox (the ones before it not taken yet are superseded).
-  std::optional<Msg> take_newest() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (inbox_.empty()) return std::nullopt;
-    hand_newest();
-    Msg m = inbox_.back().second;
-    inbox_.clear();
+    Inbox& box = inbox(vehicle);
+    if (box.samples.empty()) return std::nullopt;
+    hand_newest(box);
+    Msg m = box.samples.back().second;
+    box.samples.clear();
     return m;
   }
-  // The sample whose tick is `tick`, dropping every older one (superseded, unless taken before).
-  std::optional<Msg> take_tick(std::int64_t tick) {
+  // The sample of `vehicle` whose tick is `tick`, dropping every older one (superseded, unless
+  // taken before).
+  std::optional<Msg> take_tick(std::int64_t tick, std::uint32_t vehicle = 0) {
     std::lock_guard<std::mutex> lock(mutex_);
-    while (!inbox_.empty() && inbox_.front().second.tick() < tick) {
-      if (inbox_.front().first > handed_) ++superseded_;
-      inbox_.pop_front();
+    Inbox& box = inbox(vehicle);
+    auto& q = box.samples;
+    while (!q.empty() && q.front().second.tick() < tick) {
+      if (q.front().first > box.handed) ++superseded_;
+      q.pop_front();
     }
-    if (inbox_.empty() || inbox_.front().second.tick() != tick) return std::nullopt;
-    handed_ = std::max(handed_, inbox_.front().first);
-    Msg m = inbox_.front().second;
-    inbox_.pop_front();
+    if (q.empty() || q.front().second.tick() != tick) return std::nullopt;
+    box.handed = std::max(box.handed, q.front().first);
+    Msg m = q.front().second;
+    q.pop_front();
     return m;
   }
-  // Every sample received so far, oldest first, emptying the inbox.
+  // Every sample received so far, oldest first (per vehicle, in vehicle_id order), emptying the
+  // inbox.
   std::vector<Msg> take_all() {
     std::lock_guard<std::mutex> lock(mutex_);
     std::vector<Msg> out;
-    out.reserve(inbox_.size());
-    for (const auto& held : inbox_) out.push_back(held.second);
-    if (!inbox_.empty()) handed_ = std::max(handed_, inbox_.back().first);
-    inbox_.clear();
+    for (auto& [id, box] : inboxes_) {
+      (void)id;
+      for (const auto& held : box.samples) out.push_back(held.second);
+      if (!box.samples.empty()) box.handed = std::max(box.handed, box.samples.back().first);
+      box.samples.clear();
+    }
     return out;
   }
   // Samples of the inbox replaced by a newer one before this service took them (see above).
@@ -385,13 +398,22 @@ class Reader : public fdds::DataReaderListener {
       last_refusal_log_ = now;
     }
   }
-  // Hands out the newest sample of the inbox: those after the last one handed out and before it
+  // The inbox: each sample with its arrival number (1, 2, ...); `handed` is the newest number
+  // handed to the service, so a sample numbered above it has not been taken.
+  struct Inbox {
+    std::deque<std::pair<std::uint64_t, Msg>> samples;
+    std::uint64_t handed = 0;
+  };
+  // The inbox of `vehicle` (of every sample, unless keyed). Called with mutex_ held.
+  Inbox& inbox(std::uint32_t vehicle) { return inboxes_[keyed_ ? vehicle : 0]; }
+  // Hands out the newest sample of `box`: those after the last one handed out and before it
   // were never taken. Called with mutex_ held, the inbox not empty.
-  void hand_newest() {
-    for (auto it = inbox_.rbegin() + 1; it != inbox_.rend() && it->first > handed_; ++it) {
+  void hand_newest(Inbox& box) {
+    auto& q = box.samples;
+    for (auto it = q.rbegin() + 1; it != q.rend() && it->first > box.handed; ++it) {
       ++superseded_;
     }
-    handed_ = std::max(handed_, inbox_.back().first);
+    box.handed = std::max(box.handed, q.back().first);
   }
   using ReturnCode = eprosima::fastrtps::types::ReturnCode_t;
   Participant& participant_;
@@ -399,13 +421,11 @@ class Reader : public fdds::DataReaderListener {
   Callback callback_;
   Filter filter_;
   std::size_t depth_;
+  bool keyed_;
   fdds::DataReader* reader_ = nullptr;
   mutable std::mutex mutex_;
-  // The inbox: each sample with its arrival number (1, 2, ...); handed_ is the newest number
-  // handed to the service, so a sample numbered above it has not been taken.
-  std::deque<std::pair<std::uint64_t, Msg>> inbox_;
+  std::map<std::uint32_t, Inbox> inboxes_;  // by vehicle_id (keyed), else one
   std::uint64_t arrived_ = 0;
-  std::uint64_t handed_ = 0;
   std::uint64_t superseded_ = 0;
   std::uint64_t received_ = 0;
   std::uint64_t refused_ = 0;

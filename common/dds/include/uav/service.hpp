@@ -17,6 +17,7 @@
 // live in one process.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -80,6 +81,9 @@ struct TickInfo {
   std::int64_t tick = 0;
   double time_s = 0.0;  // [s] simulation time of the tick
   double dt_s = 0.0;    // [s] tick length (run.rate_hz)
+  // The vehicle this step is for: its index in the run (Scenario::vehicle_spec). A service serves
+  // every vehicle of the run, stepping once per vehicle per tick, in order (vehicle 0 first).
+  std::size_t vehicle = 0;
 };
 
 // Where a service's wall time went, over the ticks it stepped.
@@ -127,9 +131,29 @@ class PortBase {
   virtual void open(dds::Participant& participant, const std::string& profile) = 0;
   virtual void close() = 0;
   virtual int matched() const = 0;
+  // The run's vehicles (their ids, in order) and where the service keeps the index of the one it
+  // steps: a port of a per-vehicle topic (table::per_vehicle) keeps a sample per vehicle. Set
+  // before open().
+  void bind_vehicles(const std::vector<std::uint32_t>& ids, const std::size_t* current) {
+    ids_ = ids;
+    current_ = current;
+    per_vehicle_ = table::per_vehicle(port_.topic);
+  }
+
+ protected:
+  bool per_vehicle() const { return per_vehicle_; }
+  // How many samples a tick holds: one per vehicle, or one (a world topic).
+  std::size_t slots() const { return per_vehicle_ ? std::max<std::size_t>(1, ids_.size()) : 1; }
+  // The slot of the vehicle being stepped.
+  std::size_t slot() const { return per_vehicle_ && current_ != nullptr ? *current_ : 0; }
+  // The vehicle_id of slot i (a world topic: any, 0).
+  std::uint32_t id_of(std::size_t i) const { return per_vehicle_ && i < ids_.size() ? ids_[i] : 0; }
 
  private:
   Port port_;
+  std::vector<std::uint32_t> ids_;
+  const std::size_t* current_ = nullptr;
+  bool per_vehicle_ = false;
 };
 
 class InputBase : public PortBase {
@@ -143,6 +167,8 @@ class InputBase : public PortBase {
   virtual bool gather_realtime(bool trigger) = 0;
   // Tick and time of the sample held (kCurrent inputs stamp the step).
   virtual std::optional<TickInfo> stamp() const = 0;
+  // Whether the sample of vehicle slot i is held (realtime: a vehicle without one is not stepped).
+  virtual bool holds(std::size_t i) const = 0;
   // Samples this input never took because a newer one replaced them first (dds::Reader).
   virtual std::uint64_t superseded() const = 0;
 };
@@ -175,11 +201,15 @@ class Input final : public detail::InputBase {
   Input(Port port, Callback callback, std::function<void(const Msg&)> watch)
       : InputBase(std::move(port)), callback_(std::move(callback)), watch_(std::move(watch)) {}
 
-  // The sample this tick uses, or nullptr (none yet, tick 0 of a kPrevious input, or absent).
-  const Msg* get() const { return value_ ? &*value_ : nullptr; }
+  // The sample this tick uses for the vehicle being stepped, or nullptr (none yet, tick 0 of a
+  // kPrevious input, or absent).
+  const Msg* get() const { return at(slot()); }
   const Msg* operator->() const { return get(); }
-  const Msg& operator*() const { return *value_; }
-  explicit operator bool() const { return value_.has_value(); }
+  const Msg& operator*() const { return *get(); }
+  explicit operator bool() const { return get() != nullptr; }
+  // The sample of vehicle i this tick (a world topic: the one sample), or nullptr: what a service
+  // that sees every vehicle reads of the others (the beams meet them).
+  const Msg* of(std::size_t i) const { return per_vehicle() ? at(i) : at(0); }
   // The reader itself, for services with their own loop (dynamics, the target's planner).
   dds::Reader<Msg>& reader() { return *reader_; }
 
@@ -192,8 +222,9 @@ class Input final : public detail::InputBase {
       }
       return true;
     };
+    values_.assign(slots(), std::nullopt);
     reader_ = std::make_unique<dds::Reader<Msg>>(participant, profile, callback_, 64, filter,
-                                                 port().topic);
+                                                 port().topic, per_vehicle());
   }
   void close() override { reader_.reset(); }
   int matched() const override { return reader_ ? reader_->matched() : 0; }
@@ -205,36 +236,56 @@ class Input final : public detail::InputBase {
     if (want < 0) return true;
     // A type without a tick (sim/hello) can only be read every sample or newest.
     if constexpr (kTicked) {
-      if (value_ && value_->tick() == want) return true;
-      if (auto m = reader_->take_tick(want)) value_ = m;
-      return value_ && value_->tick() == want;
+      bool all = true;
+      for (std::size_t i = 0; i < values_.size(); ++i) {
+        auto& v = values_[i];
+        if (v && v->tick() == want) continue;
+        if (auto m = reader_->take_tick(want, id_of(i))) v = m;
+        all = all && v && v->tick() == want;
+      }
+      return all;
     } else {
       throw std::logic_error(port().topic + " has no tick: read it every sample or newest");
     }
   }
   bool gather_realtime(bool trigger) override {
     if (trigger) {
-      auto m = reader_->take_newest();
+      // A tick on each new sample of the last vehicle: the writer writes every vehicle's sample
+      // of a tick in order, so the others' are in by then, and each takes its newest.
+      const std::size_t last = values_.size() - 1;
+      auto m = reader_->take_newest(id_of(last));
       if (!m) return false;
-      value_ = std::move(m);
+      values_[last] = std::move(m);
+      for (std::size_t i = 0; i < last; ++i) {
+        if (auto o = reader_->take_newest(id_of(i))) values_[i] = std::move(o);
+      }
       return true;
     }
-    if (auto m = reader_->latest()) value_ = m;
+    for (std::size_t i = 0; i < values_.size(); ++i) {
+      if (auto m = reader_->latest(id_of(i))) values_[i] = m;
+    }
     return true;
   }
   std::uint64_t superseded() const override { return reader_ ? reader_->superseded() : 0; }
   std::optional<TickInfo> stamp() const override {
     if constexpr (kTicked && HasTime<Msg>::value) {
-      if (value_) return TickInfo{value_->tick(), value_->time_s(), 0.0};
+      // The last vehicle's: in realtime the trigger's (see gather_realtime), in lockstep all agree.
+      for (auto it = values_.rbegin(); it != values_.rend(); ++it) {
+        if (*it) return TickInfo{(*it)->tick(), (*it)->time_s(), 0.0};
+      }
     }
     return std::nullopt;
   }
+  bool holds(std::size_t i) const override { return of(i) != nullptr; }
 
  private:
+  const Msg* at(std::size_t i) const {
+    return i < values_.size() && values_[i] ? &*values_[i] : nullptr;
+  }
   Callback callback_;
   std::function<void(const Msg&)> watch_;
   std::unique_ptr<dds::Reader<Msg>> reader_;
-  std::optional<Msg> value_;
+  std::vector<std::optional<Msg>> values_;  // per vehicle slot (one for a world topic)
 };
 
 // An output port.
@@ -385,7 +436,20 @@ class Service {
   bool lockstep() const { return options_.scenario.run.mode == TimeMode::kLockstep; }
   // Made for --help or --ports (no scenario file, no run): describing every run at once.
   bool describing() const { return options_.scenario_file.empty(); }
-  std::uint32_t vehicle_id() const { return options_.scenario.run.vehicle_id; }
+  // The vehicle being stepped (TickInfo::vehicle): its id and index; outside a step, the first.
+  std::uint32_t vehicle_id() const { return vehicle_ids_[current_]; }
+  std::size_t vehicle_index() const { return current_; }
+  std::size_t vehicle_count() const { return vehicle_ids_.size(); }
+  // One T per vehicle of the run, the i-th made by make(i): a service's per-vehicle state.
+  template <typename T, typename Make>
+  std::vector<T> per_vehicle(Make make) const {
+    std::vector<T> out;
+    out.reserve(vehicle_count());
+    for (std::size_t i = 0; i < vehicle_count(); ++i) out.push_back(make(i));
+    return out;
+  }
+  // The id of the run's world topics and hellos: the first vehicle's (run.vehicle_id).
+  std::uint32_t run_vehicle_id() const { return options_.scenario.run.vehicle_id; }
   dds::Participant& participant() { return *participant_; }
   // Answers `tick` on this role's ack topic (table::ack_topic).
   void ack(std::int64_t tick);
@@ -465,6 +529,8 @@ class Service {
   bool ports_complete_ = false;
   std::vector<std::unique_ptr<detail::InputBase>> inputs_;
   std::vector<std::unique_ptr<detail::OutputBase>> outputs_;
+  std::vector<std::uint32_t> vehicle_ids_;    // the run's vehicles, in order
+  std::size_t current_ = 0;                   // the index of the vehicle being stepped
   std::vector<int> input_writers_;            // writers the hellos announce, per input
   std::vector<std::uint32_t> input_periods_;  // the period of each input's writer
   std::uint32_t period_ = 1;

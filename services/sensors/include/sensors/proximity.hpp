@@ -87,8 +87,10 @@ class ProximitySensors {
                    std::vector<WalkerPath> walkers = {});
 
   // Casts all eight beams from the vehicle's pose. Not const: the noise generator advances.
-  // Throws std::invalid_argument when the position or attitude is not finite.
-  std::array<BeamReading, kBeamCount> cast(const VehicleSample& vehicle);
+  // `others` are the run's other vehicles, met as spheres (with their velocity) as the walkers
+  // are. Throws std::invalid_argument when the position or attitude is not finite.
+  std::array<BeamReading, kBeamCount> cast(const VehicleSample& vehicle,
+                                           const std::vector<MovingSphere>& others = {});
 
   double range_max() const { return config_.range_m; }
 
