@@ -121,7 +121,7 @@ Schema controller_schema(ControllerConfig& c) {
   s.number("follow_distance", &c.follow_distance_m, 0.0, 20.0, "m",
            "d_f: desired distance behind the target (section 2.6)")
       .number("height", &c.height_m, 0.2, 50.0, "m", "h: height above the target's ground point")
-      .number("lateral_offset", &c.lateral_offset_m, -20.0, 20.0, "m", "offset to the left")
+      .number("lateral_offset", &c.lateral_offset_m, -20.0, 20.0, "m", "offset to the left (trail: of the walked path there)")
       .choice("setpoint", &c.setpoint,
               {{"heading", ControllerConfig::Setpoint::kHeading},
                {"trail", ControllerConfig::Setpoint::kTrail}},

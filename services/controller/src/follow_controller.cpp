@@ -226,7 +226,10 @@ Output FollowController::step(const Input& in, double dt_s) {
   if (following && config_.setpoint == ControllerConfig::Setpoint::kTrail) {
     hold_.reset();
     const TargetSample& t = predicted;
-    const TrailPoint point = trail_point(t);
+    TrailPoint point = trail_point(t);
+    // A formation's place: lateral_offset_m to the left of the walked path there.
+    const double l = config_.lateral_offset_m;
+    if (l != 0.0) point.position_m += l * math::Vec2(-point.direction.y(), point.direction.x());
     setpoint =
         math::Vec3(point.position_m.x(), point.position_m.y(), t.position_m.z() + config_.height_m);
     // Face the person: on a straight walk this is the target's heading, as in the report.
