@@ -229,17 +229,20 @@ class Reader : public fdds::DataReaderListener {
   using Callback = std::function<void(const Msg&)>;
   // Sees every accepted sample first; returning false keeps it out of the inbox.
   using Filter = std::function<bool(const Msg&)>;
+  // Whether a sample wakes the service's wait loop (none: every sample does).
+  using Wake = std::function<bool(const Msg&)>;
 
   // On Msg's topic, or on `topic` (a type of several topics: the acks). A `keyed` reader keeps an
   // inbox per vehicle_id (each of the calls below names the vehicle); any other, one inbox, and
   // the calls' vehicle is ignored.
   Reader(Participant& p, const std::string& profile, Callback callback = nullptr,
          std::size_t inbox_depth = 64, Filter filter = nullptr,
-         const std::string& topic = Topic<Msg>::kName, bool keyed = false)
+         const std::string& topic = Topic<Msg>::kName, bool keyed = false, Wake wake = nullptr)
       : participant_(p),
         topic_(topic),
         callback_(std::move(callback)),
         filter_(std::move(filter)),
+        wake_(std::move(wake)),
         depth_(inbox_depth),
         keyed_(keyed) {
     reader_ = p.subscriber()->create_datareader_with_profile(p.topic<Msg>(topic_), profile, this);
@@ -267,7 +270,7 @@ class Reader : public fdds::DataReaderListener {
         refuse(why);
         continue;
       }
-      any = true;
+      any = any || !wake_ || wake_(sample);
       ++received_;
       if (filter_ && !filter_(sample)) continue;
       if (callback_) {
@@ -420,6 +423,7 @@ class Reader : public fdds::DataReaderListener {
   std::string topic_;
   Callback callback_;
   Filter filter_;
+  Wake wake_;
   std::size_t depth_;
   bool keyed_;
   fdds::DataReader* reader_ = nullptr;

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -223,8 +224,26 @@ class Input final : public detail::InputBase {
       return true;
     };
     values_.assign(slots(), std::nullopt);
+    // A tick needs every vehicle's sample: wake the loop on the last vehicle's (writers write a
+    // tick's samples in vehicle order) and on any of a tick the last vehicle's already reached
+    // (a writer of another order), not on each: a run of ten vehicles would wake each service
+    // ten times a topic and tick for one step.
+    typename dds::Reader<Msg>::Wake wake;
+    if constexpr (kTicked) {
+      if (per_vehicle() && slots() > 1) {
+        wake = [this, last = id_of(slots() - 1)](const Msg& m) {
+          if (m.vehicle_id() == last) {
+            std::int64_t seen = last_tick_.load();
+            while (m.tick() > seen && !last_tick_.compare_exchange_weak(seen, m.tick())) {
+            }
+            return true;
+          }
+          return m.tick() <= last_tick_.load();
+        };
+      }
+    }
     reader_ = std::make_unique<dds::Reader<Msg>>(participant, profile, callback_, 64, filter,
-                                                 port().topic, per_vehicle());
+                                                 port().topic, per_vehicle(), std::move(wake));
   }
   void close() override { reader_.reset(); }
   int matched() const override { return reader_ ? reader_->matched() : 0; }
@@ -286,6 +305,7 @@ class Input final : public detail::InputBase {
   std::function<void(const Msg&)> watch_;
   std::unique_ptr<dds::Reader<Msg>> reader_;
   std::vector<std::optional<Msg>> values_;  // per vehicle slot (one for a world topic)
+  std::atomic<std::int64_t> last_tick_{-2};  // the newest tick of the last vehicle's samples
 };
 
 // An output port.
