@@ -32,6 +32,7 @@ uav_add_integration_test(integration_foxglove test_foxglove.py)
 uav_add_integration_test(integration_mcap test_mcap.py)
 uav_add_integration_test(integration_estimator test_estimator.py)
 uav_add_integration_test(integration_seeing test_seeing.py)
+uav_add_integration_test(integration_team test_team.py)
 # A realtime flight with timing-sensitive delivery, like the viewer's: alone on the machine.
 set_tests_properties(integration_foxglove PROPERTIES RUN_SERIAL TRUE)
 

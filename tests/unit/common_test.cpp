@@ -91,6 +91,86 @@ TEST(Params, DefaultsLoad) {
   EXPECT_DOUBLE_EQ(s.controller.height_m, 1.5);
 }
 
+TEST(Params, WithoutVehiclesARunHasOneFromVehicleAndRun) {
+  const Scenario s = Scenario::parse(std::string(kMinimal) +
+                                         "run: {vehicle_id: 7}\n"
+                                         "vehicle: {initial_position_m: [1, 2, 0.3]}\n",
+                                     "one.yaml");
+  EXPECT_EQ(s.vehicle_count(), 1u);
+  EXPECT_EQ(s.people_count(), 1u);
+  EXPECT_EQ(s.vehicle_spec(0).id, 7u);
+  EXPECT_DOUBLE_EQ(s.vehicle_of(0).initial_position_m[1], 2.0);
+  EXPECT_EQ(s.vehicle_index(7), 0u);
+  EXPECT_THROW(s.vehicle_index(8), ParamError);
+}
+
+TEST(Params, VehiclesHaveTheirStartsTheirPeopleAndFormations) {
+  // GIVEN three vehicles: two with a person of their own, one following the first's in formation
+  const Scenario s = Scenario::parse(std::string(kMinimal) + R"(
+run: {vehicle_id: 4}
+target: {type: line, speed: 0.5, start: [0, 0]}
+controller: {follow_distance: 1.2, height: 1.5, lateral_offset: 0.1}
+vehicles:
+  - {initial_position_m: [-2, 0, 0.2]}
+  - {id: 9, initial_position_m: [-2, 3, 0.2], target: {start: [0, 3], speed: 0.9}}
+  - {initial_position_m: [-3, -1, 0.2], follows: 4, formation_m: [0.5, -1.0, 0.25]}
+)",
+                                     "team.yaml");
+  // THEN ids default to run.vehicle_id plus the index, and the first's is the run's
+  ASSERT_EQ(s.vehicle_count(), 3u);
+  EXPECT_EQ(s.vehicle_spec(0).id, 4u);
+  EXPECT_EQ(s.vehicle_spec(1).id, 9u);
+  EXPECT_EQ(s.vehicle_spec(2).id, 6u);
+  EXPECT_EQ(s.run.vehicle_id, 4u);
+  // AND each has its start; the vehicle section's is the first's
+  EXPECT_DOUBLE_EQ(s.vehicle_of(1).initial_position_m[1], 3.0);
+  EXPECT_DOUBLE_EQ(s.vehicle.initial_position_m[0], -2.0);
+  // AND vehicle 9 follows a person of its own, the target section with its keys changed
+  EXPECT_EQ(s.people_count(), 2u);
+  EXPECT_DOUBLE_EQ(s.target_of(1).speed_mps, 0.9);
+  EXPECT_DOUBLE_EQ(s.target_of(1).start_m[1], 3.0);
+  EXPECT_EQ(s.target_of(1).kind, TargetKind::kLine);
+  EXPECT_DOUBLE_EQ(s.target_of(0).speed_mps, 0.5);
+  // AND vehicle 6 follows vehicle 4's person at its formation offset
+  EXPECT_EQ(s.vehicle_spec(2).person, 0u);
+  EXPECT_DOUBLE_EQ(s.controller_of(2).follow_distance_m, 1.7);
+  EXPECT_DOUBLE_EQ(s.controller_of(2).lateral_offset_m, 0.1 - 1.0);
+  EXPECT_DOUBLE_EQ(s.controller_of(2).height_m, 1.75);
+  EXPECT_DOUBLE_EQ(s.controller_of(0).follow_distance_m, 1.2);
+  EXPECT_EQ(s.vehicle_index(9), 1u);
+}
+
+TEST(Params, BadVehiclesAreRefusedNamingTheVehicle) {
+  const std::string base = std::string(kMinimal) + "vehicles:\n";
+  const std::string a = "  - {initial_position_m: [0, 0, 0.2]}\n";
+  // Two ids alike.
+  std::string e = expect_refused(base + a + "  - {id: 1, initial_position_m: [0, 3, 0.2]}\n");
+  EXPECT_NE(e.find("vehicles[1].id = 1"), std::string::npos) << e;
+  // Following a vehicle that does not exist, or one that follows another.
+  e = expect_refused(base + a + "  - {initial_position_m: [0, 3, 0.2], follows: 5}\n");
+  EXPECT_NE(e.find("vehicles[1].follows = 5: no vehicle has that id"), std::string::npos) << e;
+  e = expect_refused(base + a + "  - {initial_position_m: [0, 3, 0.2]}\n" +
+                     "  - {initial_position_m: [0, 6, 0.2], follows: 2}\n");
+  EXPECT_NE(e.find("vehicles[2].follows = 2"), std::string::npos) << e;
+  // A person of its own and another's at once.
+  e = expect_refused(base + a + "  - {initial_position_m: [0, 3, 0.2], follows: 1, target: {}}\n");
+  EXPECT_NE(e.find("vehicles[1]: both target and follows"), std::string::npos) << e;
+  // Starting in contact (0.5 m apart, two radii are 0.7 m), or below the ground.
+  e = expect_refused(base + a + "  - {initial_position_m: [0, 0.5, 0.2]}\n");
+  EXPECT_NE(e.find("vehicles[1].initial_position_m is 0.5 m from vehicles[0]"), std::string::npos)
+      << e;
+  e = expect_refused(base + a + "  - {initial_position_m: [0, 3, -1]}\n");
+  EXPECT_NE(e.find("vehicles[1].initial_position_m z = -1"), std::string::npos) << e;
+  // An unknown key of a vehicle, or of its target.
+  e = expect_refused(base + "  - {initial_position_m: [0, 0, 0.2], speed: 3}\n");
+  EXPECT_NE(e.find("vehicles[0].speed"), std::string::npos) << e;
+  e = expect_refused(base + "  - {initial_position_m: [0, 0, 0.2], target: {sped: 3}}\n");
+  EXPECT_NE(e.find("vehicles[0].target.sped"), std::string::npos) << e;
+  // Not a list.
+  e = expect_refused(std::string(kMinimal) + "vehicles: {id: 1}\n");
+  EXPECT_NE(e.find("vehicles: expected a list"), std::string::npos) << e;
+}
+
 TEST(Params, OutOfRangeNamesFileKeyValueAndRange) {
   const std::string e = expect_refused(std::string(kMinimal) + "controller: {max_tilt: 2.5}\n");
   EXPECT_NE(e.find("bad.yaml"), std::string::npos) << e;

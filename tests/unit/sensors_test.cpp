@@ -195,6 +195,53 @@ TEST(ProximityTest, AWalkerIsSeenWhereItIsWithItsVelocity) {
   EXPECT_EQ(rb[kNorth].hit_velocity_mps, math::Vec2::Zero());
 }
 
+TEST(ProximityTest, AnotherVehicleIsSeenAsItsSphereWithItsVelocity) {
+  // GIVEN an empty map and another vehicle, a sphere of 0.35 m, 1.5 m ahead on the N beam's line
+  // (1 cm off it), flying at 0.8 m/s across; and a third out of every beam's range
+  const auto map = map_of({});
+  ProximitySensors sensors(*map, kIdeal);
+  const VehicleSample v = at(kVehicle);
+  const std::vector<MovingSphere> others = {
+      {v.position_m + Vec3(1.5, 0.01, 0.0), 0.35, math::Vec2(0.0, 0.8)},
+      {v.position_m + Vec3(-5.0, 0.0, 0.0), 0.35, math::Vec2(1.0, 0.0)}};
+  // WHEN the beams are cast
+  const auto r = sensors.cast(v, others);
+  // THEN the N beam enters the first sphere where the ray meets it, with its velocity
+  ASSERT_TRUE(r[kNorth].hit);
+  EXPECT_NEAR(r[kNorth].range_m, 1.5 - std::sqrt(0.35 * 0.35 - 0.01 * 0.01), 1e-9);
+  EXPECT_NEAR(r[kNorth].hit_velocity_mps.y(), 0.8, 1e-12);
+  // AND no other beam sees anything (the second is beyond the range, behind)
+  for (std::size_t b = 0; b < r.size(); ++b) {
+    if (b != kNorth) EXPECT_FALSE(r[b].hit) << b;
+  }
+  // AND without the others the N beam sees nothing: the sphere is what it met
+  EXPECT_FALSE(sensors.cast(v)[kNorth].hit);
+}
+
+TEST(ProximityTest, ARayMeetsTheNearestSphereAtItsEntry) {
+  // GIVEN two spheres on the x axis, at 2 m (r 0.5) and 1 m (r 0.2)
+  const std::vector<MovingSphere> s = {{Vec3(2.0, 0.0, 0.0), 0.5, math::Vec2::Zero()},
+                                       {Vec3(1.0, 0.0, 0.0), 0.2, math::Vec2::Zero()}};
+  // WHEN rays are cast from the origin
+  // THEN along +x the nearer one is met at its surface, 0.8 m
+  const auto hit = cast_spheres(s, Vec3::Zero(), Vec3::UnitX(), 0.1, 3.0);
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_EQ(hit->sphere, 1u);
+  EXPECT_NEAR(hit->range_m, 0.8, 1e-12);
+  // AND a ray that passes 0.3 m beside both meets only the larger
+  const auto side = cast_spheres(s, Vec3(0.0, 0.3, 0.0), Vec3::UnitX(), 0.1, 3.0);
+  ASSERT_TRUE(side.has_value());
+  EXPECT_EQ(side->sphere, 0u);
+  EXPECT_NEAR(side->range_m, 2.0 - 0.4, 1e-12);
+  // AND backwards, or with the range ending before them, nothing
+  EXPECT_FALSE(cast_spheres(s, Vec3::Zero(), -Vec3::UnitX(), 0.1, 3.0).has_value());
+  EXPECT_FALSE(cast_spheres(s, Vec3::Zero(), Vec3::UnitX(), 0.1, 0.7).has_value());
+  // AND from inside a sphere it is met at the start of the ray
+  const auto inside = cast_spheres(s, Vec3(2.0, 0.0, 0.0), Vec3::UnitY(), 0.35, 3.0);
+  ASSERT_TRUE(inside.has_value());
+  EXPECT_NEAR(inside->range_m, 0.35, 1e-12);
+}
+
 TEST(ProximityTest, AFieldOfViewSeesAThinPostBetweenTwoBeamAxes) {
   // GIVEN a 0.1 m post at bearing -12 degrees, 1.0 m away: off the N axis by more than its
   // half-width (2.9 degrees), inside N's 27 degree cone (its edge ray at -13.5)

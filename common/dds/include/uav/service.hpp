@@ -304,7 +304,7 @@ class Input final : public detail::InputBase {
   Callback callback_;
   std::function<void(const Msg&)> watch_;
   std::unique_ptr<dds::Reader<Msg>> reader_;
-  std::vector<std::optional<Msg>> values_;  // per vehicle slot (one for a world topic)
+  std::vector<std::optional<Msg>> values_;   // per vehicle slot (one for a world topic)
   std::atomic<std::int64_t> last_tick_{-2};  // the newest tick of the last vehicle's samples
 };
 
