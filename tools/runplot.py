@@ -3,13 +3,23 @@
 A run directory is what deploy/run.sh leaves: one CSV file per recorded topic (header line,
 then one row per sample), metrics.json and scenario.yaml. Everything here is stdlib + numpy;
 matplotlib is imported by the scripts only.
+
+A run of several vehicles has a first column vehicle_id in the file of each per-vehicle topic:
+Run then keeps every vehicle's rows apart (Run.vehicle_ids, Run.for_vehicle) and its usual
+tables (Run.vehicle, Run.target, ...) are the first vehicle's, whose metrics are metrics.json's
+top level.
 """
+import copy
 import csv
 import json
 import math
 import os
 
 import numpy as np
+
+# The tables of per-vehicle topics (attributes of Run): a vehicle_id column in a run of several.
+PER_VEHICLE = ("vehicle", "target", "debug", "motors", "avoidance", "path", "clearance",
+               "estimate", "fixes", "status")
 
 # Files without which there is nothing to draw.
 PLOT_REQUIRED = ("vehicle_state.csv", "target_state.csv", "control_debug.csv")
@@ -242,13 +252,23 @@ def read_metrics(run_dir):
         return None
 
 
+# Lists of maps flatten() spreads by index (the per-vehicle metrics).
+SPREAD_LISTS = ("vehicles",)
+
+
 def flatten(metrics, prefix=""):
-    """Nested maps become dotted keys: samples_received.vehicle/state."""
+    """Nested maps become dotted keys: samples_received.vehicle/state; the per-vehicle list its
+    length ("[3]") and each vehicle's keys by index: vehicles[0].distance_peak_m."""
     out = {}
     for key, value in metrics.items():
         name = prefix + str(key)
         if isinstance(value, dict):
             out.update(flatten(value, name + "."))
+        elif (key in SPREAD_LISTS and isinstance(value, list) and value
+              and all(isinstance(v, dict) for v in value)):
+            out[name] = "[%d]" % len(value)
+            for i, v in enumerate(value):
+                out.update(flatten(v, "%s[%d]." % (name, i)))
         else:
             out[name] = value
     return out
@@ -341,6 +361,7 @@ class Run:
         self.footprint = table("world_footprint.csv")
         self.clearance = table("vehicle_clearance.csv")
         self.events = table("sim_events.csv")
+        self.status = table("control_status.csv")
         # Runs with an estimator, wind or a position fix (scenario 5).
         self.estimate = table("vehicle_estimate.csv")
         self.wind = table("world_wind.csv")
@@ -349,6 +370,75 @@ class Run:
                         ("control_debug.csv", self.debug)):
             if name in required and (t is None or "time_s" not in t):
                 raise RunError("%s: %s: %s has no time_s column" % (tool, run_dir, name))
+        # Several vehicles: every vehicle's rows apart, the first vehicle's in the usual places.
+        self.vehicle_label = None  # the vehicle a view (for_vehicle) shows
+        self._by_vehicle = {}
+        self.vehicle_ids = self._vehicle_ids()
+        if self.several_vehicles():
+            for attr in PER_VEHICLE:
+                t = getattr(self, attr)
+                if t is None:
+                    continue
+                if "vehicle_id" not in t:
+                    self.warnings.append("%s has no vehicle_id column in a run of %d vehicles"
+                                         % (os.path.basename(t.path), len(self.vehicle_ids)))
+                    continue
+                ids = t["vehicle_id"]
+                self._by_vehicle[attr] = {v: t.select(ids == v) for v in self.vehicle_ids}
+            self._show(self.vehicle_ids[0])
+
+    # -- vehicles -------------------------------------------------------------------------
+    def _vehicle_ids(self):
+        """The vehicles of the run in its order: metrics.json's, else those vehicle_state.csv
+        names (in the order of their first rows), else one, unnamed (None)."""
+        listed = self.metrics.get("vehicles") if self.metrics else None
+        if isinstance(listed, list) and listed:
+            ids = [v.get("vehicle_id") for v in listed if isinstance(v, dict)]
+            if ids and all(isinstance(i, int) and not isinstance(i, bool) for i in ids):
+                return [float(i) for i in ids]
+        v = self.vehicle
+        if v is not None and "vehicle_id" in v and len(v):
+            col = v["vehicle_id"]
+            _, first = np.unique(col, return_index=True)
+            return [float(col[i]) for i in sorted(first)]
+        return [None]
+
+    def several_vehicles(self):
+        return len(self.vehicle_ids) > 1
+
+    def _show(self, vid):
+        for attr, split in self._by_vehicle.items():
+            setattr(self, attr, split.get(vid))
+
+    def for_vehicle(self, vid):
+        """The run as one vehicle sees it: its rows in the per-vehicle tables, its metrics."""
+        view = copy.copy(self)
+        view._show(vid)
+        view.vehicle_label = vid
+        return view
+
+    def vehicle_metrics(self, vid=None):
+        """metrics.json's object of vehicle vid (default: the view's, else the first), or None."""
+        listed = self.metrics.get("vehicles") if self.metrics else None
+        if not isinstance(listed, list):
+            return None
+        want = vid if vid is not None else (
+            self.vehicle_label if self.vehicle_label is not None else self.vehicle_ids[0])
+        for v in listed:
+            if isinstance(v, dict) and v.get("vehicle_id") == want:
+                return v
+        return None
+
+    def persons(self):
+        """[(person, [vehicle ids])]: who follows whom, from metrics.json (each vehicle its own
+        person without it), in the order of the vehicles."""
+        out = {}
+        for vid in self.vehicle_ids:
+            m = self.vehicle_metrics(vid)
+            p = m.get("person") if m else None
+            key = p if isinstance(p, int) and not isinstance(p, bool) else ("vehicle", vid)
+            out.setdefault(key, []).append(vid)
+        return list(out.items())
 
     # -- scenario values ------------------------------------------------------------------
     @property
@@ -362,14 +452,23 @@ class Run:
 
     @property
     def follow_distance(self):
-        m = self.metrics.get("follow_distance_m") if self.metrics else None
+        mine = self.vehicle_metrics() if self.vehicle_label is not None else None
+        m = (mine or self.metrics or {}).get("follow_distance_m")
         if isinstance(m, (int, float)) and not isinstance(m, bool):
             return float(m)
         return scenario_number(self.scenario, "controller", "follow_distance", 1.2)
 
     @property
     def height(self):
+        mine = self.vehicle_metrics() if self.vehicle_label is not None else None
+        h = mine.get("height_m") if mine else None
+        if isinstance(h, (int, float)) and not isinstance(h, bool):
+            return float(h)
         return scenario_number(self.scenario, "controller", "height", 1.5)
+
+    @property
+    def radius_m(self):
+        return scenario_number(self.scenario, "vehicle", "radius_m", 0.35)
 
     @property
     def settle_s(self):
@@ -471,12 +570,55 @@ class Run:
         text = self.name
         if self.label != self.name:
             text += "  (%s)" % self.label
+        if self.vehicle_label is not None:
+            text += "  [vehicle_id %s, one of %d vehicles]" % (vehicle_name(self.vehicle_label),
+                                                               len(self.vehicle_ids))
         note = self.interrupted()
         if note:
             text += "  [interrupted: %s]" % note
         if self.metrics is None:
             text += "  [no metrics.json]"
         return text
+
+
+def vehicle_name(vid):
+    """A vehicle_id as text: 3, not 3.0 (the CSV columns are floats)."""
+    if vid is None:
+        return "?"
+    return "%d" % vid if float(vid).is_integer() else str(vid)
+
+
+def separation(run):
+    """(time_s, smallest separation [m], the pair (id, id)) per tick of a run of several vehicles:
+    the distance between two vehicles' centres less 2 vehicle.radius_m, at the ticks where
+    vehicle_state.csv has every vehicle; empty arrays for one vehicle."""
+    empty = np.zeros(0), np.zeros(0), []
+    split = run._by_vehicle.get("vehicle") if run.several_vehicles() else None
+    if not split:
+        return empty
+    tables = [split[v] for v in run.vehicle_ids if split.get(v) is not None]
+    if len(tables) < 2 or any(not len(t) or "tick" not in t for t in tables):
+        return empty
+    ticks = tables[0]["tick"]
+    for t in tables[1:]:
+        ticks = np.intersect1d(ticks, t["tick"])
+    if not len(ticks):
+        return empty
+    pos = []
+    for t in tables:
+        _, idx, _ = np.intersect1d(t["tick"], ticks, return_indices=True)
+        pos.append(np.stack([t["x_m"][idx], t["y_m"][idx], t["z_m"][idx]], axis=1))
+    best = np.full(len(ticks), np.inf)
+    pair = np.zeros((len(ticks), 2), dtype=int)
+    for i in range(len(pos)):
+        for j in range(i + 1, len(pos)):
+            d = np.linalg.norm(pos[i] - pos[j], axis=1) - 2.0 * run.radius_m
+            closer = d < best
+            best[closer] = d[closer]
+            pair[closer] = (i, j)
+    _, idx, _ = np.intersect1d(tables[0]["tick"], ticks, return_indices=True)
+    ids = [v for v in run.vehicle_ids if split.get(v) is not None]
+    return tables[0]["time_s"][idx], best, [(ids[a], ids[b]) for a, b in pair]
 
 
 # --------------------------------------------------------------------------------------------

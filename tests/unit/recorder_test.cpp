@@ -316,5 +316,289 @@ TEST(Tracking, TheTrackAgainstTheTruthTimeLostAndReacquisitions) {
   EXPECT_EQ(crash->what, "walker");
 }
 
+// ---- several vehicles -------------------------------------------------------------------------
+
+RunMetrics::Vehicle vehicle(std::uint32_t id, double follow_distance_m, std::size_t person = 0) {
+  RunMetrics::Vehicle v;
+  v.id = id;
+  v.person = person;
+  v.config.follow_distance_m = follow_distance_m;
+  v.config.world_has_obstacles = true;
+  v.config.settle_s = 1.0;
+  v.config.dt_s = 0.01;
+  return v;
+}
+
+VehicleSample state_at(std::int64_t k, double x, double y, double z = 1.5) {
+  VehicleSample v;
+  v.tick = k;
+  v.time_s = 0.01 * static_cast<double>(k);
+  v.position_m = {x, y, z};
+  v.command_tick = k - 1;
+  return v;
+}
+
+TEST(Vehicles, EachVehicleHasItsOwnMetricsAndTheTeamTheWorst) {
+  // GIVEN 10 s at 100 Hz of three vehicles (ids 1, 2 and 7; 1 s of settling), each behind its
+  // person: vehicle 1 at 1.2 m (its follow distance), vehicle 2 at 1.1 m and 1.3 m in turn
+  // (follow distance 1.2 m), vehicle 7, in formation, at 1.7 m and then 2.0 m from 8 s (follow
+  // distance 1.7 m); their clearances 0.5, 0.4 and 0.3 m; vehicle 2 crashes once, on the ground.
+  // The vehicles' samples arrive interleaved, vehicle 7's target and debug samples 30 ticks late.
+  RunMetrics run({vehicle(1, 1.2), vehicle(2, 1.2, 1), vehicle(7, 1.7)}, 0.25, 50);
+  const std::vector<std::uint32_t> ids = {1, 2, 7};
+  const auto distance = [](std::size_t i, std::int64_t k) {
+    if (i == 0) return 1.2;
+    if (i == 1) return k % 2 ? 1.3 : 1.1;
+    return k >= 800 ? 2.0 : 1.7;
+  };
+  const auto y_of = [](std::size_t i) { return 10.0 * static_cast<double>(i); };
+  std::vector<std::pair<std::size_t, std::int64_t>> order;  // (vehicle, tick) as handed on
+  const RunMetrics::Sink sink = [&](std::size_t i, TickRecord& r) {
+    r.clearance_m = 0.5 - 0.1 * static_cast<double>(i);
+    order.emplace_back(i, r.tick);
+  };
+  const auto fill_target = [&](std::size_t i, std::int64_t k) {
+    TickRecord* r = run.at(ids[i], k, 0.01 * static_cast<double>(k));
+    ASSERT_NE(r, nullptr) << "vehicle " << ids[i] << " tick " << k;
+    TargetSample t;
+    t.position_m = {distance(i, k), y_of(i), 0.0};
+    r->target = t;
+    r->tilt_saturated = i == 1 && k >= 500;
+  };
+  for (std::int64_t k = 0; k < 1000; ++k) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      TickRecord* r = run.at(ids[i], k, 0.01 * static_cast<double>(k));
+      ASSERT_NE(r, nullptr);
+      r->vehicle = state_at(k, 0.0, y_of(i));
+      if (i < 2) fill_target(i, k);
+    }
+    if (k >= 30) fill_target(2, k - 30);
+    run.release(k, sink);
+  }
+  for (std::int64_t k = 970; k < 1000; ++k) fill_target(2, k);
+  run.release_all(sink);
+  Crash ground = *parse_crash(300, 3.0, "ground at 4 m/s", 2);
+  const Metrics m = run.result(1000, 10.0, 2.0, {ground});
+
+  // THEN every tick of every vehicle was handed on once, tick by tick (each tick's vehicles in
+  // the run's order), holding at most the window
+  ASSERT_EQ(order.size(), 3000u);
+  for (std::size_t n = 0; n < order.size(); ++n) {
+    ASSERT_EQ(order[n], std::make_pair(n % 3, static_cast<std::int64_t>(n / 3))) << n;
+  }
+  EXPECT_EQ(run.late(), 0u);
+  EXPECT_EQ(run.held(), 0u);
+  EXPECT_EQ(run.last_tick(), 999);
+  // AND each vehicle's metrics are its own, against its own follow distance
+  ASSERT_EQ(m.vehicles.size(), 3u);
+  const Metrics& a = m.vehicles[0];
+  const Metrics& b = m.vehicles[1];
+  const Metrics& c = m.vehicles[2];
+  EXPECT_EQ(a.vehicle_id, 1u);
+  EXPECT_EQ(b.vehicle_id, 2u);
+  EXPECT_EQ(c.vehicle_id, 7u);
+  EXPECT_EQ(b.person, 1u);
+  EXPECT_EQ(a.evaluated_ticks, 900);
+  EXPECT_EQ(c.evaluated_ticks, 900);
+  EXPECT_NEAR(a.distance_rms_error_m, 0.0, 1e-12);
+  EXPECT_NEAR(b.distance_mean_m, 1.2, 1e-9);
+  EXPECT_NEAR(b.distance_rms_error_m, 0.1, 1e-9);
+  EXPECT_NEAR(b.distance_peak_m, 1.3, 1e-12);
+  EXPECT_NEAR(b.tilt_saturation_fraction, 500.0 / 900.0, 1e-12);
+  EXPECT_NEAR(a.tilt_saturation_fraction, 0.0, 1e-12);
+  EXPECT_NEAR(c.follow_distance_m, 1.7, 1e-12);
+  EXPECT_NEAR(c.distance_peak_m, 2.0, 1e-12);
+  EXPECT_NEAR(c.distance_rms_error_m, std::sqrt(200.0 * 0.09 / 900.0), 1e-9);
+  ASSERT_TRUE(a.min_clearance_m && b.min_clearance_m && c.min_clearance_m);
+  EXPECT_NEAR(*c.min_clearance_m, 0.3, 1e-12);
+  EXPECT_TRUE(a.crashes.empty());
+  ASSERT_EQ(b.crashes.size(), 1u);
+  EXPECT_TRUE(c.crashes.empty());
+  // AND the top level is the first vehicle's follow metrics with the whole run's crashes and
+  // verdict; the team has the worst of each figure, and the separation of the vehicles (10 m
+  // apart, radius 0.25 m: 9.5 m)
+  EXPECT_EQ(m.vehicle_id, 1u);
+  EXPECT_NEAR(m.distance_peak_m, 1.2, 1e-12);
+  ASSERT_EQ(m.crashes.size(), 1u);
+  EXPECT_EQ(verdict(m), "crashed");
+  ASSERT_TRUE(m.team);
+  EXPECT_EQ(m.team->vehicle_count, 3u);
+  EXPECT_EQ(m.team->crashes, 1u);
+  EXPECT_EQ(m.team->vehicle_contacts, 0);
+  ASSERT_TRUE(m.team->min_vehicle_separation_m);
+  EXPECT_NEAR(*m.team->min_vehicle_separation_m, 9.5, 1e-12);
+  ASSERT_TRUE(m.team->distance_peak_m && m.team->distance_rms_error_m && m.team->min_clearance_m);
+  EXPECT_NEAR(*m.team->distance_peak_m, 2.0, 1e-12);
+  EXPECT_NEAR(*m.team->distance_rms_error_m, c.distance_rms_error_m, 1e-15);
+  EXPECT_NEAR(*m.team->min_clearance_m, 0.3, 1e-12);
+  // AND metrics.json says so: one line per vehicle, the team, each crash naming its vehicle
+  const std::string json = to_json(m);
+  EXPECT_NE(json.find("\n  \"vehicles\": [\n    {\"vehicle_id\": 1, \"person\": 0, "
+                      "\"follow_distance_m\": 1.2, "),
+            std::string::npos)
+      << json;
+  EXPECT_NE(json.find("\n    {\"vehicle_id\": 2, \"person\": 1, \"follow_distance_m\": 1.2, "
+                      "\"height_m\": 1.5, \"distance_mean_m\": 1.2, \"distance_rms_error_m\": 0.1"),
+            std::string::npos)
+      << json;
+  EXPECT_NE(json.find("\"collisions\": 0, \"crashes\": 1, "), std::string::npos) << json;
+  EXPECT_NE(json.find("\n    {\"vehicle_id\": 7, "), std::string::npos) << json;
+  EXPECT_NE(json.find("\n  \"team\": {\"vehicle_count\": 3, \"crashes\": 1, \"vehicle_contacts\": "
+                      "0, \"min_vehicle_separation_m\": 9.5, \"distance_peak_m\": 2, "),
+            std::string::npos)
+      << json;
+  EXPECT_NE(json.find("\"text\": \"ground at 4 m/s\", \"vehicle_id\": 2}"), std::string::npos)
+      << json;
+  EXPECT_NE(json.find("\"verdict\": \"crashed\""), std::string::npos) << json;
+}
+
+TEST(Vehicles, ContactsBetweenTwoVehiclesAreCountedOncePerPair) {
+  // GIVEN three vehicles of radius 0.3 m on the x axis: 1 at 0, 2 closing in on it and leaving
+  // twice (centres 0.5 m apart at the closest: separation -0.1 m, for 20 ticks each time), and 3
+  // touching 2 once at the second approach (its centre 0.55 m beyond 2's)
+  SeparationAccumulator team(3, 0.3);
+  double closest = 1e9;
+  std::int64_t ticks_in_contact = 0;
+  for (std::int64_t k = 0; k < 300; ++k) {
+    const bool near = (k >= 50 && k < 70) || (k >= 200 && k < 220);
+    const double x2 = near ? 0.5 : 2.0;
+    const double x3 = k >= 200 && k < 210 ? x2 + 0.55 : 5.0;
+    const VehicleSample a = state_at(k, 0.0, 0.0), b = state_at(k, x2, 0.0),
+                        c = state_at(k, x3, 0.0);
+    team.add({&a, &b, &c});
+    closest = std::min(closest, std::min(x2 - 0.6, x3 - x2 - 0.6));
+    ticks_in_contact += near ? 1 : 0;
+  }
+  // THEN three contacts: 1-2 twice and 2-3 once, however many ticks each lasted (40 for 1-2),
+  // and the smallest separation is 1 and 2's
+  EXPECT_EQ(ticks_in_contact, 40);
+  EXPECT_EQ(team.contacts(), 3);
+  ASSERT_TRUE(team.min_separation_m());
+  EXPECT_NEAR(*team.min_separation_m(), -0.1, 1e-12);
+  EXPECT_NEAR(*team.min_separation_m(), closest, 1e-12);
+  // AND a tick without one vehicle's state leaves that vehicle's pairs out: no contact ends there
+  const VehicleSample a = state_at(300, 0.0, 0.0), b = state_at(300, 0.5, 0.0);
+  team.add({&a, &b, nullptr});  // 1-2 touch again: a new contact
+  team.add({&a, nullptr, nullptr});
+  team.add({&a, &b, nullptr});  // still the same contact
+  EXPECT_EQ(team.contacts(), 4);
+  // AND one vehicle has no separation at all
+  SeparationAccumulator alone(1, 0.3);
+  alone.add({&a});
+  EXPECT_FALSE(alone.min_separation_m());
+  EXPECT_EQ(alone.contacts(), 0);
+}
+
+TEST(Vehicles, TheSeparationIsTakenFromTheStatesOfTheSameTick) {
+  // GIVEN two vehicles 1 m apart every tick but at tick 500, where vehicle 2 is 0.4 m from where
+  // vehicle 1 was the tick before: states of different ticks must never be paired. Vehicle 2's
+  // states arrive 20 ticks after vehicle 1's, and the map holds every tick back until tick 700
+  // (the recorder releases nothing before it), then the rest at the end.
+  RunMetrics run({vehicle(1, 1.2), vehicle(2, 1.2)}, 0.25, 100);
+  std::vector<std::pair<std::size_t, std::int64_t>> order;
+  const RunMetrics::Sink sink = [&](std::size_t i, TickRecord& r) {
+    order.emplace_back(i, r.tick);
+  };
+  const auto x1 = [](std::int64_t k) { return 0.01 * static_cast<double>(k); };
+  for (std::int64_t k = 0; k < 1020; ++k) {
+    if (k < 1000) run.at(1, k, 0.01 * k)->vehicle = state_at(k, x1(k), 0.0);
+    if (k >= 20) {
+      const std::int64_t j = k - 20;
+      run.at(2, j, 0.01 * j)->vehicle = state_at(j, x1(j) + (j == 500 ? 0.41 : 1.0), 0.0);
+    }
+    if (k >= 700) run.release(k, sink);
+  }
+  run.release_all(sink);
+  const Metrics m = run.result(1000, 10.0, 1.0, {});
+  // THEN the closest the two came is 0.41 - 0.5 at tick 500: one contact
+  ASSERT_TRUE(m.team && m.team->min_vehicle_separation_m);
+  EXPECT_NEAR(*m.team->min_vehicle_separation_m, 0.41 - 0.5, 1e-12);
+  EXPECT_EQ(m.team->vehicle_contacts, 1);
+  // AND the ticks were handed on tick by tick even when hundreds came at once
+  ASSERT_EQ(order.size(), 2000u);
+  for (std::size_t n = 0; n < order.size(); ++n) {
+    ASSERT_EQ(order[n], std::make_pair(n % 2, static_cast<std::int64_t>(n / 2))) << n;
+  }
+}
+
+TEST(Vehicles, OneVehicleGivesTheMetricsOfBefore) {
+  // GIVEN one vehicle's ticks, through the run's metrics and through one accumulator as before
+  std::map<std::int64_t, TickRecord> whole;
+  for (std::int64_t k = 0; k < 2000; ++k) {
+    TickRecord r = record(k, 0.01, 1.2 + 0.05 * std::sin(0.02 * k), k % 31 == 0);
+    r.vehicle->command_tick = k - 1;
+    r.clearance_m = 0.4 + 0.3 * std::cos(0.01 * k);
+    whole[k] = r;
+  }
+  MetricsConfig c;
+  c.world_has_obstacles = true;
+  c.settle_s = 5.0;
+  RunMetrics::Vehicle v;
+  v.id = 1;
+  v.config = c;
+  RunMetrics run({v}, 0.25, 200);
+  for (const auto& [k, r] : whole) {
+    TickRecord* t = run.at(1, k, r.time_s);
+    ASSERT_NE(t, nullptr);
+    *t = r;
+    run.release(k, {});
+  }
+  run.release_all({});
+  const Crash crash = *parse_crash(1500, 15.0, "obstacle at 0.8 m/s, clearance -0.01 m", 1);
+  Metrics alone = compute_metrics(whole, c, 2000, 20.0, 2.0);
+  alone.crashes = {crash};
+  const Metrics m = run.result(2000, 20.0, 2.0, {crash});
+  // THEN metrics.json is the same up to the new keys, which name the one vehicle and no
+  // separation
+  const std::string json = to_json(m), before = to_json(alone);
+  const std::size_t cut = json.find(",\n  \"vehicles\": [");
+  ASSERT_NE(cut, std::string::npos) << json;
+  EXPECT_EQ(json.substr(0, cut), before.substr(0, before.find(",\n  \"vehicles\": [")));
+  EXPECT_NE(json.find("\"team\": {\"vehicle_count\": 1, \"crashes\": 1, \"vehicle_contacts\": 0, "
+                      "\"min_vehicle_separation_m\": null, \"distance_peak_m\": "),
+            std::string::npos)
+      << json;
+  ASSERT_EQ(m.vehicles.size(), 1u);
+  EXPECT_EQ(m.vehicles[0].distance_rms_error_m, m.distance_rms_error_m);
+  EXPECT_EQ(m.vehicles[0].crashes.size(), 1u);
+}
+
+TEST(Vehicles, ASampleOfAVehicleTheRunHasNotIsCountedNotKept) {
+  RunMetrics run({vehicle(3, 1.2), vehicle(4, 1.2)}, 0.25, 10);
+  EXPECT_EQ(run.at(5, 0, 0.0), nullptr);
+  EXPECT_EQ(run.unknown(), 1u);
+  EXPECT_NE(run.at(4, 0, 0.0), nullptr);
+  EXPECT_EQ(run.index_of(4), std::optional<std::size_t>(1));
+  EXPECT_FALSE(run.index_of(1));
+  EXPECT_THROW(RunMetrics({vehicle(3, 1.2), vehicle(3, 1.2)}, 0.25), std::invalid_argument);
+}
+
+TEST(Crashes, AnotherVehicleIsACrashNamingIt) {
+  // GIVEN the text each of two touching vehicles' crash events carries, naming the other
+  const auto crash =
+      parse_crash(640, 6.4, "vehicle 12 at 0.8 m/s, clearance -0.01 m at (1, 2, 1.5)", 3);
+  // THEN it is a crash of vehicle 3 against vehicle 12, at 0.8 m/s
+  ASSERT_TRUE(crash);
+  EXPECT_EQ(crash->what, "vehicle");
+  EXPECT_EQ(crash->vehicle_id, 3u);
+  EXPECT_EQ(crash->other_vehicle_id, std::optional<std::uint32_t>(12));
+  EXPECT_DOUBLE_EQ(crash->speed_mps, 0.8);
+  EXPECT_FALSE(parse_crash(0, 0.0, "ground at 1 m/s", 3)->other_vehicle_id.has_value());
+  // AND without the other's id, or with a malformed one, it is no crash the dynamics writes
+  for (const char* text : {"vehicle at 0.8 m/s", "vehicle x at 0.8 m/s", "vehicle -1 at 0.8 m/s",
+                           "vehicle 99999999999 at 0.8 m/s", "vehicle 2 near 0.8 m/s", "vehicle 2",
+                           "vehicle 2 at fast"}) {
+    EXPECT_FALSE(parse_crash(0, 0.0, text, 1)) << text;
+  }
+  // AND metrics.json names both vehicles
+  Metrics m;
+  m.crashes = {*crash};
+  EXPECT_NE(to_json(m).find("\"hit\": \"vehicle\", \"speed_mps\": 0.8, \"text\": \"vehicle 12 at "
+                            "0.8 m/s, clearance -0.01 m at (1, 2, 1.5)\", \"vehicle_id\": 3, "
+                            "\"other_vehicle_id\": 12}"),
+            std::string::npos)
+      << to_json(m);
+}
+
 }  // namespace
 }  // namespace uav::recorder

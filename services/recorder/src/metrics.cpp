@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 
 namespace uav::recorder {
 
@@ -113,6 +114,7 @@ Metrics MetricsAccumulator::result(std::int64_t steps, double sim_time_s,
                                    double wall_time_s) const {
   Metrics m = m_;
   m.follow_distance_m = c_.follow_distance_m;
+  m.height_m = c_.height_m;
   m.scenario = c_.scenario;
   m.seed = c_.seed;
   m.steps = steps;
@@ -191,16 +193,164 @@ void TickAssembler::release_all(const Sink& sink) {
   }
 }
 
-std::optional<Crash> parse_crash(std::int64_t tick, double time_s, const std::string& text) {
+std::optional<Crash> parse_crash(std::int64_t tick, double time_s, const std::string& text,
+                                 std::uint32_t vehicle_id) {
   Crash c;
   c.tick = tick;
   c.time_s = time_s;
+  c.vehicle_id = vehicle_id;
   c.text = text;
   std::istringstream in(text);
+  if (!(in >> c.what)) return std::nullopt;
+  if (c.what == "vehicle") {
+    // "vehicle 2 at ...": the other vehicle's id, a whole number.
+    std::string id;
+    if (!(in >> id) || id.empty() || id.size() > 10 ||
+        id.find_first_not_of("0123456789") != std::string::npos) {
+      return std::nullopt;
+    }
+    const unsigned long long other = std::stoull(id);
+    if (other > 0xffffffffULL) return std::nullopt;
+    c.other_vehicle_id = static_cast<std::uint32_t>(other);
+  } else if (c.what != "ground" && c.what != "obstacle" && c.what != "walker") {
+    return std::nullopt;
+  }
   std::string at;
-  if (!(in >> c.what >> at >> c.speed_mps) || at != "at") return std::nullopt;
-  if (c.what != "ground" && c.what != "obstacle" && c.what != "walker") return std::nullopt;
+  if (!(in >> at >> c.speed_mps) || at != "at") return std::nullopt;
   return c;
+}
+
+SeparationAccumulator::SeparationAccumulator(std::size_t vehicles, double radius_m)
+    : n_(vehicles), radius_m_(radius_m), touching_(vehicles * (vehicles - (vehicles > 0)) / 2) {}
+
+void SeparationAccumulator::add(const std::vector<const VehicleSample*>& states) {
+  std::size_t pair = 0;
+  for (std::size_t i = 0; i < n_; ++i) {
+    for (std::size_t j = i + 1; j < n_; ++j, ++pair) {
+      const VehicleSample* a = i < states.size() ? states[i] : nullptr;
+      const VehicleSample* b = j < states.size() ? states[j] : nullptr;
+      if (a == nullptr || b == nullptr) continue;
+      const double d = (a->position_m - b->position_m).norm() - 2.0 * radius_m_;
+      min_ = std::min(min_.value_or(d), d);
+      const bool touching = d < 0.0;
+      if (touching && !touching_[pair]) ++contacts_;
+      touching_[pair] = touching;
+    }
+  }
+}
+
+RunMetrics::RunMetrics(std::vector<Vehicle> vehicles, double vehicle_radius_m, std::int64_t window)
+    : window_(window), separation_(vehicles.size(), vehicle_radius_m) {
+  if (vehicles.empty()) throw std::invalid_argument("RunMetrics: a run has at least one vehicle");
+  for (Vehicle& v : vehicles) {
+    if (!index_.emplace(v.id, vehicles_.size()).second) {
+      throw std::invalid_argument("RunMetrics: vehicle_id " + std::to_string(v.id) + " twice");
+    }
+    MetricsConfig c = v.config;
+    vehicles_.push_back(
+        Slot{std::move(v), TickAssembler(window), MetricsAccumulator(std::move(c))});
+  }
+}
+
+std::optional<std::size_t> RunMetrics::index_of(std::uint32_t vehicle_id) const {
+  const auto it = index_.find(vehicle_id);
+  if (it == index_.end()) return std::nullopt;
+  return it->second;
+}
+
+TickRecord* RunMetrics::at(std::uint32_t vehicle_id, std::int64_t tick, double time_s) {
+  const auto i = index_of(vehicle_id);
+  if (!i) {
+    ++unknown_;
+    return nullptr;
+  }
+  return vehicles_[*i].ticks.at(tick, time_s);
+}
+
+void RunMetrics::hand_on(std::optional<std::int64_t> through, const Sink& sink) {
+  std::vector<const VehicleSample*> states(vehicles_.size(), nullptr);
+  std::vector<std::optional<VehicleSample>> kept(vehicles_.size());
+  while (true) {
+    std::optional<std::int64_t> next;  // the earliest tick any vehicle holds
+    for (const Slot& v : vehicles_) {
+      if (const auto t = v.ticks.first_held()) next = std::min(next.value_or(*t), *t);
+    }
+    if (!next || (through && *next > *through)) return;
+    for (std::size_t i = 0; i < vehicles_.size(); ++i) {
+      Slot& v = vehicles_[i];
+      kept[i].reset();
+      // Through `next` only: the record of tick `next`, if this vehicle has one.
+      v.ticks.release(*next + window_, [&](TickRecord& r) {
+        if (sink) sink(i, r);
+        v.metrics.add(r);
+        kept[i] = r.vehicle;
+      });
+      states[i] = kept[i] ? &*kept[i] : nullptr;
+    }
+    separation_.add(states);
+  }
+}
+
+void RunMetrics::release(std::int64_t newest_vehicle_tick, const Sink& sink) {
+  hand_on(newest_vehicle_tick - window_, sink);
+  // A tick none of whose samples came is handed on as nothing: later samples of it are late.
+  for (Slot& v : vehicles_) v.ticks.release(newest_vehicle_tick, [](TickRecord&) {});
+}
+
+void RunMetrics::release_all(const Sink& sink) { hand_on(std::nullopt, sink); }
+
+std::uint64_t RunMetrics::late() const {
+  std::uint64_t n = 0;
+  for (const Slot& v : vehicles_) n += v.ticks.late();
+  return n;
+}
+
+std::size_t RunMetrics::held() const {
+  std::size_t n = 0;
+  for (const Slot& v : vehicles_) n += v.ticks.held();
+  return n;
+}
+
+std::optional<std::int64_t> RunMetrics::last_tick() const {
+  std::optional<std::int64_t> last;
+  for (const Slot& v : vehicles_) {
+    if (const auto t = v.ticks.last_tick()) last = std::max(last.value_or(*t), *t);
+  }
+  return last;
+}
+
+Metrics RunMetrics::result(std::int64_t steps, double sim_time_s, double wall_time_s,
+                           const std::vector<Crash>& crashes) const {
+  std::vector<Metrics> each;
+  TeamMetrics team;
+  team.vehicle_count = vehicles_.size();
+  team.crashes = crashes.size();
+  team.vehicle_contacts = separation_.contacts();
+  team.min_vehicle_separation_m = separation_.min_separation_m();
+  for (const Slot& v : vehicles_) {
+    Metrics m = v.metrics.result(steps, sim_time_s, wall_time_s);
+    m.vehicle_id = v.spec.id;
+    m.person = v.spec.person;
+    for (const Crash& c : crashes) {
+      if (c.vehicle_id == v.spec.id) m.crashes.push_back(c);
+    }
+    if (m.evaluated_ticks > 0) {
+      team.distance_peak_m =
+          std::max(team.distance_peak_m.value_or(m.distance_peak_m), m.distance_peak_m);
+      team.distance_rms_error_m = std::max(
+          team.distance_rms_error_m.value_or(m.distance_rms_error_m), m.distance_rms_error_m);
+    }
+    if (m.min_clearance_m) {
+      team.min_clearance_m =
+          std::min(team.min_clearance_m.value_or(*m.min_clearance_m), *m.min_clearance_m);
+    }
+    each.push_back(std::move(m));
+  }
+  Metrics top = each.front();
+  top.crashes = crashes;
+  top.vehicles = std::move(each);
+  top.team = team;
+  return top;
 }
 
 std::string verdict(const Metrics& m) {
@@ -261,6 +411,83 @@ std::map<std::string, std::int64_t> lost_of(const WriterCounts& w) {
   return lost;
 }
 
+std::string opt(const std::optional<double>& v) { return v ? num(*v) : "null"; }
+
+std::string estimation_json(const std::optional<EstimationMetrics>& estimation) {
+  if (!estimation) return "null";
+  const EstimationMetrics& e = *estimation;
+  std::ostringstream s;
+  s << "{\"ticks\": " << e.ticks << ", \"position_rms_m\": " << num(e.position_rms_m)
+    << ", \"position_max_m\": " << num(e.position_max_m)
+    << ", \"velocity_rms_mps\": " << num(e.velocity_rms_mps)
+    << ", \"velocity_max_mps\": " << num(e.velocity_max_mps)
+    << ", \"attitude_rms_rad\": " << num(e.attitude_rms_rad)
+    << ", \"attitude_max_rad\": " << num(e.attitude_max_rad) << ", \"nees_ticks\": " << e.nees_ticks
+    << ", \"nees_mean\": " << (e.nees_ticks > 0 ? num(e.nees_mean) : "null")
+    << ", \"nees_within_95\": " << (e.nees_ticks > 0 ? num(e.nees_within_95) : "null") << "}";
+  return s.str();
+}
+
+std::string tracking_json(const std::optional<TrackingMetrics>& tracking) {
+  if (!tracking) return "null";
+  const TrackingMetrics& t = *tracking;
+  std::ostringstream s;
+  s << "{\"ticks\": " << t.ticks << ", \"error_rms_m\": " << num(t.error_rms_m)
+    << ", \"error_max_m\": " << num(t.error_max_m) << ", \"time_lost_s\": " << num(t.time_lost_s)
+    << ", \"lost_episodes\": " << t.lost_episodes
+    << ", \"reacquire_max_s\": " << num(t.reacquire_max_s)
+    << ", \"reacquire_mean_s\": " << num(t.reacquire_mean_s)
+    << ", \"lost_at_end\": " << (t.lost_at_end ? "true" : "false") << "}";
+  return s.str();
+}
+
+std::string crash_json(const Crash& c) {
+  std::ostringstream s;
+  s << "{\"tick\": " << c.tick << ", \"time_s\": " << num(c.time_s)
+    << ", \"hit\": " << quoted(c.what) << ", \"speed_mps\": " << num(c.speed_mps)
+    << ", \"text\": " << quoted(c.text) << ", \"vehicle_id\": " << c.vehicle_id;
+  if (c.other_vehicle_id) s << ", \"other_vehicle_id\": " << *c.other_vehicle_id;
+  s << "}";
+  return s.str();
+}
+
+// One vehicle's follow metrics, on one line (metrics.json's vehicles): the top level's keys.
+std::string vehicle_json(const Metrics& m) {
+  const bool evaluated = m.evaluated_ticks > 0;
+  std::ostringstream s;
+  s << "{\"vehicle_id\": " << m.vehicle_id << ", \"person\": " << m.person
+    << ", \"follow_distance_m\": " << num(m.follow_distance_m)
+    << ", \"height_m\": " << num(m.height_m)
+    << ", \"distance_mean_m\": " << (evaluated ? num(m.distance_mean_m) : "null")
+    << ", \"distance_rms_error_m\": " << (evaluated ? num(m.distance_rms_error_m) : "null")
+    << ", \"distance_peak_m\": " << (evaluated ? num(m.distance_peak_m) : "null")
+    << ", \"min_clearance_m\": " << opt(m.min_clearance_m) << ", \"collisions\": " << m.collisions
+    << ", \"crashes\": " << m.crashes.size()
+    << ", \"command_gap_max_s\": " << opt(m.command_gap_max_s)
+    << ", \"stale_command_ticks\": " << m.stale_command_ticks
+    << ", \"tilt_saturation_fraction\": " << num(m.tilt_saturation_fraction)
+    << ", \"max_tilt_rad\": " << num(m.max_tilt_rad)
+    << ", \"altitude_max_error_m\": " << num(m.altitude_max_error_m)
+    << ", \"evaluated_ticks\": " << m.evaluated_ticks
+    << ", \"estimation\": " << estimation_json(m.estimation)
+    << ", \"tracking\": " << tracking_json(m.tracking)
+    << ", \"min_walker_clearance_m\": " << opt(m.min_walker_clearance_m) << "}";
+  return s.str();
+}
+
+std::string team_json(const std::optional<TeamMetrics>& team) {
+  if (!team) return "null";
+  const TeamMetrics& t = *team;
+  std::ostringstream s;
+  s << "{\"vehicle_count\": " << t.vehicle_count << ", \"crashes\": " << t.crashes
+    << ", \"vehicle_contacts\": " << t.vehicle_contacts
+    << ", \"min_vehicle_separation_m\": " << opt(t.min_vehicle_separation_m)
+    << ", \"distance_peak_m\": " << opt(t.distance_peak_m)
+    << ", \"distance_rms_error_m\": " << opt(t.distance_rms_error_m)
+    << ", \"min_clearance_m\": " << opt(t.min_clearance_m) << "}";
+  return s.str();
+}
+
 }  // namespace
 
 SampleAccount account_samples(const std::vector<WriterCounts>& writers) {
@@ -301,10 +528,7 @@ std::string to_json(const Metrics& m) {
     << "  \"crashes\": " << m.crashes.size() << ",\n"
     << "  \"crash_events\": [";
   for (std::size_t i = 0; i < m.crashes.size(); ++i) {
-    const Crash& c = m.crashes[i];
-    s << (i ? ",\n" : "\n") << "    {\"tick\": " << c.tick << ", \"time_s\": " << num(c.time_s)
-      << ", \"hit\": " << quoted(c.what) << ", \"speed_mps\": " << num(c.speed_mps)
-      << ", \"text\": " << quoted(c.text) << "}";
+    s << (i ? ",\n" : "\n") << "    " << crash_json(m.crashes[i]);
   }
   s << (m.crashes.empty() ? "]" : "\n  ]") << ",\n"
     << "  \"command_gap_max_s\": " << (m.command_gap_max_s ? num(*m.command_gap_max_s) : "null")
@@ -354,35 +578,16 @@ std::string to_json(const Metrics& m) {
     first = false;
   }
   s << (first ? "}" : "\n  }");
-  s << ",\n  \"estimation\": ";
-  if (m.estimation) {
-    const EstimationMetrics& e = *m.estimation;
-    s << "{\"ticks\": " << e.ticks << ", \"position_rms_m\": " << num(e.position_rms_m)
-      << ", \"position_max_m\": " << num(e.position_max_m)
-      << ", \"velocity_rms_mps\": " << num(e.velocity_rms_mps)
-      << ", \"velocity_max_mps\": " << num(e.velocity_max_mps)
-      << ", \"attitude_rms_rad\": " << num(e.attitude_rms_rad)
-      << ", \"attitude_max_rad\": " << num(e.attitude_max_rad)
-      << ", \"nees_ticks\": " << e.nees_ticks
-      << ", \"nees_mean\": " << (e.nees_ticks > 0 ? num(e.nees_mean) : "null")
-      << ", \"nees_within_95\": " << (e.nees_ticks > 0 ? num(e.nees_within_95) : "null") << "}";
-  } else {
-    s << "null";
+  s << ",\n  \"estimation\": " << estimation_json(m.estimation);
+  s << ",\n  \"tracking\": " << tracking_json(m.tracking);
+  s << ",\n  \"min_walker_clearance_m\": " << opt(m.min_walker_clearance_m);
+  // Every vehicle's follow metrics, one per line, and the team's.
+  s << ",\n  \"vehicles\": [";
+  for (std::size_t i = 0; i < m.vehicles.size(); ++i) {
+    s << (i ? ",\n" : "\n") << "    " << vehicle_json(m.vehicles[i]);
   }
-  s << ",\n  \"tracking\": ";
-  if (m.tracking) {
-    const TrackingMetrics& t = *m.tracking;
-    s << "{\"ticks\": " << t.ticks << ", \"error_rms_m\": " << num(t.error_rms_m)
-      << ", \"error_max_m\": " << num(t.error_max_m) << ", \"time_lost_s\": " << num(t.time_lost_s)
-      << ", \"lost_episodes\": " << t.lost_episodes
-      << ", \"reacquire_max_s\": " << num(t.reacquire_max_s)
-      << ", \"reacquire_mean_s\": " << num(t.reacquire_mean_s)
-      << ", \"lost_at_end\": " << (t.lost_at_end ? "true" : "false") << "}";
-  } else {
-    s << "null";
-  }
-  s << ",\n  \"min_walker_clearance_m\": "
-    << (m.min_walker_clearance_m ? num(*m.min_walker_clearance_m) : "null");
+  s << (m.vehicles.empty() ? "]" : "\n  ]");
+  s << ",\n  \"team\": " << team_json(m.team);
   s << "\n}\n";
   return s.str();
 }

@@ -49,10 +49,15 @@ std::runtime_error write_error(const std::string& path, const char* doing = null
 
 // One CSV file per topic; rows at full double precision so two runs compare byte for byte.
 // Every write is checked: a row the disk did not take throws, naming the file and the cause,
-// instead of leaving a recording that silently stops.
+// instead of leaving a recording that silently stops. The file of a per-vehicle topic in a run of
+// several vehicles (keyed) has a first column vehicle_id, so that it splits by vehicle; in a run of
+// one it has not, and its bytes are those of a run before there were several.
 class Csv {
  public:
-  Csv(std::string path, std::string header) : path_(std::move(path)), header_(std::move(header)) {}
+  Csv(std::string path, std::string header, bool keyed = false)
+      : path_(std::move(path)),
+        header_(keyed ? "vehicle_id," + header : std::move(header)),
+        keyed_(keyed) {}
   // enabled = false (run.csv off): the file is never made and every row is dropped.
   void open(bool enabled = true) {
     off_ = !enabled;
@@ -71,6 +76,15 @@ class Csv {
     ((out_ << (first ? "" : ",") << format(values), first = false), ...);
     out_ << "\n";
     check();
+  }
+  // A row of vehicle `vehicle_id`: the id first in a keyed file.
+  template <typename... T>
+  void row_of(std::uint32_t vehicle_id, const T&... values) {
+    if (keyed_) {
+      row(vehicle_id, values...);
+    } else {
+      row(values...);
+    }
   }
   void flush() {
     if (off_) return;
@@ -112,22 +126,36 @@ class Csv {
     return s;
   }
   std::string path_, header_;
+  bool keyed_ = false;
   std::ofstream out_;
   bool off_ = false;
 };
 
-// The metrics' settings, from the scenario.
-MetricsConfig metrics_config(const Scenario& s) {
+// The metrics' settings of vehicle i, from the scenario: its follow point (the controller section
+// with its formation offset) and its person.
+MetricsConfig metrics_config(const Scenario& s, std::size_t i) {
   MetricsConfig c;
+  const TargetConfig& person = s.target_of(i);
+  const ControllerConfig controller = s.controller_of(i);
   c.scenario = s.run.name;
-  c.seed = s.target.kind == TargetKind::kPlanner ? s.target.seed : s.run.seed;
-  c.follow_distance_m = s.controller.follow_distance_m;
-  c.height_m = s.controller.height_m;
+  c.seed = person.kind == TargetKind::kPlanner ? person.seed : s.run.seed;
+  c.follow_distance_m = controller.follow_distance_m;
+  c.height_m = controller.height_m;
   c.settle_s = s.run.settle_s;
   c.world_has_obstacles = !s.world.empty();
   c.dt_s = s.run.dt();
   c.command_period_ticks = s.period_ticks("controller");
   return c;
+}
+
+// Every vehicle of the run, in its order, for the metrics.
+std::vector<RunMetrics::Vehicle> metrics_vehicles(const Scenario& s) {
+  std::vector<RunMetrics::Vehicle> out;
+  for (std::size_t i = 0; i < s.vehicle_count(); ++i) {
+    const VehicleSpec v = s.vehicle_spec(i);
+    out.push_back({v.id, v.person, metrics_config(s, i)});
+  }
+  return out;
 }
 
 // A tick is complete (TickAssembler) once the vehicle/state of the tick this many later came.
@@ -143,45 +171,53 @@ class Recorder final : public service::Service {
         state_csv_(dir_ + "/vehicle_state.csv",
                    "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,"
                    "p_radps,q_radps,r_radps,roll_rate_radps,pitch_rate_radps,yaw_rate_radps,"
-                   "motors_cut,command_tick"),
-        events_csv_(dir_ + "/sim_events.csv", "tick,time_s,kind,text"),
+                   "motors_cut,command_tick",
+                   keyed()),
+        events_csv_(dir_ + "/sim_events.csv", "tick,time_s,kind,text", keyed()),
         end_csv_(dir_ + "/sim_end.csv", "tick,time_s,reason"),
-        ack_csv_(dir_ + "/sim_ack.csv", "service,tick"),
+        ack_csv_(dir_ + "/sim_ack.csv", "service,tick", keyed()),
         target_csv_(dir_ + "/target_state.csv",
                     "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,yaw_rad,yaw_rate_radps,"
-                    "path_length_m,finished"),
-        proximity_csv_(dir_ + "/sensors_proximity.csv", proximity_header()),
+                    "path_length_m,finished",
+                    keyed()),
+        proximity_csv_(dir_ + "/sensors_proximity.csv", proximity_header(), keyed()),
         avoidance_csv_(dir_ + "/avoidance_command.csv",
                        "tick,time_s,force_x,force_y,repulsive_x,repulsive_y,vortex_x,vortex_y,"
-                       "blend_weight,avoid_mode,obstacle_found,closest_distance_m,sensing_ok"),
+                       "blend_weight,avoid_mode,obstacle_found,closest_distance_m,sensing_ok",
+                       keyed()),
         motors_csv_(dir_ + "/control_motors.csv",
-                    "tick,time_s,thrust0_n,thrust1_n,thrust2_n,thrust3_n"),
+                    "tick,time_s,thrust0_n,thrust1_n,thrust2_n,thrust3_n", keyed()),
         debug_csv_(dir_ + "/control_debug.csv",
                    "tick,time_s,setpoint_x_m,setpoint_y_m,setpoint_z_m,error_x_m,error_y_m,"
                    "collective_thrust_n,roll_cmd_rad,pitch_cmd_rad,yaw_cmd_rad,torque_x_nm,"
-                   "torque_y_nm,torque_z_nm,max_tilt_rad,tilt_saturated,avoidance_weight"),
-        status_csv_(dir_ + "/control_status.csv", "tick,time_s,stage,reason"),
+                   "torque_y_nm,torque_z_nm,max_tilt_rad,tilt_saturated,avoidance_weight",
+                   keyed()),
+        status_csv_(dir_ + "/control_status.csv", "tick,time_s,stage,reason", keyed()),
         wind_csv_(dir_ + "/world_wind.csv",
                   "tick,time_s,vx_mps,vy_mps,vz_mps,mean_x_mps,"
                   "mean_y_mps,mean_z_mps"),
         imu_csv_(dir_ + "/sensors_imu.csv",
-                 "tick,time_s,dt_s,ax_mps2,ay_mps2,az_mps2,gx_radps,gy_radps,gz_radps"),
+                 "tick,time_s,dt_s,ax_mps2,ay_mps2,az_mps2,gx_radps,gy_radps,gz_radps", keyed()),
         fix_csv_(dir_ + "/sensors_position.csv",
-                 "tick,time_s,measurement_time_s,x_m,y_m,z_m,sigma_x_m,sigma_y_m,sigma_z_m"),
+                 "tick,time_s,measurement_time_s,x_m,y_m,z_m,sigma_x_m,sigma_y_m,sigma_z_m",
+                 keyed()),
         altimeter_csv_(dir_ + "/sensors_altimeter.csv",
-                       "tick,time_s,measurement_time_s,height_m,sigma_m"),
+                       "tick,time_s,measurement_time_s,height_m,sigma_m", keyed()),
         estimate_csv_(dir_ + "/vehicle_estimate.csv",
                       "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,"
                       "p_radps,q_radps,r_radps,bax_mps2,bay_mps2,baz_mps2,bgx_radps,bgy_radps,"
                       "bgz_radps,sigma_x_m,sigma_y_m,sigma_z_m,sigma_vx_mps,sigma_vy_mps,"
                       "sigma_vz_mps,sigma_roll_rad,sigma_pitch_rad,sigma_yaw_rad,"
-                      "fixes_accepted,fixes_rejected,fix_nis"),
+                      "fixes_accepted,fixes_rejected,fix_nis",
+                      keyed()),
         detections_csv_(dir_ + "/sensors_detections.csv",
                         "tick,time_s,measurement_time_s,count,azimuth_rad,elevation_rad,range_m,"
-                        "sigma_bearing_rad,sigma_range_m"),
+                        "sigma_bearing_rad,sigma_range_m",
+                        keyed()),
         track_csv_(dir_ + "/target_estimate.csv",
                    "tick,time_s,initialised,lost,last_detection_s,x_m,y_m,z_m,vx_mps,vy_mps,"
-                   "vz_mps,yaw_rad,sigma_x_m,sigma_y_m,accepted,rejected"),
+                   "vz_mps,yaw_rad,sigma_x_m,sigma_y_m,accepted,rejected",
+                   keyed()),
         walkers_csv_(dir_ + "/world_walkers.csv",
                      "tick,time_s,walker,x_m,y_m,vx_mps,vy_mps,radius_m,height_m"),
         walkers_(walker_paths(s_.world)) {}
@@ -334,6 +370,17 @@ class Recorder final : public service::Service {
     return 0;
   }
 
+  // Whether the files of per-vehicle topics have a vehicle_id column: in a run of several.
+  bool keyed() const { return s_.vehicle_count() > 1; }
+  // "vehicle_id 1, 2, 3": the run's vehicles, for messages.
+  std::string vehicle_ids() const {
+    std::string ids;
+    for (std::size_t i = 0; i < s_.vehicle_count(); ++i) {
+      ids += (i ? ", " : "vehicle_id ") + std::to_string(s_.vehicle_spec(i).id);
+    }
+    return ids;
+  }
+
   static std::string proximity_header() {
     std::string h = "tick,time_s,range_max_m";
     for (const char* b : {"n", "s", "e", "w", "ne", "nw", "se", "sw"}) {
@@ -395,9 +442,10 @@ class Recorder final : public service::Service {
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("vehicle/state");
     to_mcap(m, m.time_s());
-    state_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.euler_rad(),
-                   m.body_rates_radps(), m.euler_rates_radps(), m.motors_cut(), m.command_tick());
-    if (TickRecord* r = ticks_.at(m.tick(), m.time_s())) r->vehicle = from_msg(m);
+    state_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.position_m(), m.velocity_mps(),
+                      m.euler_rad(), m.body_rates_radps(), m.euler_rates_radps(), m.motors_cut(),
+                      m.command_tick());
+    if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) r->vehicle = from_msg(m);
     newest_state_tick_ = std::max(newest_state_tick_.value_or(m.tick()), m.tick());
     release_ticks();
   }
@@ -406,9 +454,10 @@ class Recorder final : public service::Service {
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("sim/events");
     to_mcap(m, m.time_s());
-    events_csv_.row(m.tick(), m.time_s(), m.kind().to_string(), m.text().to_string());
+    events_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.kind().to_string(),
+                       m.text().to_string());
     if (m.kind().to_string() == "crash") {
-      if (auto c = parse_crash(m.tick(), m.time_s(), m.text().to_string())) {
+      if (auto c = parse_crash(m.tick(), m.time_s(), m.text().to_string(), m.vehicle_id())) {
         crashes_.push_back(*c);
       } else {
         std::cerr << "uav_recorder: warning: a crash event this recorder cannot read: "
@@ -430,9 +479,9 @@ class Recorder final : public service::Service {
     // Per ack topic: the readers let through only acks naming their topic's role, so the name
     // gives the topic.
     count(table::ack_topic(m.service().to_string()));
-    // Answers of different services arrive in any order: kept and written sorted at the end,
-    // so two lockstep runs record the same bytes.
-    acks_seen_.emplace(m.tick(), m.service().to_string());
+    // Answers of different services (and vehicles) arrive in any order: kept and written sorted
+    // at the end, so two lockstep runs record the same bytes.
+    acks_seen_.emplace(m.tick(), m.service().to_string(), m.vehicle_id());
   }
   void on(const msg::OctomapMsg& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -462,25 +511,33 @@ class Recorder final : public service::Service {
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("sensors/proximity");
     to_mcap(m, m.time_s());
-    proximity_csv_.row(m.tick(), m.time_s(), m.range_max_m(), m.beams()[0].hit(),
-                       m.beams()[0].range_m(), m.beams()[0].hit_point_m(), m.beams()[1].hit(),
-                       m.beams()[1].range_m(), m.beams()[1].hit_point_m(), m.beams()[2].hit(),
-                       m.beams()[2].range_m(), m.beams()[2].hit_point_m(), m.beams()[3].hit(),
-                       m.beams()[3].range_m(), m.beams()[3].hit_point_m(), m.beams()[4].hit(),
-                       m.beams()[4].range_m(), m.beams()[4].hit_point_m(), m.beams()[5].hit(),
-                       m.beams()[5].range_m(), m.beams()[5].hit_point_m(), m.beams()[6].hit(),
-                       m.beams()[6].range_m(), m.beams()[6].hit_point_m(), m.beams()[7].hit(),
-                       m.beams()[7].range_m(), m.beams()[7].hit_point_m());
+    proximity_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.range_max_m(), m.beams()[0].hit(),
+                          m.beams()[0].range_m(), m.beams()[0].hit_point_m(), m.beams()[1].hit(),
+                          m.beams()[1].range_m(), m.beams()[1].hit_point_m(), m.beams()[2].hit(),
+                          m.beams()[2].range_m(), m.beams()[2].hit_point_m(), m.beams()[3].hit(),
+                          m.beams()[3].range_m(), m.beams()[3].hit_point_m(), m.beams()[4].hit(),
+                          m.beams()[4].range_m(), m.beams()[4].hit_point_m(), m.beams()[5].hit(),
+                          m.beams()[5].range_m(), m.beams()[5].hit_point_m(), m.beams()[6].hit(),
+                          m.beams()[6].range_m(), m.beams()[6].hit_point_m(), m.beams()[7].hit(),
+                          m.beams()[7].range_m(), m.beams()[7].hit_point_m());
   }
   void on(const msg::TargetPath& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("target/path");
     to_mcap(m, 0.0);
-    Csv path(dir_ + "/target_path.csv", "x_m,y_m");
-    path.open();
+    // The newest path of each vehicle (a replanned one replaces its first), every vehicle's in
+    // the run's order (a vehicle_id the run has not: after them, by id).
+    const std::uint32_t id = m.vehicle_id();
+    auto& p = paths_[{metrics_.index_of(id).value_or(metrics_.size()), id}];
+    p.clear();
     for (std::size_t i = 0; i < m.x_m().size() && i < m.y_m().size(); ++i) {
-      path.row(m.x_m()[i], m.y_m()[i]);
+      p.emplace_back(m.x_m()[i], m.y_m()[i]);
+    }
+    Csv path(dir_ + "/target_path.csv", "x_m,y_m", keyed());
+    path.open();
+    for (const auto& [key, points] : paths_) {
+      for (const auto& [x, y] : points) path.row_of(key.second, x, y);
     }
     path.close();
   }
@@ -489,41 +546,45 @@ class Recorder final : public service::Service {
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("target/state");
     to_mcap(m, m.time_s());
-    target_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.yaw_rad(),
-                    m.yaw_rate_radps(), m.path_length_m(), m.finished());
-    if (TickRecord* r = ticks_.at(m.tick(), m.time_s())) r->target = from_msg(m);
+    target_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.position_m(), m.velocity_mps(),
+                       m.yaw_rad(), m.yaw_rate_radps(), m.path_length_m(), m.finished());
+    if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) r->target = from_msg(m);
   }
   void on(const msg::AvoidanceCommand& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("avoidance/command");
     to_mcap(m, m.time_s());
-    avoidance_csv_.row(m.tick(), m.time_s(), m.force(), m.repulsive(), m.vortex(), m.blend_weight(),
-                       m.avoid_mode(), m.obstacle_found(), m.closest_distance_m(), m.sensing_ok());
+    avoidance_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.force(), m.repulsive(),
+                          m.vortex(), m.blend_weight(), m.avoid_mode(), m.obstacle_found(),
+                          m.closest_distance_m(), m.sensing_ok());
   }
   void on(const msg::MotorCommand& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("control/motors");
     to_mcap(m, m.time_s());
-    motors_csv_.row(m.tick(), m.time_s(), m.thrust_n());
+    motors_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.thrust_n());
   }
   void on(const msg::ControlDebug& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("control/debug");
     to_mcap(m, m.time_s());
-    debug_csv_.row(m.tick(), m.time_s(), m.setpoint_m(), m.error_heading_m(),
-                   m.collective_thrust_n(), m.roll_cmd_rad(), m.pitch_cmd_rad(), m.yaw_cmd_rad(),
-                   m.torque_nm(), m.max_tilt_rad(), m.tilt_saturated(), m.avoidance_weight());
-    if (TickRecord* r = ticks_.at(m.tick(), m.time_s())) r->tilt_saturated = m.tilt_saturated();
+    debug_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.setpoint_m(), m.error_heading_m(),
+                      m.collective_thrust_n(), m.roll_cmd_rad(), m.pitch_cmd_rad(), m.yaw_cmd_rad(),
+                      m.torque_nm(), m.max_tilt_rad(), m.tilt_saturated(), m.avoidance_weight());
+    if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) {
+      r->tilt_saturated = m.tilt_saturated();
+    }
   }
   void on(const msg::ControlStatus& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("control/status");
     to_mcap(m, m.time_s());
-    status_csv_.row(m.tick(), m.time_s(), m.stage().to_string(), m.reason().to_string());
+    status_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.stage().to_string(),
+                       m.reason().to_string());
   }
 
   void on(const msg::WindState& m) {
@@ -538,21 +599,23 @@ class Recorder final : public service::Service {
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("sensors/imu");
     to_mcap(m, m.time_s());
-    imu_csv_.row(m.tick(), m.time_s(), m.dt_s(), m.accel_mps2(), m.gyro_radps());
+    imu_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.dt_s(), m.accel_mps2(), m.gyro_radps());
   }
   void on(const msg::PositionFix& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("sensors/position");
     to_mcap(m, m.time_s());
-    fix_csv_.row(m.tick(), m.time_s(), m.measurement_time_s(), m.position_m(), m.sigma_m());
+    fix_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.measurement_time_s(), m.position_m(),
+                    m.sigma_m());
   }
   void on(const msg::AltimeterSample& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("sensors/altimeter");
     to_mcap(m, m.time_s());
-    altimeter_csv_.row(m.tick(), m.time_s(), m.measurement_time_s(), m.height_m(), m.sigma_m());
+    altimeter_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.measurement_time_s(),
+                          m.height_m(), m.sigma_m());
   }
   void on(const msg::VehicleEstimate& m) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -561,10 +624,11 @@ class Recorder final : public service::Service {
     to_mcap(m, m.time_s());
     std::array<double, 9> sigma{};
     for (int i = 0; i < 9; ++i) sigma[i] = std::sqrt(std::max(0.0, m.covariance()[10 * i]));
-    estimate_csv_.row(m.tick(), m.time_s(), m.position_m(), m.velocity_mps(), m.euler_rad(),
-                      m.body_rates_radps(), m.accel_bias_mps2(), m.gyro_bias_radps(), sigma,
-                      m.fixes_accepted(), m.fixes_rejected(), m.fix_nis());
-    if (TickRecord* r = ticks_.at(m.tick(), m.time_s())) {
+    estimate_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.position_m(), m.velocity_mps(),
+                         m.euler_rad(), m.body_rates_radps(), m.accel_bias_mps2(),
+                         m.gyro_bias_radps(), sigma, m.fixes_accepted(), m.fixes_rejected(),
+                         m.fix_nis());
+    if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) {
       EstimateRecord e;
       e.vehicle = from_msg(m);
       for (int i = 0; i < 9; ++i) {
@@ -581,10 +645,12 @@ class Recorder final : public service::Service {
     to_mcap(m, m.time_s());
     const std::size_t n = m.detections().size();
     if (n == 0)
-      detections_csv_.row(m.tick(), m.time_s(), m.measurement_time_s(), 0, 0.0, 0.0, 0.0, 0.0, 0.0);
+      detections_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.measurement_time_s(), 0, 0.0,
+                             0.0, 0.0, 0.0, 0.0);
     for (const msg::Detection& d : m.detections()) {
-      detections_csv_.row(m.tick(), m.time_s(), m.measurement_time_s(), n, d.azimuth_rad(),
-                          d.elevation_rad(), d.range_m(), d.sigma_bearing_rad(), d.sigma_range_m());
+      detections_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.measurement_time_s(), n,
+                             d.azimuth_rad(), d.elevation_rad(), d.range_m(), d.sigma_bearing_rad(),
+                             d.sigma_range_m());
     }
   }
   void on(const msg::TargetTrack& m) {
@@ -592,11 +658,11 @@ class Recorder final : public service::Service {
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
     count("target/estimate");
     to_mcap(m, m.time_s());
-    track_csv_.row(m.tick(), m.time_s(), m.initialised(), m.lost(), m.last_detection_s(),
-                   m.position_m(), m.velocity_mps(), m.yaw_rad(),
-                   std::sqrt(std::max(0.0, m.covariance()[0])),
-                   std::sqrt(std::max(0.0, m.covariance()[5])), m.accepted(), m.rejected());
-    if (TickRecord* r = ticks_.at(m.tick(), m.time_s())) {
+    track_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.initialised(), m.lost(),
+                      m.last_detection_s(), m.position_m(), m.velocity_mps(), m.yaw_rad(),
+                      std::sqrt(std::max(0.0, m.covariance()[0])),
+                      std::sqrt(std::max(0.0, m.covariance()[5])), m.accepted(), m.rejected());
+    if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) {
       TrackRecord t;
       t.initialised = m.initialised();
       t.lost = m.lost();
@@ -620,10 +686,10 @@ class Recorder final : public service::Service {
     drain();
     flush();
     std::lock_guard<std::mutex> lock(mutex_);
-    for (const auto& [tick, service] : acks_seen_) {
-      ack_csv_.row(service, tick);
+    for (const auto& [tick, service, vehicle_id] : acks_seen_) {
+      ack_csv_.row_of(vehicle_id, service, tick);
       msg::LockstepAck a;
-      a.vehicle_id(s_.run.vehicle_id);
+      a.vehicle_id(vehicle_id);
       a.service(service);
       a.tick(tick);
       to_mcap(a, static_cast<double>(std::max<std::int64_t>(tick, 0)) * s_.run.dt(),
@@ -631,19 +697,24 @@ class Recorder final : public service::Service {
     }
     ack_csv_.flush();
     // The ticks still held (the last kTickWindow, or all when the map never came).
-    ticks_.release_all([this](TickRecord& r) { complete(r); });
-    if (ticks_.late() > 0) {
-      std::cerr << "uav_recorder: warning: " << ticks_.late() << " sample(s) came more than "
+    metrics_.release_all([this](std::size_t vehicle, TickRecord& r) { complete(vehicle, r); });
+    if (metrics_.late() > 0) {
+      std::cerr << "uav_recorder: warning: " << metrics_.late() << " sample(s) came more than "
                 << kTickWindow << " ticks after their tick and are not in metrics.json\n";
+    }
+    if (metrics_.unknown() > 0) {
+      std::cerr << "uav_recorder: warning: " << metrics_.unknown()
+                << " sample(s) named a vehicle_id that is none of the run's vehicles ("
+                << vehicle_ids() << " in " << s_.file
+                << "); they are in the CSV files and run.mcap, not in metrics.json\n";
     }
     if (!map_bytes_.empty()) write_ground_truth();
     const auto now = std::chrono::steady_clock::now();
     const double wall =
         wall_start_ ? std::chrono::duration<double>(wall_end_.value_or(now) - *wall_start_).count()
                     : 0.0;
-    const std::int64_t steps = end_tick_.value_or(ticks_.last_tick().value_or(0));
-    Metrics m = metrics_.result(steps, last_time_s_, wall);
-    m.crashes = crashes_;
+    const std::int64_t steps = end_tick_.value_or(metrics_.last_tick().value_or(0));
+    Metrics m = metrics_.result(steps, last_time_s_, wall, crashes_);
     m.completed = completed_;
     m.samples_received = received_;
     m.writers = writer_counts();
@@ -722,26 +793,27 @@ class Recorder final : public service::Service {
     }
     return *map_expected_;
   }
-  // Hands on the complete ticks (kTickWindow behind the newest vehicle/state), unless the map
-  // their clearance is measured against is still to come.
+  // Hands on the complete ticks (kTickWindow behind the newest vehicle/state of any vehicle),
+  // unless the map their clearance is measured against is still to come.
   void release_ticks() {
     if (!newest_state_tick_ || (!clearance_ && map_expected())) return;
-    ticks_.release(*newest_state_tick_, [this](TickRecord& r) { complete(r); });
+    metrics_.release(*newest_state_tick_,
+                     [this](std::size_t vehicle, TickRecord& r) { complete(vehicle, r); });
   }
-  // One complete tick: its ground-truth clearance (vehicle.radius_m from the vehicle's surface
-  // to the nearest occupied voxel of the map, not from the beams) to vehicle_clearance.csv, in
-  // tick order, and everything into the metrics. Nothing of it is kept.
-  void complete(TickRecord& r) {
+  // One complete tick of vehicle `vehicle` (its index in the run): its ground-truth clearance
+  // (vehicle.radius_m from the vehicle's surface to the nearest occupied voxel of the map, not
+  // from the beams) to vehicle_clearance.csv, in tick order (each tick's vehicles in the run's
+  // order); the metrics take it next. Nothing of it is kept.
+  void complete(std::size_t vehicle, TickRecord& r) {
     if (r.vehicle && clearance_) {
       r.clearance_m = clearance_->clearance(r.vehicle->position_m, s_.vehicle.radius_m);
-      clearance_csv_.row(r.tick, r.time_s, *r.clearance_m);
+      clearance_csv_.row_of(s_.vehicle_spec(vehicle).id, r.tick, r.time_s, *r.clearance_m);
     }
     if (r.vehicle && !walkers_.empty()) {
       // The walkers are a function of the time: their clearance needs no sample of them.
       r.walker_clearance_m =
           *walker_clearance(walkers_, r.time_s, r.vehicle->position_m) - s_.vehicle.radius_m;
     }
-    metrics_.add(r);
   }
 
   // At the end: vehicle_clearance.csv closed, and the map's footprint.
@@ -764,19 +836,20 @@ class Recorder final : public service::Service {
   std::string dir_;
   std::vector<std::uint8_t> map_bytes_;
   std::mutex mutex_;
-  // Per tick, only the ticks not yet complete (about kTickWindow); the ground truth of those
-  // handed on goes to the accumulator and vehicle_clearance.csv.
-  TickAssembler ticks_{kTickWindow};
-  MetricsAccumulator metrics_{metrics_config(s_)};
+  // Per vehicle and tick, only the ticks not yet complete (about kTickWindow per vehicle); the
+  // ground truth of those handed on goes to the accumulators and vehicle_clearance.csv.
+  RunMetrics metrics_{metrics_vehicles(s_), s_.vehicle.radius_m, kTickWindow};
   std::optional<std::int64_t> newest_state_tick_;
   std::unique_ptr<world::Clearance> clearance_;  // of the newest map
   std::optional<bool> map_expected_;
-  Csv clearance_csv_{dir_ + "/vehicle_clearance.csv", "tick,time_s,clearance_m"};
+  Csv clearance_csv_{dir_ + "/vehicle_clearance.csv", "tick,time_s,clearance_m", keyed()};
+  // The newest target/path of each vehicle, by (index in the run, vehicle_id).
+  std::map<std::pair<std::size_t, std::uint32_t>, std::vector<std::pair<double, double>>> paths_;
   bool clearance_open_ = false;
   std::map<std::string, std::uint64_t> received_;
   std::map<dds::Origin, std::map<std::string, std::uint64_t>> received_from_;  // per writer
   dds::Origin from_{};  // the origin of the sample being recorded (the writing thread's)
-  std::set<std::pair<std::int64_t, std::string>> acks_seen_;
+  std::set<std::tuple<std::int64_t, std::string, std::uint32_t>> acks_seen_;  // tick, role, vehicle
   std::optional<std::int64_t> end_tick_;
   std::vector<Crash> crashes_;  // from sim/events, in order
   bool completed_ = false;      // sim/end said "completed"

@@ -83,16 +83,21 @@ struct MetricsConfig {
 };
 
 // A crash as the dynamics told it on sim/events (kind "crash"): "ground at 3.2 m/s", or
-// "obstacle at 0.8 m/s, clearance -0.01 m at (x, y, z)", or "walker at ..." (a moving obstacle).
+// "obstacle at 0.8 m/s, clearance -0.01 m at (x, y, z)", or "walker at ..." (a moving obstacle),
+// or "vehicle 2 at ..." (another vehicle of the run: each of the two tells it, naming the other).
 struct Crash {
   std::int64_t tick = 0;
   double time_s = 0.0;
-  std::string what;  // "ground" or "obstacle"
+  std::uint32_t vehicle_id = 0;  // the vehicle that crashed: the event's vehicle_id
+  std::string what;              // "ground", "obstacle", "walker" or "vehicle"
+  std::optional<std::uint32_t> other_vehicle_id;  // "vehicle": the one it touched
   double speed_mps = 0.0;
   std::string text;  // the event's text
 };
-// Parses a crash event's text; nullopt when it is not one the dynamics writes.
-std::optional<Crash> parse_crash(std::int64_t tick, double time_s, const std::string& text);
+// Parses a crash event's text (of vehicle `vehicle_id`); nullopt when it is not one the dynamics
+// writes.
+std::optional<Crash> parse_crash(std::int64_t tick, double time_s, const std::string& text,
+                                 std::uint32_t vehicle_id = 0);
 
 // One writer incarnation: a service's participant, which writes its hello and its samples (a
 // service restarted in a run is a second incarnation of its role). Its done hello gives what it
@@ -122,8 +127,26 @@ struct SampleAccount {
 };
 SampleAccount account_samples(const std::vector<WriterCounts>& writers);
 
+// The vehicles of a run together (metrics.json's team): the crashes of all, the contacts between
+// two vehicles (each counted once per pair, however many ticks it lasts), the smallest distance
+// between two vehicles' surfaces over the whole run (null with one vehicle), and the worst
+// vehicle's peak distance, RMS distance error (null when no vehicle has a tick after settling)
+// and clearance (null in an empty world).
+struct TeamMetrics {
+  std::size_t vehicle_count = 1;
+  std::size_t crashes = 0;
+  std::int64_t vehicle_contacts = 0;
+  std::optional<double> min_vehicle_separation_m;
+  std::optional<double> distance_peak_m;
+  std::optional<double> distance_rms_error_m;
+  std::optional<double> min_clearance_m;
+};
+
 struct Metrics {
-  double follow_distance_m = 0.0;
+  std::uint32_t vehicle_id = 0;    // whose follow metrics these are
+  std::size_t person = 0;          // the person it follows (0: the target section's)
+  double follow_distance_m = 0.0;  // the reference distances: its follow point's
+  double height_m = 0.0;           // (the controller section's, plus its formation offset)
   double distance_mean_m = 0.0;
   double distance_rms_error_m = 0.0;
   double distance_peak_m = 0.0;
@@ -160,6 +183,11 @@ struct Metrics {
   std::optional<EstimationMetrics> estimation;   // runs with an estimator
   std::optional<TrackingMetrics> tracking;       // runs with a tracker
   std::optional<double> min_walker_clearance_m;  // worlds with walkers: the whole run
+  // The run's metrics (RunMetrics::result): the follow metrics of each vehicle, in the run's order
+  // (each with its own crashes), and of the team. The top level's follow metrics are the first
+  // vehicle's; its crashes are every vehicle's.
+  std::vector<Metrics> vehicles;
+  std::optional<TeamMetrics> team;
 };
 
 // Horizontal distance vehicle-target: the report's 2D distance (section 5.1).
@@ -219,6 +247,10 @@ class TickAssembler {
   std::size_t held() const { return pending_.size(); }
   // The highest tick any sample named; unset before the first.
   std::optional<std::int64_t> last_tick() const { return last_tick_; }
+  // The earliest tick held; unset when none is.
+  std::optional<std::int64_t> first_held() const {
+    return pending_.empty() ? std::nullopt : std::optional<std::int64_t>(pending_.begin()->first);
+  }
 
  private:
   std::int64_t window_;
@@ -226,6 +258,77 @@ class TickAssembler {
   std::optional<std::int64_t> released_through_;  // every tick up to this was handed on
   std::optional<std::int64_t> last_tick_;
   std::uint64_t late_ = 0;
+};
+
+// The vehicles against each other, a tick at a time: add() the vehicles' states of each tick once,
+// in increasing tick order. The separation of two vehicles is the distance between their centres
+// less 2 radius_m (two spheres of vehicle.radius_m, as the dynamics has them); below zero they
+// touch, and the dynamics tells a crash. A contact is counted once per pair when it begins.
+class SeparationAccumulator {
+ public:
+  SeparationAccumulator(std::size_t vehicles, double radius_m);
+  // One state per vehicle, in the run's order; nullptr: none of that vehicle at this tick (its
+  // pairs are left out of the tick, and their contact state kept).
+  void add(const std::vector<const VehicleSample*>& states);
+  std::optional<double> min_separation_m() const { return min_; }
+  std::int64_t contacts() const { return contacts_; }
+
+ private:
+  std::size_t n_;
+  double radius_m_;
+  std::optional<double> min_;
+  std::vector<bool> touching_;  // per pair (i, j), i < j
+  std::int64_t contacts_ = 0;
+};
+
+// Every vehicle of a run: per vehicle (by vehicle_id) a TickAssembler and a MetricsAccumulator, and
+// the team's separation from the vehicles' states of the same tick. The ticks are handed on tick
+// by tick, each tick of every vehicle (in the run's order) before the next tick of any, so the
+// per-tick files come out in the same order whenever the samples came. Holds about `window`
+// records per vehicle, nothing per tick beyond.
+class RunMetrics {
+ public:
+  struct Vehicle {
+    std::uint32_t id = 1;
+    std::size_t person = 0;  // the person it follows
+    MetricsConfig config;
+  };
+  // Sees each complete record (the index of its vehicle in the run), before the metrics take it:
+  // the recorder adds its ground truth (clearance) there.
+  using Sink = std::function<void(std::size_t vehicle, TickRecord&)>;
+  RunMetrics(std::vector<Vehicle> vehicles, double vehicle_radius_m, std::int64_t window = 200);
+  // The record of vehicle `vehicle_id` at `tick` to fill in; nullptr when that tick was handed on
+  // already (late()) or the run has no vehicle of that id (unknown()).
+  TickRecord* at(std::uint32_t vehicle_id, std::int64_t tick, double time_s);
+  // Hands on every tick up to newest_vehicle_tick - window, in order.
+  void release(std::int64_t newest_vehicle_tick, const Sink& sink);
+  // Hands on every tick still held (the end of the run).
+  void release_all(const Sink& sink);
+  std::optional<std::size_t> index_of(std::uint32_t vehicle_id) const;
+  std::size_t size() const { return vehicles_.size(); }
+  std::uint64_t late() const;
+  std::uint64_t unknown() const { return unknown_; }
+  std::size_t held() const;
+  std::optional<std::int64_t> last_tick() const;
+  // metrics.json's figures: the first vehicle's follow metrics at the top level, every crash of
+  // the run (crash events of a vehicle_id the run has not count in the run's only), each
+  // vehicle's metrics with its own crashes, and the team's.
+  Metrics result(std::int64_t steps, double sim_time_s, double wall_time_s,
+                 const std::vector<Crash>& crashes) const;
+
+ private:
+  struct Slot {
+    Vehicle spec;
+    TickAssembler ticks;
+    MetricsAccumulator metrics;
+  };
+  // Hands on every held tick up to `through` (all: unset), tick by tick.
+  void hand_on(std::optional<std::int64_t> through, const Sink& sink);
+  std::vector<Slot> vehicles_;
+  std::map<std::uint32_t, std::size_t> index_;
+  std::int64_t window_;
+  SeparationAccumulator separation_;
+  std::uint64_t unknown_ = 0;
 };
 
 // "crashed" (any crash), "incomplete" (no completed end marker), else "ok".
