@@ -22,7 +22,7 @@ target:
   seed: 1
   start: [0.0, 0.0]
   goal: [22.0, 0.0]
-  bounds: [-3.0, 25.0, -0.8, 0.8]
+  bounds: [-3.0, 25.0, -0.5, 0.5]
   speed: 0.8
   radius: 0.3
   plan_time: 5.0
@@ -75,15 +75,20 @@ vehicles:
 
 world:
   resolution: 0.05
-  # Gates of two pillars the formation, 2.2 m wide (2.9 m with the drones' radius), flies
-  # through, 5.1 m between the pillars' surfaces; the person wanders up to 0.8 m off the line.
+  # Three gates of two pillars, each narrower than the last, that the formation (2.2 m wide,
+  # 2.9 m with the drones' radius) flies through: 5.1, 4.4 and 4.0 m between the pillars'
+  # surfaces. The person wanders up to 0.5 m off the line, so in the last gates the wing drones
+  # come within the avoidance's influence of the pillars.
   obstacles:
     - {type: cylinder, center: [5.0, 2.9], radius: 0.35, height: 3.0}
     - {type: cylinder, center: [5.0, -2.9], radius: 0.35, height: 3.0}
-    - {type: cylinder, center: [10.0, 2.9], radius: 0.35, height: 3.0}
-    - {type: cylinder, center: [10.0, -2.9], radius: 0.35, height: 3.0}
-    - {type: cylinder, center: [15.0, 2.9], radius: 0.35, height: 3.0}
-    - {type: cylinder, center: [15.0, -2.9], radius: 0.35, height: 3.0}
+    - {type: cylinder, center: [10.0, 2.55], radius: 0.35, height: 3.0}
+    - {type: cylinder, center: [10.0, -2.55], radius: 0.35, height: 3.0}
+    - {type: cylinder, center: [15.0, 2.35], radius: 0.35, height: 3.0}
+    - {type: cylinder, center: [15.0, -2.35], radius: 0.35, height: 3.0}
+    # A thin post on the line between the second and third gates: the person steps round it, on
+    # a side the planner's seed picks, and a wing drone passes it 0.6 m from the walked path.
+    - {type: cylinder, center: [12.5, 0.0], radius: 0.1, height: 3.0}
 
 services:
   recorder: uav_recorder

@@ -30,7 +30,7 @@ class Team(unittest.TestCase):
         self.assertEqual(len(m["vehicles"]), count)
         for v in m["vehicles"]:
             self.assertGreater(v["evaluated_ticks"], 1000)
-            self.assertEqual(v["crashes"], [])
+            self.assertEqual(v["crashes"], 0)
             self.assertGreater(v["min_clearance_m"], 0.0)
 
     def test_scenario9_three_drones_three_people_no_contact_same_bytes_in_both_modes(self):

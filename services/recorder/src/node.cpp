@@ -6,6 +6,7 @@
 // ground truth (clearance, the metrics' sums) is taken once the tick is complete, so the
 // recorder's memory stays flat however long the run (nothing is kept per tick).
 #include <cerrno>
+#include <cmath>
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -132,14 +133,16 @@ class Csv {
 };
 
 // The metrics' settings of vehicle i, from the scenario: its follow point (the controller section
-// with its formation offset) and its person.
+// with its formation offset; its distance from the person counts the lateral offset) and its
+// person.
 MetricsConfig metrics_config(const Scenario& s, std::size_t i) {
   MetricsConfig c;
   const TargetConfig& person = s.target_of(i);
   const ControllerConfig controller = s.controller_of(i);
   c.scenario = s.run.name;
   c.seed = person.kind == TargetKind::kPlanner ? person.seed : s.run.seed;
-  c.follow_distance_m = controller.follow_distance_m;
+  // The horizontal distance of its follow point from the person: behind and to the side.
+  c.follow_distance_m = std::hypot(controller.follow_distance_m, controller.lateral_offset_m);
   c.height_m = controller.height_m;
   c.settle_s = s.run.settle_s;
   c.world_has_obstacles = !s.world.empty();
