@@ -1,6 +1,6 @@
-# Ten vehicles in one lockstep run, for speed (bench/vehicles10.yaml, tools/bench): ten drones
-# follow ten people across scenario 9's pillar field, widened to ten lanes 1.5 m apart, each
-# person's lane overlapping its neighbours'. The recorder writes no CSV (run.mcap only).
+# Ten vehicles in one lockstep run, for speed (tools/bench --scenarios vehicles10): ten drones
+# follow ten people along ten lanes 2.5 m apart, each path planned by RRT-Connect within its
+# lane, past pillars between the lanes. The recorder writes no CSV (run.mcap only).
 run:
   duration_s: 40.0
   rate_hz: 100.0
@@ -55,49 +55,39 @@ avoidance:
   hysteresis: true
 
 vehicles:
-  - {id: 1, initial_position_m: [-1.6, -6.75, 0.2], target: {start: [0.0, -6.75], goal: [22.0, -6.75], bounds: [-3.0, 25.0, -8.05, -5.45]}}
-  - {id: 2, initial_position_m: [-1.6, -5.25, 0.2], target: {start: [0.0, -5.25], goal: [22.0, -5.25], bounds: [-3.0, 25.0, -6.55, -3.95]}}
-  - {id: 3, initial_position_m: [-1.6, -3.75, 0.2], target: {start: [0.0, -3.75], goal: [22.0, -3.75], bounds: [-3.0, 25.0, -5.05, -2.45]}}
-  - {id: 4, initial_position_m: [-1.6, -2.25, 0.2], target: {start: [0.0, -2.25], goal: [22.0, -2.25], bounds: [-3.0, 25.0, -3.55, -0.95]}}
-  - {id: 5, initial_position_m: [-1.6, -0.75, 0.2], target: {start: [0.0, -0.75], goal: [22.0, -0.75], bounds: [-3.0, 25.0, -2.05, 0.55]}}
-  - {id: 6, initial_position_m: [-1.6, 0.75, 0.2], target: {start: [0.0, 0.75], goal: [22.0, 0.75], bounds: [-3.0, 25.0, -0.55, 2.05]}}
-  - {id: 7, initial_position_m: [-1.6, 2.25, 0.2], target: {start: [0.0, 2.25], goal: [22.0, 2.25], bounds: [-3.0, 25.0, 0.95, 3.55]}}
-  - {id: 8, initial_position_m: [-1.6, 3.75, 0.2], target: {start: [0.0, 3.75], goal: [22.0, 3.75], bounds: [-3.0, 25.0, 2.45, 5.05]}}
-  - {id: 9, initial_position_m: [-1.6, 5.25, 0.2], target: {start: [0.0, 5.25], goal: [22.0, 5.25], bounds: [-3.0, 25.0, 3.95, 6.55]}}
-  - {id: 10, initial_position_m: [-1.6, 6.75, 0.2], target: {start: [0.0, 6.75], goal: [22.0, 6.75], bounds: [-3.0, 25.0, 5.45, 8.05]}}
+  - {id: 1, initial_position_m: [-1.6, -11.25, 0.2], target: {start: [0.0, -11.25], goal: [22.0, -11.25], bounds: [-3.0, 25.0, -11.85, -10.65]}}
+  - {id: 2, initial_position_m: [-1.6, -8.75, 0.2], target: {start: [0.0, -8.75], goal: [22.0, -8.75], bounds: [-3.0, 25.0, -9.35, -8.15]}}
+  - {id: 3, initial_position_m: [-1.6, -6.25, 0.2], target: {start: [0.0, -6.25], goal: [22.0, -6.25], bounds: [-3.0, 25.0, -6.85, -5.65]}}
+  - {id: 4, initial_position_m: [-1.6, -3.75, 0.2], target: {start: [0.0, -3.75], goal: [22.0, -3.75], bounds: [-3.0, 25.0, -4.35, -3.15]}}
+  - {id: 5, initial_position_m: [-1.6, -1.25, 0.2], target: {start: [0.0, -1.25], goal: [22.0, -1.25], bounds: [-3.0, 25.0, -1.85, -0.65]}}
+  - {id: 6, initial_position_m: [-1.6, 1.25, 0.2], target: {start: [0.0, 1.25], goal: [22.0, 1.25], bounds: [-3.0, 25.0, 0.65, 1.85]}}
+  - {id: 7, initial_position_m: [-1.6, 3.75, 0.2], target: {start: [0.0, 3.75], goal: [22.0, 3.75], bounds: [-3.0, 25.0, 3.15, 4.35]}}
+  - {id: 8, initial_position_m: [-1.6, 6.25, 0.2], target: {start: [0.0, 6.25], goal: [22.0, 6.25], bounds: [-3.0, 25.0, 5.65, 6.85]}}
+  - {id: 9, initial_position_m: [-1.6, 8.75, 0.2], target: {start: [0.0, 8.75], goal: [22.0, 8.75], bounds: [-3.0, 25.0, 8.15, 9.35]}}
+  - {id: 10, initial_position_m: [-1.6, 11.25, 0.2], target: {start: [0.0, 11.25], goal: [22.0, 11.25], bounds: [-3.0, 25.0, 10.65, 11.85]}}
 
 world:
   resolution: 0.05
-  # Pillars across the ten lanes.
+  # Pillars between the lanes.
   obstacles:
-    - {type: cylinder, center: [4.0, -7.0], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [4.2, -4.2], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [4.0, -1.4], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [4.2, 1.4], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [4.0, 4.2], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [4.2, 7.0], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [7.0, -5.6], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [7.2, -2.8], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [7.0, -0.0], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [7.2, 2.8], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [7.0, 5.6], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [10.0, -7.0], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [10.2, -4.2], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [10.0, -1.4], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [10.2, 1.4], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [10.0, 4.2], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [10.2, 7.0], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [13.0, -5.6], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [13.2, -2.8], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [13.0, -0.0], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [13.2, 2.8], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [13.0, 5.6], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [16.0, -7.0], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [16.2, -4.2], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [16.0, -1.4], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [16.2, 1.4], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [16.0, 4.2], radius: 0.3, height: 3.0}
-    - {type: cylinder, center: [16.2, 7.0], radius: 0.3, height: 3.0}
+    - {type: cylinder, center: [4.0, -10.00], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [4.0, -5.00], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [4.0, 0.00], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [4.0, 5.00], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [4.0, 10.00], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [8.0, -7.50], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [8.0, -2.50], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [8.0, 2.50], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [8.0, 7.50], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [12.0, -10.00], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [12.0, -5.00], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [12.0, 0.00], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [12.0, 5.00], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [12.0, 10.00], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [16.0, -7.50], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [16.0, -2.50], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [16.0, 2.50], radius: 0.25, height: 3.0}
+    - {type: cylinder, center: [16.0, 7.50], radius: 0.25, height: 3.0}
 
 services:
   recorder: uav_recorder
