@@ -1,6 +1,7 @@
 # The data of the project in the build tree, laid out as in an install:
 #   <build>/share/uav-follow/{qos/profiles.xml, web/index.html, scenarios/*.yaml,
-#                             tools/{plot,report,compare,sweep,worlds,runplot.py}, security/make-keys.sh}
+#                             tools/{plot,report,compare,sweep,worlds,runplot.py,hosts.sh},
+#                             security/make-keys.sh}
 # next to <build>/bin, so an executable finds its data at <its directory>/../share/uav-follow/
 # in both. The files are copied at build time (target uav_data, part of every build): an edited
 # source file is copied again by the next build.
@@ -23,6 +24,7 @@ set(UAV_DATA_FILES
   tools/runplot.py tools FILES
   tools/bench tools PROGRAMS
   tools/check-bench tools PROGRAMS
+  deploy/hosts.sh tools PROGRAMS
   deploy/security/make-keys.sh security PROGRAMS)
 foreach(scenario IN LISTS UAV_SCENARIO_FILES)
   file(RELATIVE_PATH scenario ${PROJECT_SOURCE_DIR} ${scenario})

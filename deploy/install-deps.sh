@@ -14,6 +14,8 @@ packages=(
   clang libclang-rt-14-dev openssl
   procps util-linux stress-ng slurm-wlm munge
   cyclonedds-dev cyclonedds-tools libyaml-dev
+  # run.sh --hosts: Fast DDS's discovery server (fastdds), the namespaces, links and loss rules
+  fastdds-tools iproute2 iptables
 )
 
 # npm (the Foxglove and MCAP tests install their JavaScript packages with it): Debian's package,

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Flies one scenario: installs what is missing, builds if needed, validates the scenario, starts
 # every service it names as its own process (logs in the run directory), shows progress, stops
-# everything at the end or on Ctrl-C (no process is left behind) and prints the metrics.
+# everything at the end or on Ctrl-C (no process is left behind) and prints the metrics. With
+# --hosts, the services run spread over network namespaces (deploy/hosts.sh), discovering each
+# other through a Fast DDS discovery server; the namespaces go with the run.
 #
 # Two layouts: in the source tree (ROOT/deploy/run.sh) it builds ROOT/build if needed and takes
 # the binaries from ROOT/build/bin, the scenarios from ROOT/deploy/scenarios and the tools from
@@ -25,6 +27,7 @@ usage() {
 usage: $prog [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--view]
        $(printf '%*s' ${#prog} '') [--duration S] [--set SECTION.KEY=VALUE]...
        $(printf '%*s' ${#prog} '') [--composed] [--secure] [--bin DIR] [--no-figures] [--no-build]
+       $(printf '%*s' ${#prog} '') [--hosts 'HOST=ROLE,ROLE... HOST=...' [--loss HOST=P]...]
 
   SCENARIO   a scenario file, or a name under the scenarios directory (deploy/scenarios/ in the
              source tree, share/uav-follow/scenarios/ installed; default: $default_scenario)
@@ -53,18 +56,37 @@ usage: $prog [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--
   --no-figures
              draw no figures and no report page (tools/plot and tools/report can, later)
   --no-build skip the dependency check and the build (an installed run.sh never builds)
+  --hosts 'HOST=ROLE,ROLE... HOST=ROLE,...'
+             spread the services over hosts: one network namespace per HOST, joined by veth
+             links to a bridge (deploy/hosts.sh; needs root), e.g.
+               --hosts 'sim=dynamics,sensors,target,recorder companion=controller,avoidance,detector'
+             HOST: a lower-case letter, then up to 11 lower-case letters or digits; entries are
+             separated by blanks, roles by commas; a HOST may have none ('ground='). A role the
+             scenario does not have is skipped (so one placement fits several scenarios); a
+             role not placed runs on the first HOST, which also runs the discovery server
+             (fastdds discovery, on 10.77.0.1:11811). Every service is then a client of it
+             (ROS_DISCOVERY_SERVER), with no multicast, and speaks UDPv4 only, in lockstep too
+             (shared memory would bypass the links). Lockstep records the same bytes as on one
+             host. Not with --composed (one process is on one host), --secure (the discovery
+             server has no identity) or --view (its page is on the loopback of a namespace).
+             network.json in the run directory: each host's address, roles and packet counts.
+  --loss HOST=P
+             with --hosts: drop a share P (0 < P < 1, e.g. 0.1) of the packets entering and of
+             those leaving HOST's link, at random (iptables statistic); repeatable
 Exit status: 0 when every service succeeded and the vehicle did not crash, 2 for a bad scenario
 or option, 3 when the vehicle crashed (metrics.json "verdict": "crashed"), 1 otherwise.
 Environment: UAV_RESTART_DELAY (s, default 0: a realtime service that dies is restarted at
 once), UAV_SCHED (fifo, the default: realtime runs put dynamics and the control path under
-SCHED_FIFO where allowed; normal: never), UAV_DOMAIN, UAV_RUN_ID, UAV_BIN, UAV_SECURITY_DIR.
+SCHED_FIFO where allowed; normal: never), UAV_DOMAIN, UAV_RUN_ID, UAV_BIN, UAV_SECURITY_DIR;
+ROS_DISCOVERY_SERVER (ADDRESS:PORT: every service is a client of that discovery server, as
+--hosts makes them; for services spread over machines, see the README).
 USAGE
 }
 
 scenario="" out="" domain="${UAV_DOMAIN:-0}" build=1 view=0 secure=0 bin="${UAV_BIN:-}" composed=0
-figures=1
+figures=1 hosts_spec="" hosts_given=0 composed_given=0
 [ "$layout" = source ] || build=0
-declare -a swaps=() overrides=()
+declare -a swaps=() overrides=() losses=()
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -74,9 +96,11 @@ while [ $# -gt 0 ]; do
     --bin) bin="${2:?--bin needs a directory}"; shift 2 ;;
     --no-build) build=0; shift ;;
     --view) view=1; shift ;;
-    --composed) composed=1; shift ;;
+    --composed) composed=1 composed_given=1; shift ;;
     --secure) secure=1; shift ;;
     --no-figures) figures=0; shift ;;
+    --hosts) hosts_spec="${2?--hosts needs 'HOST=ROLE,ROLE... HOST=...'}" hosts_given=1; shift 2 ;;
+    --loss) losses+=("${2:?--loss needs HOST=P}"); shift 2 ;;
     --duration) overrides+=(--duration "${2:?--duration needs seconds}"); shift 2 ;;
     --set) overrides+=(--set "${2:?--set needs SECTION.KEY=VALUE}"); shift 2 ;;
     -*) echo "run.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
@@ -86,6 +110,19 @@ while [ $# -gt 0 ]; do
 done
 [ -n "$scenario" ] || scenario="$default_scenario"
 case "$domain" in ''|*[!0-9]*) echo "run.sh: --domain $domain is not a number" >&2; exit 2 ;; esac
+if [ "$hosts_given" -eq 1 ]; then
+  # What a run over hosts cannot do, refused before anything is built or started.
+  [ "$composed_given" -eq 0 ] || { echo "run.sh: --hosts and --composed: a composed process is" \
+    "one process, on one host; over hosts every role runs as its own process" >&2; exit 2; }
+  [ "$secure" -eq 0 ] || { echo "run.sh: --hosts and --secure: the discovery server of a run" \
+    "over hosts has no DDS Security identity, and a secure participant talks to none without" >&2
+    exit 2; }
+  [ "$view" -eq 0 ] || { echo "run.sh: --hosts and --view: the viewer serves its page on the" \
+    "loopback of the host it runs on, a network namespace nothing else can reach" >&2; exit 2; }
+elif [ "${#losses[@]}" -gt 0 ]; then
+  echo "run.sh: --loss ${losses[0]}: only with --hosts (the loss is on a host's link)" >&2
+  exit 2
+fi
 bin_given=0
 if [ -n "$bin" ]; then
   if [ ! -d "$bin" ]; then echo "run.sh: --bin $bin is not a directory" >&2; exit 2; fi
@@ -120,6 +157,8 @@ else
   scenarios="$root/deploy/scenarios" tools="$root/tools"
   make_keys="$root/deploy/security/make-keys.sh"
 fi
+# The namespaces of --hosts: this script's neighbour in the source tree, else the data's copy.
+if [ "$layout" = source ]; then hosts_sh="$here/hosts.sh"; else hosts_sh="$data/tools/hosts.sh"; fi
 
 resolve_scenario() {  # a name under the scenarios directory, or a file; an absolute path after
   if [ ! -f "$scenario" ]; then
@@ -176,7 +215,14 @@ fi
 info=$("$bin/uav_scenario" info "$scenario")  # read once: each call loads the scenario
 name=$(sed -n 's/^name=//p' <<<"$info")
 mode=$(sed -n 's/^mode=//p' <<<"$info")
-[ "$(sed -n 's/^composed=//p' <<<"$info")" = 1 ] && composed=1
+if [ "$(sed -n 's/^composed=//p' <<<"$info")" = 1 ]; then
+  if [ "$hosts_given" -eq 1 ]; then
+    echo "run.sh: --hosts: $scenario has run.composed: true; a composed process is one process," \
+         "on one host (--set run.composed=false flies it over hosts)" >&2
+    exit 2
+  fi
+  composed=1
+fi
 csv=$(sed -n 's/^csv=//p' <<<"$info")
 
 declare -A exe=() swapped=()
@@ -214,6 +260,72 @@ for role in "${roles[@]}"; do
   fi
   exe[$role]="$e"
 done
+
+# --hosts: which host each role runs on. Checked whole before anything is made.
+declare -A host_of=() host_roles=() host_loss=() host_ns=() host_addr=()
+declare -a host_names=()
+if [ "$hosts_given" -eq 1 ]; then
+  declare -A known_role=() placed=()
+  while IFS=$'\t' read -r known _; do known_role[$known]=1; done < <("$bin/uav_scenario" roles)
+  read -r -a entries <<<"$hosts_spec"
+  [ "${#entries[@]}" -gt 0 ] || { echo "run.sh: --hosts '$hosts_spec' names no host" \
+                                        "(HOST=ROLE,ROLE... HOST=...)" >&2; exit 2; }
+  for entry in "${entries[@]}"; do
+    case "$entry" in
+      *=*) ;;
+      *) echo "run.sh: --hosts: '$entry' is not HOST=ROLE,ROLE... (e.g. companion=controller)" >&2
+         exit 2 ;;
+    esac
+    h="${entry%%=*}" list="${entry#*=}"
+    if ! [[ "$h" =~ ^[a-z][a-z0-9]{0,11}$ ]]; then
+      echo "run.sh: --hosts: host '$h' (in '$entry'): use a lower-case letter, then up to 11" \
+           "lower-case letters or digits" >&2
+      exit 2
+    fi
+    if [ -n "${host_roles[$h]+x}" ]; then
+      echo "run.sh: --hosts: host '$h' is named twice" >&2; exit 2
+    fi
+    host_names+=("$h") host_roles[$h]=""
+    IFS=, read -r -a listed <<<"$list"
+    for r in "${listed[@]}"; do
+      [ -n "$r" ] || continue
+      if [ -z "${known_role[$r]+x}" ]; then
+        echo "run.sh: --hosts: '$entry': no role '$r' (roles: ${!known_role[*]})" >&2; exit 2
+      fi
+      if [ -n "${placed[$r]+x}" ]; then
+        echo "run.sh: --hosts: role '$r' is placed on ${placed[$r]} and on $h" >&2; exit 2
+      fi
+      placed[$r]=$h
+    done
+  done
+  [ "${#host_names[@]}" -le 200 ] || { echo "run.sh: --hosts: ${#host_names[@]} hosts; at most" \
+                                             "200" >&2; exit 2; }
+  # A role not placed runs on the first host, which also runs the discovery server. A placed
+  # role the scenario does not have is skipped.
+  for role in "${roles[@]}"; do
+    h="${placed[$role]:-${host_names[0]}}"
+    host_of[$role]=$h
+    host_roles[$h]="${host_roles[$h]:+${host_roles[$h]} }$role"
+  done
+  for loss in "${losses[@]}"; do
+    h="${loss%%=*}" p="${loss#*=}"
+    if [ "$h" = "$loss" ] || [ -z "${host_roles[$h]+x}" ]; then
+      echo "run.sh: --loss $loss: HOST=P with HOST one of --hosts (${host_names[*]})" >&2; exit 2
+    fi
+    if ! [[ "$p" =~ ^[0-9]*\.?[0-9]+$ ]] || ! awk -v p="$p" 'BEGIN { exit !(p > 0 && p < 1) }'; then
+      echo "run.sh: --loss $loss: P is the share of the packets dropped, 0 < P < 1 (e.g. 0.1)" >&2
+      exit 2
+    fi
+    host_loss[$h]=$p
+  done
+  # Namespaces need root; the discovery server, Fast DDS's tool (Debian: fastdds-tools).
+  if ! "$hosts_sh" check; then exit 2; fi
+  if ! command -v fastdds >/dev/null 2>&1; then
+    echo "run.sh: --hosts needs Fast DDS's discovery server, 'fastdds' (Debian package" \
+         "fastdds-tools; deploy/install-deps.sh installs it)" >&2
+    exit 2
+  fi
+fi
 
 if [ "$secure" -eq 1 ]; then
   if [ -n "${UAV_SECURITY_DIR:-}" ]; then
@@ -339,8 +451,25 @@ on_signal() {
   wait_logs
   exit 130
 }
+# --hosts: the set of namespaces (net_id) and the discovery server (ds_pid, the leader of its own
+# process group: the fastdds tool and the server it starts), removed on every way out.
+net_id="" ds_pid="" ds_died=""
+network_down() {
+  [ -n "$net_id" ] || return 0
+  if [ -n "$ds_pid" ]; then
+    kill -TERM -- "-$ds_pid" 2>/dev/null || kill -TERM "$ds_pid" 2>/dev/null || true
+    for _ in $(seq 1 30); do kill -0 "$ds_pid" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL -- "-$ds_pid" 2>/dev/null || true
+    set +e; wait "$ds_pid" 2>/dev/null; set -e
+    ds_pid=""
+  fi
+  # Also stops anything left in the namespaces, then removes them with their links and rules.
+  "$hosts_sh" down "$net_id" ||
+    echo "run.sh: could not remove every namespace of $net_id (see: $hosts_sh list)" >&2
+  net_id=""
+}
 trap on_signal INT TERM
-trap stop_all EXIT
+trap 'stop_all; network_down' EXIT
 
 # The run's id: every service's DDS entities join the partition uav/RUN_ID, so two runs on one
 # domain are as separate as on two domains ($UAV_RUN_ID names it, e.g. for an observer).
@@ -367,7 +496,7 @@ if [ "$mode" = realtime ] && [ "$sched" = fifo ]; then
   fi
 fi
 start_service() {  # role; the log is appended to, so a restart keeps what came before
-  local -a extra=() prefix=()
+  local -a extra=() prefix=() netns=()
   local log_fd
   # The copier is this shell's child (not the service's), so run.sh can wait for its last lines.
   exec {log_fd}> >(log_lines "$1" "$logs/$1.log")
@@ -376,19 +505,83 @@ start_service() {  # role; the log is appended to, so a restart keeps what came 
   case "$1" in
     dynamics|sensors|estimator|detector|tracker|avoidance|controller|composed) prefix=("${fifo[@]}") ;;
   esac
-  "${prefix[@]}" "${exe[$1]}" --scenario "$scenario" --domain "$domain" --out "$out" --run-id "$run_id" \
-    "${extra[@]}" >&"$log_fd" 2>&1 {log_fd}>&- &
+  # --hosts: in the namespace of its host (ip netns exec execs the service: the pid is its own).
+  [ -z "${host_of[$1]+x}" ] || netns=(ip netns exec "${host_ns[${host_of[$1]}]}")
+  "${netns[@]}" "${prefix[@]}" "${exe[$1]}" --scenario "$scenario" --domain "$domain" --out "$out" \
+    --run-id "$run_id" "${extra[@]}" >&"$log_fd" 2>&1 {log_fd}>&- &
   pid[$1]=$!
   exec {log_fd}>&-
 }
+# The discovery server of --hosts, in the namespace of the first host, the leader of a process group
+# of its own (the fastdds tool runs the server as its child). Under SCHED_FIFO above the services
+# where allowed (in both modes; UAV_SCHED=normal: never): it blocks but for discovery, and Fast DDS
+# 2.9.1's server aborts on an assertion (OutputTrafficManager, "it != collection_.end()") when a
+# thread of it is held up between taking a new client into its database and opening the sockets
+# to that client, which busy services on two cores did. Returns once it listens, or fails.
+start_discovery() {
+  local ds_fd
+  local -a rt=()
+  if [ "$sched" = fifo ] && command -v chrt >/dev/null && chrt -f 11 true 2>/dev/null; then
+    rt=(chrt -f 11)
+  fi
+  exec {ds_fd}> >(log_lines discovery "$logs/discovery.log")
+  loggers+=("$!")
+  ip netns exec "${host_ns[$ds_host]}" setsid "${rt[@]}" fastdds discovery -i 0 -l "$ds_addr" \
+    -p "$ds_port" -x "uav_discovery_server@$qos_xml" >&"$ds_fd" 2>&1 {ds_fd}>&- &
+  ds_pid=$!
+  exec {ds_fd}>&-
+  for _ in $(seq 1 100); do
+    grep -q 'Server is running' "$logs/discovery.log" 2>/dev/null && return 0
+    kill -0 "$ds_pid" 2>/dev/null || return 1
+    sleep 0.1
+  done
+  return 1
+}
 echo "run.sh: $name on DDS domain $domain, run $run_id -> $out"
+# --hosts: the namespaces (names unique per run: this script's pid and a random part), the loss
+# rules, and the discovery server on the first host; every service is then its client.
+ds_port=11811
+if [ "$hosts_given" -eq 1 ]; then
+  net_id="uav-$$-$(od -An -N3 -tx1 /dev/urandom | tr -d ' \n')"
+  if ! net_out=$("$hosts_sh" up "$net_id" "${host_names[@]}"); then
+    echo "run.sh: could not make the hosts of --hosts" >&2
+    exit 1
+  fi
+  while read -r h ns addr; do host_ns[$h]=$ns host_addr[$h]=$addr; done <<<"$net_out"
+  ds_host="${host_names[0]}" ds_addr="${host_addr[${host_names[0]}]}"
+  "$hosts_sh" count-server "$net_id" "$ds_port"
+  for h in "${host_names[@]}"; do
+    [ -z "${host_loss[$h]+x}" ] || "$hosts_sh" loss "$net_id" "$h" "${host_loss[$h]}"
+  done
+  # The server's own profile is in the profiles file the services read (UDPv4 only).
+  qos_xml="$bin/../share/uav-follow/qos/profiles.xml"
+  [ -f "$qos_xml" ] || qos_xml="$root/deploy/qos/profiles.xml"
+  : >"$logs/discovery.log" 2>/dev/null || true
+  if ! start_discovery; then
+    echo "run.sh: the discovery server (fastdds discovery -i 0 -l $ds_addr -p $ds_port -x" \
+         "uav_discovery_server@$qos_xml) did not start; its log:" >&2
+    log_tail discovery
+    exit 1
+  fi
+  export ROS_DISCOVERY_SERVER="$ds_addr:$ds_port"
+  echo "  discovery server: fastdds discovery on $ds_host, $ds_addr:$ds_port (pid $ds_pid)"
+  for h in "${host_names[@]}"; do
+    echo "  host $h: ${host_addr[$h]}, namespace ${host_ns[$h]}${host_loss[$h]:+, loss ${host_loss[$h]}}"
+  done
+fi
+if [ "$hosts_given" -eq 0 ] && [ -n "${ROS_DISCOVERY_SERVER:-}" ]; then
+  echo "run.sh: ROS_DISCOVERY_SERVER=$ROS_DISCOVERY_SERVER: every service is a client of that" \
+       "discovery server, UDPv4 only (unset it to discover by multicast)" >&2
+fi
 for role in "${roles[@]}"; do
   : >"$logs/$role.log" 2>/dev/null || true
   start_service "$role"
+  where=""
+  [ -z "${host_of[$role]+x}" ] || where=" on ${host_of[$role]}"
   if [ "$role" = composed ]; then
     echo "  $composed_roles: $(basename "${exe[$role]}") (pid ${pid[$role]})"
   else
-    echo "  $role: $(basename "${exe[$role]}") (pid ${pid[$role]})"
+    echo "  $role: $(basename "${exe[$role]}") (pid ${pid[$role]})$where"
   fi
 done
 if [ "$view" -eq 1 ]; then
@@ -463,6 +656,18 @@ while [ -z "${code[$master]+x}" ]; do
   sleep "$poll"
   reap
   [ -n "$failed" ] && break
+  # A discovery server that dies fails the run, which goes on: the services matched already talk
+  # on without it (a lockstep run past readiness ends as it would have), but one (re)started
+  # after it could not join. (A restarted server does not bring them back: its clients ignore the
+  # sequence numbers it starts again from.)
+  if [ -n "$ds_pid" ] && ! kill -0 "$ds_pid" 2>/dev/null; then
+    set +e; wait "$ds_pid" 2>/dev/null; ds_died=$?; set -e
+    echo "run.sh: the discovery server exited (status $ds_died) at" \
+         "$(cut -d, -f1 "$out/progress" 2>/dev/null || echo "the start"); the services go on" \
+         "without it, none can join; its log:" >&2
+    log_tail discovery
+    ds_pid=""
+  fi
   if [ -f "$out/progress" ]; then
     now=$(date +%s)
     if [ "$interactive" -eq 1 ]; then
@@ -483,6 +688,33 @@ for _ in $(seq 1 150); do
 done
 if [ "${#code[@]}" -ne "${#roles[@]}" ] || [ -n "${pid[viewer]+x}" ]; then
   stop_all
+fi
+# --hosts: what went over the links, read before the namespaces go.
+if [ -n "$net_id" ]; then
+  if counters=$("$hosts_sh" counters "$net_id"); then
+    {
+      printf '{\n  "namespaces": "%s",\n' "$net_id"
+      printf '  "discovery_server": {"host": "%s", "address": "%s", "port": %s},\n' \
+        "$ds_host" "$ds_addr" "$ds_port"
+      printf '  "hosts": [\n'
+      sep=""
+      while read -r h ns addr rest; do
+        printf '%s    {"host": "%s", "namespace": "%s", "address": "%s", "roles": [%s], "loss": %s' \
+          "$sep" "$h" "$ns" "$addr" \
+          "$(for r in ${host_roles[$h]}; do printf '"%s",' "$r"; done | sed 's/,$//')" \
+          "${host_loss[$h]:-0}"
+        for kv in $rest; do printf ', "%s": %s' "${kv%%=*}" "${kv#*=}"; done
+        printf '}'
+        sep=$',\n'
+      done <<<"$counters"
+      printf '\n  ]\n}\n'
+    } >"$out/network.json" 2>/dev/null || echo "run.sh: cannot write $out/network.json" >&2
+    echo "network ($out/network.json):"
+    while read -r h ns addr rest; do
+      echo "  $h ($addr): ${host_roles[$h]:-no role}; $rest"
+    done <<<"$counters"
+  fi
+  network_down
 fi
 trap - EXIT
 wait_logs
@@ -505,6 +737,11 @@ for role in "${roles[@]}"; do
     log_tail "$role"
   fi
 done
+if [ -n "$ds_died" ]; then
+  status=1
+  echo "run.sh: the discovery server exited during the run (status $ds_died; log:" \
+       "$logs/discovery.log)" >&2
+fi
 # A recorder that failed by itself (a full disk) left cut files: nothing is drawn from them.
 if [ "${code[recorder]:-0}" != 0 ] && [ -z "${stopped[recorder]+x}" ]; then
   figures=0

@@ -20,7 +20,22 @@
                    matches a writer after it wrote skips what was written before, and the readiness
                    answer is written exactly then; keep-last 1000 per service so the recorder gets
                    all.
-     Heartbeats every 50 ms let writers drop acknowledged samples promptly. -->
+       control_hosts, watched_hosts, telemetry_hosts : the same, for a participant over hosts
+                   (ROS_DISCOVERY_SERVER set), but for the repairs (below).
+     Heartbeats every 50 ms let writers drop acknowledged samples promptly.
+     Over hosts, the writers of control, watched and telemetry send one every 10 ms (a tick at
+     100 Hz) while a reader has not acknowledged everything and answer a negative
+     acknowledgement at once, and their readers answer a heartbeat at once (Fast DDS's
+     defaults: 3 s, 5 ms, 5 ms). A reliable reader delivers in order, so a lost sample holds back
+     every later one until it is repaired: over a link losing 10 % of the packets each way, the
+     50 ms heartbeat left the command the rotors held up to 0.28-0.32 s old (99th percentile
+     0.19 s), enough to set the attitude loop ringing until the vehicle flipped (one realtime
+     scenario 3 run of two crashed); with 10 ms it is at most 0.05-0.06 s old (99th percentile
+     0.04 s; without loss 0.02 s), for twice the packets on the link (20 ms: at most 0.10-0.11 s;
+     5 ms: 0.04-0.05 s for three times the packets). On one host nothing is lost, and with DDS
+     Security every heartbeat and acknowledgement is signed: the 10 ms heartbeat there took the
+     secure realtime flight of the security test from 0.03 s to 0.7 s of largest command gap on
+     two cores. Lockstep results depend on none of it. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <!-- UDPv4 only. The shared-memory transport is as fast here, but a process killed with
@@ -57,6 +72,53 @@
           <discovery_config>
             <leaseDuration><sec>10</sec></leaseDuration>
             <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- Over hosts (ROS_DISCOVERY_SERVER set; docs/ARCHITECTURE.md, "Many hosts"), in both modes:
+         UDPv4 only, as shared memory cannot cross hosts (and /dev/shm is shared by network
+         namespaces on one machine); discovery SIMPLE, which Fast DDS turns into a client of the
+         servers ROS_DISCOVERY_SERVER names, and a unicast metatraffic locator (any address,
+         default port) instead of the default multicast one: the servers carry discovery, and
+         no multicast is sent or listened to (with the default locators such a client still
+         joins 239.255.0.1). A client that has not heard its server yet asks again every 20 ms
+         (Fast DDS: 450 ms), and the server retries what a client has not acknowledged as often:
+         a realtime service restarted over hosts then commands the rotors again within 0.3-0.4 s,
+         inside the motor timeout (0.5 s; with 450 ms, 1.3 s, and the vehicle fell). -->
+    <participant profile_name="uav_participant_hosts">
+      <rtps>
+        <userTransports><transport_id>uav_udp</transport_id></userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>SIMPLE</discoveryProtocol>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <clientAnnouncementPeriod><sec>0</sec><nanosec>20000000</nanosec></clientAnnouncementPeriod>
+          </discovery_config>
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4/></locator>
+          </metatrafficUnicastLocatorList>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- The discovery server of a run over hosts (deploy/run.sh starts it on the first host as
+         `fastdds discovery -i 0 -l ADDRESS -p PORT -x uav_discovery_server@THIS_FILE`; the command
+         line sets its id and listening locator): UDPv4 only, so it leaves nothing in /dev/shm;
+         it retries every 20 ms, as its clients do. -->
+    <participant profile_name="uav_discovery_server">
+      <rtps>
+        <userTransports><transport_id>uav_udp</transport_id></userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <discoveryProtocol>SERVER</discoveryProtocol>
+            <leaseDuration><sec>10</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+            <clientAnnouncementPeriod><sec>0</sec><nanosec>20000000</nanosec></clientAnnouncementPeriod>
           </discovery_config>
         </builtin>
       </rtps>
@@ -169,6 +231,127 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
       </qos>
+    </data_reader>
+
+    <!-- The same, for the writers and readers of a participant over hosts (uav_participant_hosts;
+         dds::Participant::writer_profile): repairs tuned for a link that loses packets. -->
+    <data_writer profile_name="control_hosts">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>160000</max_samples>
+          <max_instances>8</max_instances>
+          <max_samples_per_instance>20000</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><sec>5</sec></max_blocking_time>
+        </reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod>
+        <nackResponseDelay><sec>0</sec><nanosec>0</nanosec></nackResponseDelay>
+      </times>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="control_hosts">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <times>
+        <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
+      </times>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <data_writer profile_name="watched_hosts">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>160000</max_samples>
+          <max_instances>8</max_instances>
+          <max_samples_per_instance>20000</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><sec>5</sec></max_blocking_time>
+        </reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>MANUAL_BY_TOPIC</kind>
+          <lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration>
+        </liveliness>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod>
+        <nackResponseDelay><sec>0</sec><nanosec>0</nanosec></nackResponseDelay>
+      </times>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="watched_hosts">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>MANUAL_BY_TOPIC</kind>
+          <lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration>
+        </liveliness>
+      </qos>
+      <times>
+        <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
+      </times>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+    <data_writer profile_name="telemetry_hosts">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos>
+          <max_samples>160000</max_samples>
+          <max_instances>8</max_instances>
+          <max_samples_per_instance>20000</max_samples_per_instance>
+          <allocated_samples>64</allocated_samples>
+        </resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability>
+          <kind>RELIABLE</kind>
+          <max_blocking_time><sec>5</sec></max_blocking_time>
+        </reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod>
+        <nackResponseDelay><sec>0</sec><nanosec>0</nanosec></nackResponseDelay>
+      </times>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="telemetry_hosts">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+      </qos>
+      <times>
+        <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
+      </times>
     </data_reader>
 
     <data_writer profile_name="latched">

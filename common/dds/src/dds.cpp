@@ -115,6 +115,51 @@ class SecurityLog final : public fdds::DomainParticipantListener {
 
 std::string default_qos_file() { return paths::data_dir() + "/qos/profiles.xml"; }
 
+namespace {
+
+// Fast DDS's syntax: `HOST[:PORT]` per server, separated by ';', an empty entry keeping a server
+// id's position. Fast DDS takes a malformed value as no server, and such a participant would
+// discover nobody: here it is refused, naming it.
+void check_discovery_servers(const std::string& value) {
+  const auto refuse = [&](const std::string& why) {
+    throw DdsError(std::string(kDiscoveryServerEnv) + "=" + value + ": " + why +
+                   " (expected ADDRESS:PORT, several separated by ';')");
+  };
+  std::size_t servers = 0;
+  std::size_t begin = 0;
+  while (begin <= value.size()) {
+    std::size_t end = value.find(';', begin);
+    if (end == std::string::npos) end = value.size();
+    const std::string entry = value.substr(begin, end - begin);
+    begin = end + 1;
+    if (entry.empty()) continue;
+    ++servers;
+    if (entry.find_first_of(" \t") != std::string::npos) refuse("'" + entry + "' has a blank");
+    const std::size_t colon = entry.rfind(':');
+    if (colon == 0) refuse("'" + entry + "' names no address");
+    if (colon != std::string::npos) {
+      const std::string port = entry.substr(colon + 1);
+      char* rest = nullptr;
+      const long p = std::strtol(port.c_str(), &rest, 10);
+      if (port.empty() || *rest != '\0' || p < 1 || p > 65535) {
+        refuse("'" + port + "' is not a UDP port");
+      }
+    }
+  }
+  if (servers == 0) refuse("no server");
+}
+
+}  // namespace
+
+std::string participant_profile(bool lockstep) {
+  const char* servers = std::getenv(kDiscoveryServerEnv);
+  if (servers != nullptr && *servers != '\0') {
+    check_discovery_servers(servers);
+    return kHostsParticipantProfile;
+  }
+  return lockstep ? "uav_participant_lockstep" : "uav_participant";
+}
+
 std::vector<std::string> run_partitions(const std::string& run_id, bool every_run) {
   if (!run_id.empty()) return {"uav/" + run_id};
   if (every_run) return {"", "uav/*"};
@@ -150,6 +195,7 @@ Participant::Participant(int domain, const std::string& name, const std::string&
     throw DdsError(qos_file + ": no participant profile named '" + profile + "'");
   }
   qos.name(name);
+  if (profile == kHostsParticipantProfile) variant_ = "_hosts";
   // DDS Security (deploy/run.sh --secure): identity, permissions and encryption per service.
   const char* security_dir = std::getenv("UAV_SECURITY_DIR");
   const bool secure = security_dir != nullptr && *security_dir != '\0';
@@ -181,6 +227,24 @@ Participant::Participant(int domain, const std::string& name, const std::string&
 }
 
 Participant::~Participant() { close(); }
+
+std::string Participant::writer_profile(const std::string& name) const {
+  fdds::DataWriterQos qos;
+  if (!variant_.empty() && publisher_->get_datawriter_qos_from_profile(name + variant_, qos) ==
+                               eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    return name + variant_;
+  }
+  return name;
+}
+
+std::string Participant::reader_profile(const std::string& name) const {
+  fdds::DataReaderQos qos;
+  if (!variant_.empty() && subscriber_->get_datareader_qos_from_profile(name + variant_, qos) ==
+                               eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    return name + variant_;
+  }
+  return name;
+}
 
 Origin origin_of(const fdds::SampleInfo& info) {
   Origin o{};

@@ -137,8 +137,7 @@ std::string Service::profile_for(const Port& port) const {
 
 void Service::open() {
   participant_ = std::make_unique<dds::Participant>(
-      options_.domain, role_, options_.qos_file,
-      lockstep() ? "uav_participant_lockstep" : "uav_participant",
+      options_.domain, role_, options_.qos_file, dds::participant_profile(lockstep()),
       dds::run_partitions(options_.run_id, kind_ == Kind::kPassive));
   if (stop_.load()) participant_->waker().request_stop();
   if (kind_ != Kind::kPassive) {

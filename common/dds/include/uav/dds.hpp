@@ -143,9 +143,16 @@ class Participant {
   const std::string& name() const { return name_; }
   Waker& waker() { return waker_; }
 
+  // The writer or reader profile this participant uses for the profile `name`: over hosts
+  // (participant profile uav_participant_hosts) `name`_hosts where the file has one (control,
+  // watched and telemetry: repairs tuned for a lossy link), else `name`.
+  std::string writer_profile(const std::string& name) const;
+  std::string reader_profile(const std::string& name) const;
+
  private:
   void close();
   std::string name_;
+  std::string variant_;  // "_hosts" over hosts, else empty
   Waker waker_;
   // Logs the participants DDS Security refuses (dds.cpp); unset before the participant goes.
   std::unique_ptr<fdds::DomainParticipantListener> listener_;
@@ -161,10 +168,11 @@ class Writer : public fdds::DataWriterListener {
  public:
   Writer(Participant& p, const std::string& profile, const std::string& topic = Topic<Msg>::kName)
       : participant_(p), topic_(topic) {
-    writer_ = p.publisher()->create_datawriter_with_profile(p.topic<Msg>(topic_), profile, this);
+    const std::string used = p.writer_profile(profile);
+    writer_ = p.publisher()->create_datawriter_with_profile(p.topic<Msg>(topic_), used, this);
     if (writer_ == nullptr) {
       throw DdsError(p.name() + ": cannot create a writer on " + topic_ + " with QoS profile '" +
-                     profile + "' (missing profile, or not permitted)");
+                     used + "' (missing profile, or not permitted)");
     }
   }
   ~Writer() override {
@@ -239,10 +247,11 @@ class Reader : public fdds::DataReaderListener {
         callback_(std::move(callback)),
         filter_(std::move(filter)),
         depth_(inbox_depth) {
-    reader_ = p.subscriber()->create_datareader_with_profile(p.topic<Msg>(topic_), profile, this);
+    const std::string used = p.reader_profile(profile);
+    reader_ = p.subscriber()->create_datareader_with_profile(p.topic<Msg>(topic_), used, this);
     if (reader_ == nullptr) {
       throw DdsError(p.name() + ": cannot create a reader on " + topic_ + " with QoS profile '" +
-                     profile + "'");
+                     used + "'");
     }
   }
   ~Reader() override {
@@ -416,6 +425,20 @@ class Reader : public fdds::DataReaderListener {
 
 // Default QoS file: share/uav-follow/qos/profiles.xml next to the executable's bin directory.
 std::string default_qos_file();
+
+// The environment variable of Fast DDS that names the discovery servers (`ADDR:PORT`, several
+// separated by ';', each in the position of its server id). Fast DDS itself makes a participant
+// whose profile discovers SIMPLE a client of those servers.
+inline constexpr const char* kDiscoveryServerEnv = "ROS_DISCOVERY_SERVER";
+
+// The participant profile of a service in a run of this mode. With ROS_DISCOVERY_SERVER set,
+// the run may be spread over hosts: kHostsParticipantProfile, UDPv4 only in both modes (shared
+// memory cannot cross hosts), discovery traffic unicast only (no multicast: the servers carry
+// it), and its writers and readers take the *_hosts variants of their profiles where there are
+// (Participant::writer_profile). Else "uav_participant_lockstep" (shared memory, UDPv4 beside
+// it) in lockstep and "uav_participant" (UDPv4) in realtime.
+inline constexpr const char* kHostsParticipantProfile = "uav_participant_hosts";
+std::string participant_profile(bool lockstep);
 
 // The DDS partitions of a run: {"uav/RUN_ID"}, or, with no run id, the default partition. A
 // passive listener (viewer, probe) without a run id also joins every run's ("uav/*").
