@@ -77,6 +77,22 @@ class Team(unittest.TestCase):
         late = [t for t in by_tick.values() if len(t) == 3][500:]
         self.assertTrue(all(t["2"] > t["1"] > t["3"] for t in late))
 
+    def test_scenario9_over_two_hosts_records_what_one_host_records(self):
+        # Three vehicles, their controllers and avoidance on a companion host (a network
+        # namespace, discovery through the server): the keyed lockstep crosses hosts unchanged.
+        if os.geteuid() != 0:
+            self.skipTest("network namespaces need root")
+        work = harness.scratch("s9hosts")
+        scenario = os.path.join(harness.SCENARIOS, "scenario9_team.yaml")
+        one, two = os.path.join(work, "one"), os.path.join(work, "two")
+        harness.run(scenario, one, "--no-figures", "--duration", "10")
+        harness.run(scenario, two, "--no-figures", "--duration", "10", "--hosts",
+                    "sim=dynamics,sensors,target,recorder companion=controller,avoidance")
+        self.assertEqual(harness.metrics(two)["team"]["vehicle_count"], 3)
+        self.assertEqual(csvs(one), csvs(two))
+        _, mismatch, errors = filecmp.cmpfiles(one, two, csvs(one), shallow=False)
+        self.assertEqual((mismatch, errors), ([], []))
+
     def test_two_drones_sent_to_one_place_touch_and_both_tell_the_crash(self):
         # GIVEN scenario 1 (no beams, no avoidance) with a second drone sharing the person and the
         # place behind it
