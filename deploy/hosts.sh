@@ -10,8 +10,10 @@
 #                           multicast (224.0.0.0/4) on eth0, so that anything sent to a group
 #                           leaves on the link and is counted, never refused unseen
 #   iptables, per host      rules that only count (multicast out and in, packets to the discovery
-#                           server) and, with `loss`, rules that drop a share of what enters and
-#                           leaves eth0
+#                           server); with `loss`, rules that drop a share of what enters and
+#                           leaves eth0; with `cut`, rules first in their chains that drop all of
+#                           it (probability 1), which `mend` turns to probability 0, keeping
+#                           their counts
 # Everything lives in the namespaces of the set, so `down` removing them removes the links, the
 # addresses and the rules with them.
 set -euo pipefail
@@ -29,9 +31,15 @@ usage: $prog COMMAND ARGUMENTS...
                             UDP port PORT (another host's address, or the loopback on its own)
   loss ID HOST P            drop a share P (0 < P < 1) of the packets entering and of those
                             leaving HOST's link (iptables statistic, at random)
+  cut ID HOST [SECONDS]     cut HOST's link: drop every packet entering and leaving it (the
+                            loopback is untouched), while a run goes on; with SECONDS, mend it
+                            after that many seconds (0 < SECONDS <= 3600) before returning
+  mend ID HOST              undo cut: HOST's link carries packets again (its loss, if any,
+                            stays); the packets the cut dropped stay counted
   counters ID               one line per host: HOST NAMESPACE ADDRESS and the counts
                             multicast_out multicast_in to_server dropped_in dropped_out
-                            rx_packets tx_packets (as KEY=N)
+                            cut_in cut_out rx_packets tx_packets (as KEY=N; dropped_*: by
+                            loss, cut_*: by cut)
   exec ID HOST COMMAND...   run COMMAND in HOST's namespace
   list                      the sets on this machine (namespaces uav-A-B)
   prune                     remove the sets whose run is gone (ID uav-PID-..., PID not
@@ -197,6 +205,49 @@ loss() {  # ID HOST P
     -m comment --comment uav-loss-out -j DROP
 }
 
+# cut and mend: one rule per direction, first in its chain (ahead of the counting and the loss
+# rules), named uav-cut-in and uav-cut-out; set_cut makes it drop with probability P (1: cut, 0:
+# mended), made on the first cut and replaced after, with its counts carried over (-c).
+set_cut() {  # ID HOST P
+  local chain dir comment line num pkts bytes
+  for dir in in out; do
+    comment="uav-cut-$dir"
+    if [ "$dir" = in ]; then chain=INPUT; else chain=OUTPUT; fi
+    line=$(ipt "$1" "$2" -L "$chain" -n -v -x --line-numbers | grep -F "/* $comment */" || true)
+    local -a rule=(-m statistic --mode random --probability "$3" -m comment --comment "$comment"
+                   -j DROP)
+    if [ "$dir" = in ]; then rule=(-i eth0 "${rule[@]}"); else rule=(-o eth0 "${rule[@]}"); fi
+    if [ -z "$line" ]; then
+      ipt "$1" "$2" -I "$chain" 1 "${rule[@]}"
+    else
+      read -r num pkts bytes _ <<<"$line"
+      ipt "$1" "$2" -R "$chain" "$num" -c "$pkts" "$bytes" "${rule[@]}"
+    fi
+  done
+}
+
+cut_link() {  # ID HOST [SECONDS]
+  [ -n "$(namespaces_of "$1-$2")" ] || die "cut: no host '$2' in the set $1"
+  if [ $# -ge 3 ]; then
+    [[ "$3" =~ ^[0-9]*\.?[0-9]+$ ]] && awk -v s="$3" 'BEGIN { exit !(s > 0 && s <= 3600) }' ||
+      die "cut $2 $3: SECONDS is how long the link stays cut, 0 < SECONDS <= 3600 (e.g. 1.5)"
+  fi
+  set_cut "$1" "$2" 1
+  if [ $# -ge 3 ]; then
+    # Mended on every way out, so a cut interrupted does not outlive this command.
+    trap "set_cut $1 $2 0" EXIT  # (ID and HOST are checked: no blank, no quote)
+    trap 'exit 130' INT TERM
+    sleep "$3"
+  fi
+}
+
+mend_link() {  # ID HOST
+  [ -n "$(namespaces_of "$1-$2")" ] || die "mend: no host '$2' in the set $1"
+  ipt "$1" "$2" -L INPUT -n | grep -qF "/* uav-cut-in */" ||
+    die "mend: the link of '$2' in the set $1 was never cut"
+  set_cut "$1" "$2" 0
+}
+
 counters() {  # ID
   local host ns saved
   [ -n "$(namespaces_of "$1")" ] || die "counters: no set $1"
@@ -207,6 +258,7 @@ counters() {  # ID
       "$host" "$ns" "$(address_of "$1" "$host")" "$(count uav-multicast-out "$saved")" \
       "$(count uav-multicast-in "$saved")" "$(count uav-to-server "$saved")" "$(count uav-loss-in "$saved")" \
       "$(count uav-loss-out "$saved")"
+    printf ' cut_in=%s cut_out=%s' "$(count uav-cut-in "$saved")" "$(count uav-cut-out "$saved")"
     printf ' rx_packets=%s tx_packets=%s\n' \
       "$(ip netns exec "$ns" cat /sys/class/net/eth0/statistics/rx_packets)" \
       "$(ip netns exec "$ns" cat /sys/class/net/eth0/statistics/tx_packets)"
@@ -243,6 +295,9 @@ case "$command" in
   down) [ $# -eq 1 ] || die "down ID"; check_id "$1"; down "$1" ;;
   count-server) [ $# -eq 2 ] || die "count-server ID PORT"; check_id "$1"; count_server "$@" ;;
   loss) [ $# -eq 3 ] || die "loss ID HOST P"; check_id "$1"; check_host "$2"; loss "$@" ;;
+  cut) [ $# -eq 2 ] || [ $# -eq 3 ] || die "cut ID HOST [SECONDS]"; check_id "$1"; check_host "$2"
+       cut_link "$@" ;;
+  mend) [ $# -eq 2 ] || die "mend ID HOST"; check_id "$1"; check_host "$2"; mend_link "$@" ;;
   counters) [ $# -eq 1 ] || die "counters ID"; check_id "$1"; counters "$1" ;;
   exec)
     [ $# -ge 3 ] || die "exec ID HOST COMMAND..."

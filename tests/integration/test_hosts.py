@@ -10,6 +10,9 @@ and exchanging data over UDP on the links.
   command the rotors hold stays fresh (the QoS heartbeat of deploy/qos/profiles.xml) and the
   motors never time out; the failsafe stages the controller went through are printed and checked
   for what a stage may be (never land: the link does not lose the target for seconds).
+- Realtime with that loss and, mid-run, the person's host cut off for 1.5 s (deploy/hosts.sh
+  cut: every packet of its link dropped): the controller's failsafe acts (predict, then hold),
+  follows again once the person's samples return, and nothing crashes or lands.
 - Nothing is left behind: after the runs above, after a run interrupted as Ctrl-C does, and
   after a run whose service fails, no namespace of the run and no process of it remain.
 - A bad placement is refused before anything starts, naming the value; without the
@@ -31,6 +34,9 @@ import harness
 HOSTS_SH = os.path.join(harness.ROOT, "deploy", "hosts.sh")
 PLACEMENT = ("sim=dynamics,sensors,target,recorder companion=controller,avoidance,detector "
              "ground=")
+# The person (the target service) on a host of its own, whose link can be cut mid-run.
+PLACEMENT_PERSON = ("sim=dynamics,sensors,recorder companion=controller,avoidance,detector "
+                    "person=target")
 SCENARIO3 = os.path.join(harness.SCENARIOS, "scenario3_heuristics.yaml")
 
 
@@ -47,6 +53,17 @@ def namespace_set(stdout):
     """The namespace set of a run, from run.sh's "host NAME: ADDRESS, namespace SET-NAME"."""
     m = re.search(r"host (\w+): [0-9.]+, namespace (uav-[a-z0-9]+-[a-z0-9]+)-\1", stdout)
     return m.group(2) if m else None
+
+
+def sim_time(out):
+    """The simulated time of a running run, from its progress file ("sim T s of D s, ..."), else
+    None."""
+    try:
+        with open(os.path.join(out, "progress")) as f:
+            m = re.match(r"sim ([0-9.]+) s", f.read())
+    except OSError:
+        return None
+    return float(m.group(1)) if m else None
 
 
 def namespaces():
@@ -210,6 +227,123 @@ class Hosts(unittest.TestCase):
         self.assertEqual(stages[-1][1], "follow")
         self.assertGreater(ticks["follow"], 0.9 * len(stages))
         self.assertLeftNothing(p.stdout, out)
+
+    def test_realtime_failsafe_when_the_person_host_is_cut_off(self):
+        # GIVEN scenario 3 in realtime over three hosts, the person's service alone on its host,
+        # 10 % loss each way on the companion link for the whole run
+        out = os.path.join(self.work, "outage")
+        cut_at, cut_s = 10.0, 1.5
+        proc = subprocess.Popen(
+            [harness.RUN_SH, SCENARIO3, "--out", out, "--domain", str(harness.domain()),
+             "--bin", harness.BIN, "--no-build", "--no-figures", "--duration", "20",
+             "--set", "run.mode=realtime", "--hosts", PLACEMENT_PERSON,
+             "--loss", "companion=0.1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+            text=True, start_new_session=True)
+        seen = ""
+        try:
+            while "dynamics:" not in seen:
+                line = proc.stdout.readline()
+                if not line:
+                    break
+                seen += line
+            net = namespace_set(seen)
+            self.assertIsNotNone(net, seen)
+            self.assertRegex(seen, r"target: \S+ \(pid \d+\) on person")
+            # WHEN, at about t = 10 s of the flight, the person's link drops every packet for
+            # 1.5 s, then carries them again
+            deadline = time.time() + 90
+            while time.time() < deadline and (sim_time(out) or 0.0) < cut_at:
+                time.sleep(0.02)
+            t_cut = sim_time(out)
+            self.assertIsNotNone(t_cut, "the run never started flying")
+            cut = subprocess.run([HOSTS_SH, "cut", net, "person", str(cut_s)],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                 timeout=60)
+            t_mend = sim_time(out)
+            self.assertEqual(cut.returncode, 0, cut.stderr)
+            rest, err = proc.communicate(timeout=120)
+        finally:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+        self.assertEqual(proc.returncode, 0, seen + rest + err)
+        m = harness.metrics(out)
+        person = network(out)["person"]
+        companion = network(out)["companion"]
+        stages = [(int(r["tick"]), float(r["time_s"]), r["stage"], r["reason"])
+                  for r in harness.rows(out, "control_status.csv")]
+        # The stretches of one stage: (stage, first time, last time, reason).
+        runs = []
+        for _, t, stage, reason in stages:
+            if runs and runs[-1][0] == stage:
+                runs[-1][2] = t
+            else:
+                runs.append([stage, t, t, reason])
+        after = [r for r in runs if r[1] >= t_cut - 0.5]
+        events = [r["kind"] for r in harness.rows(out, "sim_events.csv")]
+        vehicle = {int(r["tick"]): r for r in harness.rows(out, "vehicle_state.csv")}
+        target = {int(r["tick"]): r for r in harness.rows(out, "target_state.csv")}
+        lowest = min(float(r["z_m"]) for k, r in vehicle.items() if float(r["time_s"]) >= 5.0)
+        # The follow error once following resumed after the cut: distance to the person against
+        # follow_distance (1.2 m), on the ticks both were recorded.
+        resumed = next((r[1] for r in after if r[0] == "follow" and r[1] > t_cut), None)
+        self.assertIsNotNone(resumed, "never followed again after the cut: %s" % after)
+        errors = []
+        for k, v in vehicle.items():
+            if float(v["time_s"]) >= resumed and k in target:
+                d = ((float(v["x_m"]) - float(target[k]["x_m"])) ** 2 +
+                     (float(v["y_m"]) - float(target[k]["y_m"])) ** 2) ** 0.5
+                errors.append(d - 1.2)
+        rms = (sum(e * e for e in errors) / len(errors)) ** 0.5
+        peak = max(abs(e) for e in errors)
+        print("cut of the person's link at sim %.2f s, mended at %.2f s: dropped in %d, out %d; "
+              "companion loss in %d of %d, out %d" % (
+                  t_cut, t_mend, person["cut_in"], person["cut_out"], companion["dropped_in"],
+                  companion["rx_packets"], companion["dropped_out"]))
+        print("failsafe stretches from the cut on (stage, from, to, reason):",
+              [(s, round(a, 2), round(b, 2), why) for s, a, b, why in after])
+        print("following again at %.2f s; after it: distance error RMS %.3f m, peak %.3f m over "
+              "%d ticks; lowest altitude after settling %.2f m" % (resumed, rms, peak, len(errors),
+                                                                  lowest))
+        print("metrics:", {k: m[k] for k in (
+            "verdict", "crashes", "collisions", "distance_rms_error_m", "distance_peak_m",
+            "min_clearance_m", "command_gap_max_s")})
+        print("events:", events)
+        # THEN the cut was real: the person's link dropped what it sent and what came to it,
+        # while the companion's kept losing its tenth
+        self.assertGreater(person["cut_out"], 50)
+        self.assertGreater(person["cut_in"], 50)
+        self.assertGreater(companion["dropped_in"], 0)
+        self.assertGreater(companion["dropped_out"], 0)
+        self.assertLess(t_mend - t_cut, cut_s + 1.0)
+        # the controller lost the target and said so: predict, during the cut, then back to
+        # follow (hold in between when the person's samples stayed away past 1.25 s)
+        kinds = [r[0] for r in after]
+        self.assertIn("predict", kinds)
+        first_predict = next(r for r in after if r[0] == "predict" and r[1] >= t_cut)
+        self.assertEqual(first_predict[3], "target/state is late (target lost)")
+        self.assertGreaterEqual(first_predict[1], t_cut)
+        self.assertLess(first_predict[1], t_cut + 1.0)
+        for stage, _, _, reason in after:
+            self.assertIn(stage, ("follow", "predict", "hold"), after)
+        lost = sum(b - a for s, a, b, _ in after if s != "follow")
+        self.assertGreater(lost, 0.5 * cut_s)
+        self.assertLess(lost, cut_s + 2.0)
+        self.assertEqual(runs[-1][0], "follow")
+        self.assertLess(resumed, t_mend + 1.0)
+        # nothing crashed, the motors never ran out of command, the vehicle stayed up
+        self.assertEqual(m["verdict"], "ok")
+        self.assertEqual(m["crashes"], 0)
+        self.assertEqual(m["collisions"], 0)
+        self.assertNotIn("crash", events)
+        self.assertNotIn("motors_cut", events)
+        self.assertNotIn("land", [r[0] for r in runs])
+        self.assertGreater(lowest, 1.0)
+        self.assertGreater(m["min_clearance_m"], 0.1)
+        # and it caught up with the person again (measured from following on: RMS 0.15-0.16 m,
+        # peak 0.43-0.48 m, the person having walked on while the vehicle held)
+        self.assertLess(rms, 0.3)
+        self.assertLess(peak, 0.8)
+        self.assertLeftNothing(seen + rest, out)
 
     def test_an_interrupted_run_leaves_nothing(self):
         out = os.path.join(self.work, "interrupted")
