@@ -26,6 +26,7 @@
 #include "target/scripted.hpp"
 #include "uav/fatal.hpp"
 #include "uav/scenario.hpp"
+#include "uav/walkers.hpp"
 #include "uav/world.hpp"
 
 namespace uav {
@@ -37,6 +38,7 @@ const char* kUsage =
     "controller) in the lockstep data flow of one run, in one process without DDS, and prints\n"
     "the microseconds per tick of each service, the total, the real-time factor (simulated /\n"
     "wall time) and the distance mean after run.settle_s; medians over N runs (default 3).\n"
+    "Every vehicle of the run (vehicles:) is stepped; the distance is the first vehicle's.\n"
     "Setup (map, path planning) is not timed.\n";
 
 using Clock = std::chrono::steady_clock;
@@ -68,15 +70,15 @@ struct RunResult {
   double distance_mean_m = 0;
 };
 
-// The person: scripted or planned, as the scenario's target role would walk it.
+// A person: scripted or planned, as the scenario's target role would walk it.
 class Walker {
  public:
-  Walker(const Scenario& s, const octomap::OcTree& map) {
-    if (s.target.kind == TargetKind::kPlanner) {
-      const target::PlannedPath path = target::plan_path(map, s.target);
-      planned_.emplace(path.smoothed, s.target.speed_mps, s.target.start_delay_s);
+  Walker(const TargetConfig& c, double duration_s, const octomap::OcTree& map) {
+    if (c.kind == TargetKind::kPlanner) {
+      const target::PlannedPath path = target::plan_path(map, c);
+      planned_.emplace(path.smoothed, c.speed_mps, c.start_delay_s);
     } else {
-      scripted_.emplace(s.target, s.target.speed_mps * s.run.duration_s + 10.0);
+      scripted_.emplace(c, c.speed_mps * duration_s + 10.0);
     }
   }
   TargetSample at(double time_s) const {
@@ -88,23 +90,52 @@ class Walker {
   std::optional<target::ScriptedTarget> scripted_;
 };
 
-RunResult run_once(const Scenario& s, const octomap::OcTree& map, const Walker& walker) {
+// Every person of the run, in order (Scenario::person).
+std::vector<Walker> walkers_of(const Scenario& s, const octomap::OcTree& map) {
+  std::vector<Walker> out;
+  for (std::size_t p = 0; p < s.people_count(); ++p) {
+    out.emplace_back(s.person(p), s.run.duration_s, map);
+  }
+  return out;
+}
+
+// One vehicle's logic, as the services keep it per vehicle (vehicle i's beam noise seeded with
+// its index added), and the outputs of its tick k-1, read at tick k.
+struct VehicleLoop {
+  VehicleLoop(const Scenario& s, const octomap::OcTree& map, std::size_t i)
+      : body(s.vehicle_of(i)),
+        sensors(map, seeded(s.sensors, i)),
+        field(s.avoidance, s.controller_of(i)),
+        controller(s.controller_of(i), s.vehicle_of(i)),
+        person(s.vehicle_spec(i).person) {}
+  static SensorsConfig seeded(SensorsConfig c, std::size_t i) {
+    c.noise_seed += static_cast<std::uint32_t>(i);
+    return c;
+  }
+  dynamics::RigidBody body;
+  sensors::ProximitySensors sensors;
+  avoidance::VortexField field;
+  controller::FollowController controller;
+  std::size_t person;
+  VehicleSample vehicle;
+  std::optional<TargetSample> target_prev, target_now;
+  std::optional<AvoidanceSample> avoidance_prev, avoidance_now;
+  std::optional<std::array<sensors::BeamReading, kBeamCount>> beams_prev, beams_now;
+  double beams_prev_time_s = 0.0;
+};
+
+RunResult run_once(const Scenario& s, const octomap::OcTree& map,
+                   const std::vector<Walker>& walkers) {
   const bool has_sensors = s.services.has("sensors");
   const bool has_target = s.services.has("target");
   const bool has_avoidance = s.services.has("avoidance");
   const double dt = s.run.dt();
   const std::int64_t ticks = s.run.ticks();
 
-  dynamics::RigidBody body(s.vehicle);
-  sensors::ProximitySensors sensors(map, s.sensors);
-  avoidance::VortexField field(s.avoidance, s.controller);
-  controller::FollowController controller(s.controller, s.vehicle);
-
-  // The outputs of tick k-1, read at tick k.
-  std::optional<TargetSample> target_prev;
-  std::optional<AvoidanceSample> avoidance_prev;
-  std::optional<std::array<sensors::BeamReading, kBeamCount>> beams_prev;
-  double beams_prev_time_s = 0.0;
+  std::vector<std::unique_ptr<VehicleLoop>> vehicles;
+  for (std::size_t i = 0; i < s.vehicle_count(); ++i) {
+    vehicles.push_back(std::make_unique<VehicleLoop>(s, map, i));
+  }
 
   Meter m_dynamics, m_sensors, m_target, m_avoidance, m_controller;
   double distance_sum = 0.0;
@@ -112,69 +143,83 @@ RunResult run_once(const Scenario& s, const octomap::OcTree& map, const Walker& 
   const auto start = Clock::now();
   for (std::int64_t k = 0; k < ticks; ++k) {
     const double t = static_cast<double>(k) * dt;
-    // Dynamics publishes the state of tick k, stamped with the clock's time.
-    VehicleSample vehicle = m_dynamics([&] { return body.state(); });
-    vehicle.tick = k;
-    vehicle.time_s = t;
-
-    std::optional<TargetSample> target_now;
-    if (has_target) {
-      target_now = m_target([&] {
-        TargetSample p = walker.at(t);
-        p.tick = k;
-        p.time_s = t;
-        return p;
-      });
+    // Dynamics publishes the state of tick k of every vehicle, stamped with the clock's time.
+    for (auto& v : vehicles) {
+      v->vehicle = m_dynamics([&] { return v->body.state(); });
+      v->vehicle.tick = k;
+      v->vehicle.time_s = t;
     }
-    std::optional<std::array<sensors::BeamReading, kBeamCount>> beams_now;
-    if (has_sensors) beams_now = m_sensors([&] { return sensors.cast(vehicle); });
-
-    std::optional<AvoidanceSample> avoidance_now;
-    if (has_avoidance) {
-      avoidance_now = m_avoidance([&] {
-        avoidance::Input in;
-        in.vehicle = vehicle;
-        in.has_target = target_prev.has_value();
-        if (in.has_target) in.target = *target_prev;
-        if (beams_prev) {
-          for (const auto& b : *beams_prev) {
-            if (b.hit) in.hits_m.emplace_back(b.hit_point_m.x(), b.hit_point_m.y());
+    for (std::size_t i = 0; i < vehicles.size(); ++i) {
+      VehicleLoop& v = *vehicles[i];
+      v.target_now.reset();
+      if (has_target) {
+        v.target_now = m_target([&] {
+          TargetSample p = walkers[v.person].at(t);
+          p.tick = k;
+          p.time_s = t;
+          return p;
+        });
+      }
+      v.beams_now.reset();
+      if (has_sensors) {
+        v.beams_now = m_sensors([&] {
+          // The other vehicles of the tick, met by the beams as the sensors service meets them.
+          std::vector<MovingSphere> others;
+          for (std::size_t j = 0; j < vehicles.size(); ++j) {
+            if (j == i) continue;
+            const VehicleSample& o = vehicles[j]->vehicle;
+            others.push_back({o.position_m, s.vehicle.radius_m, o.velocity_mps.head<2>()});
           }
-        }
-        AvoidanceSample out = field.step(in, dt);
-        out.tick = k;
-        out.time_s = t;
-        out.sensing_ok =
-            !has_sensors || (beams_prev && t - beams_prev_time_s <= s.controller.sensing_timeout_s);
-        return out;
+          return v.sensors.cast(v.vehicle, others);
+        });
+      }
+      v.avoidance_now.reset();
+      if (has_avoidance) {
+        v.avoidance_now = m_avoidance([&] {
+          avoidance::Input in;
+          in.vehicle = v.vehicle;
+          in.has_target = v.target_prev.has_value();
+          if (in.has_target) in.target = *v.target_prev;
+          if (v.beams_prev) {
+            for (const auto& b : *v.beams_prev) {
+              if (b.hit) in.hits_m.emplace_back(b.hit_point_m.x(), b.hit_point_m.y());
+            }
+          }
+          AvoidanceSample out = v.field.step(in, dt);
+          out.tick = k;
+          out.time_s = t;
+          out.sensing_ok = !has_sensors || (v.beams_prev && t - v.beams_prev_time_s <=
+                                                                s.controller.sensing_timeout_s);
+          return out;
+        });
+      }
+      const controller::Output command = m_controller([&] {
+        controller::Input in;
+        in.vehicle = v.vehicle;
+        in.has_target = v.target_prev.has_value();
+        if (in.has_target) in.target = *v.target_prev;
+        in.avoidance_expected = has_avoidance;
+        in.has_avoidance = v.avoidance_prev.has_value();
+        if (in.has_avoidance) in.avoidance = *v.avoidance_prev;
+        return v.controller.step(in, dt);
       });
+      v.body.set_motor_thrusts(command.thrust_n);
     }
-
-    const controller::Output command = m_controller([&] {
-      controller::Input in;
-      in.vehicle = vehicle;
-      in.has_target = target_prev.has_value();
-      if (in.has_target) in.target = *target_prev;
-      in.avoidance_expected = has_avoidance;
-      in.has_avoidance = avoidance_prev.has_value();
-      if (in.has_avoidance) in.avoidance = *avoidance_prev;
-      return controller.step(in, dt);
-    });
-
-    m_dynamics([&] {
-      body.set_motor_thrusts(command.thrust_n);
-      body.step(dt);
-    });
-
-    if (target_now && t >= s.run.settle_s) {
-      distance_sum += (vehicle.position_m.head<2>() - target_now->position_m.head<2>()).norm();
-      ++distance_n;
-    }
-    target_prev = target_now;
-    avoidance_prev = avoidance_now;
-    if (beams_now) {
-      beams_prev = beams_now;
-      beams_prev_time_s = t;
+    for (std::size_t i = 0; i < vehicles.size(); ++i) {
+      VehicleLoop& v = *vehicles[i];
+      m_dynamics([&] { v.body.step(dt); });
+      // The first vehicle's distance, as metrics.json's top level has it.
+      if (i == 0 && v.target_now && t >= s.run.settle_s) {
+        distance_sum +=
+            (v.vehicle.position_m.head<2>() - v.target_now->position_m.head<2>()).norm();
+        ++distance_n;
+      }
+      v.target_prev = v.target_now;
+      v.avoidance_prev = v.avoidance_now;
+      if (v.beams_now) {
+        v.beams_prev = v.beams_now;
+        v.beams_prev_time_s = t;
+      }
     }
   }
   const double wall_s = std::chrono::duration<double>(Clock::now() - start).count();
@@ -230,10 +275,10 @@ int run(int argc, char** argv) {
   std::unique_ptr<octomap::OcTree> map =
       s.world.empty() ? std::make_unique<octomap::OcTree>(s.world.resolution_m)
                       : world::build_map(s.world);
-  const Walker walker(s, *map);
+  const std::vector<Walker> walkers = walkers_of(s, *map);
 
   std::vector<RunResult> results;
-  for (int i = 0; i < runs; ++i) results.push_back(run_once(s, *map, walker));
+  for (int i = 0; i < runs; ++i) results.push_back(run_once(s, *map, walkers));
   auto med = [&](double RunResult::*field) {
     std::vector<double> v;
     for (const RunResult& r : results) v.push_back(r.*field);
