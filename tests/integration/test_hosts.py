@@ -308,10 +308,12 @@ class Hosts(unittest.TestCase):
             "verdict", "crashes", "collisions", "distance_rms_error_m", "distance_peak_m",
             "min_clearance_m", "command_gap_max_s")})
         print("events:", events)
-        # THEN the cut was real: the person's link dropped what it sent and what came to it,
-        # while the companion's kept losing its tenth
-        self.assertGreater(person["cut_out"], 50)
+        # THEN the cut was real: the person's link dropped what came to it (the clock of every
+        # tick), while the companion's kept losing its tenth. What the person's host sends while
+        # cut off depends on the moment: it steps only on the clock it no longer gets, and sends
+        # only the repairs of what was in flight at the cut (3 packets in one run, 607 in another).
         self.assertGreater(person["cut_in"], 50)
+        self.assertGreater(person["cut_out"], 0)
         self.assertGreater(companion["dropped_in"], 0)
         self.assertGreater(companion["dropped_out"], 0)
         self.assertLess(t_mend - t_cut, cut_s + 1.0)
