@@ -99,19 +99,15 @@ std::vector<Walker> walkers_of(const Scenario& s, const octomap::OcTree& map) {
   return out;
 }
 
-// One vehicle's logic, as the services keep it per vehicle (vehicle i's beam noise seeded with
-// its index added), and the outputs of its tick k-1, read at tick k.
+// One vehicle's logic, as the services keep it per vehicle, and the outputs of its tick k-1, read
+// at tick k.
 struct VehicleLoop {
   VehicleLoop(const Scenario& s, const octomap::OcTree& map, std::size_t i)
       : body(s.vehicle_of(i)),
-        sensors(map, seeded(s.sensors, i)),
+        sensors(map, s.sensors_of(i)),
         field(s.avoidance, s.controller_of(i)),
         controller(s.controller_of(i), s.vehicle_of(i)),
         person(s.vehicle_spec(i).person) {}
-  static SensorsConfig seeded(SensorsConfig c, std::size_t i) {
-    c.noise_seed += static_cast<std::uint32_t>(i);
-    return c;
-  }
   dynamics::RigidBody body;
   sensors::ProximitySensors sensors;
   avoidance::VortexField field;
@@ -167,8 +163,7 @@ RunResult run_once(const Scenario& s, const octomap::OcTree& map,
           std::vector<MovingSphere> others;
           for (std::size_t j = 0; j < vehicles.size(); ++j) {
             if (j == i) continue;
-            const VehicleSample& o = vehicles[j]->vehicle;
-            others.push_back({o.position_m, s.vehicle.radius_m, o.velocity_mps.head<2>()});
+            others.push_back(sphere_of(vehicles[j]->vehicle, s.vehicle.radius_m));
           }
           return v.sensors.cast(v.vehicle, others);
         });

@@ -121,7 +121,8 @@ Schema controller_schema(ControllerConfig& c) {
   s.number("follow_distance", &c.follow_distance_m, 0.0, 20.0, "m",
            "d_f: desired distance behind the target (section 2.6)")
       .number("height", &c.height_m, 0.2, 50.0, "m", "h: height above the target's ground point")
-      .number("lateral_offset", &c.lateral_offset_m, -20.0, 20.0, "m", "offset to the left (trail: of the walked path there)")
+      .number("lateral_offset", &c.lateral_offset_m, -20.0, 20.0, "m",
+              "offset to the left (trail: of the walked path there)")
       .choice("setpoint", &c.setpoint,
               {{"heading", ControllerConfig::Setpoint::kHeading},
                {"trail", ControllerConfig::Setpoint::kTrail}},
@@ -439,12 +440,9 @@ Schema vehicle_spec_schema(VehicleSpec& v, std::uint32_t& follows, const std::st
 // A vehicle with `target` follows a person of its own: the target section with those keys
 // changed; any other follows the person of the vehicle `follows` names (default: the first).
 void load_vehicles(const YAML::Node& node, const std::string& file, Scenario& s) {
-  const TargetConfig base = s.target;
-  VehicleSpec first;
-  first.id = s.run.vehicle_id;
-  first.initial_position_m = s.vehicle.initial_position_m;
-  first.initial_yaw_rad = s.vehicle.initial_yaw_rad;
   if (!node) return;
+  const TargetConfig base = s.target;
+  const VehicleSpec first = s.vehicle_spec(0);  // the list is still empty: vehicle: and run
   if (!node.IsSequence() || node.size() == 0) {
     throw ParamError(file + ": vehicles: expected a list of vehicles, at least one");
   }
@@ -773,6 +771,18 @@ ControllerConfig Scenario::controller_of(std::size_t i) const {
   c.follow_distance_m += f[0];
   c.lateral_offset_m += f[1];
   c.height_m += f[2];
+  return c;
+}
+
+SensorsConfig Scenario::sensors_of(std::size_t i) const {
+  SensorsConfig c = sensors;
+  c.noise_seed += static_cast<std::uint32_t>(i);
+  return c;
+}
+
+DetectorConfig Scenario::detector_of(std::size_t i) const {
+  DetectorConfig c = detector;
+  c.seed += static_cast<std::uint32_t>(i);
   return c;
 }
 

@@ -73,6 +73,10 @@ std::vector<WalkerPath> walker_paths(const WorldConfig& world) {
   return out;
 }
 
+MovingSphere sphere_of(const VehicleSample& vehicle, double radius_m) {
+  return {vehicle.position_m, radius_m, vehicle.velocity_mps.head<2>()};
+}
+
 std::optional<SphereHit> cast_spheres(const std::vector<MovingSphere>& spheres,
                                       const math::Vec3& origin, const math::Vec3& direction,
                                       double min_range_m, double max_range_m) {

@@ -56,6 +56,19 @@ def run(scenario, out, *extra, timeout=600, check=True, run_id=None):
     return p
 
 
+def alive(pid):
+    """Whether process `pid` runs (a zombie, gone for our purpose once reaped, does not)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:
+        with open("/proc/%d/stat" % pid) as f:
+            return f.read().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
 def metrics(out):
     with open(os.path.join(out, "metrics.json")) as f:
         return json.load(f)

@@ -86,16 +86,20 @@ def processes_of(out):
     return pids
 
 
-def alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    try:
-        with open("/proc/%d/stat" % pid) as f:
-            return f.read().split(")")[-1].split()[0] != "Z"
-    except OSError:
-        return False
+def start(out, *extra):
+    """run.sh on scenario 3 in the background, its own session; returns the process and what it
+    printed up to the line that starts the dynamics (the namespaces are up by then)."""
+    proc = subprocess.Popen(
+        [harness.RUN_SH, SCENARIO3, "--out", out, "--domain", str(harness.domain()), "--bin",
+         harness.BIN, "--no-build", "--no-figures", *extra], stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True, start_new_session=True)
+    seen = ""
+    while "dynamics:" not in seen:
+        line = proc.stdout.readline()
+        if not line:
+            break
+        seen += line
+    return proc, seen
 
 
 class Hosts(unittest.TestCase):
@@ -111,9 +115,9 @@ class Hosts(unittest.TestCase):
         self.assertEqual(left, [], "namespaces left behind")
         ds = re.search(r"discovery server: .* \(pid (\d+)\)", stdout)
         self.assertIsNotNone(ds, stdout)
-        self.assertFalse(alive(int(ds.group(1))), "the discovery server is still running")
+        self.assertFalse(harness.alive(int(ds.group(1))), "the discovery server is still running")
         for pid in re.findall(r"\(pid (\d+)\)", stdout):
-            self.assertFalse(alive(int(pid)), "process %s is still running" % pid)
+            self.assertFalse(harness.alive(int(pid)), "process %s is still running" % pid)
         self.assertEqual(processes_of(out), [], "processes of the run are still running")
 
     def test_lockstep_over_three_hosts_records_what_one_host_records(self):
@@ -233,19 +237,9 @@ class Hosts(unittest.TestCase):
         # 10 % loss each way on the companion link for the whole run
         out = os.path.join(self.work, "outage")
         cut_at, cut_s = 10.0, 1.5
-        proc = subprocess.Popen(
-            [harness.RUN_SH, SCENARIO3, "--out", out, "--domain", str(harness.domain()),
-             "--bin", harness.BIN, "--no-build", "--no-figures", "--duration", "20",
-             "--set", "run.mode=realtime", "--hosts", PLACEMENT_PERSON,
-             "--loss", "companion=0.1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-            text=True, start_new_session=True)
-        seen = ""
+        proc, seen = start(out, "--duration", "20", "--set", "run.mode=realtime", "--hosts",
+                           PLACEMENT_PERSON, "--loss", "companion=0.1")
         try:
-            while "dynamics:" not in seen:
-                line = proc.stdout.readline()
-                if not line:
-                    break
-                seen += line
             net = namespace_set(seen)
             self.assertIsNotNone(net, seen)
             self.assertRegex(seen, r"target: \S+ \(pid \d+\) on person")
@@ -349,18 +343,8 @@ class Hosts(unittest.TestCase):
 
     def test_an_interrupted_run_leaves_nothing(self):
         out = os.path.join(self.work, "interrupted")
-        proc = subprocess.Popen(
-            [harness.RUN_SH, SCENARIO3, "--out", out, "--domain", str(harness.domain()),
-             "--bin", harness.BIN, "--no-build", "--no-figures", "--duration", "600",
-             "--hosts", PLACEMENT], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-            start_new_session=True)
-        seen = ""
+        proc, seen = start(out, "--duration", "600", "--hosts", PLACEMENT)
         try:
-            while "dynamics:" not in seen:
-                line = proc.stdout.readline()
-                if not line:
-                    break
-                seen += line
             deadline = time.time() + 60
             while time.time() < deadline and not os.path.exists(os.path.join(out, "progress")):
                 time.sleep(0.1)

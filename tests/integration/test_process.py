@@ -12,19 +12,6 @@ import unittest
 import harness
 
 
-def alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    # A zombie is gone for our purpose only once reaped; check its state.
-    try:
-        with open("/proc/%d/stat" % pid) as f:
-            return f.read().split(")")[-1].split()[0] != "Z"
-    except FileNotFoundError:
-        return False
-
-
 class Process(unittest.TestCase):
     def test_sigint_leaves_no_process_behind(self):
         work = harness.scratch("sigint")
@@ -47,7 +34,7 @@ class Process(unittest.TestCase):
         pids = [int(x) for x in re.findall(r"\(pid (\d+)\)", stdout)]
         self.assertGreaterEqual(len(pids), 4, stdout)
         for pid in pids:
-            self.assertFalse(alive(pid), "service pid %d survived Ctrl-C" % pid)
+            self.assertFalse(harness.alive(pid), "service pid %d survived Ctrl-C" % pid)
         # What was recorded until then is complete and readable: every row has every column.
         states = harness.rows(out, "vehicle_state.csv")
         self.assertGreater(len(states), 50)

@@ -374,6 +374,10 @@ struct Scenario {
   VehicleConfig vehicle_of(std::size_t i) const;
   // The controller: section with vehicle i's formation offset added to its follow point.
   ControllerConfig controller_of(std::size_t i) const;
+  // The sensors: and detector: sections with vehicle i's own draws: the section's seed plus i
+  // (vehicle 0's are a single-vehicle run's).
+  SensorsConfig sensors_of(std::size_t i) const;
+  DetectorConfig detector_of(std::size_t i) const;
   // Person p, and the person vehicle i follows.
   const TargetConfig& person(std::size_t p) const {
     return p == 0 ? target : more_people.at(p - 1);

@@ -20,6 +20,7 @@
 
 #include "uav/math.hpp"
 #include "uav/scenario.hpp"
+#include "uav/types.hpp"
 
 namespace uav {
 
@@ -61,6 +62,8 @@ struct MovingSphere {
   double radius_m = 0.0;
   math::Vec2 velocity_mps = math::Vec2::Zero();  // horizontal, world frame
 };
+// A vehicle's sphere, as another vehicle's beams meet it.
+MovingSphere sphere_of(const VehicleSample& vehicle, double radius_m);
 struct SphereHit {
   std::size_t sphere = 0;  // its index in the list
   double range_m = 0.0;    // from the ray's origin to where it enters the sphere

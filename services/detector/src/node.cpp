@@ -29,11 +29,9 @@ class DetectorService final : public service::Service {
   void on_open() override {
     const Scenario& s = scenario();
     if (!s.world.empty()) map_ = world::build_map(s.world);
-    // A camera per vehicle, each with its own draws (vehicle i: detector.seed + i).
+    // A camera per vehicle, each with its own draws (Scenario::detector_of).
     for (std::size_t i = 0; i < vehicle_count(); ++i) {
-      DetectorConfig c = s.detector;
-      c.seed += static_cast<std::uint32_t>(i);
-      cameras_.emplace_back(c, map_.get(), walker_paths(s.world), s.run.rate_hz,
+      cameras_.emplace_back(s.detector_of(i), map_.get(), walker_paths(s.world), s.run.rate_hz,
                             s.run.dt() * period_ticks());
     }
   }

@@ -183,9 +183,13 @@ class DynamicsService final : public service::Service {
   // role, so a role answers only as itself.
   void on_ack(const msg::LockstepAck& a) {
     std::lock_guard<std::mutex> lock(mutex_);
-    std::int64_t& t =
-        answered_[a.service().to_string()].try_emplace(a.vehicle_id(), -2).first->second;
-    t = std::max<std::int64_t>(t, a.tick());
+    note_answer(answered_[a.service().to_string()], a.vehicle_id(), a.tick());
+  }
+  // Keeps the newest tick each vehicle answered.
+  static void note_answer(std::map<std::uint32_t, std::int64_t>& by_vehicle, std::uint32_t vehicle,
+                          std::int64_t tick) {
+    std::int64_t& t = by_vehicle.try_emplace(vehicle, tick).first->second;
+    t = std::max(t, tick);
   }
   // Whether every vehicle's newest answer in `by_vehicle` is at least `tick`; readiness (tick < 0)
   // is answered once for all.
@@ -234,9 +238,7 @@ class DynamicsService final : public service::Service {
     return input<Msg>(
         [this](const Msg& m) {
           std::lock_guard<std::mutex> lock(mutex_);
-          std::int64_t& t =
-              answered_by_topic_[Topic<Msg>::kName].try_emplace(m.vehicle_id(), -2).first->second;
-          t = std::max<std::int64_t>(t, m.tick());
+          note_answer(answered_by_topic_[Topic<Msg>::kName], m.vehicle_id(), m.tick());
         },
         "answers of the ticks");
   }

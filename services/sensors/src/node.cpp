@@ -51,11 +51,9 @@ class SensorsService final : public service::Service {
   void on_open() override {
     const Scenario& s = scenario();
     map_ = world::build_map(s.world);
-    // Per vehicle, each with its own noise: vehicle i's generators are seeded with its index
-    // added to the scenario's seeds (vehicle 0's are the single-vehicle run's).
+    // Per vehicle, each with its own noise (Scenario::sensors_of).
     for (std::size_t i = 0; i < vehicle_count(); ++i) {
-      SensorsConfig c = s.sensors;
-      c.noise_seed += static_cast<std::uint32_t>(i);
+      const SensorsConfig c = s.sensors_of(i);
       sensors_.emplace_back(*map_, c, walker_paths(s.world));
       if (s.sensors.navigation()) {
         navigation_.emplace_back(c, s.run.rate_hz, s.run.dt() * period_ticks());
@@ -86,9 +84,7 @@ class SensorsService final : public service::Service {
     for (std::size_t i = 0; i < vehicle_count(); ++i) {
       const msg::VehicleState* o = state_.of(i);
       if (i == t.vehicle || o == nullptr) continue;
-      others.push_back({math::Vec3(o->position_m()[0], o->position_m()[1], o->position_m()[2]),
-                        scenario().vehicle.radius_m,
-                        math::Vec2(o->velocity_mps()[0], o->velocity_mps()[1])});
+      others.push_back(sphere_of(from_msg(*o), scenario().vehicle.radius_m));
     }
     msg::Proximity m = to_proximity(sensors_[t.vehicle].cast(vehicle, others), vehicle,
                                     vehicle_id(), scenario().sensors.range_m);
