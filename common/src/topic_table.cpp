@@ -93,6 +93,16 @@ std::vector<std::string> ack_topics() {
   return out;
 }
 
+std::vector<std::string> in_process_topics() {
+  std::vector<std::string> out;
+  for (const auto& r : topics()) {
+    if (!r.latched && (r.lockstep == "control" || r.lockstep == "telemetry")) {
+      out.emplace_back(r.name);
+    }
+  }
+  return out;
+}
+
 std::string_view profile(const TopicRow& row, bool realtime) {
   return realtime ? row.realtime : row.lockstep;
 }

@@ -218,15 +218,49 @@ class Echo final : public service::Service {
   service::Output<msg::MotorCommand>& motors_ = output<msg::MotorCommand>();
 };
 
-TEST(Service, TwoServicesInOneProcessRunALockstepFromTheirHellos) {
-  // GIVEN a run of two roles in one process (no process-wide state), on a domain of its own
+// Runs Master and Echo for 50 ticks in threads of this process; with `bus`, over it.
+void expect_lockstep_of_two(Master& master, Echo& echo);
+
+ServiceOptions two_roles(int domain) {
   ServiceOptions o;
-  o.domain = 201;
+  o.domain = domain;
   o.qos_file = dds::default_qos_file();
   o.scenario.services.executables = {{"dynamics", "test"}, {"controller", "test"}};
   o.scenario.run.ready_timeout_s = 20.0;
+  return o;
+}
+
+TEST(Service, TwoServicesInOneProcessRunALockstepFromTheirHellos) {
+  // GIVEN a run of two roles in one process (no process-wide state), on a domain of its own
+  const ServiceOptions o = two_roles(201);
   Master master(o, 50);
   Echo echo(o);
+  expect_lockstep_of_two(master, echo);
+  // and the ports it declared are what --ports shows, the skeleton's own included
+  const std::string ports = echo.ports_table();
+  EXPECT_NE(ports.find("reads vehicle/state uav::msg::VehicleState current required"),
+            std::string::npos);
+  EXPECT_NE(ports.find("writes sim/ack/controller uav::msg::LockstepAck"), std::string::npos);
+  EXPECT_EQ(ports.find("writes sim/ack/sensors"), std::string::npos);
+  EXPECT_NE(ports.find("reads sim/end uav::msg::SimEnd newest optional end of run"),
+            std::string::npos);
+}
+
+TEST(Service, TwoServicesOverTheInProcessBusRunTheSameLockstep) {
+  // GIVEN the same two roles sharing an in-process bus of the per-tick topics, as the composed
+  // process of a whole lockstep run does
+  const ServiceOptions o = two_roles(207);
+  dds::LocalBus bus(table::in_process_topics());
+  Master master(o, 50);
+  Echo echo(o);
+  master.set_local_bus(&bus);
+  echo.set_local_bus(&bus);
+  // WHEN both run THEN readiness (the bus's counts stand for DDS matches) and every tick are as
+  // over DDS
+  expect_lockstep_of_two(master, echo);
+}
+
+void expect_lockstep_of_two(Master& master, Echo& echo) {
   // WHEN both run: readiness comes from their hellos alone (nothing lists who reads what)
   int master_code = -1, echo_code = -1;
   std::thread a([&] { master_code = master.run(); });
@@ -244,14 +278,82 @@ TEST(Service, TwoServicesInOneProcessRunALockstepFromTheirHellos) {
   for (int k = 0; k < 50; ++k) expected.push_back(k);
   EXPECT_EQ(echo.steps, expected);
   EXPECT_EQ(master.commands, expected);
-  // and the ports it declared are what --ports shows, the skeleton's own included
-  const std::string ports = echo.ports_table();
-  EXPECT_NE(ports.find("reads vehicle/state uav::msg::VehicleState current required"),
-            std::string::npos);
-  EXPECT_NE(ports.find("writes sim/ack/controller uav::msg::LockstepAck"), std::string::npos);
-  EXPECT_EQ(ports.find("writes sim/ack/sensors"), std::string::npos);
-  EXPECT_NE(ports.find("reads sim/end uav::msg::SimEnd newest optional end of run"),
-            std::string::npos);
+}
+
+TEST(LocalBus, ReadersInTheProcessGetEverySampleAndDdsCarriesItOnlyToReadersOutside) {
+  // GIVEN a writer and a reader of vehicle/state on a bus that carries it, in two participants,
+  // and a reader outside the process's bus (a viewer's), on a domain of their own
+  dds::LocalBus bus({"vehicle/state"});
+  const auto parts = dds::run_partitions("bus-test", false);
+  dds::Participant a(208, "a", dds::default_qos_file(), "uav_participant", parts, &bus);
+  dds::Participant b(208, "b", dds::default_qos_file(), "uav_participant", parts, &bus);
+  dds::Writer<msg::VehicleState> writer(a, "control");
+  std::mutex mutex;
+  std::vector<dds::Origin> origins;
+  dds::Reader<msg::VehicleState> inside(b, "control", nullptr, 64, nullptr,
+                                        Topic<msg::VehicleState>::kName, true);
+  dds::Reader<msg::VehicleState> watched(b, "control", [&](const msg::VehicleState&) {
+    std::lock_guard<std::mutex> lock(mutex);
+    origins.push_back(dds::callback_origin());
+  });
+  auto outside = std::make_unique<dds::Participant>(208, "outside", dds::default_qos_file(),
+                                                    "uav_participant", parts);
+  auto viewer = std::make_unique<dds::Reader<msg::VehicleState>>(*outside, "control");
+  // THEN the writer counts both readers of the process and the one over DDS; the readers of the
+  // process count their writer there
+  ASSERT_TRUE(a.waker().wait_until([&] { return writer.matched() == 3 && viewer->matched() == 1; },
+                                   std::chrono::seconds(10)));
+  EXPECT_EQ(inside.matched(), 1);
+  // WHEN two vehicles' samples of two ticks are written, and one with a NaN
+  const auto write = [&](std::uint32_t id, std::int64_t tick, double x) {
+    msg::VehicleState v;
+    v.vehicle_id(id);
+    v.tick(tick);
+    v.position_m({x, 0.0, 1.0});
+    writer.write(v);
+  };
+  write(1, 0, 0.1);
+  write(2, 0, 0.2);
+  write(1, 1, 1.1);
+  write(2, 1, 1.2);
+  write(1, 2, std::nan(""));
+  // THEN the reader of the process had them by the time write() returned, per vehicle, with the
+  // writer's origin, and refused the NaN as a DDS reader does
+  EXPECT_EQ(inside.received(), 4u);
+  EXPECT_EQ(inside.refused(), 1u);
+  const auto second = inside.take_tick(1, 2);
+  const auto first = inside.take_tick(1, 1);
+  ASSERT_TRUE(second.has_value() && first.has_value());
+  EXPECT_DOUBLE_EQ(second->position_m()[0], 1.2);
+  EXPECT_DOUBLE_EQ(first->position_m()[0], 1.1);
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    ASSERT_EQ(origins.size(), 4u);
+    for (const auto& o : origins) EXPECT_EQ(o, a.origin());
+  }
+  // and the reader outside got the same four over DDS
+  ASSERT_TRUE(outside->waker().wait_until([&] { return viewer->received() == 4; },
+                                          std::chrono::seconds(10)));
+  // WHEN the reader outside leaves THEN the writer counts the two of the process, which still
+  // get every sample
+  viewer.reset();
+  outside.reset();
+  ASSERT_TRUE(
+      a.waker().wait_until([&] { return writer.matched() == 2; }, std::chrono::seconds(10)));
+  write(1, 3, 3.1);
+  EXPECT_EQ(inside.received(), 5u);
+  EXPECT_EQ(writer.written(), 6u);
+  // and a topic the bus does not carry goes over DDS
+  dds::Writer<msg::SimEvent> events(a, "control");
+  dds::Reader<msg::SimEvent> events_in(b, "control");
+  ASSERT_TRUE(a.waker().wait_until(
+      [&] { return events.matched() == 1 && events_in.matched() == 1; }, std::chrono::seconds(10)));
+  msg::SimEvent e;
+  e.vehicle_id(1);
+  e.kind("start");
+  events.write(e);
+  EXPECT_TRUE(
+      b.waker().wait_until([&] { return events_in.received() == 1; }, std::chrono::seconds(10)));
 }
 
 TEST(Reader, CountsWhatANewerSampleReplacedBeforeItWasTaken) {

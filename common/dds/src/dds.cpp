@@ -1,5 +1,6 @@
 #include "uav/dds.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <csignal>
@@ -60,6 +61,54 @@ bool Waker::wait_until(const std::function<bool()>& pred, std::chrono::duration<
         std::min(deadline, std::chrono::steady_clock::now() + std::chrono::milliseconds(50));
     cv_.wait_until(lock, wake, [&] { return generation_ != seen || stop_requested(); });
   }
+}
+
+void LocalBus::Line::attach(void* reader, Deliver deliver, Waker* waker) {
+  std::unique_lock<std::shared_mutex> lock(mutex_);
+  sinks_.push_back({reader, deliver, waker});
+  wake_all(lock);
+}
+
+void LocalBus::Line::detach(void* reader) {
+  std::unique_lock<std::shared_mutex> lock(mutex_);
+  sinks_.erase(std::remove_if(sinks_.begin(), sinks_.end(),
+                              [reader](const Sink& s) { return s.reader == reader; }),
+               sinks_.end());
+  wake_all(lock);
+}
+
+void LocalBus::Line::add_writer(Waker* waker) {
+  std::unique_lock<std::shared_mutex> lock(mutex_);
+  writer_wakers_.push_back(waker);
+  wake_all(lock);
+}
+
+void LocalBus::Line::remove_writer(Waker* waker) {
+  std::unique_lock<std::shared_mutex> lock(mutex_);
+  auto it = std::find(writer_wakers_.begin(), writer_wakers_.end(), waker);
+  if (it != writer_wakers_.end()) writer_wakers_.erase(it);
+  wake_all(lock);
+}
+
+int LocalBus::Line::readers() const {
+  std::shared_lock<std::shared_mutex> lock(mutex_);
+  return static_cast<int>(sinks_.size());
+}
+
+int LocalBus::Line::writers() const {
+  std::shared_lock<std::shared_mutex> lock(mutex_);
+  return static_cast<int>(writer_wakers_.size());
+}
+
+void LocalBus::Line::wake_all(std::unique_lock<std::shared_mutex>& lock) {
+  std::vector<Waker*> wakers = writer_wakers_;
+  for (const Sink& s : sinks_) wakers.push_back(s.waker);
+  lock.unlock();
+  for (Waker* w : wakers) w->notify();
+}
+
+LocalBus::LocalBus(const std::vector<std::string>& topics) {
+  for (const std::string& t : topics) lines_.emplace(t, std::make_unique<Line>());
 }
 
 void log_qos_event(const std::string& service, const char* topic, const std::string& what) {
@@ -167,8 +216,9 @@ std::vector<std::string> run_partitions(const std::string& run_id, bool every_ru
 }
 
 Participant::Participant(int domain, const std::string& name, const std::string& qos_file,
-                         const std::string& profile, const std::vector<std::string>& partitions)
-    : name_(name) {
+                         const std::string& profile, const std::vector<std::string>& partitions,
+                         LocalBus* local)
+    : name_(name), local_(local) {
   {
     // The factory is Fast DDS's own process-wide singleton: a profiles file is loaded into it
     // once, whichever service of the process comes first.

@@ -2,8 +2,10 @@
 
 #include <pthread.h>
 
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <mutex>
 #include <sstream>
@@ -141,7 +143,7 @@ std::string Service::profile_for(const Port& port) const {
 void Service::open() {
   participant_ = std::make_unique<dds::Participant>(
       options_.domain, role_, options_.qos_file, dds::participant_profile(lockstep()),
-      dds::run_partitions(options_.run_id, kind_ == Kind::kPassive));
+      dds::run_partitions(options_.run_id, kind_ == Kind::kPassive), local_bus_);
   if (stop_.load()) participant_->waker().request_stop();
   if (kind_ != Kind::kPassive) {
     const table::TopicRow& hello = table::topic("sim/hello");
@@ -690,6 +692,7 @@ int main(int argc, char** argv, const std::string& about,
 
 int run_together(const ServiceOptions& options, const std::vector<Factory>& factories) {
   SignalStop signals;
+  std::unique_ptr<dds::LocalBus> bus;  // outlives the services, whose ports it serves
   std::vector<std::unique_ptr<Service>> services;
   try {
     for (const Factory& f : factories) {
@@ -702,6 +705,21 @@ int run_together(const ServiceOptions& options, const std::vector<Factory>& fact
   }
   std::vector<Service*> all;
   for (auto& s : services) all.push_back(s.get());
+  // In-process delivery (dds::LocalBus) when this process is the whole lockstep run: every role
+  // hosted (a swapped role's process reads and writes over DDS), without DDS Security (whose
+  // access control acts on DDS endpoints). UAV_IN_PROCESS=dds turns it off.
+  const char* in_process = std::getenv("UAV_IN_PROCESS");
+  const char* security = std::getenv("UAV_SECURITY_DIR");
+  bool whole = options.scenario.run.mode == TimeMode::kLockstep &&
+               (in_process == nullptr || std::string(in_process) != "dds") &&
+               (security == nullptr || *security == '\0');
+  for (const auto& row : table::roles()) {
+    if (!options.scenario.services.has(std::string(row.name))) continue;
+    whole = whole && std::any_of(all.begin(), all.end(),
+                                 [&](const Service* s) { return s->role() == row.name; });
+  }
+  if (whole) bus = std::make_unique<dds::LocalBus>(table::in_process_topics());
+  for (Service* s : all) s->set_local_bus(bus.get());
   signals.attach(all);
   std::vector<int> codes(services.size(), 1);
   std::vector<std::thread> threads;

@@ -47,6 +47,9 @@ inline constexpr std::string_view kAckType = "uav::msg::LockstepAck";
 std::string ack_topic(std::string_view service);
 // Every ack topic of the table, in its order.
 std::vector<std::string> ack_topics();
+// The topics a composed lockstep process delivers in-process (dds::LocalBus): the per-tick data
+// (lockstep profiles control and telemetry). Hellos, acks and latched topics stay on DDS.
+std::vector<std::string> in_process_topics();
 // Whether a topic's samples are per vehicle (each vehicle of a run has its own, keyed by
 // vehicle_id: vehicle/state, control/motors, the acks, ...) rather than of the run's world
 // (sim/clock, sim/end, sim/hello, world/*: one sample for the run, with the first vehicle's id).

@@ -6,8 +6,8 @@
 // ground truth (clearance, the metrics' sums) is taken once the tick is complete, so the
 // recorder's memory stays flat however long the run (nothing is kept per tick).
 #include <cerrno>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <cstring>
@@ -251,34 +251,43 @@ class Recorder final : public service::Service {
   void work() {
     std::unique_lock<std::mutex> lock(queue_mutex_);
     while (true) {
-      queue_cv_.wait(lock, [this] { return !queue_.empty() || quit_; });
+      queue_cv_.wait_for(lock, kBatchWait, [this] {
+        return queue_.size() >= kBatch || quit_ || (draining_ && !queue_.empty());
+      });
       if (queue_.empty() && quit_) return;
-      Job job = std::move(queue_.front());
-      queue_.pop_front();
-      ++busy_;
-      const bool failed = !write_failure_.empty();
-      lock.unlock();
-      if (!failed) {
-        try {
-          from_ = job.from;
-          job.run();
-        } catch (...) {
-          fail_writing(fatal::describe(std::current_exception()));
+      while (!queue_.empty()) {
+        Job job = std::move(queue_.front());
+        queue_.pop_front();
+        ++busy_;
+        const bool failed = !write_failure_.empty();
+        lock.unlock();
+        if (!failed) {
+          try {
+            from_ = job.from;
+            job.run();
+          } catch (...) {
+            fail_writing(fatal::describe(std::current_exception()));
+          }
         }
+        lock.lock();
+        --busy_;
       }
-      lock.lock();
-      --busy_;
-      if (queue_.empty() && busy_ == 0) drained_cv_.notify_all();
+      drained_cv_.notify_all();
     }
   }
-  // Called in a reader's callback: the job keeps the origin of the sample it records.
+  // Called in a reader's callback: the job keeps the origin of the sample it records. The
+  // writing thread is woken once a batch is queued (or by its timeout, or a drain), not for each
+  // sample: in one process that wake would be a system call in the writing service's thread,
+  // for every sample of every vehicle.
   void enqueue(std::function<void()> run) {
+    bool wake = false;
     {
       std::lock_guard<std::mutex> lock(queue_mutex_);
       if (quit_) return;  // the files are closed: a sample this late is not recorded
       queue_.push_back({std::move(run), dds::callback_origin()});
+      wake = queue_.size() == kBatch;
     }
-    queue_cv_.notify_one();
+    if (wake) queue_cv_.notify_one();
   }
   // The first write failure ends the recording and, through loop(), the run.
   void fail_writing(const std::string& why) {
@@ -337,6 +346,8 @@ class Recorder final : public service::Service {
   // Waits until every queued sample is written, then ends the writing thread.
   void drain() {
     std::unique_lock<std::mutex> lock(queue_mutex_);
+    draining_ = true;
+    queue_cv_.notify_all();
     drained_cv_.wait(lock, [this] { return quit_ || (queue_.empty() && busy_ == 0); });
     quit_ = true;
     lock.unlock();
@@ -879,6 +890,11 @@ class Recorder final : public service::Service {
   std::string write_failure_;  // the first file that could not be written, and why
   int busy_ = 0;
   bool quit_ = false;
+  bool draining_ = false;  // drain() waits: the writing thread empties the queue at once
+  // The writing thread's batch: it is woken when this many samples are queued, else after
+  // kBatchWait (the files lag the run by at most that).
+  static constexpr std::size_t kBatch = 256;
+  static constexpr std::chrono::milliseconds kBatchWait{20};
   std::thread worker_;
   service::Input<msg::SimClock>& clock_ = record<msg::SimClock>();
   service::Input<msg::VehicleState>& state_ = record<msg::VehicleState>();

@@ -27,8 +27,10 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <shared_mutex>
 #include <stdexcept>
 #include <string>
+#include <typeinfo>
 #include <vector>
 
 #include "uav/topics.hpp"
@@ -108,14 +110,81 @@ class CallbackOrigin {
   Origin previous_;
 };
 
+// In-process delivery between the services of one composed lockstep process (see
+// docs/ARCHITECTURE.md, "Composed"), as ROS 2's intra-process communication does over its
+// middleware. Fast DDS delivers in-process through its whole reliable protocol (history, a
+// heartbeat and an acknowledgement per sample, a copy and a deserialisation per reader): about 10
+// us of CPU per sample and reader, 180 deliveries a tick with ten vehicles. On a topic the bus
+// carries, a writer hands each sample to the readers of the process itself, in its own thread (as
+// Fast DDS does there too), and writes it to DDS only when a reader outside the process matched
+// (a viewer, an observer); a reader of such a topic has no DDS reader. The process decides which
+// topics (table::in_process_topics()) and when (every role of the run hosted, lockstep, no DDS
+// Security); the samples, their order and every count stay those of DDS.
+class LocalBus {
+ public:
+  // Hands `sample` (a const Msg*) to `reader` (its Reader<Msg>), naming its writer.
+  using Deliver = void (*)(void* reader, const void* sample, const Origin& from);
+
+  // One topic: its readers in the process, and how many writers it has there.
+  class Line {
+   public:
+    void attach(void* reader, Deliver deliver, Waker* waker);
+    void detach(void* reader);
+    void add_writer(Waker* waker);
+    void remove_writer(Waker* waker);
+    int readers() const;
+    int writers() const;
+    // To every reader, in the writer's thread; a reader is never detached while it runs.
+    void deliver(const void* sample, const Origin& from) const {
+      std::shared_lock<std::shared_mutex> lock(mutex_);
+      for (const Sink& s : sinks_) s.deliver(s.reader, sample, from);
+    }
+    const std::type_info* type = nullptr;  // of the first port that took this line
+
+   private:
+    struct Sink {
+      void* reader;
+      Deliver deliver;
+      Waker* waker;  // of the reader's service
+    };
+    // Wakes every port's service: readiness waits for these counts as for DDS matches.
+    void wake_all(std::unique_lock<std::shared_mutex>& lock);
+    mutable std::shared_mutex mutex_;
+    std::vector<Sink> sinks_;
+    std::vector<Waker*> writer_wakers_;  // one per writer, of its service
+  };
+
+  explicit LocalBus(const std::vector<std::string>& topics);
+  // The line of `topic` for a port of type Msg, or nullptr when the bus does not carry it.
+  template <typename Msg>
+  Line* line(const std::string& topic) {
+    auto it = lines_.find(topic);
+    if (it == lines_.end()) return nullptr;
+    Line* l = it->second.get();
+    std::lock_guard<std::mutex> lock(types_mutex_);
+    if (l->type == nullptr) l->type = &typeid(Msg);
+    if (*l->type != typeid(Msg)) {
+      throw std::logic_error("in-process topic " + topic + ": ports of two types (" +
+                             l->type->name() + ", " + typeid(Msg).name() + ")");
+    }
+    return l;
+  }
+
+ private:
+  std::map<std::string, std::unique_ptr<Line>> lines_;  // fixed at construction
+  std::mutex types_mutex_;
+};
+
 class Participant {
  public:
   // Loads the XML profiles (once per file) and joins `domain` with the participant profile
   // `profile` of that file. Its publisher and subscriber join `partitions` (none: the default
   // partition only).
+  // `local`: the in-process bus its readers and writers use for the topics it carries (none:
+  // DDS for every topic).
   Participant(int domain, const std::string& name, const std::string& qos_file,
               const std::string& profile = "uav_participant",
-              const std::vector<std::string>& partitions = {});
+              const std::vector<std::string>& partitions = {}, LocalBus* local = nullptr);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -142,6 +211,7 @@ class Participant {
   fdds::Subscriber* subscriber() { return subscriber_; }
   const std::string& name() const { return name_; }
   Waker& waker() { return waker_; }
+  LocalBus* local_bus() const { return local_; }
 
   // The writer or reader profile this participant uses for the profile `name`: over hosts
   // (participant profile uav_participant_hosts) `name`_hosts where the file has one (control,
@@ -154,6 +224,7 @@ class Participant {
   std::string name_;
   std::string variant_;  // "_hosts" over hosts, else empty
   Waker waker_;
+  LocalBus* local_ = nullptr;
   // Logs the participants DDS Security refuses (dds.cpp); unset before the participant goes.
   std::unique_ptr<fdds::DomainParticipantListener> listener_;
   fdds::DomainParticipant* participant_ = nullptr;
@@ -167,15 +238,18 @@ template <typename Msg>
 class Writer : public fdds::DataWriterListener {
  public:
   Writer(Participant& p, const std::string& profile, const std::string& topic = Topic<Msg>::kName)
-      : participant_(p), topic_(topic) {
+      : participant_(p), topic_(topic), origin_(p.origin()) {
     const std::string used = p.writer_profile(profile);
     writer_ = p.publisher()->create_datawriter_with_profile(p.topic<Msg>(topic_), used, this);
     if (writer_ == nullptr) {
       throw DdsError(p.name() + ": cannot create a writer on " + topic_ + " with QoS profile '" +
                      used + "' (missing profile, or not permitted)");
     }
+    if (p.local_bus() != nullptr) line_ = p.local_bus()->line<Msg>(topic_);
+    if (line_ != nullptr) line_->add_writer(&p.waker());
   }
   ~Writer() override {
+    if (line_ != nullptr) line_->remove_writer(&participant_.waker());
     if (writer_ != nullptr) {
       writer_->set_listener(nullptr);
       participant_.publisher()->delete_datawriter(writer_);
@@ -196,17 +270,22 @@ class Writer : public fdds::DataWriterListener {
   Writer& operator=(const Writer&) = delete;
 
   void write(Msg& sample) {
+    if (line_ != nullptr) {
+      // In-process readers first; DDS only for the readers outside the process.
+      line_->deliver(&sample, origin_);
+      if (dds_matched() == 0) {
+        ++written_;
+        return;
+      }
+    }
     if (!writer_->write(&sample)) {
       throw DdsError(participant_.name() + ": write on " + topic_ + " failed");
     }
     ++written_;
   }
   std::uint64_t written() const { return written_; }
-  int matched() const {
-    fdds::PublicationMatchedStatus s;
-    writer_->get_publication_matched_status(s);
-    return s.current_count;
-  }
+  // Its readers: over DDS, and in the process (LocalBus).
+  int matched() const { return dds_matched() + (line_ != nullptr ? line_->readers() : 0); }
   // Blocks until every matched reliable reader acknowledged what was written.
   bool flush(double timeout_s) {
     const auto sec = static_cast<std::int32_t>(timeout_s);
@@ -217,8 +296,15 @@ class Writer : public fdds::DataWriterListener {
   const char* topic_name() const { return topic_.c_str(); }
 
  private:
+  int dds_matched() const {
+    fdds::PublicationMatchedStatus s;
+    writer_->get_publication_matched_status(s);
+    return s.current_count;
+  }
   Participant& participant_;
   std::string topic_;
+  Origin origin_;                   // this participant's, for in-process readers
+  LocalBus::Line* line_ = nullptr;  // the in-process readers of the topic, if carried
   fdds::DataWriter* writer_ = nullptr;
   std::uint64_t written_ = 0;
 };
@@ -253,6 +339,11 @@ class Reader : public fdds::DataReaderListener {
         wake_(std::move(wake)),
         depth_(inbox_depth),
         keyed_(keyed) {
+    if (p.local_bus() != nullptr) line_ = p.local_bus()->line<Msg>(topic_);
+    if (line_ != nullptr) {
+      line_->attach(this, &Reader::deliver_local, &p.waker());
+      return;
+    }
     const std::string used = p.reader_profile(profile);
     reader_ = p.subscriber()->create_datareader_with_profile(p.topic<Msg>(topic_), used, this);
     if (reader_ == nullptr) {
@@ -261,6 +352,7 @@ class Reader : public fdds::DataReaderListener {
     }
   }
   ~Reader() override {
+    if (line_ != nullptr) line_->detach(this);
     if (reader_ != nullptr) {
       reader_->set_listener(nullptr);
       participant_.subscriber()->delete_datareader(reader_);
@@ -275,34 +367,7 @@ class Reader : public fdds::DataReaderListener {
     bool any = false;
     while (reader->take_next_sample(&sample, &info) == ReturnCode::RETCODE_OK) {
       if (!info.valid_data) continue;
-      if (const std::string why = validate::invalid_reason(sample, topic_); !why.empty()) {
-        refuse(why);
-        continue;
-      }
-      any = any || !wake_ || wake_(sample);
-      ++received_;
-      if (filter_ && !filter_(sample)) continue;
-      if (callback_) {
-        // A handler's exception must not reach the writer: in one process, DDS runs this
-        // listener in the writing service's thread.
-        try {
-          const CallbackOrigin origin(origin_of(info));
-          callback_(sample);
-        } catch (const std::exception& e) {
-          participant_.waker().fail("handling " + topic_ + ": " + e.what());
-        } catch (...) {
-          participant_.waker().fail("handling " + topic_ +
-                                    ": an exception that is not a std::exception");
-        }
-      } else {
-        std::lock_guard<std::mutex> lock(mutex_);
-        Inbox& box = inbox(keyed_ ? sample.vehicle_id() : 0);
-        box.samples.push_back({++arrived_, sample});
-        if (box.samples.size() > depth_) {
-          if (box.samples.front().first > box.handed) ++superseded_;  // dropped, never taken
-          box.samples.pop_front();
-        }
-      }
+      any = accept(sample, origin_of(info)) || any;
     }
     if (any) participant_.waker().notify();
   }
@@ -335,7 +400,9 @@ class Reader : public fdds::DataReaderListener {
         "a writer offers incompatible QoS (policy id " + std::to_string(s.last_policy_id) + ")");
   }
 
+  // Its writers: over DDS, or, on a topic the process carries itself, in the process.
   int matched() const {
+    if (line_ != nullptr) return line_->writers();
     fdds::SubscriptionMatchedStatus s;
     reader_->get_subscription_matched_status(s);
     return s.current_count;
@@ -399,6 +466,49 @@ class Reader : public fdds::DataReaderListener {
   const char* topic_name() const { return topic_.c_str(); }
 
  private:
+  // One sample, from DDS or from a writer of the process: validated, counted, then to the
+  // callback or the inbox. True when it wakes the service's wait loop.
+  bool accept(const Msg& sample, const Origin& from) {
+    if (const std::string why = validate::invalid_reason(sample, topic_); !why.empty()) {
+      refuse(why);
+      return false;
+    }
+    const bool wakes = !wake_ || wake_(sample);
+    ++received_;
+    if (filter_ && !filter_(sample)) return wakes;
+    if (callback_) {
+      // A handler's exception must not reach the writer: in one process, the listener runs in
+      // the writing service's thread.
+      try {
+        const CallbackOrigin origin(from);
+        callback_(sample);
+      } catch (const std::exception& e) {
+        participant_.waker().fail("handling " + topic_ + ": " + e.what());
+      } catch (...) {
+        participant_.waker().fail("handling " + topic_ +
+                                  ": an exception that is not a std::exception");
+      }
+    } else {
+      std::lock_guard<std::mutex> lock(mutex_);
+      Inbox& box = inbox(keyed_ ? sample.vehicle_id() : 0);
+      box.samples.push_back({++arrived_, sample});
+      if (box.samples.size() > depth_) {
+        if (box.samples.front().first > box.handed) ++superseded_;  // dropped, never taken
+        box.samples.pop_front();
+      }
+    }
+    return wakes;
+  }
+  // One sample at a time, whichever writer's thread it comes from, as DDS calls a listener.
+  static void deliver_local(void* reader, const void* sample, const Origin& from) {
+    auto* self = static_cast<Reader*>(reader);
+    bool wakes = false;
+    {
+      std::lock_guard<std::mutex> lock(self->local_mutex_);
+      wakes = self->accept(*static_cast<const Msg*>(sample), from);
+    }
+    if (wakes) self->participant_.waker().notify();
+  }
   // Counts a refused sample; logs at most once per second, with the count since the last log.
   void refuse(const std::string& why) {
     ++refused_;
@@ -435,6 +545,8 @@ class Reader : public fdds::DataReaderListener {
   Wake wake_;
   std::size_t depth_;
   bool keyed_;
+  LocalBus::Line* line_ = nullptr;  // a topic the process carries: no DDS reader
+  std::mutex local_mutex_;          // held while a writer of the process delivers
   fdds::DataReader* reader_ = nullptr;
   mutable std::mutex mutex_;
   std::map<std::uint32_t, Inbox> inboxes_;  // by vehicle_id (keyed), else one

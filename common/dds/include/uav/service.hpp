@@ -360,6 +360,8 @@ class Service {
   // The program its hello names (default: this process's executable; the composed process names
   // the executable whose service it hosts).
   void set_executable(std::string name) { executable_ = std::move(name); }
+  // The composed process's in-process bus (dds::LocalBus), shared by its services; before run().
+  void set_local_bus(dds::LocalBus* bus) { local_bus_ = bus; }
   // Every port, in declaration order (the skeleton's own included).
   std::vector<Port> ports();
   // The ports block of --help.
@@ -565,6 +567,7 @@ class Service {
   std::map<dds::Origin, Incarnation> incarnations_;
   // Declared last among the DDS parts so it goes first: the ports' entities belong to it.
   std::unique_ptr<dds::Participant> participant_;
+  dds::LocalBus* local_bus_ = nullptr;
   std::unique_ptr<dds::Writer<msg::ServiceHello>> hello_writer_;
   std::unique_ptr<dds::Reader<msg::ServiceHello>> hello_reader_;
 };
