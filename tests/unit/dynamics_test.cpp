@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -16,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "dynamics/parallel.hpp"
 #include "dynamics/rigid_body.hpp"
 #include "uav/math.hpp"
 #include "uav/rotors.hpp"
@@ -821,6 +823,61 @@ TEST(RigidBodyTest, SubstepsConvergeOnTheReference) {
   }
   // (measured 3.7e-5, 2.2e-6, 1.4e-7 and 8.5e-9 rad)
   EXPECT_LT(previous, 1e-8);
+}
+
+// Several vehicles of a tick integrated side by side (dynamics' ParallelJobs).
+TEST(ParallelJobsTest, BodiesSteppedOnSeveralThreadsEndBitIdenticalToOneThread) {
+  // GIVEN seven differently commanded bodies, twice
+  const auto make = [] {
+    std::vector<RigidBody> bodies;
+    for (int i = 0; i < 7; ++i) {
+      VehicleConfig c;
+      c.initial_position_m = {1.0 * i, 0.0, 2.0};
+      bodies.emplace_back(c);
+      const double t = (0.22 + 0.01 * i) * kGravity;
+      bodies.back().set_motor_thrusts({t, t * 1.01, t, t * 0.99});
+    }
+    return bodies;
+  };
+  std::vector<RigidBody> serial = make(), parallel = make();
+  // WHEN one set takes 100 ticks one body after the other and the other on three threads
+  ParallelJobs one(1), three(3);
+  ASSERT_EQ(three.threads(), 3u);
+  for (int k = 0; k < 100; ++k) {
+    one.run(serial.size(), [&](std::size_t i) { serial[i].step(0.01); });
+    three.run(parallel.size(), [&](std::size_t i) { parallel[i].step(0.01); });
+  }
+  // THEN every body's state is bit-identical, and they differ from each other (they moved)
+  for (std::size_t i = 0; i < serial.size(); ++i) {
+    EXPECT_TRUE(bit_identical(serial[i].state(), parallel[i].state())) << "body " << i;
+  }
+  EXPECT_FALSE(bit_identical(parallel[0].state(), parallel[6].state()));
+}
+
+TEST(ParallelJobsTest, EveryJobRunsOnceAndTheFirstFailureIsRethrown) {
+  ParallelJobs jobs(2);
+  std::vector<std::atomic<int>> ran(50);
+  // WHEN 50 jobs run, jobs 7 and 30 throwing
+  try {
+    jobs.run(ran.size(), [&](std::size_t i) {
+      ++ran[i];
+      if (i == 7 || i == 30) throw std::runtime_error("job " + std::to_string(i));
+    });
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    // THEN the lowest-numbered failure is rethrown
+    EXPECT_STREQ(e.what(), "job 7");
+  }
+  // and every job still ran exactly once; the pool runs the next batch as usual
+  for (std::size_t i = 0; i < ran.size(); ++i) EXPECT_EQ(ran[i].load(), 1) << i;
+  std::atomic<int> sum{0};
+  jobs.run(10, [&](std::size_t i) { sum += static_cast<int>(i); });
+  EXPECT_EQ(sum.load(), 45);
+  // and the thread count is one per job at most, one per core by default
+  EXPECT_EQ(ParallelJobs::count_for(1, 0), 1u);
+  EXPECT_EQ(ParallelJobs::count_for(10, 4), 4u);
+  EXPECT_EQ(ParallelJobs::count_for(3, 8), 3u);
+  EXPECT_GE(ParallelJobs::count_for(10, 0), 1u);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // quadrotor's rigid body under the four rotor thrusts.
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -10,6 +11,7 @@
 #include <set>
 #include <thread>
 
+#include "dynamics/parallel.hpp"
 #include "dynamics/rigid_body.hpp"
 #include "dynamics/wind.hpp"
 #include "uav/convert.hpp"
@@ -61,9 +63,22 @@ class DynamicsService final : public service::Service {
       v->on_ground = v->body.lowest_point_m() <= 0.0;  // started on its feet: no touchdown
       vehicles_.push_back(std::move(v));
     }
+    jobs_.emplace(ParallelJobs::count_for(vehicles_.size(), threads_wanted()));
   }
 
  private:
+  // UAV_DYNAMICS_THREADS: the threads that integrate the vehicles (0 or unset: one per core).
+  static std::size_t threads_wanted() {
+    const char* v = std::getenv("UAV_DYNAMICS_THREADS");
+    if (v == nullptr || *v == '\0') return 0;
+    char* end = nullptr;
+    const long n = std::strtol(v, &end, 10);
+    if (*end != '\0' || n < 0 || n > 1024) {
+      throw std::invalid_argument(std::string("UAV_DYNAMICS_THREADS=") + v +
+                                  ": expected a thread count from 0 (one per core) to 1024");
+    }
+    return static_cast<std::size_t>(n);
+  }
   int loop() override {
     // Readiness: every other service of the run (and every observer) answers -1.
     for (const auto& name : run_services()) {
@@ -159,7 +174,8 @@ class DynamicsService final : public service::Service {
           }
         }
       }
-      for (auto& v : vehicles_) v->body.step(dt);
+      // The vehicles' bodies are independent systems: integrated side by side, same result.
+      jobs_->run(vehicles_.size(), [&](std::size_t i) { vehicles_[i]->body.step(dt); });
       if (wind_) wind_->step();
       // The master's step: publishing the tick and integrating it, waiting excluded.
       timing().step_s +=
@@ -416,6 +432,7 @@ class DynamicsService final : public service::Service {
   // Per role, the newest tick each vehicle answered on its ack topic.
   std::map<std::string, std::map<std::uint32_t, std::int64_t>> answered_;
   std::vector<std::unique_ptr<Vehicle>> vehicles_;
+  std::optional<ParallelJobs> jobs_;  // integrates the vehicles of a tick, one thread per core
   service::Output<msg::SimClock>& clock_ = output<msg::SimClock>("each tick; end_of_run last");
   service::Output<msg::VehicleState>& state_ = output<msg::VehicleState>("each tick");
   service::Output<msg::SimEvent>& events_ =
