@@ -16,6 +16,11 @@ def csvs(d):
     return sorted(f for f in os.listdir(d) if f.endswith(".csv"))
 
 
+def log(out):
+    with open(os.path.join(out, "logs", "composed.log")) as f:
+        return f.read()
+
+
 class Modes(unittest.TestCase):
     def same(self, a, b):
         self.assertEqual(csvs(a), csvs(b))
@@ -36,6 +41,10 @@ class Modes(unittest.TestCase):
                     "target=" + os.path.join(harness.BIN, "uav_target_planner"))
         self.same(separate, composed)
         self.same(separate, swapped)
+        # The whole run in one process delivered its per-tick topics in-process; with a role
+        # swapped out, every topic went over DDS.
+        self.assertIn("go in-process", log(composed))
+        self.assertIn("every topic over DDS", log(swapped))
         m = harness.metrics(composed)
         print("scenario 3, 12 s: real-time factor separate %.1f, composed %.1f" %
               (harness.metrics(separate)["real_time_factor"], m["real_time_factor"]))

@@ -718,7 +718,15 @@ int run_together(const ServiceOptions& options, const std::vector<Factory>& fact
     whole = whole && std::any_of(all.begin(), all.end(),
                                  [&](const Service* s) { return s->role() == row.name; });
   }
-  if (whole) bus = std::make_unique<dds::LocalBus>(table::in_process_topics());
+  if (whole) {
+    bus = std::make_unique<dds::LocalBus>(table::in_process_topics());
+    std::cerr << "uav_composed: the per-tick topics (" << table::in_process_topics().size()
+              << ") go in-process; hellos, acks and latched topics over DDS" << std::endl;
+  } else {
+    std::cerr << "uav_composed: every topic over DDS (in-process delivery needs a lockstep run "
+                 "of which this process plays every role, without DDS Security)"
+              << std::endl;
+  }
   for (Service* s : all) s->set_local_bus(bus.get());
   signals.attach(all);
   std::vector<int> codes(services.size(), 1);
