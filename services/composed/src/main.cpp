@@ -1,6 +1,8 @@
-// uav_composed: every service of a run in one process, one thread each, over the same topics and
-// QoS (Fast DDS delivers between them in-process). deploy/run.sh --composed starts it for every
-// role whose executable is one of ours; a role swapped for another program runs on its own.
+// uav_composed: every service of a run in one process, one thread each, over the same topics.
+// When it plays every role of a lockstep run, the per-tick topics go in-process (dds::LocalBus)
+// and the rest over DDS with the same QoS; otherwise every topic goes over DDS. deploy/run.sh
+// --composed starts it for every role whose executable is one of ours; a role swapped for
+// another program runs on its own.
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -47,7 +49,9 @@ namespace {
 
 const char* kAbout =
     "uav_composed: the services of a run in one process, one thread each, over the same topics\n"
-    "and QoS as separate processes; the recording of a lockstep run is the same bytes.\n"
+    "as separate processes; the recording of a lockstep run is the same bytes. When it plays\n"
+    "every role of a lockstep run, the per-tick topics go in-process and the rest over DDS\n"
+    "(UAV_IN_PROCESS=dds: every topic over DDS); otherwise every topic goes over DDS.\n"
     "It plays every role of the scenario whose executable it can host, or those of --roles.\n";
 
 std::vector<uav::service::Factory> hosted() {
