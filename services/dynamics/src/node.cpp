@@ -31,7 +31,8 @@ const char* kAbout =
     "vehicle.motor_timeout_s, then stop until a new one comes (an ESC re-arming).\n"
     "The ground is the plane z = 0; a ground contact faster than vehicle.crash_speed_mps\n"
     "or any obstacle, walker or other vehicle contact is a crash, told on sim/events.\n"
-    "It integrates every vehicle of the run (the scenario's vehicles:), each its own body.\n"
+    "It integrates every vehicle of the run (the scenario's vehicles:), each its own body,\n"
+    "on one thread per core (UAV_DYNAMICS_THREADS=N: N threads); the same bits on any count.\n"
     "Wind (the wind: section): a mean plus Dryden gusts, seeded, applied through the drag and\n"
     "published on world/wind each tick.\n";
 
