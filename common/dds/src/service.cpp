@@ -719,8 +719,9 @@ int run_together(const ServiceOptions& options, const std::vector<Factory>& fact
                                  [&](const Service* s) { return s->role() == row.name; });
   }
   if (whole) {
-    bus = std::make_unique<dds::LocalBus>(table::in_process_topics());
-    std::cerr << "uav_composed: the per-tick topics (" << table::in_process_topics().size()
+    const std::vector<std::string> topics = table::in_process_topics();
+    bus = std::make_unique<dds::LocalBus>(topics);
+    std::cerr << "uav_composed: the per-tick topics (" << topics.size()
               << ") go in-process; hellos, acks and latched topics over DDS" << std::endl;
   } else {
     std::cerr << "uav_composed: every topic over DDS (in-process delivery needs a lockstep run "

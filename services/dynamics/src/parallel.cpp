@@ -23,19 +23,6 @@ std::size_t ParallelJobs::count_for(std::size_t jobs, std::size_t wanted) {
 }
 
 void ParallelJobs::run(std::size_t n, const std::function<void(std::size_t)>& job) {
-  if (workers_.empty() || n <= 1) {
-    // No hand-over: the exception of the first job that throws, after every job ran.
-    std::exception_ptr first;
-    for (std::size_t i = 0; i < n; ++i) {
-      try {
-        job(i);
-      } catch (...) {
-        if (!first) first = std::current_exception();
-      }
-    }
-    if (first) std::rethrow_exception(first);
-    return;
-  }
   {
     std::lock_guard<std::mutex> lock(mutex_);
     job_ = &job;
@@ -45,7 +32,7 @@ void ParallelJobs::run(std::size_t n, const std::function<void(std::size_t)>& jo
     errors_.assign(n, nullptr);
     ++generation_;
   }
-  start_.notify_all();
+  if (!workers_.empty()) start_.notify_all();
   take_jobs();
   std::unique_lock<std::mutex> lock(mutex_);
   done_.wait(lock, [this] { return finished_ == count_; });

@@ -256,7 +256,8 @@ class Writer : public fdds::DataWriterListener {
     }
   }
   // Readiness waits for writers to match their readers too: wake it.
-  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus&) override {
+  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& s) override {
+    dds_readers_.store(s.current_count);
     participant_.waker().notify();
   }
   // Incompatible QoS is reported, not left as a silent non-match.
@@ -273,7 +274,7 @@ class Writer : public fdds::DataWriterListener {
     if (line_ != nullptr) {
       // In-process readers first; DDS only for the readers outside the process.
       line_->deliver(&sample, origin_);
-      if (dds_matched() == 0) {
+      if (dds_readers_.load() == 0) {
         ++written_;
         return;
       }
@@ -305,6 +306,9 @@ class Writer : public fdds::DataWriterListener {
   std::string topic_;
   Origin origin_;                   // this participant's, for in-process readers
   LocalBus::Line* line_ = nullptr;  // the in-process readers of the topic, if carried
+  // Its DDS readers, as the match callback last told: what write() asks of a carried topic,
+  // without querying the status each sample.
+  std::atomic<int> dds_readers_{0};
   fdds::DataWriter* writer_ = nullptr;
   std::uint64_t written_ = 0;
 };
