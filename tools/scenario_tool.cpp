@@ -1,5 +1,7 @@
 // uav_scenario: validates a scenario file and prints what deploy/run.sh needs from it.
-//   uav_scenario check FILE      exit 0 if valid; else the error (file, key, value, range), exit 2.
+//   uav_scenario check FILE      exit 0 if valid (what is valid but likely not meant, such as wind
+//                                on a vehicle without drag, as warnings on stderr); else the
+//                                error (file, key, value, range), exit 2.
 //                                With obstacles it also checks the geometry: the target's start
 //                                and goal and the vehicle's start clear of every obstacle and
 //                                inside target.bounds, and a planned target's goal reachable (it
@@ -17,6 +19,7 @@
 //                                required, answers ticks, meaning
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -119,7 +122,18 @@ int derive(int argc, char** argv) {
   // Checked exactly as a file is (the same loader, the same geometry checks), before it exists.
   const std::string label = file + " with the overrides";
   try {
-    check_geometry(uav::Scenario::parse(emitter.c_str(), label));
+    const uav::Scenario derived = uav::Scenario::parse(emitter.c_str(), label);
+    check_geometry(derived);
+    // The file's own warnings were told by `check`: only what the overrides bring.
+    const std::vector<std::string> before = original.warnings();
+    for (const std::string& w : derived.warnings()) {
+      const std::string as_file = w.substr(0, label.size()) == label
+                                      ? file + w.substr(label.size())
+                                      : w;
+      if (std::find(before.begin(), before.end(), as_file) == before.end()) {
+        std::cerr << "warning: " << w << "\n";
+      }
+    }
   } catch (const uav::ParamError& e) {
     std::cerr << "invalid scenario: " << e.what() << "\n";
     return 2;
@@ -180,6 +194,7 @@ int run(int argc, char** argv) {
       std::cerr << "invalid scenario: " << e.what() << "\n";
       return 2;
     }
+    for (const std::string& w : s.warnings()) std::cerr << "warning: " << w << "\n";
     return 0;
   } else if (command == "services") {
     for (const auto& row : uav::table::roles()) {

@@ -44,7 +44,12 @@ Schema run_schema(RunConfig& c) {
 
 Schema vehicle_schema(VehicleConfig& c) {
   Schema s("vehicle");
-  s.number("mass_kg", &c.mass_kg, 0.05, 50.0, "kg", "total mass m")
+  s.choice("preset", &c.preset,
+           {{"none", VehicleConfig::Preset::kNone},
+            {"hummingbird", VehicleConfig::Preset::kHummingbird},
+            {"crazyflie", VehicleConfig::Preset::kCrazyflie}},
+           "RotorPy's published airframe figures, set first; the section's keys override them")
+      .number("mass_kg", &c.mass_kg, 0.01, 50.0, "kg", "total mass m")
       .vector("inertia_kgm2", &c.inertia_kgm2, 1e-5, 10.0, "kg m^2",
               "principal inertia Jxx, Jyy, Jzz about the centre of mass, body frame")
       .number("arm_length_m", &c.arm_length_m, 0.02, 2.0, "m", "centre to each rotor (X frame)")
@@ -64,15 +69,21 @@ Schema vehicle_schema(VehicleConfig& c) {
       .number("crash_speed_mps", &c.crash_speed_mps, 0.1, 50.0, "m/s",
               "a ground contact faster than this is a crash (any obstacle contact is one)")
       .number("motor_time_constant_s", &c.motor_time_constant_s, 0.0, 1.0, "s",
-              "first-order motor lag of the thrust behind its command (0: none)")
+              "tau_m: the rotor speeds lag their command, dw/dt = (w_cmd - w) / tau_m, thrust "
+              "k_f w^2 (RotorPy; 0: none)")
       .vector("drag_linear", &c.drag_linear, 0.0, 100.0, "N/(m/s)",
-              "body drag -k v per body axis x, y, z (0: none)")
+              "body drag -k v per body axis x, y, z (not in RotorPy; 0: none)")
       .vector("drag_quadratic", &c.drag_quadratic, 0.0, 100.0, "N/(m/s)^2",
-              "body drag -k |v| v per body axis x, y, z (0: none)")
+              "c_Dx, c_Dy, c_Dz: parasitic drag -|v| diag(c_D) v on the body airspeed v "
+              "(RotorPy; 0: none)")
       .number("rotor_drag_kd", &c.rotor_drag_kd, 0.0, 0.1, "N/(m/s)/(rad/s)",
-              "rotor drag, horizontal: -k_d (sum of rotor speeds) v (0: none)")
+              "k_d: rotor drag in the rotor plane, -k_d w_i v_i at each hub (RotorPy; 0: none)")
       .number("rotor_drag_kz", &c.rotor_drag_kz, 0.0, 0.1, "N/(m/s)/(rad/s)",
-              "rotor drag, vertical: -k_z (sum of rotor speeds) v_z (0: none)")
+              "k_z: rotor drag along the rotor axis, -k_z w_i v_i,z at each hub (RotorPy; 0: none)")
+      .number("translational_lift_kh", &c.translational_lift_kh, 0.0, 1.0, "N/(m/s)^2",
+              "k_h: each rotor's thrust plus k_h (v_i,x^2 + v_i,y^2) (RotorPy; 0: none)")
+      .number("flapping_moment_kflap", &c.flapping_moment_kflap, 0.0, 0.01, "N m/(m/s)/(rad/s)",
+              "k_flap: a moment -k_flap w_i (v_i x e_z) at each hub (RotorPy; 0: none)")
       .flag("ground_effect", &c.ground_effect,
             "thrust times 1 / (1 - (R / 4 z)^2) near the ground (Cheeseman-Bennett)")
       .number("rotor_radius_m", &c.rotor_radius_m, 0.005, 1.0, "m",
@@ -740,6 +751,58 @@ std::uint32_t Scenario::period_ticks(const std::string& role) const {
   return static_cast<std::uint32_t>(std::llround(run.rate_hz / rate_hz(role)));
 }
 
+std::vector<std::string> Scenario::warnings() const {
+  std::vector<std::string> out;
+  if (wind.enabled() && !vehicle.feels_air()) {
+    out.push_back(file + ": the wind section sets wind.mean_mps = [" +
+                  format_number(wind.mean_mps[0]) + ", " + format_number(wind.mean_mps[1]) + ", " +
+                  format_number(wind.mean_mps[2]) + "] and wind.gust_sigma_mps = " +
+                  format_number(wind.gust_sigma_mps) +
+                  ", but the vehicle has no term the air acts through (vehicle.drag_quadratic, "
+                  "drag_linear, rotor_drag_kd, rotor_drag_kz, translational_lift_kh and "
+                  "flapping_moment_kflap are all 0): the wind changes nothing (set them, or "
+                  "vehicle.preset: hummingbird)");
+  }
+  return out;
+}
+
+void VehicleConfig::apply_preset(Preset p) {
+  preset = p;
+  if (p == Preset::kHummingbird) {
+    // RotorPy's AscTec Hummingbird (rotorpy/vehicles/hummingbird_params.py).
+    mass_kg = 0.500;
+    inertia_kgm2 = {3.65e-3, 3.68e-3, 7.03e-3};
+    arm_length_m = 0.17;
+    thrust_coefficient = 5.57e-06;
+    torque_coefficient = 1.36e-07;
+    max_motor_thrust_n = thrust_coefficient * 1500.0 * 1500.0;  // rotor_speed_max 1500 rad/s
+    drag_quadratic = {0.5e-2, 0.5e-2, 1e-2};
+    rotor_drag_kd = 1.19e-04;
+    rotor_drag_kz = 2.32e-04;
+    translational_lift_kh = 3.39e-3;
+    flapping_moment_kflap = 0.0;
+    motor_time_constant_s = 0.005;
+    rotor_radius_m = 0.10;
+  } else if (p == Preset::kCrazyflie) {
+    // RotorPy's Crazyflie 2.0 (rotorpy/vehicles/crazyflie_params.py; Forster 2015).
+    mass_kg = 0.03;
+    // RotorPy's Izz, 2.89e-5, exceeds Ixx + Iyy, which no rigid body can (Izz <= Ixx + Iyy): the
+    // nearest inertia a body can have, a flat plate's.
+    inertia_kgm2 = {1.43e-5, 1.43e-5, 1.43e-5 + 1.43e-5};
+    arm_length_m = 0.043;
+    thrust_coefficient = 2.3e-08;
+    torque_coefficient = 7.8e-10;
+    max_motor_thrust_n = thrust_coefficient * 2500.0 * 2500.0;  // rotor_speed_max 2500 rad/s
+    drag_quadratic = {0.0, 0.0, 0.0};
+    rotor_drag_kd = 10.2506e-07;
+    rotor_drag_kz = 7.553e-07;
+    translational_lift_kh = 0.0;
+    flapping_moment_kflap = 0.0;
+    motor_time_constant_s = 0.072;
+    rotor_radius_m = 0.0225;  // not in RotorPy's file: Bitcraze's 45 mm propeller
+  }
+}
+
 VehicleSpec Scenario::vehicle_spec(std::size_t i) const {
   if (!vehicles.empty()) return vehicles.at(i);
   if (i != 0) throw std::out_of_range("a run of one vehicle has no vehicle " + std::to_string(i));
@@ -826,7 +889,13 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
     }
   }
   run_schema(s.run).apply(root["run"], file);
-  vehicle_schema(s.vehicle).apply(root["vehicle"], file);
+  {
+    // The preset first, then every key of the section over it.
+    VehicleConfig probe = s.vehicle;
+    vehicle_schema(probe).apply(root["vehicle"], file);
+    s.vehicle.apply_preset(probe.preset);
+    vehicle_schema(s.vehicle).apply(root["vehicle"], file);
+  }
   target_schema(s.target).apply(root["target"], file);
   controller_schema(s.controller).apply(root["controller"], file);
   sensors_schema(s.sensors).apply(root["sensors"], file);

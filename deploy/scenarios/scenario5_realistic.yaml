@@ -1,6 +1,8 @@
 # Scenario 5 (report 6.2, beyond the ideal plant and ideal sensing): scenario 3's world and
-# method with every effect on. The plant: a 5 ms motor lag, body drag and rotor drag (RotorPy's
-# Hummingbird figures) and the ground effect; a 3 m/s crosswind with Dryden gusts of sigma 1 m/s.
+# method with every effect on. The plant: RotorPy's AscTec Hummingbird (vehicle.preset: its
+# mass, inertia, arm, rotor coefficients and limits, a 5 ms lag on the rotor speeds, parasitic
+# and rotor drag, translational lift; docs/ARCHITECTURE.md, "The plant") and the ground effect; a
+# 3 m/s crosswind with Dryden gusts of sigma 1 m/s.
 # The sensing: a 200 Hz IMU with white noise and bias random walks (PX4's ADIS16448 figures), a
 # 20 Hz position fix with 3-5 cm noise measured 50 ms before it arrives, a 50 Hz altimeter, and
 # time-of-flight beams (2 cm noise, signal and sigma fails). The controller and the avoidance fly
@@ -13,17 +15,10 @@ run:
   seed: 5678
 
 vehicle:
-  mass_kg: 1.0
-  inertia_kgm2: [0.0123, 0.0123, 0.0224]
-  arm_length_m: 0.2
-  max_motor_thrust_n: 6.0
-  radius_m: 0.35
+  preset: hummingbird   # 0.5 kg, 0.17 m arms, 10 cm rotors up to 1500 rad/s (12.5 N each)
+  radius_m: 0.35        # the clearance radius: rotor tips at 0.27 m, plus a margin
   initial_position_m: [-1.6, 0.3, 0.2]
   initial_yaw_rad: 0.0
-  motor_time_constant_s: 0.005
-  drag_quadratic: [0.005, 0.005, 0.01]
-  rotor_drag_kd: 1.19e-4
-  rotor_drag_kz: 2.32e-4
   ground_effect: true
 
 target:

@@ -91,6 +91,62 @@ TEST(Params, DefaultsLoad) {
   EXPECT_DOUBLE_EQ(s.controller.height_m, 1.5);
 }
 
+TEST(Params, APresetSetsRotorPysAirframeAndTheSectionOverridesIt) {
+  // GIVEN the Hummingbird preset with one key of the section set after it (and one before it:
+  // the order in the file does not matter)
+  const Scenario s = Scenario::parse(std::string(kMinimal) +
+                                         "vehicle: {rotor_radius_m: 0.12, preset: hummingbird,\n"
+                                         "          motor_time_constant_s: 0.01}\n",
+                                     "hb.yaml");
+  // THEN RotorPy's figures are set (hummingbird_params.py) but for the keys the file sets
+  EXPECT_EQ(s.vehicle.preset, VehicleConfig::Preset::kHummingbird);
+  EXPECT_EQ(s.vehicle.mass_kg, 0.5);
+  EXPECT_EQ(s.vehicle.inertia_kgm2[2], 7.03e-3);
+  EXPECT_EQ(s.vehicle.arm_length_m, 0.17);
+  EXPECT_EQ(s.vehicle.thrust_coefficient, 5.57e-6);
+  EXPECT_EQ(s.vehicle.translational_lift_kh, 3.39e-3);
+  EXPECT_DOUBLE_EQ(s.vehicle.max_motor_thrust_n, 5.57e-6 * 1500.0 * 1500.0);
+  EXPECT_EQ(s.vehicle.motor_time_constant_s, 0.01);
+  EXPECT_EQ(s.vehicle.rotor_radius_m, 0.12);
+  // AND the Crazyflie's, which the vehicle's limits admit (30 g)
+  const Scenario cf =
+      Scenario::parse(std::string(kMinimal) + "vehicle: {preset: crazyflie}\n", "cf.yaml");
+  EXPECT_EQ(cf.vehicle.mass_kg, 0.03);
+  EXPECT_EQ(cf.vehicle.motor_time_constant_s, 0.072);
+  EXPECT_EQ(cf.vehicle.drag_quadratic[0], 0.0);
+  // AND without a preset nothing of it is set
+  const Scenario plain = Scenario::parse(kMinimal, "plain.yaml");
+  EXPECT_EQ(plain.vehicle.preset, VehicleConfig::Preset::kNone);
+  EXPECT_EQ(plain.vehicle.mass_kg, 1.0);
+  EXPECT_FALSE(plain.vehicle.feels_air());
+  // AND an unknown preset is refused naming the key and the choices
+  const std::string e = expect_refused(std::string(kMinimal) + "vehicle: {preset: phantom}\n");
+  EXPECT_NE(e.find("vehicle.preset"), std::string::npos) << e;
+  EXPECT_NE(e.find("hummingbird"), std::string::npos) << e;
+}
+
+TEST(Params, WindOnAVehicleWithoutDragIsWarnedOf) {
+  // GIVEN wind on the ideal plant, which no air term lets act
+  const Scenario bare = Scenario::parse(
+      std::string(kMinimal) + "wind: {mean_mps: [0, 3, 0], gust_sigma_mps: 1.0}\n", "bare.yaml");
+  // THEN one warning names the file, the wind and the keys that would let it act
+  ASSERT_EQ(bare.warnings().size(), 1u);
+  const std::string w = bare.warnings()[0];
+  EXPECT_EQ(w.rfind("bare.yaml: ", 0), 0u) << w;
+  EXPECT_NE(w.find("wind.mean_mps = [0, 3, 0]"), std::string::npos) << w;
+  EXPECT_NE(w.find("vehicle.drag_quadratic"), std::string::npos) << w;
+  EXPECT_NE(w.find("changes nothing"), std::string::npos) << w;
+  // AND with any one air term, or without wind, there is none
+  for (const char* vehicle : {"{rotor_drag_kd: 1.0e-4}", "{translational_lift_kh: 1.0e-3}",
+                              "{drag_linear: [0, 0.1, 0]}", "{preset: hummingbird}"}) {
+    const Scenario felt = Scenario::parse(std::string(kMinimal) + "vehicle: " + vehicle +
+                                              "\nwind: {mean_mps: [0, 3, 0]}\n",
+                                          "felt.yaml");
+    EXPECT_TRUE(felt.warnings().empty()) << vehicle;
+  }
+  EXPECT_TRUE(Scenario::parse(kMinimal, "calm.yaml").warnings().empty());
+}
+
 TEST(Params, WithoutVehiclesARunHasOneFromVehicleAndRun) {
   const Scenario s = Scenario::parse(std::string(kMinimal) +
                                          "run: {vehicle_id: 7}\n"

@@ -544,8 +544,8 @@ TEST(GroundTest, ContactStepsAreDeterministic) {
 }
 
 // Beyond the ideal plant: motor lag, body drag, rotor drag (each off by default).
-TEST(PlantTest, TheThrustFollowsItsCommandWithTheMotorTimeConstant) {
-  // GIVEN a body at rest high up, motors with a 50 ms lag, commanded 1.5 m g in all
+TEST(PlantTest, TheRotorSpeedsFollowTheirCommandWithTheMotorTimeConstant) {
+  // GIVEN a body at rest high up, rotors at rest with a 50 ms lag, commanded 1.5 m g in all
   VehicleConfig c = high_vehicle();
   c.motor_time_constant_s = 0.05;
   RigidBody body(c);
@@ -553,17 +553,34 @@ TEST(PlantTest, TheThrustFollowsItsCommandWithTheMotorTimeConstant) {
   body.set_motor_thrusts({t, t, t, t});
   // WHEN 1 s is integrated
   run(body, 100, 0.01);
-  // THEN v(1) = (4T/m)(1 - tau (1 - e^-1/tau)) - g: the exact lag, integrated by RK4 at
-  // h / tau = 0.2 (4e-7 off), and closer with substeps (the lag itself is exact)
-  const double expected =
-      4.0 * t / c.mass_kg * (1.0 - tau * (1.0 - std::exp(-1.0 / tau))) - kGravity * 1.0;
-  EXPECT_NEAR(body.state().velocity_mps.z(), expected, 1e-6);
+  // THEN the rotor speeds are w_c (1 - e^-t/tau) (RotorPy's lag, on the speed), the thrust
+  // T_c (1 - e^-t/tau)^2, and v(1) = (4 T_c / m)(1 - 2 tau (1 - e^-1/tau) + tau/2 (1 - e^-2/tau))
+  // - g: the exact lag, integrated by RK4 at h / tau = 0.2, and closer with substeps
+  const double w_c = std::sqrt(t / c.thrust_coefficient);
+  for (double w : body.rotor_speeds()) EXPECT_NEAR(w, w_c * (1.0 - std::exp(-1.0 / tau)), 1e-9);
+  const double impulse = 1.0 - 2.0 * tau * (1.0 - std::exp(-1.0 / tau)) +
+                         0.5 * tau * (1.0 - std::exp(-2.0 / tau));
+  const double expected = 4.0 * t / c.mass_kg * impulse - kGravity * 1.0;
+  EXPECT_NEAR(body.state().velocity_mps.z(), expected, 1e-5);
   VehicleConfig fine = c;
   fine.physics_substeps = 10;
   RigidBody finer(fine);
   finer.set_motor_thrusts({t, t, t, t});
   run(finer, 100, 0.01);
-  EXPECT_NEAR(finer.state().velocity_mps.z(), expected, 1e-10);
+  EXPECT_NEAR(finer.state().velocity_mps.z(), expected, 1e-9);
+  // AND a step from half to full speed is not the thrust's lag: after one time constant the
+  // thrust is k_f (w_c (1 - e^-1 / 2))^2, below the thrust lag's T_c (1 - e^-1 / 2) by
+  // T_c (e^-1 / 2)(1 - e^-1 / 2)
+  VehicleConfig half = c;
+  RigidBody stepped(half);
+  stepped.set_motor_thrusts({t, t, t, t});
+  stepped.set_rotor_speeds({0.5 * w_c, 0.5 * w_c, 0.5 * w_c, 0.5 * w_c});
+  for (int k = 0; k < 5; ++k) stepped.step(0.01);
+  const double w = w_c * (1.0 - 0.5 * std::exp(-1.0));
+  EXPECT_NEAR(stepped.rotor_speeds()[0], w, 1e-9);
+  EXPECT_NEAR(stepped.rotor_wrench_body().force_n.z(), 4.0 * c.thrust_coefficient * w * w, 1e-9);
+  EXPECT_THROW(RigidBody(high_vehicle()).set_rotor_speeds({1.0, 1.0, 1.0, 1.0}), std::logic_error);
+  EXPECT_THROW(stepped.set_rotor_speeds({kNaN, 1.0, 1.0, 1.0}), std::invalid_argument);
   // AND without the lag the same command gives the instant thrust's climb
   VehicleConfig ideal = high_vehicle();
   RigidBody instant(ideal);
@@ -581,6 +598,71 @@ TEST(PlantTest, QuadraticDragGivesTheTerminalVelocity) {
   run(body, 2000, 0.01);
   // THEN it falls at sqrt(m g / k)
   EXPECT_NEAR(body.state().velocity_mps.z(), -std::sqrt(c.mass_kg * kGravity / 0.1), 1e-3);
+}
+
+TEST(PlantTest, ParasiticDragActsOnTheAirspeedsNorm) {
+  // GIVEN RotorPy's Hummingbird drag c_D = (0.005, 0.005, 0.01), level, flying 3 m/s forward
+  // into a 3 m/s crosswind (the airspeed diagonal in the body's x-y plane), rotors still
+  VehicleConfig c = high_vehicle();
+  c.drag_quadratic = {0.005, 0.005, 0.01};
+  RigidBody body(c);
+  VehicleSample s = body.state();
+  s.velocity_mps = Vec3(3.0, 0.0, 0.0);
+  body.set_state(s);
+  body.set_wind(Vec3(0.0, 3.0, 0.0));
+  // WHEN the wrench is evaluated
+  const Vec3 f = body.rotor_wrench_body().force_n;
+  // THEN each axis feels -|v| c v = 0.064 N (per axis it would be 0.045 N), and no moment
+  const double airspeed = std::sqrt(18.0);
+  EXPECT_NEAR(f.x(), -airspeed * 0.005 * 3.0, 1e-15);
+  EXPECT_NEAR(f.y(), airspeed * 0.005 * 3.0, 1e-15);
+  EXPECT_NEAR(f.z(), 0.0, 1e-15);
+  EXPECT_NEAR(body.rotor_wrench_body().moment_nm.norm(), 0.0, 1e-15);
+}
+
+TEST(PlantTest, RotorDragAtTheHubsDampsTheBodyRates) {
+  // GIVEN a hovering body with RotorPy's rotor drag, rolling at 1 rad/s, at rest otherwise
+  VehicleConfig c = high_vehicle();
+  c.rotor_drag_kd = 1.19e-4;
+  c.rotor_drag_kz = 2.32e-4;
+  RigidBody body(c);
+  const double t = hover_thrust(c);
+  body.set_motor_thrusts({t, t, t, t});
+  VehicleSample s = body.state();
+  s.body_rates_radps = Vec3(1.0, 0.0, 0.0);
+  body.set_state(s);
+  // WHEN the wrench is evaluated
+  const RigidBody::Wrench w = body.rotor_wrench_body();
+  // THEN each hub moves at omega x r_i, and its drag -w k_z (omega x r_i)_z acts with the arm
+  // r_i,y: a roll moment -4 w k_z (L / sqrt 2)^2 = -2 w k_z L^2, opposing the rate
+  const double speed = std::sqrt(t / c.thrust_coefficient), arm = c.arm_length_m;
+  EXPECT_NEAR(w.moment_nm.x(), -2.0 * speed * c.rotor_drag_kz * arm * arm, 1e-12);
+  EXPECT_LT(w.moment_nm.x(), 0.0);
+  EXPECT_NEAR(w.moment_nm.y(), 0.0, 1e-15);
+  // AND the in-plane drag of the hubs cancels between opposite rotors: no net force but the thrust
+  EXPECT_NEAR(w.force_n.x(), 0.0, 1e-15);
+  EXPECT_NEAR(w.force_n.y(), 0.0, 1e-15);
+  EXPECT_NEAR(w.force_n.z(), 4.0 * t, 1e-12);
+}
+
+TEST(PlantTest, TranslationalLiftGrowsWithTheAirspeedInTheRotorPlane) {
+  // GIVEN hover thrust and RotorPy's k_h, level, flying 3 m/s forward
+  VehicleConfig c = high_vehicle();
+  c.translational_lift_kh = 3.39e-3;
+  RigidBody body(c);
+  const double t = hover_thrust(c);
+  body.set_motor_thrusts({t, t, t, t});
+  VehicleSample s = body.state();
+  s.velocity_mps = Vec3(3.0, 0.0, 0.0);
+  body.set_state(s);
+  // THEN the thrust is 4 (T + k_h v^2): 0.12 N more, with no moment
+  const RigidBody::Wrench w = body.rotor_wrench_body();
+  EXPECT_NEAR(w.force_n.z() - 4.0 * t, 4.0 * 3.39e-3 * 9.0, 1e-12);
+  EXPECT_NEAR(w.moment_nm.norm(), 0.0, 1e-12);
+  // AND climbing straight up adds none (the airspeed is along the rotor axis)
+  s.velocity_mps = Vec3(0.0, 0.0, 3.0);
+  body.set_state(s);
+  EXPECT_NEAR(body.rotor_wrench_body().force_n.z(), 4.0 * t, 1e-12);
 }
 
 TEST(PlantTest, LinearDragDecaysTheSpeedExponentially) {

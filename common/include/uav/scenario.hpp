@@ -47,13 +47,32 @@ struct VehicleConfig {
   // rotor hubs. The vehicle rests on its feet at z = gear_height_m.
   double gear_height_m = 0.05;   // [m] centre of mass to the bottom of the feet
   double crash_speed_mps = 2.0;  // [m/s] a ground contact faster than this is a crash
-  // Beyond the ideal plant, each off at 0 (RotorPy's Hummingbird: 0.005 s; drag 0.5e-2, 0.5e-2,
-  // 1e-2 N/(m/s)^2; rotor drag k_d 1.19e-4, k_z 2.32e-4 N/(m/s)/(rad/s)).
-  double motor_time_constant_s = 0.0;                // [s] first-order motor lag
-  std::array<double, 3> drag_linear = {0, 0, 0};     // [N/(m/s)] per body axis
-  std::array<double, 3> drag_quadratic = {0, 0, 0};  // [N/(m/s)^2] per body axis
-  double rotor_drag_kd = 0.0;  // [N/(m/s)/(rad/s)] horizontal, per rotor speed
-  double rotor_drag_kz = 0.0;  // [N/(m/s)/(rad/s)] vertical, per rotor speed
+  // Beyond the ideal plant: RotorPy's aerodynamics and motor model (spencerfolk/rotorpy,
+  // rotorpy/vehicles/multirotor.py), term for term, each off at its default of 0, which leaves
+  // the ideal plant bit for bit. v_b is the body-frame velocity through the air (the body's less
+  // the wind's), v_i = v_b + omega x r_i the airspeed at rotor i's hub, w_i its speed [rad/s].
+  // tau_m: the rotor speeds follow their command, dw_i/dt = (w_cmd,i - w_i) / tau_m, and each
+  // rotor's thrust is k_f w_i^2 (its command T_cmd,i is w_cmd,i = sqrt(T_cmd,i / k_f)).
+  double motor_time_constant_s = 0.0;  // [s] tau_m, rotor-speed lag
+  // Parasitic drag at the centre of mass: -|v_b| diag(c_Dx, c_Dy, c_Dz) v_b (RotorPy's c_D).
+  std::array<double, 3> drag_quadratic = {0, 0, 0};  // [N/(m/s)^2] c_Dx, c_Dy, c_Dz
+  std::array<double, 3> drag_linear = {0, 0, 0};     // [N/(m/s)] -k v per body axis (not RotorPy)
+  // Rotor drag (the H force) at each hub: -w_i diag(k_d, k_d, k_z) v_i, with its moment r_i x H_i.
+  double rotor_drag_kd = 0.0;  // [N/(m/s)/(rad/s)] k_d, in the rotor plane
+  double rotor_drag_kz = 0.0;  // [N/(m/s)/(rad/s)] k_z, along the rotor axis (induced inflow)
+  // Translational lift: each rotor's thrust plus k_h (v_i,x^2 + v_i,y^2).
+  double translational_lift_kh = 0.0;  // [N/(m/s)^2] k_h
+  // Flapping moment at each hub: -k_flap w_i (v_i x e_z).
+  double flapping_moment_kflap = 0.0;  // [N m/(m/s)/(rad/s)] k_flap
+  // Whether any term through which the air acts on the body is set: without one the wind does
+  // nothing.
+  bool feels_air() const {
+    for (int a = 0; a < 3; ++a) {
+      if (drag_quadratic[a] != 0.0 || drag_linear[a] != 0.0) return true;
+    }
+    return rotor_drag_kd != 0.0 || rotor_drag_kz != 0.0 || translational_lift_kh != 0.0 ||
+           flapping_moment_kflap != 0.0;
+  }
   // Ground effect (Cheeseman and Bennett): each rotor's thrust times 1 / (1 - (R / 4 z)^2) at
   // height z of its hub, R = rotor_radius_m, with z floored at R / 2 (a factor of 4/3 at most).
   bool ground_effect = false;
@@ -61,6 +80,14 @@ struct VehicleConfig {
   // fast: fixed-step Runge-Kutta 4 on Simbody's equations of motion, physics_substeps per tick;
   // reference: Simbody's error-controlled Runge-Kutta-Merson (1e-8) restarted every tick, the
   // yardstick of fast (one-step difference ~1e-10 at 100 Hz) at about seven times the cost.
+  // A real airframe's published figures (RotorPy's hummingbird_params.py, crazyflie_params.py):
+  // applied before the section's other keys, which override any of them.
+  enum class Preset { kNone, kHummingbird, kCrazyflie };
+  Preset preset = Preset::kNone;
+  // The preset's parameters over this config: mass, inertia, arm, k_f, k_tau, the rotor-speed
+  // limit (as max_motor_thrust_n = k_f w_max^2), the parasitic and rotor drag, the translational
+  // lift, the flapping moment, the motor lag and the rotor radius. kNone changes nothing.
+  void apply_preset(Preset p);
   enum class Integrator { kFast, kReference };
   Integrator integrator = Integrator::kFast;
   std::uint32_t physics_substeps = 1;  // [-] fast: RK4 steps per tick
@@ -388,6 +415,10 @@ struct Scenario {
   // in ticks: it steps at the ticks that are multiples of it.
   double rate_hz(const std::string& role) const;
   std::uint32_t period_ticks(const std::string& role) const;
+
+  // What is valid but likely not meant, one sentence each naming the file and the keys: wind on
+  // a vehicle the air cannot act on (no drag, rotor drag, lift or flapping term).
+  std::vector<std::string> warnings() const;
 
   // Loads and validates; throws ParamError naming the file, key, value and allowed range.
   static Scenario load(const std::string& path);

@@ -43,13 +43,18 @@ math::Mat3 rotation_to_eigen(const SimTK::Rotation& r) {
 // never reuse forces computed with an old command), and a copy of the State is then a complete
 // description of the simulation, which keeps two identically driven bodies bit-identical.
 //
-// Beyond the ideal plant (each off at its default of 0, which leaves the forces bit for bit as
-// without it): a first-order motor lag, the rotors' thrust following the command with time
-// constant tau, solved exactly under the held command, T(t) = T_cmd + (T_0 - T_cmd) e^-(t-t_0)/tau
-// (T_0 the thrust when the command last changed, at t_0), so a step stays a function of the state
-// and the inputs; body drag, linear and quadratic per body axis, -k1 v_b - k2 |v_b| v_b; and rotor
-// drag (RotorPy's), -sum_i w_i diag(k_d, k_d, k_z) v_b with w_i = sqrt(T_i / k_f), all at the
-// centre of mass.
+// Beyond the ideal plant, RotorPy's model term for term (rotorpy/vehicles/multirotor.py,
+// Multirotor.compute_body_wrench and _s_dot_fn; each off at its default of 0, which leaves the
+// forces bit for bit as without it):
+// - the motor lag on the rotor speeds, dw/dt = (w_cmd - w) / tau_m, solved exactly under the held
+//   command, w(t) = w_cmd + (w_0 - w_cmd) e^-(t-t_0)/tau_m (w_0 the speeds when the command last
+//   changed, at t_0), so a step stays a function of the state and the inputs; thrust k_f w^2;
+// - with v_b the body airspeed and v_i = v_b + omega x r_i the airspeed at hub i: the rotor drag
+//   H_i = -w_i diag(k_d, k_d, k_z) v_i at the hub (so with its moment r_i x H_i), the
+//   translational lift k_h (v_i,x^2 + v_i,y^2) added to the rotor's thrust, the flapping moment
+//   -k_flap w_i (v_i x e_z), and the parasitic drag -|v_b| diag(c_D) v_b at the centre of mass;
+// - and, not RotorPy's, a linear body drag -k v_b per body axis.
+// The reaction torque of rotor i is k_tau w_i^2 (the lift does not add to it).
 class RotorForces : public SimTK::Force::Custom::Implementation {
  public:
   RotorForces(const SimTK::GeneralForceSubsystem& forces, const SimTK::MobilizedBody& body,
@@ -63,13 +68,15 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
         drag_quadratic_(
             to_simtk(math::Vec3(c.drag_quadratic[0], c.drag_quadratic[1], c.drag_quadratic[2]))),
         rotor_drag_(c.rotor_drag_kd, c.rotor_drag_kd, c.rotor_drag_kz),
+        lift_kh_(c.translational_lift_kh),
+        flap_kflap_(c.flapping_moment_kflap),
         ground_effect_(c.ground_effect),
         rotor_radius_m_(c.rotor_radius_m) {
     for (int i = 0; i < 4; ++i) {
       station_b_[i] = to_simtk(geometry.position_m[i]);
       spin_[i] = geometry.spin[i];
     }
-    drag_ = drag_linear_.norm() > 0.0 || drag_quadratic_.norm() > 0.0 || rotor_drag_.norm() > 0.0;
+    air_ = c.feels_air();
   }
 
   void realizeTopology(SimTK::State& s) const override {
@@ -88,43 +95,87 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
                                                    new SimTK::Value<SimTK::Vec3>(SimTK::Vec3(0)));
   }
 
-  void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>& body_forces,
-                 SimTK::Vector_<SimTK::Vec3>& /*particle_forces*/,
-                 SimTK::Vector& /*mobility_forces*/) const override {
-    const SimTK::Vec4 thrust = thrust_now(s);
+  // The loads of the rotors and the air, body frame: each rotor's force at its hub, a force at
+  // the centre of mass and a pure torque (the reaction torques and the flapping moments).
+  struct Loads {
+    SimTK::Vec3 hub_force_b[4];
+    SimTK::Vec3 centre_force_b = SimTK::Vec3(0);
+    SimTK::Vec3 torque_b = SimTK::Vec3(0);
+  };
+
+  // Without air terms the thrust of rotor i is thrust[i], along body z at its hub; with them the
+  // lift and the rotor drag join it. Shared by calcForce() and the test's wrench.
+  Loads loads(const SimTK::State& s, const SimTK::Vec4& thrust) const {
+    Loads out;
     const SimTK::Rotation& r_gb = body_.getBodyRotation(s);
-    const SimTK::Vec3 axis_g = r_gb.z();  // body +z in the world frame: every rotor pushes along it
-    double torque_z_b = 0.0;
     const SimTK::Vec3& origin_g = body_.getBodyOriginLocation(s);
+    SimTK::Vec3 v_b(0), omega_b(0);
+    SimTK::Vec4 speed(0);
+    if (air_) {
+      // The air acts on the velocity through it: the body's less the wind's.
+      v_b = ~r_gb * (body_.getBodyOriginVelocity(s) - wind_world(s));
+      omega_b = ~r_gb * body_.getBodyAngularVelocity(s);
+      speed = rotor_speeds(s);
+    }
+    double torque_z_b = 0.0;
     for (int i = 0; i < 4; ++i) {
-      // Applied at the rotor, so the moment arm produces the roll and pitch torques physically
-      // instead of through a hand-written allocation matrix.
       double t = thrust[i];
+      SimTK::Vec3 h_b(0);
+      if (air_) {
+        const SimTK::Vec3 v_i = v_b + omega_b % station_b_[i];  // airspeed at the hub
+        t += lift_kh_ * (v_i[0] * v_i[0] + v_i[1] * v_i[1]);
+        for (int a = 0; a < 3; ++a) h_b[a] = -speed[i] * rotor_drag_[a] * v_i[a];
+        // -k_flap w_i (v_i x e_z), with v_i x e_z = (v_i,y, -v_i,x, 0)
+        out.torque_b += -flap_kflap_ * speed[i] * SimTK::Vec3(v_i[1], -v_i[0], 0.0);
+      }
       if (ground_effect_) {
         // Cheeseman-Bennett at the hub's height, floored at R / 2 (factor 4/3 at most).
         const double z = std::max((origin_g + r_gb * station_b_[i])[2], rotor_radius_m_ / 2.0);
         const double ratio = rotor_radius_m_ / (4.0 * z);
         t /= 1.0 - ratio * ratio;
       }
-      body_.applyForceToBodyPoint(s, station_b_[i], t * axis_g, body_forces);
+      out.hub_force_b[i] = air_ ? SimTK::Vec3(0, 0, t) + h_b : SimTK::Vec3(0, 0, t);
       torque_z_b += -spin_[i] * torque_per_thrust_m_ * thrust[i];
     }
-    const SimTK::Vec3 torque_b = SimTK::Vec3(0, 0, torque_z_b) + torque_body_nm(s);
+    out.torque_b[2] += torque_z_b;
+    if (air_) {
+      const double airspeed = v_b.norm();
+      for (int a = 0; a < 3; ++a) {
+        out.centre_force_b[a] =
+            -drag_linear_[a] * v_b[a] - airspeed * drag_quadratic_[a] * v_b[a];
+      }
+    }
+    return out;
+  }
+
+  void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>& body_forces,
+                 SimTK::Vector_<SimTK::Vec3>& /*particle_forces*/,
+                 SimTK::Vector& /*mobility_forces*/) const override {
+    const SimTK::Vec4 thrust = thrust_now(s);
+    const SimTK::Rotation& r_gb = body_.getBodyRotation(s);
+    const SimTK::Vec3 axis_g = r_gb.z();  // body +z in the world frame: every rotor pushes along it
+    const Loads l = loads(s, thrust);
+    for (int i = 0; i < 4; ++i) {
+      // Applied at the rotor, so the moment arm produces the roll and pitch torques physically
+      // instead of through a hand-written allocation matrix.
+      const SimTK::Vec3 f_g = air_ ? r_gb * l.hub_force_b[i] : l.hub_force_b[i][2] * axis_g;
+      body_.applyForceToBodyPoint(s, station_b_[i], f_g, body_forces);
+    }
+    const SimTK::Vec3 torque_b = l.torque_b + torque_body_nm(s);
     body_.applyBodyTorque(s, r_gb * torque_b, body_forces);
     // The body origin is the centre of mass, so this force adds no torque.
     body_.applyForceToBodyPoint(s, SimTK::Vec3(0), force_world_n(s), body_forces);
-    if (drag_) {
-      // Drag acts on the velocity through the air: the body's less the wind's.
-      const SimTK::Vec3 v_b = ~r_gb * (body_.getBodyOriginVelocity(s) - wind_world(s));
-      double spin_sum = 0.0;  // sum of the rotor speeds [rad/s]
-      for (int i = 0; i < 4; ++i)
-        spin_sum += std::sqrt(std::max(thrust[i], 0.0) / thrust_coefficient_);
-      SimTK::Vec3 f_b;
-      for (int a = 0; a < 3; ++a) {
-        f_b[a] = -drag_linear_[a] * v_b[a] - drag_quadratic_[a] * std::abs(v_b[a]) * v_b[a] -
-                 spin_sum * rotor_drag_[a] * v_b[a];
-      }
-      body_.applyForceToBodyPoint(s, SimTK::Vec3(0), r_gb * f_b, body_forces);
+    if (air_) body_.applyForceToBodyPoint(s, SimTK::Vec3(0), r_gb * l.centre_force_b, body_forces);
+  }
+
+  // The rotors' and the air's force and moment about the centre of mass, body frame.
+  void wrench_b(const SimTK::State& s, SimTK::Vec3& force_b, SimTK::Vec3& moment_b) const {
+    const Loads l = loads(s, thrust_now(s));
+    force_b = l.centre_force_b;
+    moment_b = l.torque_b;
+    for (int i = 0; i < 4; ++i) {
+      force_b += l.hub_force_b[i];
+      moment_b += station_b_[i] % l.hub_force_b[i];
     }
   }
 
@@ -146,9 +197,10 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
   void set_wind(SimTK::State& s, const SimTK::Vec3& wind_g) const {
     forces_.updDiscreteVariable(s, wind_index_).updValue<SimTK::Vec3>() = wind_g;
   }
-  // The rotors' thrust at the state's time: the command, or with a motor lag on its way to it.
-  SimTK::Vec4 thrust_now(const SimTK::State& s) const {
-    const SimTK::Vec4& command = thrust_n(s);
+  // The rotor speeds at the state's time [rad/s]: the command's, or with a motor lag on their
+  // way to it.
+  SimTK::Vec4 rotor_speeds(const SimTK::State& s) const {
+    const SimTK::Vec4 command = commanded_speeds(s);
     if (!(tau_s_ > 0.0)) return command;
     const SimTK::Vec4& start =
         forces_.getDiscreteVariable(s, lag_start_index_).getValue<SimTK::Vec4>();
@@ -156,28 +208,47 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
     const double decay = std::exp(-(s.getTime() - t0) / tau_s_);
     return command + (start - command) * decay;
   }
+  // The rotors' thrust k_f w^2 at the state's time: without a lag exactly the command.
+  SimTK::Vec4 thrust_now(const SimTK::State& s) const {
+    if (!(tau_s_ > 0.0)) return thrust_n(s);
+    const SimTK::Vec4 w = rotor_speeds(s);
+    SimTK::Vec4 t;
+    for (int i = 0; i < 4; ++i) t[i] = thrust_coefficient_ * w[i] * w[i];
+    return t;
+  }
   void set_thrust_n(SimTK::State& s, const SimTK::Vec4& thrust) const {
-    if (tau_s_ > 0.0) {
-      // The lag starts again from the thrust the rotors give now.
-      const SimTK::Vec4 now = thrust_now(s);
-      forces_.updDiscreteVariable(s, lag_start_index_).updValue<SimTK::Vec4>() = now;
-      forces_.updDiscreteVariable(s, lag_time_index_).updValue<SimTK::Real>() = s.getTime();
-    }
+    // The lag starts again from the speeds the rotors have now.
+    if (tau_s_ > 0.0) set_lag_start(s, rotor_speeds(s));
     forces_.updDiscreteVariable(s, thrust_index_).updValue<SimTK::Vec4>() = thrust;
   }
+  // With a motor lag: the rotors spin at `speed` now, on their way to the held command.
+  void set_rotor_speeds(SimTK::State& s, const SimTK::Vec4& speed) const { set_lag_start(s, speed); }
   void set_wrench(SimTK::State& s, const SimTK::Vec3& force_g, const SimTK::Vec3& torque_b) const {
     forces_.updDiscreteVariable(s, force_world_index_).updValue<SimTK::Vec3>() = force_g;
     forces_.updDiscreteVariable(s, torque_body_index_).updValue<SimTK::Vec3>() = torque_b;
   }
 
  private:
+  // w_cmd,i = sqrt(T_cmd,i / k_f): the command is a thrust, already within [0, the limit].
+  SimTK::Vec4 commanded_speeds(const SimTK::State& s) const {
+    const SimTK::Vec4& command = thrust_n(s);
+    SimTK::Vec4 w;
+    for (int i = 0; i < 4; ++i) w[i] = std::sqrt(std::max(command[i], 0.0) / thrust_coefficient_);
+    return w;
+  }
+  void set_lag_start(SimTK::State& s, const SimTK::Vec4& speed) const {
+    forces_.updDiscreteVariable(s, lag_start_index_).updValue<SimTK::Vec4>() = speed;
+    forces_.updDiscreteVariable(s, lag_time_index_).updValue<SimTK::Real>() = s.getTime();
+  }
+
   const SimTK::GeneralForceSubsystem& forces_;
   SimTK::MobilizedBody body_;
   double torque_per_thrust_m_;
   double tau_s_;               // motor time constant (0: none)
-  double thrust_coefficient_;  // k_f, for the rotor speeds of the rotor drag
+  double thrust_coefficient_;  // k_f: w = sqrt(T / k_f)
   SimTK::Vec3 drag_linear_, drag_quadratic_, rotor_drag_;
-  bool drag_ = false;  // any drag coefficient set
+  double lift_kh_, flap_kflap_;
+  bool air_ = false;  // any term through which the air acts
   bool ground_effect_ = false;
   double rotor_radius_m_ = 0.0;
   SimTK::Vec3 station_b_[4];
@@ -464,6 +535,36 @@ void RigidBody::set_motor_thrusts(const MotorThrusts& thrust_n) {
     t[i] = std::isfinite(v) ? std::clamp(v, 0.0, m.config.max_motor_thrust_n) : 0.0;
   }
   m.rotors->set_thrust_n(m.state, t);
+}
+
+void RigidBody::set_rotor_speeds(const std::array<double, 4>& speed_radps) {
+  Impl& m = *impl_;
+  if (!(m.config.motor_time_constant_s > 0.0)) {
+    throw std::logic_error(
+        "RigidBody::set_rotor_speeds: without a motor lag the rotors spin at the command's speeds");
+  }
+  SimTK::Vec4 w;
+  for (int i = 0; i < 4; ++i) {
+    if (!(speed_radps[i] >= 0.0) || !std::isfinite(speed_radps[i])) {
+      throw std::invalid_argument("RigidBody::set_rotor_speeds: speeds must be finite and >= 0");
+    }
+    w[i] = speed_radps[i];
+  }
+  m.rotors->set_rotor_speeds(m.state, w);
+}
+
+std::array<double, 4> RigidBody::rotor_speeds() const {
+  const Impl& m = *impl_;
+  const SimTK::Vec4 w = m.rotors->rotor_speeds(m.state);
+  return {w[0], w[1], w[2], w[3]};
+}
+
+RigidBody::Wrench RigidBody::rotor_wrench_body() const {
+  const Impl& m = *impl_;
+  m.system.realize(m.state, SimTK::Stage::Velocity);
+  SimTK::Vec3 force_b, moment_b;
+  m.rotors->wrench_b(m.state, force_b, moment_b);
+  return {to_eigen(force_b), to_eigen(moment_b)};
 }
 
 void RigidBody::set_external_wrench_for_test(const math::Vec3& force_world_n,

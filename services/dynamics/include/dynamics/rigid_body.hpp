@@ -6,10 +6,13 @@
 // the DDS node without pulling in the engine's headers.
 //
 // Frames follow uav/math.hpp: world z up, body FLU, attitude published as ZYX Euler angles.
-// Rotor positions and spin directions come from uav/rotors.hpp. Each rotor pushes T_i along body
-// +z at its position and reacts on the body with -spin_i * (k_tau / k_f) * T_i about body z.
-// With vehicle.ground_effect each rotor's thrust is scaled by Cheeseman and Bennett's factor at
-// its hub's height (the reaction torque follows the commanded thrust).
+// Rotor positions and spin directions come from uav/rotors.hpp. Each rotor pushes T_i = k_f w_i^2
+// along body +z at its position and reacts on the body with -spin_i * (k_tau / k_f) * T_i about
+// body z. Beyond that ideal plant, each off by default: RotorPy's aerodynamics and motor lag,
+// term for term (the parasitic drag, the rotor drag at each hub with its moment, the
+// translational lift, the flapping moment, the lag on the rotor speeds: rigid_body.cpp and
+// docs/ARCHITECTURE.md, "The plant"), and with vehicle.ground_effect each rotor's thrust scaled
+// by Cheeseman and Bennett's factor at its hub's height (the reaction torque follows k_f w_i^2).
 // Inputs (thrusts, wind, test wrench) are held constant over a step(), like a zero-order hold.
 //
 // config.integrator picks how a step() is integrated: kFast (default) takes
@@ -20,6 +23,7 @@
 // a step depends only on the state, the held inputs and dt.
 #pragma once
 
+#include <array>
 #include <memory>
 
 #include "uav/math.hpp"
@@ -46,6 +50,21 @@ class RigidBody {
   // NaN or infinite command is treated as 0 so that a broken controller cannot poison the state).
   // Held until changed. Ignored after cut_motors().
   void set_motor_thrusts(const MotorThrusts& thrust_n);
+
+  // With a motor lag: the rotors spin at these speeds [rad/s] now, on their way to the held
+  // command (as after a long command of them). Throws std::logic_error without a lag (the speeds
+  // are then the command's) and std::invalid_argument unless each is finite and >= 0.
+  void set_rotor_speeds(const std::array<double, 4>& speed_radps);
+  // The rotor speeds now [rad/s], in rotor order (uav/rotors.hpp).
+  std::array<double, 4> rotor_speeds() const;
+
+  // The rotors' and the air's force and moment about the centre of mass, body frame, at the
+  // current state and inputs (gravity, the ground, the test wrench left out) [N], [N m].
+  struct Wrench {
+    math::Vec3 force_n;
+    math::Vec3 moment_nm;
+  };
+  Wrench rotor_wrench_body() const;
 
   // An extra constant wrench on top of gravity and the rotors, for unit tests: a force in the
   // world frame applied at the centre of mass, and a torque in the body frame. Held until changed.
