@@ -1,6 +1,6 @@
 """deploy/run.sh as a process manager: Ctrl-C leaves no process behind and readable files; a
 bad scenario is refused naming the key, before any service starts; a service that fails makes
-the run fail."""
+the run fail; wind on a vehicle the air cannot act on is warned of."""
 import os
 import re
 import signal
@@ -53,6 +53,29 @@ class Process(unittest.TestCase):
         self.assertIn("3", p.stderr)
         self.assertIn("bad.yaml", p.stderr)
         self.assertFalse(os.path.exists(out), "a service started for a refused scenario")
+
+    def test_wind_on_a_vehicle_without_drag_is_warned_of_and_flown(self):
+        # GIVEN the ideal plant (no air term) in a wind, from the file and from an override
+        work = harness.scratch("calm")
+        scenario = harness.derived_scenario(
+            "scenario1_sine", os.path.join(work, "windy.yaml"),
+            [("duration_s: 30.0", "duration_s: 6.0"),
+             ("\nrun:", "\nwind: {mean_mps: [0.0, 3.0, 0.0]}\nrun:")])
+        plain = harness.derived_scenario("scenario1_sine", os.path.join(work, "plain.yaml"),
+                                         [("duration_s: 30.0", "duration_s: 6.0")])
+        for name, args in (("file", (scenario,)),
+                           ("set", (plain, "--set", "wind.gust_sigma_mps=1.0"))):
+            p = harness.run(args[0], os.path.join(work, name), *args[1:], "--no-figures",
+                            check=False)
+            # THEN run.sh says the wind changes nothing, naming the keys, and flies it
+            self.assertEqual(p.returncode, 0, p.stderr)
+            warnings = [l for l in p.stderr.splitlines() if l.startswith("warning: ")]
+            self.assertEqual(len(warnings), 1, p.stderr)
+            self.assertIn("changes nothing", warnings[0])
+            self.assertIn("vehicle.drag_quadratic", warnings[0])
+        # AND a calm run has no warning
+        p = harness.run(plain, os.path.join(work, "calm"), "--no-figures", check=False)
+        self.assertNotIn("warning: ", p.stderr)
 
     def test_failing_service_fails_the_run(self):
         work = harness.scratch("failing")
