@@ -351,8 +351,10 @@ fi
 # it could not write and why.
 case "$out" in /*) ;; *) out="$PWD/$out" ;; esac
 logs="$out/logs"
-if out_error=$( { mkdir -p "$logs" && cp "$scenario" "$out/scenario.yaml" && : >"$logs/.written" &&
-                  rm -f "$logs/.written"; } 2>&1 ); then
+# Beside the file, the scenario as resolved (every key, defaults included) for the tools.
+if out_error=$( { mkdir -p "$logs" && cp "$scenario" "$out/scenario.yaml" &&
+                  "$bin/uav_scenario" resolve "$scenario" >"$out/scenario.json" &&
+                  : >"$logs/.written" && rm -f "$logs/.written"; } 2>&1 ); then
   out=$(cd "$out" && pwd) logs="$out/logs"
   rm -f "$out/progress" "$out/metrics.json"
   rm -rf "$out/counts"

@@ -1,7 +1,8 @@
 # uav_scenario: validates a scenario and prints what deploy/run.sh needs from it.
 add_executable(uav_scenario scenario_tool.cpp)
 target_compile_options(uav_scenario PRIVATE ${UAV_WARNINGS})
-target_link_libraries(uav_scenario PRIVATE uav_core uav_world planner_lib)
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(uav_scenario PRIVATE uav_core uav_world planner_lib nlohmann_json::nlohmann_json)
 
 # uav_mcap_info: checks an MCAP recording and prints its schemas, channels and times.
 add_executable(uav_mcap_info mcap_info.cpp)

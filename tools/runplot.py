@@ -1,7 +1,8 @@
 """Shared helpers of tools/plot and tools/compare: reading a run directory.
 
 A run directory is what deploy/run.sh leaves: one CSV file per recorded topic (header line,
-then one row per sample), metrics.json and scenario.yaml. Everything here is stdlib + numpy;
+then one row per sample), metrics.json, scenario.yaml and the scenario as resolved,
+scenario.json. Everything here is stdlib + numpy;
 matplotlib is imported by the scripts only.
 
 A run of several vehicles has a first column vehicle_id in the file of each per-vehicle topic:
@@ -14,6 +15,7 @@ import csv
 import json
 import math
 import os
+import subprocess
 
 import numpy as np
 
@@ -100,141 +102,47 @@ def read_csv(path):
 
 
 # --------------------------------------------------------------------------------------------
-# scenario.yaml: a small subset of YAML, enough for the values the figures need.
+# The scenario as resolved: scenario.json, which run.sh writes beside scenario.yaml with
+# `uav_scenario resolve` (every key of every section, defaults included, keys as in the file).
 
 
-def _scalar(text):
-    t = text.strip()
-    if not t:
-        return None
-    if t[0] in "\"'" and t[-1:] == t[0] and len(t) >= 2:
-        return t[1:-1]
-    if t.startswith("[") and t.endswith("]"):
-        inner = t[1:-1].strip()
-        return [_scalar(p) for p in _split_flow(inner)] if inner else []
-    if t.startswith("{") and t.endswith("}"):
-        out = {}
-        for part in _split_flow(t[1:-1]):
-            if ":" in part:
-                k, v = part.split(":", 1)
-                out[k.strip()] = _scalar(v)
-        return out
-    low = t.lower()
-    if low in ("true", "yes", "on"):
-        return True
-    if low in ("false", "no", "off"):
-        return False
-    if low in ("null", "~"):
-        return None
-    try:
-        return int(t)
-    except ValueError:
-        pass
-    try:
-        return float(t)
-    except ValueError:
-        return t
-
-
-def _split_flow(text):
-    """Splits 'a, [b, c], {d: e}' at the commas of the top level."""
-    parts, depth, cur = [], 0, ""
-    for ch in text:
-        if ch in "[{":
-            depth += 1
-        elif ch in "]}":
-            depth -= 1
-        if ch == "," and depth == 0:
-            parts.append(cur)
-            cur = ""
-        else:
-            cur += ch
-    if cur.strip():
-        parts.append(cur)
-    return parts
-
-
-def _strip_comment(line):
-    out, quote = "", None
-    for i, ch in enumerate(line):
-        if quote:
-            if ch == quote:
-                quote = None
-        elif ch in "\"'":
-            quote = ch
-        elif ch == "#" and (i == 0 or line[i - 1] in " \t"):
-            break
-        out += ch
-    return out.rstrip()
-
-
-def parse_scenario(text):
-    """Top-level sections of maps (`section:` then indented `key: value`), and under world an
-    `obstacles:` list of flow maps (`- {type: box, ...}`) or block maps (`- type: box`)."""
-    doc = {}
-    section = None
-    sub_list = None  # the list being filled (world.obstacles)
-    list_indent = None
-    for raw in text.splitlines():
-        line = _strip_comment(raw)
-        if not line.strip():
-            continue
-        indent = len(line) - len(line.lstrip(" "))
-        body = line.strip()
-        if indent == 0:
-            sub_list = None
-            if ":" in body:
-                key, value = body.split(":", 1)
-                if value.strip():
-                    doc[key.strip()] = _scalar(value)
-                    section = None
-                else:
-                    section = doc.setdefault(key.strip(), {})
-            continue
-        if section is None:
-            continue
-        if sub_list is not None and (body.startswith("- ") or body == "-"
-                                     or (list_indent is not None and indent > list_indent)):
-            if body.startswith("-"):
-                item = body[1:].strip()
-                if item.startswith("{"):
-                    sub_list.append(_scalar(item))
-                else:
-                    sub_list.append({})
-                    if ":" in item:
-                        k, v = item.split(":", 1)
-                        sub_list[-1][k.strip()] = _scalar(v)
-                list_indent = indent
-            elif sub_list and isinstance(sub_list[-1], dict) and ":" in body:
-                k, v = body.split(":", 1)
-                sub_list[-1][k.strip()] = _scalar(v)
-            continue
-        sub_list = None
-        list_indent = None
-        if ":" in body and isinstance(section, dict):
-            key, value = body.split(":", 1)
-            if value.strip():
-                section[key.strip()] = _scalar(value)
-            else:
-                sub_list = []
-                section[key.strip()] = sub_list
-    return doc
+def _resolve_with_binary(yaml_path):
+    """`uav_scenario resolve` on a scenario file, for a run directory older than scenario.json;
+    None without the binary or for a file it refuses."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    candidates = [os.environ.get("UAV_BIN", ""), os.path.join(here, "..", "build", "bin"),
+                  os.path.join(here, "..", "..", "..", "bin")]
+    for d in candidates:
+        exe = os.path.join(d, "uav_scenario") if d else ""
+        if exe and os.access(exe, os.X_OK):
+            p = subprocess.run([exe, "resolve", yaml_path], stdout=subprocess.PIPE,
+                               stderr=subprocess.DEVNULL, text=True)
+            return json.loads(p.stdout) if p.returncode == 0 else None
+    return None
 
 
 def read_scenario(run_dir):
-    path = os.path.join(run_dir, "scenario.yaml")
+    """The run's resolved scenario as a dict of sections ({} when the directory has none)."""
     try:
-        with open(path) as f:
-            return parse_scenario(f.read())
-    except (OSError, UnicodeDecodeError):
-        return {}
+        with open(os.path.join(run_dir, "scenario.json")) as f:
+            data = json.load(f)
+        return data if isinstance(data, dict) else {}
+    except (OSError, ValueError):
+        pass
+    yaml_path = os.path.join(run_dir, "scenario.yaml")
+    if os.path.isfile(yaml_path):
+        data = _resolve_with_binary(yaml_path)
+        if isinstance(data, dict):
+            return data
+    return {}
 
 
-def scenario_number(scenario, section, key, default):
+def scenario_number(scenario, section, key):
+    """A number of the resolved scenario, or nan when the run directory has no scenario."""
     value = scenario.get(section, {}) if isinstance(scenario, dict) else {}
     value = value.get(key) if isinstance(value, dict) else None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return default
+        return math.nan
     return float(value)
 
 
@@ -456,7 +364,7 @@ class Run:
         m = (mine or self.metrics or {}).get("follow_distance_m")
         if isinstance(m, (int, float)) and not isinstance(m, bool):
             return float(m)
-        return scenario_number(self.scenario, "controller", "follow_distance", 1.2)
+        return scenario_number(self.scenario, "controller", "follow_distance")
 
     @property
     def height(self):
@@ -464,27 +372,27 @@ class Run:
         h = mine.get("height_m") if mine else None
         if isinstance(h, (int, float)) and not isinstance(h, bool):
             return float(h)
-        return scenario_number(self.scenario, "controller", "height", 1.5)
+        return scenario_number(self.scenario, "controller", "height")
 
     @property
     def radius_m(self):
-        return scenario_number(self.scenario, "vehicle", "radius_m", 0.35)
+        return scenario_number(self.scenario, "vehicle", "radius_m")
 
     @property
     def settle_s(self):
-        return scenario_number(self.scenario, "run", "settle_s", 5.0)
+        return scenario_number(self.scenario, "run", "settle_s")
 
     @property
     def duration_s(self):
-        return scenario_number(self.scenario, "run", "duration_s", math.nan)
+        return scenario_number(self.scenario, "run", "duration_s")
 
     @property
     def mass_kg(self):
-        return scenario_number(self.scenario, "vehicle", "mass_kg", 1.0)
+        return scenario_number(self.scenario, "vehicle", "mass_kg")
 
     @property
     def max_motor_thrust(self):
-        return scenario_number(self.scenario, "vehicle", "max_motor_thrust_n", math.nan)
+        return scenario_number(self.scenario, "vehicle", "max_motor_thrust_n")
 
     def max_tilt(self):
         if self.debug is not None and "max_tilt_rad" in self.debug and len(self.debug):
@@ -492,7 +400,7 @@ class Run:
             v = v[np.isfinite(v)]
             if len(v):
                 return float(np.max(v))
-        return scenario_number(self.scenario, "controller", "max_tilt", 0.6)
+        return scenario_number(self.scenario, "controller", "max_tilt")
 
     def has_service(self, role):
         services = self.scenario.get("services")
@@ -549,20 +457,6 @@ class Run:
         dy = v["y_m"][iv] - t["y_m"][it]
         alt = v["z_m"][iv] - (t["z_m"][it] + self.height)
         return v["time_s"][iv], np.hypot(dx, dy), alt
-
-    def computed_metrics(self):
-        """The distance metrics recomputed from the CSV files as the recorder does (ticks after
-        settle_s), for a run without metrics.json."""
-        t, d, alt = self.distance()
-        keep = t >= self.settle_s
-        out = {"evaluated_ticks": int(keep.sum())}
-        if keep.any():
-            out.update(distance_mean_m=float(np.mean(d[keep])),
-                       distance_rms_error_m=float(np.sqrt(np.mean(
-                           (d[keep] - self.follow_distance) ** 2))),
-                       distance_peak_m=float(np.max(d[keep])),
-                       altitude_max_error_m=float(np.max(np.abs(alt[keep]))))
-        return out
 
     def title(self):
         """The scenario name, the run directory when its name differs, and a note when the run

@@ -12,6 +12,9 @@
 //                                FILE with the overrides applied, written to OUT once the result
 //                                passes every check the file itself does (VALUE is YAML: 2.5,
 //                                true, [1, 2, 3]); run.name stays FILE's unless it is set.
+//   uav_scenario resolve FILE    the scenario as the services load it, as JSON: every section
+//                                with every key (defaults included), world.obstacles and
+//                                walkers, services, vehicles and people (for the tools)
 //   uav_scenario params          every declared parameter with default, range, unit, meaning
 //   uav_scenario topics          the topic table, tab-separated: name, type, lockstep QoS,
 //                                realtime QoS, recorder QoS, latched, meaning
@@ -22,6 +25,7 @@
 #include <algorithm>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -35,7 +39,7 @@
 namespace {
 
 const char* kUsage =
-    "usage: uav_scenario check|services|info FILE\n"
+    "usage: uav_scenario check|services|info|resolve FILE\n"
     "       uav_scenario derive FILE OUT [--duration S] [--set SECTION.KEY=VALUE]...\n"
     "       uav_scenario params|topics|roles\n"
     "Validates a uav-follow scenario file and prints what deploy/run.sh needs from it.\n";
@@ -67,6 +71,41 @@ void check_geometry(const uav::Scenario& s) {
     throw uav::ParamError(s.file + ": target: " + e.what());
   }
 }
+
+// The scenario's resolved values as JSON, in declaration order: maps and lists as the sink
+// opens them.
+class JsonSink final : public uav::ValueSink {
+ public:
+  JsonSink() : stack_{&root_} {}
+  void number(const std::string& key, double v) override { put(key, v); }
+  void integer(const std::string& key, std::uint64_t v) override { put(key, v); }
+  void flag(const std::string& key, bool v) override { put(key, v); }
+  void text(const std::string& key, const std::string& v) override { put(key, v); }
+  void numbers(const std::string& key, const double* v, std::size_t n) override {
+    put(key, nlohmann::ordered_json(std::vector<double>(v, v + n)));
+  }
+  void open_map(const std::string& key) override {
+    stack_.push_back(&put(key, nlohmann::ordered_json::object()));
+  }
+  void open_list(const std::string& key) override {
+    stack_.push_back(&put(key, nlohmann::ordered_json::array()));
+  }
+  void close() override { stack_.pop_back(); }
+  const nlohmann::ordered_json& root() const { return root_; }
+
+ private:
+  // Into the innermost map under `key`, or appended to the innermost list.
+  nlohmann::ordered_json& put(const std::string& key, nlohmann::ordered_json value) {
+    nlohmann::ordered_json& top = *stack_.back();
+    if (top.is_array()) {
+      top.push_back(std::move(value));
+      return top.back();
+    }
+    return top[key] = std::move(value);
+  }
+  nlohmann::ordered_json root_ = nlohmann::ordered_json::object();
+  std::vector<nlohmann::ordered_json*> stack_;
+};
 
 // `derive`: the overrides applied to FILE's YAML, checked as a file is, written to OUT.
 int derive(int argc, char** argv) {
@@ -201,6 +240,11 @@ int run(int argc, char** argv) {
       const std::string role(row.name);
       if (s.services.has(role)) std::cout << role << " " << s.services.executables.at(role) << "\n";
     }
+  } else if (command == "resolve") {
+    JsonSink sink;
+    s.emit(sink);
+    // Shortest round-trip numbers: the tools read back the doubles the services use.
+    std::cout << sink.root().dump(1) << "\n";
   } else if (command == "info") {
     std::cout << "name=" << s.run.name << "\nduration_s=" << s.run.duration_s
               << "\nmode=" << (s.run.mode == uav::TimeMode::kLockstep ? "lockstep" : "realtime")

@@ -72,7 +72,8 @@ Schema& Schema::number(const std::string& key, double* field, double min, double
                         check_range(v, min, max, unit, where);
                         *field = v;
                       },
-                      [=]() { return format_number(*field); }});
+                      [=]() { return format_number(*field); },
+                      [=](ValueSink& sink) { sink.number(key, *field); }});
   return *this;
 }
 
@@ -87,7 +88,8 @@ Schema& Schema::integer(const std::string& key, std::uint32_t* field, double min
                         check_range(v, min, max, "", where);
                         *field = static_cast<std::uint32_t>(v);
                       },
-                      [=]() { return std::to_string(*field); }});
+                      [=]() { return std::to_string(*field); },
+                      [=](ValueSink& sink) { sink.integer(key, *field); }});
   return *this;
 }
 
@@ -107,7 +109,8 @@ Schema& Schema::flag(const std::string& key, bool* field, const std::string& mea
                         }
                         throw ParamError(where + ": expected true or false, got " + scalar_text(n));
                       },
-                      [=]() { return std::string(*field ? "true" : "false"); }});
+                      [=]() { return std::string(*field ? "true" : "false"); },
+                      [=](ValueSink& sink) { sink.flag(key, *field); }});
   return *this;
 }
 
@@ -120,7 +123,8 @@ Schema& Schema::text(const std::string& key, std::string* field, const std::stri
                         }
                         *field = n.Scalar();
                       },
-                      [=]() { return *field; }});
+                      [=]() { return *field; },
+                      [=](ValueSink& sink) { sink.text(key, *field); }});
   return *this;
 }
 
@@ -145,7 +149,8 @@ Schema& Schema::vector_impl(const std::string& key, double* data, std::size_t si
          std::string s = "[";
          for (std::size_t i = 0; i < size; ++i) s += (i ? ", " : "") + format_number(data[i]);
          return s + "]";
-       }});
+       },
+       [=](ValueSink& sink) { sink.numbers(key, data, size); }});
   return *this;
 }
 
@@ -161,7 +166,7 @@ Schema& Schema::choice_impl(const std::string& key, const std::vector<std::strin
                                            options);
                         }
                       },
-                      get});
+                      get, [=](ValueSink& sink) { sink.text(key, get()); }});
   return *this;
 }
 
@@ -195,6 +200,10 @@ void Schema::apply(const YAML::Node& node, const std::string& file) const {
     }
     entry->assign(kv.second, where_of(file, section_, key, kv.second));
   }
+}
+
+void Schema::emit(ValueSink& sink) const {
+  for (const auto& e : entries_) e.emit(sink);
 }
 
 std::string Schema::describe() const {

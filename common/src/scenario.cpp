@@ -751,6 +751,69 @@ std::uint32_t Scenario::period_ticks(const std::string& role) const {
   return static_cast<std::uint32_t>(std::llround(run.rate_hz / rate_hz(role)));
 }
 
+void Scenario::emit(ValueSink& sink) const {
+  Scenario c = *this;  // the schemas bind to mutable fields
+  auto section = [&sink](const Schema& schema) {
+    sink.open_map(schema.section());
+    schema.emit(sink);
+    sink.close();
+  };
+  section(run_schema(c.run));
+  section(vehicle_schema(c.vehicle));
+  section(target_schema(c.target));
+  section(controller_schema(c.controller));
+  section(sensors_schema(c.sensors));
+  section(avoidance_schema(c.avoidance));
+  section(wind_schema(c.wind));
+  section(estimator_schema(c.estimator));
+  section(detector_schema(c.detector));
+  section(tracker_schema(c.tracker));
+  sink.open_map("world");
+  world_schema(c.world).emit(sink);
+  sink.open_list("obstacles");
+  for (Obstacle& o : c.world.obstacles) {
+    sink.open_map("");
+    obstacle_schema(o, "world.obstacles").emit(sink);
+    sink.close();
+  }
+  sink.close();
+  sink.open_list("walkers");
+  for (Walker& w : c.world.walkers) {
+    sink.open_map("");
+    walker_schema(w, "world.walkers").emit(sink);
+    sink.open_list("waypoints");
+    for (const auto& p : w.waypoints_m) sink.numbers("", p.data(), p.size());
+    sink.close();
+    sink.close();
+  }
+  sink.close();
+  sink.close();
+  sink.open_map("services");
+  for (const auto& [role, executable] : c.services.executables) sink.text(role, executable);
+  sink.close();
+  // Every vehicle of the run (one without a vehicles: list) with the person it follows.
+  sink.open_list("vehicles");
+  for (std::size_t i = 0; i < c.vehicle_count(); ++i) {
+    const VehicleSpec v = c.vehicle_spec(i);
+    sink.open_map("");
+    sink.integer("id", v.id);
+    sink.numbers("initial_position_m", v.initial_position_m.data(), 3);
+    sink.number("initial_yaw_rad", v.initial_yaw_rad);
+    sink.integer("person", v.person);
+    sink.numbers("formation_m", v.formation_m.data(), 3);
+    sink.close();
+  }
+  sink.close();
+  sink.open_list("people");  // person 0 is the target section
+  for (std::size_t p = 0; p < c.people_count(); ++p) {
+    TargetConfig person = c.person(p);
+    sink.open_map("");
+    target_schema(person, "people").emit(sink);
+    sink.close();
+  }
+  sink.close();
+}
+
 std::vector<std::string> Scenario::warnings() const {
   std::vector<std::string> out;
   if (wind.enabled() && !vehicle.feels_air()) {

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <random>
 #include <stdexcept>
 #include <thread>
@@ -123,6 +124,72 @@ TEST(Params, APresetSetsRotorPysAirframeAndTheSectionOverridesIt) {
   const std::string e = expect_refused(std::string(kMinimal) + "vehicle: {preset: phantom}\n");
   EXPECT_NE(e.find("vehicle.preset"), std::string::npos) << e;
   EXPECT_NE(e.find("hummingbird"), std::string::npos) << e;
+}
+
+// Writes what a scenario emits as "path = value" lines, lists' items by index.
+class LineSink final : public ValueSink {
+ public:
+  void number(const std::string& k, double v) override { line(k, format_number(v)); }
+  void integer(const std::string& k, std::uint64_t v) override { line(k, std::to_string(v)); }
+  void flag(const std::string& k, bool v) override { line(k, v ? "true" : "false"); }
+  void text(const std::string& k, const std::string& v) override { line(k, v); }
+  void numbers(const std::string& k, const double* v, std::size_t n) override {
+    std::string s;
+    for (std::size_t i = 0; i < n; ++i) s += (i ? " " : "") + format_number(v[i]);
+    line(k, s);
+  }
+  void open_map(const std::string& k) override { path_.push_back(name(k)); count_.push_back(-1); }
+  void open_list(const std::string& k) override { path_.push_back(name(k)); count_.push_back(0); }
+  void close() override {
+    path_.pop_back();
+    count_.pop_back();
+  }
+  std::map<std::string, std::string> lines;
+
+ private:
+  // A key, or the next index in a list.
+  std::string name(const std::string& k) {
+    if (!count_.empty() && count_.back() >= 0) return std::to_string(count_.back()++);
+    return k;
+  }
+  void line(const std::string& k, const std::string& v) {
+    std::string p;
+    for (const auto& part : path_) p += part + ".";
+    lines[p + name(k)] = v;
+  }
+  std::vector<std::string> path_;
+  std::vector<int> count_;  // per open level: -1 a map, else the next list index
+};
+
+TEST(Params, TheResolvedScenarioHasEveryKeyWithItsDefaultAndTheLists) {
+  // GIVEN a scenario that sets a preset, two obstacles and a walker, and leaves the rest
+  const Scenario s = Scenario::parse(std::string(kMinimal) +
+                                         "vehicle: {preset: hummingbird}\n"
+                                         "world:\n  obstacles:\n"
+                                         "    - {type: box, center: [5, 0, 1], size: [1, 1, 2]}\n"
+                                         "    - {type: cylinder, center: [8, 1], radius: 0.3, "
+                                         "height: 2}\n"
+                                         "  walkers:\n    - {speed: 0.5, waypoints: [[1, 2], "
+                                         "[3, 4]]}\n",
+                                     "resolved.yaml");
+  // WHEN it is emitted
+  LineSink sink;
+  s.emit(sink);
+  // THEN every section has its keys as in the file, the defaults and the preset's values set
+  EXPECT_EQ(sink.lines.at("controller.follow_distance"), "1.2");
+  EXPECT_EQ(sink.lines.at("vehicle.preset"), "hummingbird");
+  EXPECT_EQ(sink.lines.at("vehicle.mass_kg"), "0.5");
+  EXPECT_EQ(sink.lines.at("run.mode"), "lockstep");
+  EXPECT_EQ(sink.lines.at("avoidance.hysteresis"), "true");
+  // AND the lists: the obstacles with their own keys, the walker's waypoints, the services, the
+  // one vehicle and its person
+  EXPECT_EQ(sink.lines.at("world.obstacles.0.type"), "box");
+  EXPECT_EQ(sink.lines.at("world.obstacles.1.radius"), "0.3");
+  EXPECT_EQ(sink.lines.count("world.obstacles.2.type"), 0u);
+  EXPECT_EQ(sink.lines.at("world.walkers.0.waypoints.1"), "3 4");
+  EXPECT_EQ(sink.lines.at("services.controller"), "uav_controller");
+  EXPECT_EQ(sink.lines.at("vehicles.0.id"), "1");
+  EXPECT_EQ(sink.lines.at("people.0.speed"), "0.8");
 }
 
 TEST(Params, WindOnAVehicleWithoutDragIsWarnedOf) {

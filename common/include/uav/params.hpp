@@ -24,6 +24,22 @@ class ParamError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Receives values by type: a schema's current values (Schema::emit), a scenario's resolved ones
+// (Scenario::emit), for writers of a typed format such as JSON.
+class ValueSink {
+ public:
+  virtual ~ValueSink() = default;
+  virtual void number(const std::string& key, double v) = 0;
+  virtual void integer(const std::string& key, std::uint64_t v) = 0;
+  virtual void flag(const std::string& key, bool v) = 0;
+  virtual void text(const std::string& key, const std::string& v) = 0;  // texts and choices
+  virtual void numbers(const std::string& key, const double* v, std::size_t n) = 0;
+  // A map (key empty: an item of the list being written) or a list, closed by close().
+  virtual void open_map(const std::string& key) = 0;
+  virtual void open_list(const std::string& key) = 0;
+  virtual void close() = 0;
+};
+
 class Schema {
  public:
   explicit Schema(std::string section) : section_(std::move(section)) {}
@@ -69,6 +85,9 @@ class Schema {
   // One line per parameter: key, default, range, unit, meaning.
   std::string describe() const;
 
+  // Every parameter's current value, typed, in declaration order.
+  void emit(ValueSink& sink) const;
+
   const std::string& section() const { return section_; }
 
  private:
@@ -78,6 +97,7 @@ class Schema {
     std::string meaning;
     std::function<void(const YAML::Node&, const std::string& where)> assign;
     std::function<std::string()> current;
+    std::function<void(ValueSink&)> emit;
   };
   Schema& vector_impl(const std::string& key, double* data, std::size_t n, double min, double max,
                       const std::string& unit, const std::string& meaning);

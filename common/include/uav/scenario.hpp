@@ -416,6 +416,11 @@ struct Scenario {
   double rate_hz(const std::string& role) const;
   std::uint32_t period_ticks(const std::string& role) const;
 
+  // The scenario as resolved (every declared key of every section, defaults included, and the
+  // lists: world.obstacles, world.walkers, services, vehicles with their people), typed, for
+  // `uav_scenario resolve` and the tools that read it as JSON. Keys as in the file.
+  void emit(ValueSink& sink) const;
+
   // What is valid but likely not meant, one sentence each naming the file and the keys: wind on
   // a vehicle the air cannot act on (no drag, rotor drag, lift or flapping term).
   std::vector<std::string> warnings() const;
