@@ -315,6 +315,19 @@ for name in "${services[@]}"; do
   sign "$dir/$name/permissions.xml" "$dir/$name/permissions.p7s"
 done
 
+# Modes set explicitly, whatever the umask: what the services read (certificates, governance,
+# permissions) 0644 in directories of 0755, the private keys 0600, the CA's private directory
+# 0700.
+chmod 755 "$dir" "$ca"
+chmod 644 "$ca_cert" "$ca/permissions_ca.pem" "$dir/governance.xml" "$dir/governance.p7s"
+for name in "${services[@]}"; do
+  chmod 755 "$dir/$name"
+  chmod 644 "$dir/$name/cert.pem" "$dir/$name/permissions.xml" "$dir/$name/permissions.p7s"
+  chmod 600 "$dir/$name/key.pem"
+done
+chmod 700 "$ca_private"
+chmod 600 "$ca_key"
+
 [ "${#made[@]}" -eq 0 ] || echo "make-keys.sh: new identities: ${made[*]}"
 [ "${#kept[@]}" -eq 0 ] || echo "make-keys.sh: kept identities: ${kept[*]}"
 echo "make-keys.sh: governance and permissions signed in $dir (use UAV_SECURITY_DIR=$dir);" \

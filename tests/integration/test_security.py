@@ -203,6 +203,37 @@ class Security(unittest.TestCase):
         self.assertIn("usage:", usage.stdout)
         self.assertIn("--ca-dir", usage.stdout)
 
+    def test_make_keys_sets_its_modes_whatever_the_umask(self):
+        # GIVEN a umask that would leave every file writable by all
+        keys = os.path.join(self.work, "keys-umask")
+        old = os.umask(0)
+        try:
+            p = run_make_keys(keys)
+        finally:
+            os.umask(old)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        # THEN certificates, governance and permissions are 0644 in 0755 directories, the
+        # private keys 0600 and the CA's private directory 0700
+        def mode(*path):
+            return os.stat(os.path.join(keys, *path)).st_mode & 0o777
+        self.assertEqual(mode(), 0o755)
+        self.assertEqual(mode("ca"), 0o755)
+        self.assertEqual(mode("ca", "identity_ca.pem"), 0o644)
+        self.assertEqual(mode("governance.p7s"), 0o644)
+        self.assertEqual(mode("ca-private"), 0o700)
+        self.assertEqual(mode("ca-private", "ca_key.pem"), 0o600)
+        roles = [r for r in os.listdir(keys) if os.path.isfile(os.path.join(keys, r, "key.pem"))]
+        self.assertGreaterEqual(len(roles), 5)
+        for role in roles:
+            self.assertEqual(mode(role), 0o755, role)
+            self.assertEqual(mode(role, "key.pem"), 0o600, role)
+            self.assertEqual(mode(role, "cert.pem"), 0o644, role)
+            self.assertEqual(mode(role, "permissions.p7s"), 0o644, role)
+        for top, dirs, files in os.walk(keys):
+            for f in dirs + files:
+                self.assertFalse(os.stat(os.path.join(top, f)).st_mode & 0o002,
+                                 "%s is writable by all" % os.path.join(top, f))
+
     def test_make_keys_keeps_the_ca_key_where_it_is_told(self):
         # GIVEN --ca-dir: no CA key anywhere under the services' directory
         keys, offline = os.path.join(self.work, "keys-apart"), os.path.join(self.work, "offline")
