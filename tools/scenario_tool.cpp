@@ -23,6 +23,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -134,7 +135,15 @@ int derive(int argc, char** argv) {
   std::ifstream in(file);
   std::stringstream text;
   text << in.rdbuf();
-  YAML::Node root = YAML::Load(text.str());
+  // Each section its own copy: a section may be an alias of another (`target: *a`), and an
+  // override of one must not change the other too (yaml-cpp's nodes share an alias's data).
+  YAML::Node root(YAML::NodeType::Map);
+  {
+    const YAML::Node loaded = YAML::Load(text.str());
+    if (loaded.IsMap()) {
+      for (const auto& kv : loaded) root[kv.first] = YAML::Clone(kv.second);
+    }
+  }
   for (const std::string& o : overrides) {
     const auto eq = o.find('=');
     const auto dot = o.find('.');
@@ -174,7 +183,18 @@ int derive(int argc, char** argv) {
       }
     }
   } catch (const uav::ParamError& e) {
-    std::cerr << "invalid scenario: " << e.what() << "\n";
+    // The file itself passed: the overrides made it invalid. A line number would be one of the
+    // text written here, not of FILE: name the overrides instead.
+    std::string what = e.what();
+    std::size_t digits = label.size() + 1;
+    while (digits < what.size() && std::isdigit(static_cast<unsigned char>(what[digits]))) ++digits;
+    if (what.compare(0, label.size() + 1, label + ":") == 0 && digits > label.size() + 1 &&
+        what.compare(digits, 2, ": ") == 0) {
+      what = label + what.substr(digits);
+    }
+    std::string given;
+    for (const std::string& o : overrides) given += (given.empty() ? "" : ", ") + o;
+    std::cerr << "invalid scenario: " << what << " (overrides: " << given << ")\n";
     return 2;
   }
   std::ofstream f(out);

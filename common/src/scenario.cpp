@@ -5,7 +5,10 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
@@ -610,8 +613,30 @@ void load_services(const YAML::Node& node, const std::string& file, ServicesConf
   }
 }
 
+// A map file is read whole into memory by every service that builds the world: only a regular
+// file, and at most this large (the largest map we ship or generate is a few MiB).
+constexpr std::uintmax_t kMaxMapFileBytes = 256u * 1024u * 1024u;
+
 void check_consistency(const Scenario& s) {
   const std::string& f = s.file;
+  if (!s.world.map_file.empty()) {
+    const std::string& m = s.world.map_file;
+    std::error_code error;
+    const auto status = std::filesystem::status(m, error);
+    if (error) {
+      throw ParamError(f + ": world.map_file = " + m + ": cannot read it: " + error.message());
+    }
+    if (!std::filesystem::is_regular_file(status)) {
+      throw ParamError(f + ": world.map_file = " + m +
+                       ": not a regular file (an OctoMap .bt or .ot file)");
+    }
+    const std::uintmax_t bytes = std::filesystem::file_size(m, error);
+    if (!error && bytes > kMaxMapFileBytes) {
+      throw ParamError(f + ": world.map_file = " + m + ": " + std::to_string(bytes) +
+                       " bytes, more than a map file may have (" +
+                       std::to_string(kMaxMapFileBytes / (1024 * 1024)) + " MiB)");
+    }
+  }
   if (s.avoidance.d_off <= s.avoidance.d_on) {
     throw ParamError(f + ": avoidance.d_off = " + format_number(s.avoidance.d_off) +
                      " must be greater than avoidance.d_on = " + format_number(s.avoidance.d_on));
@@ -975,8 +1000,21 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
 }
 
 Scenario Scenario::load(const std::string& path) {
+  // A directory, a device or a pipe is no scenario (/dev/zero would be read for ever), and a
+  // file that cannot be opened says why (a symlink loop, the permissions).
+  std::error_code error;
+  const std::filesystem::file_status status = std::filesystem::status(path, error);
+  if (error) throw ParamError(path + ": cannot open the scenario file: " + error.message());
+  if (std::filesystem::is_directory(status)) {
+    throw ParamError(path + ": a directory, not a scenario file");
+  }
+  if (!std::filesystem::is_regular_file(status)) {
+    throw ParamError(path + ": not a regular file (a scenario is a YAML file)");
+  }
   std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw ParamError(path + ": cannot open the scenario file");
+  if (!in) {
+    throw ParamError(path + ": cannot open the scenario file: " + std::strerror(errno));
+  }
   // A scenario is a page of YAML; a huge file is a mistake, and parsing it could exhaust memory.
   constexpr std::streamoff kMaxBytes = 16 * 1024 * 1024;
   if (in.tellg() > kMaxBytes) {

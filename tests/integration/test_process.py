@@ -77,6 +77,28 @@ class Process(unittest.TestCase):
         p = harness.run(plain, os.path.join(work, "calm"), "--no-figures", check=False)
         self.assertNotIn("warning: ", p.stderr)
 
+    def test_an_override_changes_one_section_of_an_aliased_pair_only(self):
+        # GIVEN a scenario whose tracker section is an alias of its detector section (&d / *d)
+        work = harness.scratch("alias")
+        scenario = harness.derived_scenario(
+            "scenario1_sine", os.path.join(work, "alias.yaml"),
+            [("duration_s: 30.0", "duration_s: 6.0")])
+        with open(scenario, "a") as f:
+            f.write("\ndetector: &d {rate_hz: 20.0}\ntracker: *d\n")
+        # WHEN a key of the detector only is overridden
+        p = harness.run(scenario, os.path.join(work, "run"), "--no-figures",
+                        "--set", "detector.fov_horizontal_rad=1.0", check=False)
+        # THEN it flies: the override did not leak into the tracker, which has no such key
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertNotIn("unknown key", p.stderr)
+        # AND an override a section refuses is named, without a line of a file nobody wrote
+        p = harness.run(scenario, os.path.join(work, "bad"), "--no-figures",
+                        "--set", "controller.max_tilt=3", check=False)
+        self.assertEqual(p.returncode, 2)
+        self.assertIn("controller.max_tilt = 3 is out of range", p.stderr)
+        self.assertIn("(overrides: controller.max_tilt=3)", p.stderr)
+        self.assertNotRegex(p.stderr, r"with the overrides:\d")
+
     def test_failing_service_fails_the_run(self):
         work = harness.scratch("failing")
         scenario = harness.derived_scenario("scenario1_sine", os.path.join(work, "s.yaml"),

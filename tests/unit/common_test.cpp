@@ -494,6 +494,40 @@ TEST(Params, WalkersAreReadAndCheckedNamingTheEntry) {
       std::string::npos);
 }
 
+std::string load_refusal(const std::string& path) {
+  try {
+    Scenario::load(path);
+  } catch (const ParamError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "accepted: " << path;
+  return "";
+}
+
+TEST(Params, WhatIsNoScenarioFileIsRefusedWithTheReason) {
+  // GIVEN a directory, a symlink loop and a device given as the scenario
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("uav-load-" + std::to_string(::testing::UnitTest::GetInstance()
+                                                                      ->random_seed()));
+  std::filesystem::create_directories(dir);
+  std::filesystem::remove(dir / "a");
+  std::filesystem::remove(dir / "b");
+  std::filesystem::create_symlink(dir / "b", dir / "a");
+  std::filesystem::create_symlink(dir / "a", dir / "b");
+  // THEN each is refused at once, naming the path and why
+  EXPECT_NE(load_refusal(dir.string()).find("a directory, not a scenario file"), std::string::npos);
+  const std::string loop = load_refusal((dir / "a").string());
+  EXPECT_NE(loop.find("symbolic links"), std::string::npos) << loop;
+  EXPECT_NE(load_refusal("/dev/zero").find("/dev/zero: not a regular file"), std::string::npos);
+  // AND a map file that is a device, or missing, is refused naming world.map_file and why
+  const std::string zero = expect_refused(std::string(kMinimal) + "world: {map_file: /dev/zero}\n");
+  EXPECT_NE(zero.find("world.map_file = /dev/zero: not a regular file"), std::string::npos) << zero;
+  const std::string missing =
+      expect_refused(std::string(kMinimal) + "world: {map_file: no/such/map.bt}\n");
+  EXPECT_NE(missing.find("No such file"), std::string::npos) << missing;
+  std::filesystem::remove_all(dir);
+}
+
 TEST(Params, MissingFileIsNamed) {
   try {
     Scenario::load("no/such/file.yaml");
