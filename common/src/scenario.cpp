@@ -336,7 +336,10 @@ Schema avoidance_schema(AvoidanceConfig& c) {
 Schema world_schema(WorldConfig& c) {
   Schema s("world");
   s.number("resolution", &c.resolution_m, 0.005, 2.0, "m", "OcTree voxel size")
-      .text("map_file", &c.map_file, "an existing .bt or .ot map instead of primitives");
+      .text("map_file", &c.map_file, "an existing .bt or .ot map instead of primitives")
+      .integer("max_voxels", &c.max_voxels, 1000, 4e9,
+               "the most voxels the obstacles may rasterise (about 50 bytes each while the map "
+               "is built): a world beyond it is refused before any service starts");
   return s;
 }
 
@@ -617,8 +620,42 @@ void load_services(const YAML::Node& node, const std::string& file, ServicesConf
 // file, and at most this large (the largest map we ship or generate is a few MiB).
 constexpr std::uintmax_t kMaxMapFileBytes = 256u * 1024u * 1024u;
 
+// The voxels of an obstacle's axis-aligned bounding box at resolution res: what rasterising it
+// visits, an upper bound of what it marks.
+double bounding_voxels(const Obstacle& o, double res) {
+  double x = 0.0, y = 0.0, z = 0.0;
+  switch (o.kind) {
+    case Obstacle::Kind::kBox: {
+      const double c = std::abs(std::cos(o.yaw_rad)), s = std::abs(std::sin(o.yaw_rad));
+      x = c * o.size_m[0] + s * o.size_m[1];
+      y = s * o.size_m[0] + c * o.size_m[1];
+      z = o.size_m[2];
+      break;
+    }
+    case Obstacle::Kind::kCylinder:
+      x = y = 2.0 * o.radius_m;
+      z = o.height_m;
+      break;
+    case Obstacle::Kind::kWall:
+      x = std::abs(o.to_m[0] - o.from_m[0]) + o.thickness_m;
+      y = std::abs(o.to_m[1] - o.from_m[1]) + o.thickness_m;
+      z = o.height_m;
+      break;
+  }
+  return (x / res + 1.0) * (y / res + 1.0) * (z / res + 1.0);
+}
+
 void check_consistency(const Scenario& s) {
   const std::string& f = s.file;
+  double voxels = 0.0;
+  for (const Obstacle& o : s.world.obstacles) voxels += bounding_voxels(o, s.world.resolution_m);
+  if (voxels > s.world.max_voxels) {
+    throw ParamError(f + ": world.obstacles would rasterise about " + format_number(voxels) +
+                     " voxels at world.resolution = " + format_number(s.world.resolution_m) +
+                     " m, more than world.max_voxels = " + std::to_string(s.world.max_voxels) +
+                     " (about 50 bytes each): a coarser resolution, smaller obstacles, or a "
+                     "larger world.max_voxels");
+  }
   if (!s.world.map_file.empty()) {
     const std::string& m = s.world.map_file;
     std::error_code error;

@@ -528,6 +528,23 @@ TEST(Params, WhatIsNoScenarioFileIsRefusedWithTheReason) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(Params, AWorldBeyondTheVoxelLimitIsRefusedBeforeItIsBuilt) {
+  // GIVEN a box 800 m wide at 5 cm: 1.6e10 voxels, hundreds of GB while the map is built
+  const std::string world =
+      "world:\n  resolution: 0.05\n  obstacles:\n"
+      "    - {type: box, center: [400, 0, 1.5], size: [800, 800, 3]}\n";
+  // THEN it is refused at once, naming the count, the resolution and the limit's key
+  const std::string e = expect_refused(std::string(kMinimal) + world);
+  EXPECT_NE(e.find("world.max_voxels = 20000000"), std::string::npos) << e;
+  EXPECT_NE(e.find("1.56"), std::string::npos) << e;
+  EXPECT_NE(e.find("world.resolution = 0.05"), std::string::npos) << e;
+  // AND at 2 m resolution it is 480000 voxels: accepted
+  const std::string coarse =
+      "world:\n  resolution: 2.0\n  obstacles:\n"
+      "    - {type: box, center: [400, 0, 1.5], size: [800, 800, 3]}\n";
+  EXPECT_NO_THROW(Scenario::parse(std::string(kMinimal) + coarse, "coarse.yaml"));
+}
+
 TEST(Params, MissingFileIsNamed) {
   try {
     Scenario::load("no/such/file.yaml");

@@ -348,6 +348,10 @@ struct WorldConfig {
   std::vector<Obstacle> obstacles;
   std::vector<Walker> walkers;
   std::string map_file;  // an existing .bt/.ot file instead of primitives (empty: none)
+  // [-] the most voxels the obstacles may rasterise (their bounding boxes' count, checked before
+  // any service builds the map): each takes about 50 bytes until the map is pruned, in each
+  // service that builds it.
+  std::uint32_t max_voxels = 20000000;
   bool empty() const { return obstacles.empty() && map_file.empty(); }
 };
 
