@@ -3,12 +3,18 @@
 
 #include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "recorder/metrics.hpp"
 
 namespace uav::recorder {
 namespace {
+
+using Json = nlohmann::ordered_json;
+
+// metrics.json read back, its keys in the file's order.
+Json parse(const Metrics& m) { return Json::parse(to_json(m)); }
 
 TickRecord record(std::int64_t k, double dt, double distance, bool saturated) {
   TickRecord r;
@@ -41,7 +47,7 @@ TEST(Metrics, DistanceStatisticsIgnoreTheSettlingTime) {
   EXPECT_EQ(m.evaluated_ticks, 500);
   EXPECT_NEAR(m.real_time_factor, 5.0, 1e-12);
   EXPECT_FALSE(m.min_clearance_m.has_value());  // empty world: null
-  EXPECT_NE(to_json(m).find("\"min_clearance_m\": null"), std::string::npos);
+  EXPECT_TRUE(parse(m).at("min_clearance_m").is_null());
 }
 
 TEST(Metrics, CollisionsCountContactsNotTicks) {
@@ -191,22 +197,20 @@ TEST(Samples, ARestartedWriterIsCountedPerIncarnationAndNeverNegative) {
   Metrics m;
   m.samples_received = {{"target/state", 2212}, {"target/path", 2}, {"control/motors", 2200}};
   m.writers = writers;
-  const std::string json = to_json(m);
-  EXPECT_NE(json.find("\"samples_lost_total\": 0"), std::string::npos) << json;
-  EXPECT_NE(json.find("\"samples_unreported\": {\n    \"target/path\": 1,\n    "
-                      "\"target/state\": 812\n  }"),
-            std::string::npos)
+  const Json json = parse(m);
+  EXPECT_EQ(json.at("samples_lost_total"), 0) << json;
+  EXPECT_EQ(json.at("samples_unreported"),
+            Json::parse(R"({"target/path": 1, "target/state": 812})"))
       << json;
-  EXPECT_NE(json.find("\"samples_superseded_total\": 8"), std::string::npos) << json;
-  EXPECT_NE(json.find("\"target#1\": {\"executable\": \"uav_target\", \"reported\": false, "
-                      "\"written\": null, \"received\": {\"target/path\": 1, "
-                      "\"target/state\": 812}, \"lost\": null, \"superseded\": null}"),
-            std::string::npos)
+  EXPECT_EQ(json.at("samples_superseded_total"), 8) << json;
+  EXPECT_EQ(json.at("samples_by_writer").at("target#1"),
+            Json::parse(R"({"executable": "uav_target", "reported": false, "written": null,
+                            "received": {"target/path": 1, "target/state": 812}, "lost": null,
+                            "superseded": null})"))
       << json;
-  EXPECT_NE(json.find("\"target#2\": {\"executable\": \"uav_target\", \"reported\": true"),
-            std::string::npos)
-      << json;
-  EXPECT_EQ(json.find(": -"), std::string::npos) << json;
+  EXPECT_EQ(json.at("samples_by_writer").at("target#2").at("executable"), "uav_target") << json;
+  EXPECT_EQ(json.at("samples_by_writer").at("target#2").at("reported"), true) << json;
+  EXPECT_EQ(to_json(m).find(": -"), std::string::npos) << json;
 }
 
 TEST(Samples, AWriterThatReportedMoreThanArrivedLostTheDifference) {
@@ -221,12 +225,13 @@ TEST(Samples, AWriterThatReportedMoreThanArrivedLostTheDifference) {
 
 TEST(Samples, TheKeysExistWhenNothingWasCounted) {
   // A run stopped before any writer reported still has every key (empty objects, zeros).
-  const std::string json = to_json(Metrics{});
-  for (const char* key :
-       {"\"samples_received\": {}", "\"samples_written\": {}", "\"samples_lost\": {}",
-        "\"samples_lost_total\": 0", "\"samples_unreported\": {}", "\"samples_superseded\": {}",
-        "\"samples_superseded_total\": 0", "\"samples_by_writer\": {}"}) {
-    EXPECT_NE(json.find(key), std::string::npos) << key << "\n" << json;
+  const Json json = parse(Metrics{});
+  for (const char* key : {"samples_received", "samples_written", "samples_lost",
+                          "samples_unreported", "samples_superseded", "samples_by_writer"}) {
+    EXPECT_EQ(json.value(key, Json()), Json::object()) << key << "\n" << json;
+  }
+  for (const char* key : {"samples_lost_total", "samples_superseded_total"}) {
+    EXPECT_EQ(json.value(key, Json()), 0) << key << "\n" << json;
   }
 }
 
@@ -250,10 +255,14 @@ TEST(Crashes, TheDynamicsEventsAreReadAndMakeTheVerdict) {
   EXPECT_EQ(verdict(m), "ok");
   m.crashes.push_back(*ground);
   EXPECT_EQ(verdict(m), "crashed");
-  const std::string json = to_json(m);
-  EXPECT_NE(json.find("\"verdict\": \"crashed\""), std::string::npos);
-  EXPECT_NE(json.find("\"crashes\": 1"), std::string::npos);
-  EXPECT_NE(json.find("\"hit\": \"ground\", \"speed_mps\": 5.3017"), std::string::npos);
+  const Json json = parse(m);
+  EXPECT_EQ(json.at("verdict"), "crashed");
+  EXPECT_EQ(json.at("crashes"), 1);
+  ASSERT_EQ(json.at("crash_events").size(), 1u) << json;
+  EXPECT_EQ(json.at("crash_events")[0].at("hit"), "ground");
+  EXPECT_EQ(json.at("crash_events")[0].at("speed_mps"), 5.3017);
+  // AND the verdict has a line of its own at the top level: deploy/run.sh greps for it
+  EXPECT_NE(to_json(m).find("\n  \"verdict\": \"crashed\",\n"), std::string::npos) << to_json(m);
 }
 
 TEST(CommandGaps, TheAgeOfTheHeldCommandAndTheStaleTicks) {
@@ -307,9 +316,9 @@ TEST(Tracking, TheTrackAgainstTheTruthTimeLostAndReacquisitions) {
   EXPECT_TRUE(m.tracking->lost_at_end);
   ASSERT_TRUE(m.min_walker_clearance_m);
   EXPECT_DOUBLE_EQ(*m.min_walker_clearance_m, -0.02);
-  const std::string json = to_json(m);
-  EXPECT_NE(json.find("\"lost_episodes\": 2"), std::string::npos);
-  EXPECT_NE(json.find("\"min_walker_clearance_m\": -0.02"), std::string::npos);
+  const Json json = parse(m);
+  EXPECT_EQ(json.at("tracking").at("lost_episodes"), 2);
+  EXPECT_EQ(json.at("min_walker_clearance_m"), -0.02);
   // AND a walker crash event is a crash
   const auto crash = parse_crash(5, 0.05, "walker at 0.4 m/s, clearance -0.01 m at (1, 2, 3)");
   ASSERT_TRUE(crash);
@@ -433,6 +442,7 @@ TEST(Vehicles, EachVehicleHasItsOwnMetricsAndTheTeamTheWorst) {
   EXPECT_NEAR(*m.team->min_clearance_m, 0.3, 1e-12);
   // AND metrics.json says so: one line per vehicle, the team, each crash naming its vehicle
   const std::string json = to_json(m);
+  const Json parsed = Json::parse(json);
   EXPECT_NE(json.find("\n  \"vehicles\": [\n    {\"vehicle_id\": 1, \"person\": 0, "
                       "\"follow_distance_m\": 1.2, "),
             std::string::npos)
@@ -443,13 +453,16 @@ TEST(Vehicles, EachVehicleHasItsOwnMetricsAndTheTeamTheWorst) {
       << json;
   EXPECT_NE(json.find("\"collisions\": 0, \"crashes\": 1, "), std::string::npos) << json;
   EXPECT_NE(json.find("\n    {\"vehicle_id\": 7, "), std::string::npos) << json;
-  EXPECT_NE(json.find("\n  \"team\": {\"vehicle_count\": 3, \"crashes\": 1, \"vehicle_contacts\": "
-                      "0, \"min_vehicle_separation_m\": 9.5, \"distance_peak_m\": 2, "),
-            std::string::npos)
-      << json;
-  EXPECT_NE(json.find("\"text\": \"ground at 4 m/s\", \"vehicle_id\": 2}"), std::string::npos)
-      << json;
-  EXPECT_NE(json.find("\"verdict\": \"crashed\""), std::string::npos) << json;
+  const Json& team = parsed.at("team");
+  EXPECT_EQ(team.at("vehicle_count"), 3) << json;
+  EXPECT_EQ(team.at("crashes"), 1) << json;
+  EXPECT_EQ(team.at("vehicle_contacts"), 0) << json;
+  EXPECT_EQ(team.at("min_vehicle_separation_m"), 9.5) << json;
+  EXPECT_EQ(team.at("distance_peak_m"), 2.0) << json;
+  ASSERT_EQ(parsed.at("crash_events").size(), 1u) << json;
+  EXPECT_EQ(parsed.at("crash_events")[0].at("text"), "ground at 4 m/s") << json;
+  EXPECT_EQ(parsed.at("crash_events")[0].at("vehicle_id"), 2) << json;
+  EXPECT_EQ(parsed.at("verdict"), "crashed") << json;
 }
 
 TEST(Vehicles, ContactsBetweenTwoVehiclesAreCountedOncePerPair) {
@@ -554,10 +567,12 @@ TEST(Vehicles, OneVehicleGivesTheMetricsOfBefore) {
   const std::size_t cut = json.find(",\n  \"vehicles\": [");
   ASSERT_NE(cut, std::string::npos) << json;
   EXPECT_EQ(json.substr(0, cut), before.substr(0, before.find(",\n  \"vehicles\": [")));
-  EXPECT_NE(json.find("\"team\": {\"vehicle_count\": 1, \"crashes\": 1, \"vehicle_contacts\": 0, "
-                      "\"min_vehicle_separation_m\": null, \"distance_peak_m\": "),
-            std::string::npos)
-      << json;
+  const Json team = Json::parse(json).at("team");
+  EXPECT_EQ(team.at("vehicle_count"), 1) << json;
+  EXPECT_EQ(team.at("crashes"), 1) << json;
+  EXPECT_EQ(team.at("vehicle_contacts"), 0) << json;
+  EXPECT_TRUE(team.at("min_vehicle_separation_m").is_null()) << json;
+  EXPECT_TRUE(team.at("distance_peak_m").is_number()) << json;
   ASSERT_EQ(m.vehicles.size(), 1u);
   EXPECT_EQ(m.vehicles[0].distance_rms_error_m, m.distance_rms_error_m);
   EXPECT_EQ(m.vehicles[0].crashes.size(), 1u);
@@ -593,10 +608,10 @@ TEST(Crashes, AnotherVehicleIsACrashNamingIt) {
   // AND metrics.json names both vehicles
   Metrics m;
   m.crashes = {*crash};
-  EXPECT_NE(to_json(m).find("\"hit\": \"vehicle\", \"speed_mps\": 0.8, \"text\": \"vehicle 12 at "
-                            "0.8 m/s, clearance -0.01 m at (1, 2, 1.5)\", \"vehicle_id\": 3, "
-                            "\"other_vehicle_id\": 12}"),
-            std::string::npos)
+  EXPECT_EQ(parse(m).at("crash_events"),
+            Json::parse(R"json([{"tick": 640, "time_s": 6.4, "hit": "vehicle", "speed_mps": 0.8,
+                "text": "vehicle 12 at 0.8 m/s, clearance -0.01 m at (1, 2, 1.5)",
+                "vehicle_id": 3, "other_vehicle_id": 12}])json"))
       << to_json(m);
 }
 

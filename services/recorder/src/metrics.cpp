@@ -4,6 +4,9 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
 
@@ -359,49 +362,22 @@ std::string verdict(const Metrics& m) {
 }
 
 namespace {
-std::string num(double v) {
-  if (!std::isfinite(v)) return "null";
-  std::ostringstream s;
-  s.precision(9);
-  s << v;
-  return s.str();
-}
-std::string quoted(const std::string& s) {
-  std::string out = "\"";
-  for (char ch : s) {
-    if (ch == '"' || ch == '\\') out += '\\';
-    out += ch;
-  }
-  return out + "\"";
-}
 
-// A map of counts as a JSON object, one entry per line (the top-level maps).
-template <typename Map>
-std::string block(const Map& map) {
-  std::ostringstream s;
-  s << "{";
-  bool first = true;
-  for (const auto& [key, n] : map) {
-    s << (first ? "\n" : ",\n") << "    " << quoted(key) << ": " << n;
-    first = false;
-  }
-  s << (first ? "}" : "\n  }");
-  return s.str();
-}
+using Json = nlohmann::ordered_json;
 
-// The same on one line (inside samples_by_writer).
-template <typename Map>
-std::string line(const Map& map) {
-  std::ostringstream s;
-  s << "{";
-  bool first = true;
-  for (const auto& [key, n] : map) {
-    s << (first ? "" : ", ") << quoted(key) << ": " << n;
-    first = false;
-  }
-  s << "}";
-  return s.str();
+// A text as metrics.json has it: a byte that is not UTF-8 (a hand-written scenario name) becomes
+// U+FFFD rather than making the file unreadable.
+std::string dump(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }
+
+// A figure to 9 significant digits, as metrics.json has always given them (a comparison of two
+// runs is not swayed by the last bits of a sum); null when it is not finite.
+Json number(double v) {
+  if (!std::isfinite(v)) return nullptr;
+  char text[32];
+  std::snprintf(text, sizeof text, "%.9g", v);
+  return std::strtod(text, nullptr);
 }
+Json number(const std::optional<double>& v) { return v ? number(*v) : Json(nullptr); }
 
 // A reported writer's loss per topic: written - received, over every topic of either.
 std::map<std::string, std::int64_t> lost_of(const WriterCounts& w) {
@@ -411,81 +387,114 @@ std::map<std::string, std::int64_t> lost_of(const WriterCounts& w) {
   return lost;
 }
 
-std::string opt(const std::optional<double>& v) { return v ? num(*v) : "null"; }
-
-std::string estimation_json(const std::optional<EstimationMetrics>& estimation) {
-  if (!estimation) return "null";
+Json estimation_json(const std::optional<EstimationMetrics>& estimation) {
+  if (!estimation) return nullptr;
   const EstimationMetrics& e = *estimation;
-  std::ostringstream s;
-  s << "{\"ticks\": " << e.ticks << ", \"position_rms_m\": " << num(e.position_rms_m)
-    << ", \"position_max_m\": " << num(e.position_max_m)
-    << ", \"velocity_rms_mps\": " << num(e.velocity_rms_mps)
-    << ", \"velocity_max_mps\": " << num(e.velocity_max_mps)
-    << ", \"attitude_rms_rad\": " << num(e.attitude_rms_rad)
-    << ", \"attitude_max_rad\": " << num(e.attitude_max_rad) << ", \"nees_ticks\": " << e.nees_ticks
-    << ", \"nees_mean\": " << (e.nees_ticks > 0 ? num(e.nees_mean) : "null")
-    << ", \"nees_within_95\": " << (e.nees_ticks > 0 ? num(e.nees_within_95) : "null") << "}";
-  return s.str();
+  const bool nees = e.nees_ticks > 0;
+  return {{"ticks", e.ticks},
+          {"position_rms_m", number(e.position_rms_m)},
+          {"position_max_m", number(e.position_max_m)},
+          {"velocity_rms_mps", number(e.velocity_rms_mps)},
+          {"velocity_max_mps", number(e.velocity_max_mps)},
+          {"attitude_rms_rad", number(e.attitude_rms_rad)},
+          {"attitude_max_rad", number(e.attitude_max_rad)},
+          {"nees_ticks", e.nees_ticks},
+          {"nees_mean", nees ? number(e.nees_mean) : Json(nullptr)},
+          {"nees_within_95", nees ? number(e.nees_within_95) : Json(nullptr)}};
 }
 
-std::string tracking_json(const std::optional<TrackingMetrics>& tracking) {
-  if (!tracking) return "null";
+Json tracking_json(const std::optional<TrackingMetrics>& tracking) {
+  if (!tracking) return nullptr;
   const TrackingMetrics& t = *tracking;
-  std::ostringstream s;
-  s << "{\"ticks\": " << t.ticks << ", \"error_rms_m\": " << num(t.error_rms_m)
-    << ", \"error_max_m\": " << num(t.error_max_m) << ", \"time_lost_s\": " << num(t.time_lost_s)
-    << ", \"lost_episodes\": " << t.lost_episodes
-    << ", \"reacquire_max_s\": " << num(t.reacquire_max_s)
-    << ", \"reacquire_mean_s\": " << num(t.reacquire_mean_s)
-    << ", \"lost_at_end\": " << (t.lost_at_end ? "true" : "false") << "}";
-  return s.str();
+  return {{"ticks", t.ticks},
+          {"error_rms_m", number(t.error_rms_m)},
+          {"error_max_m", number(t.error_max_m)},
+          {"time_lost_s", number(t.time_lost_s)},
+          {"lost_episodes", t.lost_episodes},
+          {"reacquire_max_s", number(t.reacquire_max_s)},
+          {"reacquire_mean_s", number(t.reacquire_mean_s)},
+          {"lost_at_end", t.lost_at_end}};
 }
 
-std::string crash_json(const Crash& c) {
-  std::ostringstream s;
-  s << "{\"tick\": " << c.tick << ", \"time_s\": " << num(c.time_s)
-    << ", \"hit\": " << quoted(c.what) << ", \"speed_mps\": " << num(c.speed_mps)
-    << ", \"text\": " << quoted(c.text) << ", \"vehicle_id\": " << c.vehicle_id;
-  if (c.other_vehicle_id) s << ", \"other_vehicle_id\": " << *c.other_vehicle_id;
-  s << "}";
-  return s.str();
+Json crash_json(const Crash& c) {
+  Json j = {{"tick", c.tick}, {"time_s", number(c.time_s)},
+            {"hit", c.what},  {"speed_mps", number(c.speed_mps)},
+            {"text", c.text}, {"vehicle_id", c.vehicle_id}};
+  if (c.other_vehicle_id) j["other_vehicle_id"] = *c.other_vehicle_id;
+  return j;
 }
 
-// One vehicle's follow metrics, on one line (metrics.json's vehicles): the top level's keys.
-std::string vehicle_json(const Metrics& m) {
+// The keys metrics.json's top level and each of its vehicles share, in three runs: the distance
+// to the person (with no tick after settle, a run stopped early, its figures do not exist) and
+// the clearance, ...
+void add_distance(const Metrics& m, Json& j) {
   const bool evaluated = m.evaluated_ticks > 0;
-  std::ostringstream s;
-  s << "{\"vehicle_id\": " << m.vehicle_id << ", \"person\": " << m.person
-    << ", \"follow_distance_m\": " << num(m.follow_distance_m)
-    << ", \"height_m\": " << num(m.height_m)
-    << ", \"distance_mean_m\": " << (evaluated ? num(m.distance_mean_m) : "null")
-    << ", \"distance_rms_error_m\": " << (evaluated ? num(m.distance_rms_error_m) : "null")
-    << ", \"distance_peak_m\": " << (evaluated ? num(m.distance_peak_m) : "null")
-    << ", \"min_clearance_m\": " << opt(m.min_clearance_m) << ", \"collisions\": " << m.collisions
-    << ", \"crashes\": " << m.crashes.size()
-    << ", \"command_gap_max_s\": " << opt(m.command_gap_max_s)
-    << ", \"stale_command_ticks\": " << m.stale_command_ticks
-    << ", \"tilt_saturation_fraction\": " << num(m.tilt_saturation_fraction)
-    << ", \"max_tilt_rad\": " << num(m.max_tilt_rad)
-    << ", \"altitude_max_error_m\": " << num(m.altitude_max_error_m)
-    << ", \"evaluated_ticks\": " << m.evaluated_ticks
-    << ", \"estimation\": " << estimation_json(m.estimation)
-    << ", \"tracking\": " << tracking_json(m.tracking)
-    << ", \"min_walker_clearance_m\": " << opt(m.min_walker_clearance_m) << "}";
-  return s.str();
+  j["distance_mean_m"] = evaluated ? number(m.distance_mean_m) : Json(nullptr);
+  j["distance_rms_error_m"] = evaluated ? number(m.distance_rms_error_m) : Json(nullptr);
+  j["distance_peak_m"] = evaluated ? number(m.distance_peak_m) : Json(nullptr);
+  j["min_clearance_m"] = number(m.min_clearance_m);
+  j["collisions"] = m.collisions;
+}
+// ... the flight (commands, tilt, altitude) ...
+void add_flight(const Metrics& m, Json& j) {
+  j["command_gap_max_s"] = number(m.command_gap_max_s);
+  j["stale_command_ticks"] = m.stale_command_ticks;
+  j["tilt_saturation_fraction"] = number(m.tilt_saturation_fraction);
+  j["max_tilt_rad"] = number(m.max_tilt_rad);
+  j["altitude_max_error_m"] = number(m.altitude_max_error_m);
+  j["evaluated_ticks"] = m.evaluated_ticks;
+}
+// ... and the estimator's, the tracker's and the walkers'.
+void add_estimates(const Metrics& m, Json& j) {
+  j["estimation"] = estimation_json(m.estimation);
+  j["tracking"] = tracking_json(m.tracking);
+  j["min_walker_clearance_m"] = number(m.min_walker_clearance_m);
 }
 
-std::string team_json(const std::optional<TeamMetrics>& team) {
-  if (!team) return "null";
+// One vehicle's object of metrics.json's vehicles: the top level's keys.
+Json vehicle_json(const Metrics& m) {
+  Json j = {{"vehicle_id", m.vehicle_id},
+            {"person", m.person},
+            {"follow_distance_m", number(m.follow_distance_m)},
+            {"height_m", number(m.height_m)}};
+  add_distance(m, j);
+  j["crashes"] = m.crashes.size();
+  add_flight(m, j);
+  add_estimates(m, j);
+  return j;
+}
+
+Json team_json(const std::optional<TeamMetrics>& team) {
+  if (!team) return nullptr;
   const TeamMetrics& t = *team;
-  std::ostringstream s;
-  s << "{\"vehicle_count\": " << t.vehicle_count << ", \"crashes\": " << t.crashes
-    << ", \"vehicle_contacts\": " << t.vehicle_contacts
-    << ", \"min_vehicle_separation_m\": " << opt(t.min_vehicle_separation_m)
-    << ", \"distance_peak_m\": " << opt(t.distance_peak_m)
-    << ", \"distance_rms_error_m\": " << opt(t.distance_rms_error_m)
-    << ", \"min_clearance_m\": " << opt(t.min_clearance_m) << "}";
-  return s.str();
+  return {{"vehicle_count", t.vehicle_count},
+          {"crashes", t.crashes},
+          {"vehicle_contacts", t.vehicle_contacts},
+          {"min_vehicle_separation_m", number(t.min_vehicle_separation_m)},
+          {"distance_peak_m", number(t.distance_peak_m)},
+          {"distance_rms_error_m", number(t.distance_rms_error_m)},
+          {"min_clearance_m", number(t.min_clearance_m)}};
+}
+
+// metrics.json's layout: the top level and each object and array in it one entry per line (a
+// diff of two runs shows the figures that changed, and the file stays short enough to print at
+// the end of a run), anything deeper on one line.
+void layout(const Json& j, int depth, std::string& out) {
+  if (!j.is_structured() || j.empty()) {
+    out += dump(j);
+    return;
+  }
+  const bool lines = depth < 2;
+  const std::string indent = lines ? "\n" + std::string(2 * (depth + 1), ' ') : " ";
+  out += j.is_object() ? '{' : '[';
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (it != j.begin()) out += ',';
+    if (it != j.begin() || lines) out += indent;
+    if (j.is_object()) out += dump(it.key()) + ": ";
+    layout(*it, depth + 1, out);
+  }
+  if (lines) out += "\n" + std::string(2 * depth, ' ');
+  out += j.is_object() ? '}' : ']';
 }
 
 }  // namespace
@@ -511,85 +520,56 @@ SampleAccount account_samples(const std::vector<WriterCounts>& writers) {
 }
 
 std::string to_json(const Metrics& m) {
-  const bool evaluated = m.evaluated_ticks > 0;
-  std::ostringstream s;
-  s << "{\n"
-    << "  \"scenario\": " << quoted(m.scenario) << ",\n"
-    << "  \"seed\": " << m.seed << ",\n"
-    << "  \"follow_distance_m\": " << num(m.follow_distance_m)
-    << ",\n"
-    // No tick after settle (a run stopped early): the distance figures do not exist.
-    << "  \"distance_mean_m\": " << (evaluated ? num(m.distance_mean_m) : "null") << ",\n"
-    << "  \"distance_rms_error_m\": " << (evaluated ? num(m.distance_rms_error_m) : "null") << ",\n"
-    << "  \"distance_peak_m\": " << (evaluated ? num(m.distance_peak_m) : "null") << ",\n"
-    << "  \"min_clearance_m\": " << (m.min_clearance_m ? num(*m.min_clearance_m) : "null") << ",\n"
-    << "  \"collisions\": " << m.collisions << ",\n"
-    << "  \"verdict\": " << quoted(verdict(m)) << ",\n"
-    << "  \"crashes\": " << m.crashes.size() << ",\n"
-    << "  \"crash_events\": [";
-  for (std::size_t i = 0; i < m.crashes.size(); ++i) {
-    s << (i ? ",\n" : "\n") << "    " << crash_json(m.crashes[i]);
-  }
-  s << (m.crashes.empty() ? "]" : "\n  ]") << ",\n"
-    << "  \"command_gap_max_s\": " << (m.command_gap_max_s ? num(*m.command_gap_max_s) : "null")
-    << ",\n"
-    << "  \"stale_command_ticks\": " << m.stale_command_ticks << ",\n"
-    << "  \"tilt_saturation_fraction\": " << num(m.tilt_saturation_fraction) << ",\n"
-    << "  \"max_tilt_rad\": " << num(m.max_tilt_rad) << ",\n"
-    << "  \"altitude_max_error_m\": " << num(m.altitude_max_error_m) << ",\n"
-    << "  \"evaluated_ticks\": " << m.evaluated_ticks << ",\n"
-    << "  \"sim_time_s\": " << num(m.sim_time_s) << ",\n"
-    << "  \"wall_time_s\": " << num(m.wall_time_s) << ",\n"
-    << "  \"steps\": " << m.steps << ",\n"
-    << "  \"real_time_factor\": " << num(m.real_time_factor) << ",\n"
-    << "  \"samples_received\": " << block(m.samples_received);
+  Json j = {{"scenario", m.scenario},
+            {"seed", m.seed},
+            {"follow_distance_m", number(m.follow_distance_m)}};
+  add_distance(m, j);
+  j["verdict"] = verdict(m);
+  j["crashes"] = m.crashes.size();
+  j["crash_events"] = Json::array();
+  for (const Crash& c : m.crashes) j["crash_events"].push_back(crash_json(c));
+  add_flight(m, j);
+  j["sim_time_s"] = number(m.sim_time_s);
+  j["wall_time_s"] = number(m.wall_time_s);
+  j["steps"] = m.steps;
+  j["real_time_factor"] = number(m.real_time_factor);
+  j["samples_received"] = m.samples_received;
   // Per writer incarnation, so a service restarted mid-run neither hides a loss nor shows a
   // negative one: each incarnation's loss is its own written - received, and one that never
   // reported its counts (killed) is unreported, not guessed.
   const SampleAccount a = account_samples(m.writers);
-  s << ",\n  \"samples_written\": " << block(a.written)
-    << ",\n  \"samples_lost\": " << block(a.lost) << ",\n  \"samples_lost_total\": " << a.lost_total
-    << ",\n  \"samples_unreported\": " << block(a.unreported)
-    << ",\n  \"samples_superseded\": " << block(a.superseded)
-    << ",\n  \"samples_superseded_total\": " << a.superseded_total
-    << ",\n  \"samples_by_writer\": {";
+  j["samples_written"] = a.written;
+  j["samples_lost"] = a.lost;
+  j["samples_lost_total"] = a.lost_total;
+  j["samples_unreported"] = a.unreported;
+  j["samples_superseded"] = a.superseded;
+  j["samples_superseded_total"] = a.superseded_total;
   std::map<std::string, const WriterCounts*> writers;  // by "service#number", sorted
   for (const WriterCounts& w : m.writers) {
     writers[w.service + "#" + std::to_string(w.number)] = &w;
   }
-  bool first = true;
+  j["samples_by_writer"] = Json::object();
   for (const auto& [name, w] : writers) {
-    s << (first ? "\n" : ",\n") << "    " << quoted(name)
-      << ": {\"executable\": " << quoted(w->executable)
-      << ", \"reported\": " << (w->reported ? "true" : "false")
-      << ", \"written\": " << (w->reported ? line(w->written) : "null")
-      << ", \"received\": " << line(w->received)
-      << ", \"lost\": " << (w->reported ? line(lost_of(*w)) : "null")
-      << ", \"superseded\": " << (w->reported ? line(w->superseded) : "null") << "}";
-    first = false;
+    // A writer that never reported: what it wrote and lost is unknown (null), not zero.
+    const auto reported = [&](Json counts) { return w->reported ? counts : Json(nullptr); };
+    j["samples_by_writer"][name] = {
+        {"executable", w->executable},     {"reported", w->reported},
+        {"written", reported(w->written)}, {"received", w->received},
+        {"lost", reported(lost_of(*w))},   {"superseded", reported(w->superseded)}};
   }
-  s << (first ? "}" : "\n  }");
-  s << ",\n  \"service_time_us_per_tick\": {";
-  first = true;
+  j["service_time_us_per_tick"] = Json::object();
   for (const auto& [service, t] : m.service_time) {
-    s << (first ? "\n" : ",\n") << "    " << quoted(service)
-      << ": {\"step\": " << num(t.step_us_per_tick) << ", \"wait\": " << num(t.wait_us_per_tick)
-      << "}";
-    first = false;
+    j["service_time_us_per_tick"][service] = {{"step", number(t.step_us_per_tick)},
+                                              {"wait", number(t.wait_us_per_tick)}};
   }
-  s << (first ? "}" : "\n  }");
-  s << ",\n  \"estimation\": " << estimation_json(m.estimation);
-  s << ",\n  \"tracking\": " << tracking_json(m.tracking);
-  s << ",\n  \"min_walker_clearance_m\": " << opt(m.min_walker_clearance_m);
+  add_estimates(m, j);
   // Every vehicle's follow metrics, one per line, and the team's.
-  s << ",\n  \"vehicles\": [";
-  for (std::size_t i = 0; i < m.vehicles.size(); ++i) {
-    s << (i ? ",\n" : "\n") << "    " << vehicle_json(m.vehicles[i]);
-  }
-  s << (m.vehicles.empty() ? "]" : "\n  ]");
-  s << ",\n  \"team\": " << team_json(m.team);
-  s << "\n}\n";
-  return s.str();
+  j["vehicles"] = Json::array();
+  for (const Metrics& v : m.vehicles) j["vehicles"].push_back(vehicle_json(v));
+  j["team"] = team_json(m.team);
+  std::string out;
+  layout(j, 0, out);
+  return out + "\n";
 }
 
 }  // namespace uav::recorder
