@@ -776,8 +776,9 @@ if [ -f "$out/metrics.json" ]; then
   # The services may all have succeeded while the vehicle did not: a crash is the run's result.
   if grep -q '^  "verdict": "crashed"' "$out/metrics.json"; then
     echo "run.sh: the vehicle crashed:" >&2
-    sed -n 's/^    {"tick": [0-9]*, "time_s": \([^,]*\), .*"text": "\(.*\)"}.*/    at \1 s: \2/p' \
-      "$out/metrics.json" >&2
+    python3 -c 'import json, sys
+for c in json.load(open(sys.argv[1]))["crash_events"]:
+    print("    at %s s: %s" % (c["time_s"], c["text"]))' "$out/metrics.json" >&2
     [ "$status" -ne 0 ] || status=3
   fi
 fi
