@@ -5,6 +5,11 @@
 // Everything streams: each sample goes to its CSV and to run.mcap as it comes, each tick's
 // ground truth (clearance, the metrics' sums) is taken once the tick is complete, so the
 // recorder's memory stays flat however long the run (nothing is kept per tick).
+// What it records of each topic is one row of kRecorded (its CSV's columns and rows); one handler
+// records a sample of any topic, and take() adds what some topics are besides (the metrics' ground
+// truth, the map, the path).
+#include <algorithm>
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -17,10 +22,12 @@
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
 #include <tuple>
+#include <type_traits>
 #include <uav_msgs/idl_text.hpp>
 
 #include "recorder/metrics.hpp"
@@ -87,6 +94,11 @@ class Csv {
       row(values...);
     }
   }
+  // A row of sample `m`: its vehicle (in a keyed file), tick and time, then `values`.
+  template <typename Msg, typename... T>
+  void sample(const Msg& m, const T&... values) {
+    row_of(m.vehicle_id(), m.tick(), m.time_s(), values...);
+  }
   void flush() {
     if (off_) return;
     errno = 0;
@@ -120,17 +132,220 @@ class Csv {
     for (char c : v) s += (c == '"') ? std::string("\"\"") : std::string(1, c);
     return s + "\"";
   }
-  template <std::size_t N>
-  static std::string format(const std::array<double, N>& a) {
+  // An array or a tuple: its elements, one column each.
+  template <typename T, std::size_t N>
+  static std::string format(const std::array<T, N>& a) {
     std::string s;
     for (std::size_t i = 0; i < N; ++i) s += (i ? "," : "") + format(a[i]);
     return s;
+  }
+  template <typename... T>
+  static std::string format(const std::tuple<T...>& t) {
+    return std::apply(
+        [](const T&... v) {
+          std::string s;
+          bool first = true;
+          ((s += (first ? "" : ",") + format(v), first = false), ...);
+          return s;
+        },
+        t);
   }
   std::string path_, header_;
   bool keyed_ = false;
   std::ofstream out_;
   bool off_ = false;
 };
+
+// ---- The recorded topics ------------------------------------------------------------------------
+
+// How the recorder records one topic (its name and type are Topic<Msg>'s, uav/topics.hpp). Its
+// CSV is RUN_DIR/<the name, '/' as '_'>.csv; in a run of several vehicles that of a per-vehicle
+// topic (table::per_vehicle) has a first column vehicle_id. Every sample goes to run.mcap too.
+template <typename Msg>
+struct Recorded {
+  std::string columns;              // the CSV's header; empty: no CSV of the samples
+  bool (*in_run)(const Scenario&);  // whether the run has the topic, so its CSV; nullptr: every run
+  void (*rows)(Csv&, const Msg&);   // the CSV rows of a sample; nullptr: none as it comes
+  // Recorded at the end, sorted, rather than as each sample comes: the acks, which the services
+  // send in any order (sorted, two lockstep runs record the same bytes).
+  bool sorted_at_end = false;
+};
+
+std::string proximity_columns() {
+  std::string h = "tick,time_s,range_max_m";
+  for (const char* b : {"n", "s", "e", "w", "ne", "nw", "se", "sw"}) {
+    h += std::string(",") + b + "_hit," + b + "_range_m," + b + "_x_m," + b + "_y_m," + b + "_z_m";
+  }
+  return h;
+}
+
+// Every topic the recorder reads. What some of them are besides a record (the metrics' ground
+// truth, the map, the path) is Recorder::take().
+const auto kRecorded = std::make_tuple(  // in the order of the ports (--help)
+    Recorded<msg::SimClock>{"tick,time_s,dt_s,lockstep,end_of_run", nullptr,
+                            [](Csv& c, const msg::SimClock& m) {
+                              c.sample(m, m.dt_s(), m.lockstep(), m.end_of_run());
+                            }},
+    Recorded<msg::VehicleState>{
+        "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,p_radps,q_radps,"
+        "r_radps,roll_rate_radps,pitch_rate_radps,yaw_rate_radps,motors_cut,command_tick",
+        nullptr,
+        [](Csv& c, const msg::VehicleState& m) {
+          c.sample(m, m.position_m(), m.velocity_mps(), m.euler_rad(), m.body_rates_radps(),
+                   m.euler_rates_radps(), m.motors_cut(), m.command_tick());
+        }},
+    Recorded<msg::SimEvent>{"tick,time_s,kind,text", nullptr,
+                            [](Csv& c, const msg::SimEvent& m) {
+                              c.sample(m, m.kind().to_string(), m.text().to_string());
+                            }},
+    Recorded<msg::SimEnd>{
+        "tick,time_s,reason", nullptr,
+        [](Csv& c, const msg::SimEnd& m) { c.sample(m, m.reason().to_string()); }},
+    // Every ack topic (sim/ack/ROLE) to one file, written at the end.
+    Recorded<msg::LockstepAck>{"service,tick", nullptr, nullptr, true},
+    // The map goes to a file of its own, world_octomap.bt (take()).
+    Recorded<msg::OctomapMsg>{"", nullptr, nullptr},
+    Recorded<msg::Proximity>{proximity_columns(), nullptr,
+                             [](Csv& c, const msg::Proximity& m) {
+                               // Per beam, in the order of the columns: hit, range, hit point.
+                               std::array<std::tuple<bool, double, std::array<double, 3>>, 8> b;
+                               for (std::size_t i = 0; i < b.size(); ++i) {
+                                 const msg::Beam& beam = m.beams()[i];
+                                 b[i] = std::make_tuple(beam.hit(), beam.range_m(),
+                                                        beam.hit_point_m());
+                               }
+                               c.sample(m, m.range_max_m(), b);
+                             }},
+    // The newest path of each vehicle goes to target_path.csv, rewritten (take()).
+    Recorded<msg::TargetPath>{"", nullptr, nullptr},
+    Recorded<msg::TargetState>{
+        "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,yaw_rad,yaw_rate_radps,path_length_m,"
+        "finished",
+        nullptr,
+        [](Csv& c, const msg::TargetState& m) {
+          c.sample(m, m.position_m(), m.velocity_mps(), m.yaw_rad(), m.yaw_rate_radps(),
+                   m.path_length_m(), m.finished());
+        }},
+    Recorded<msg::AvoidanceCommand>{
+        "tick,time_s,force_x,force_y,repulsive_x,repulsive_y,vortex_x,vortex_y,blend_weight,"
+        "avoid_mode,obstacle_found,closest_distance_m,sensing_ok",
+        nullptr,
+        [](Csv& c, const msg::AvoidanceCommand& m) {
+          c.sample(m, m.force(), m.repulsive(), m.vortex(), m.blend_weight(), m.avoid_mode(),
+                   m.obstacle_found(), m.closest_distance_m(), m.sensing_ok());
+        }},
+    Recorded<msg::MotorCommand>{
+        "tick,time_s,thrust0_n,thrust1_n,thrust2_n,thrust3_n", nullptr,
+        [](Csv& c, const msg::MotorCommand& m) { c.sample(m, m.thrust_n()); }},
+    Recorded<msg::ControlDebug>{
+        "tick,time_s,setpoint_x_m,setpoint_y_m,setpoint_z_m,error_x_m,error_y_m,"
+        "collective_thrust_n,roll_cmd_rad,pitch_cmd_rad,yaw_cmd_rad,torque_x_nm,torque_y_nm,"
+        "torque_z_nm,max_tilt_rad,tilt_saturated,avoidance_weight",
+        nullptr,
+        [](Csv& c, const msg::ControlDebug& m) {
+          c.sample(m, m.setpoint_m(), m.error_heading_m(), m.collective_thrust_n(),
+                   m.roll_cmd_rad(), m.pitch_cmd_rad(), m.yaw_cmd_rad(), m.torque_nm(),
+                   m.max_tilt_rad(), m.tilt_saturated(), m.avoidance_weight());
+        }},
+    Recorded<msg::ControlStatus>{"tick,time_s,stage,reason", nullptr,
+                                 [](Csv& c, const msg::ControlStatus& m) {
+                                   c.sample(m, m.stage().to_string(), m.reason().to_string());
+                                 }},
+    // The topics only some runs have: their files in those runs.
+    Recorded<msg::WindState>{
+        "tick,time_s,vx_mps,vy_mps,vz_mps,mean_x_mps,mean_y_mps,mean_z_mps",
+        [](const Scenario& s) { return s.wind.enabled(); },
+        [](Csv& c, const msg::WindState& m) { c.sample(m, m.velocity_mps(), m.mean_mps()); }},
+    Recorded<msg::ImuSample>{
+        "tick,time_s,dt_s,ax_mps2,ay_mps2,az_mps2,gx_radps,gy_radps,gz_radps",
+        [](const Scenario& s) { return s.sensors.imu; },
+        [](Csv& c, const msg::ImuSample& m) {
+          c.sample(m, m.dt_s(), m.accel_mps2(), m.gyro_radps());
+        }},
+    Recorded<msg::PositionFix>{
+        "tick,time_s,measurement_time_s,x_m,y_m,z_m,sigma_x_m,sigma_y_m,sigma_z_m",
+        [](const Scenario& s) { return s.sensors.position_rate_hz > 0.0; },
+        [](Csv& c, const msg::PositionFix& m) {
+          c.sample(m, m.measurement_time_s(), m.position_m(), m.sigma_m());
+        }},
+    Recorded<msg::AltimeterSample>{
+        "tick,time_s,measurement_time_s,height_m,sigma_m",
+        [](const Scenario& s) { return s.sensors.altimeter_rate_hz > 0.0; },
+        [](Csv& c, const msg::AltimeterSample& m) {
+          c.sample(m, m.measurement_time_s(), m.height_m(), m.sigma_m());
+        }},
+    Recorded<msg::VehicleEstimate>{
+        "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,p_radps,q_radps,"
+        "r_radps,bax_mps2,bay_mps2,baz_mps2,bgx_radps,bgy_radps,bgz_radps,sigma_x_m,sigma_y_m,"
+        "sigma_z_m,sigma_vx_mps,sigma_vy_mps,sigma_vz_mps,sigma_roll_rad,sigma_pitch_rad,"
+        "sigma_yaw_rad,fixes_accepted,fixes_rejected,fix_nis",
+        [](const Scenario& s) { return s.services.has("estimator"); },
+        [](Csv& c, const msg::VehicleEstimate& m) {
+          // The standard deviations: the diagonal of the 9 x 9 covariance.
+          std::array<double, 9> sigma{};
+          for (int i = 0; i < 9; ++i) sigma[i] = std::sqrt(std::max(0.0, m.covariance()[10 * i]));
+          c.sample(m, m.position_m(), m.velocity_mps(), m.euler_rad(), m.body_rates_radps(),
+                   m.accel_bias_mps2(), m.gyro_bias_radps(), sigma, m.fixes_accepted(),
+                   m.fixes_rejected(), m.fix_nis());
+        }},
+    Recorded<msg::TargetDetections>{
+        "tick,time_s,measurement_time_s,count,azimuth_rad,elevation_rad,range_m,"
+        "sigma_bearing_rad,sigma_range_m",
+        [](const Scenario& s) { return s.services.has("detector"); },
+        [](Csv& c, const msg::TargetDetections& m) {
+          // A row per detection; a sample with none is a row of zeros, so that every tick shows.
+          const std::size_t n = m.detections().size();
+          if (n == 0) c.sample(m, m.measurement_time_s(), 0, 0.0, 0.0, 0.0, 0.0, 0.0);
+          for (const msg::Detection& d : m.detections()) {
+            c.sample(m, m.measurement_time_s(), n, d.azimuth_rad(), d.elevation_rad(),
+                     d.range_m(), d.sigma_bearing_rad(), d.sigma_range_m());
+          }
+        }},
+    Recorded<msg::TargetTrack>{
+        "tick,time_s,initialised,lost,last_detection_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,yaw_rad,"
+        "sigma_x_m,sigma_y_m,accepted,rejected",
+        [](const Scenario& s) { return s.services.has("tracker"); },
+        [](Csv& c, const msg::TargetTrack& m) {
+          c.sample(m, m.initialised(), m.lost(), m.last_detection_s(), m.position_m(),
+                   m.velocity_mps(), m.yaw_rad(), std::sqrt(std::max(0.0, m.covariance()[0])),
+                   std::sqrt(std::max(0.0, m.covariance()[5])), m.accepted(), m.rejected());
+        }},
+    Recorded<msg::WalkerStates>{
+        "tick,time_s,walker,x_m,y_m,vx_mps,vy_mps,radius_m,height_m",
+        [](const Scenario& s) { return !s.world.walkers.empty(); },
+        [](Csv& c, const msg::WalkerStates& m) {
+          for (std::size_t i = 0; i < m.walkers().size(); ++i) {
+            const msg::WalkerInfo& w = m.walkers()[i];
+            c.sample(m, i, w.position_m(), w.velocity_mps(), w.radius_m(), w.height_m());
+          }
+        }});
+
+// A recorded topic in a run: its row of kRecorded, its CSV (if it has one) and its reader (the
+// acks: one per ack topic).
+template <typename Msg>
+struct Channel {
+  using Reader = std::conditional_t<std::is_same_v<Msg, msg::LockstepAck>, service::AckInputs,
+                                    service::Input<Msg>>;
+  Channel(const Recorded<Msg>& how, const std::string& dir, bool keyed) : how(how) {
+    std::string file = Topic<Msg>::kName;
+    std::replace(file.begin(), file.end(), '/', '_');
+    if (!how.columns.empty()) {
+      csv.emplace(dir + "/" + file + ".csv", how.columns,
+                  keyed && table::per_vehicle(Topic<Msg>::kName));
+    }
+  }
+  const Recorded<Msg>& how;
+  std::optional<Csv> csv;
+  Reader* reader = nullptr;
+};
+template <typename... Msg>
+std::tuple<Channel<Msg>...> channels_of(const std::tuple<Recorded<Msg>...>&);
+
+// Whether Msg has a simulation time (the latched map and path have none).
+template <typename Msg, typename = void>
+struct HasTime : std::false_type {};
+template <typename Msg>
+struct HasTime<Msg, std::void_t<decltype(std::declval<const Msg&>().time_s())>> : std::true_type {};
 
 // The metrics' settings of vehicle i, from the scenario: its follow point (the controller section
 // with its formation offset; its distance from the person counts the lateral offset) and its
@@ -170,74 +385,19 @@ class Recorder final : public service::Service {
       : Service("recorder", o, service::Kind::kListener, service::ReaderQos::kRecord),
         s_(scenario()),
         dir_(o.out_dir),
-        clock_csv_(dir_ + "/sim_clock.csv", "tick,time_s,dt_s,lockstep,end_of_run"),
-        state_csv_(dir_ + "/vehicle_state.csv",
-                   "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,"
-                   "p_radps,q_radps,r_radps,roll_rate_radps,pitch_rate_radps,yaw_rate_radps,"
-                   "motors_cut,command_tick",
-                   keyed()),
-        events_csv_(dir_ + "/sim_events.csv", "tick,time_s,kind,text", keyed()),
-        end_csv_(dir_ + "/sim_end.csv", "tick,time_s,reason"),
-        ack_csv_(dir_ + "/sim_ack.csv", "service,tick", keyed()),
-        target_csv_(dir_ + "/target_state.csv",
-                    "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,yaw_rad,yaw_rate_radps,"
-                    "path_length_m,finished",
-                    keyed()),
-        proximity_csv_(dir_ + "/sensors_proximity.csv", proximity_header(), keyed()),
-        avoidance_csv_(dir_ + "/avoidance_command.csv",
-                       "tick,time_s,force_x,force_y,repulsive_x,repulsive_y,vortex_x,vortex_y,"
-                       "blend_weight,avoid_mode,obstacle_found,closest_distance_m,sensing_ok",
-                       keyed()),
-        motors_csv_(dir_ + "/control_motors.csv",
-                    "tick,time_s,thrust0_n,thrust1_n,thrust2_n,thrust3_n", keyed()),
-        debug_csv_(dir_ + "/control_debug.csv",
-                   "tick,time_s,setpoint_x_m,setpoint_y_m,setpoint_z_m,error_x_m,error_y_m,"
-                   "collective_thrust_n,roll_cmd_rad,pitch_cmd_rad,yaw_cmd_rad,torque_x_nm,"
-                   "torque_y_nm,torque_z_nm,max_tilt_rad,tilt_saturated,avoidance_weight",
-                   keyed()),
-        status_csv_(dir_ + "/control_status.csv", "tick,time_s,stage,reason", keyed()),
-        wind_csv_(dir_ + "/world_wind.csv",
-                  "tick,time_s,vx_mps,vy_mps,vz_mps,mean_x_mps,"
-                  "mean_y_mps,mean_z_mps"),
-        imu_csv_(dir_ + "/sensors_imu.csv",
-                 "tick,time_s,dt_s,ax_mps2,ay_mps2,az_mps2,gx_radps,gy_radps,gz_radps", keyed()),
-        fix_csv_(dir_ + "/sensors_position.csv",
-                 "tick,time_s,measurement_time_s,x_m,y_m,z_m,sigma_x_m,sigma_y_m,sigma_z_m",
-                 keyed()),
-        altimeter_csv_(dir_ + "/sensors_altimeter.csv",
-                       "tick,time_s,measurement_time_s,height_m,sigma_m", keyed()),
-        estimate_csv_(dir_ + "/vehicle_estimate.csv",
-                      "tick,time_s,x_m,y_m,z_m,vx_mps,vy_mps,vz_mps,roll_rad,pitch_rad,yaw_rad,"
-                      "p_radps,q_radps,r_radps,bax_mps2,bay_mps2,baz_mps2,bgx_radps,bgy_radps,"
-                      "bgz_radps,sigma_x_m,sigma_y_m,sigma_z_m,sigma_vx_mps,sigma_vy_mps,"
-                      "sigma_vz_mps,sigma_roll_rad,sigma_pitch_rad,sigma_yaw_rad,"
-                      "fixes_accepted,fixes_rejected,fix_nis",
-                      keyed()),
-        detections_csv_(dir_ + "/sensors_detections.csv",
-                        "tick,time_s,measurement_time_s,count,azimuth_rad,elevation_rad,range_m,"
-                        "sigma_bearing_rad,sigma_range_m",
-                        keyed()),
-        track_csv_(dir_ + "/target_estimate.csv",
-                   "tick,time_s,initialised,lost,last_detection_s,x_m,y_m,z_m,vx_mps,vy_mps,"
-                   "vz_mps,yaw_rad,sigma_x_m,sigma_y_m,accepted,rejected",
-                   keyed()),
-        walkers_csv_(dir_ + "/world_walkers.csv",
-                     "tick,time_s,walker,x_m,y_m,vx_mps,vy_mps,radius_m,height_m"),
-        walkers_(walker_paths(s_.world)) {}
+        channels_(std::apply(
+            [this](const auto&... how) { return Channels(Channel(how, dir_, keyed())...); },
+            kRecorded)),
+        walkers_(walker_paths(s_.world)) {
+    each_channel([this](auto& c) { listen(c); });
+  }
   ~Recorder() override { drain(); }  // a run that failed before its metrics: end the writer
 
  private:
   void before_open() override {
-    for (Csv* c : base_csvs()) c->open(s_.run.csv);
-    // The files of the topics only some runs have, in those runs.
-    wind_csv_.open(s_.run.csv && s_.wind.enabled());
-    imu_csv_.open(s_.run.csv && s_.sensors.imu);
-    fix_csv_.open(s_.run.csv && s_.sensors.position_rate_hz > 0.0);
-    altimeter_csv_.open(s_.run.csv && s_.sensors.altimeter_rate_hz > 0.0);
-    estimate_csv_.open(s_.run.csv && s_.services.has("estimator"));
-    detections_csv_.open(s_.run.csv && s_.services.has("detector"));
-    track_csv_.open(s_.run.csv && s_.services.has("tracker"));
-    walkers_csv_.open(s_.run.csv && !s_.world.walkers.empty());
+    each_channel([this](auto& c) {
+      if (c.csv) c.csv->open(s_.run.csv && (!c.how.in_run || c.how.in_run(s_)));
+    });
     mcap_.emplace(dir_ + "/run.mcap");
     worker_ = std::thread([this] { work(); });
   }
@@ -330,18 +490,13 @@ class Recorder final : public service::Service {
     }
     throw std::runtime_error(write_failure());
   }
+  // The CSV of every topic that has one.
   std::vector<Csv*> csvs() {
-    std::vector<Csv*> all = base_csvs();
-    for (Csv* c : optional_csvs()) all.push_back(c);
+    std::vector<Csv*> all;
+    each_channel([&](auto& c) {
+      if (c.csv) all.push_back(&*c.csv);
+    });
     return all;
-  }
-  std::vector<Csv*> base_csvs() {
-    return {&clock_csv_,     &state_csv_,     &events_csv_, &end_csv_,   &ack_csv_,   &target_csv_,
-            &proximity_csv_, &avoidance_csv_, &motors_csv_, &debug_csv_, &status_csv_};
-  }
-  std::vector<Csv*> optional_csvs() {
-    return {&wind_csv_,     &imu_csv_,        &fix_csv_,   &altimeter_csv_,
-            &estimate_csv_, &detections_csv_, &track_csv_, &walkers_csv_};
   }
   // Waits until every queued sample is written, then ends the writing thread.
   void drain() {
@@ -368,9 +523,8 @@ class Recorder final : public service::Service {
     }
     if (!write_failure().empty()) give_up();
     const auto others_gone = [&] {
-      return clock_.matched() + state_.matched() + target_.matched() + motors_.matched() +
-                 debug_.matched() + proximity_.matched() + avoidance_.matched() ==
-             0;
+      return matched<msg::SimClock, msg::VehicleState, msg::TargetState, msg::MotorCommand,
+                     msg::ControlDebug, msg::Proximity, msg::AvoidanceCommand>() == 0;
     };
     if (!stopping()) wait([&] { return all_done() || others_gone(); }, 10.0);
     if (write_failure().empty()) {
@@ -393,15 +547,6 @@ class Recorder final : public service::Service {
       ids += (i ? ", " : "vehicle_id ") + std::to_string(s_.vehicle_spec(i).id);
     }
     return ids;
-  }
-
-  static std::string proximity_header() {
-    std::string h = "tick,time_s,range_max_m";
-    for (const char* b : {"n", "s", "e", "w", "ne", "nw", "se", "sw"}) {
-      h +=
-          std::string(",") + b + "_hit," + b + "_range_m," + b + "_x_m," + b + "_y_m," + b + "_z_m";
-    }
-    return h;
   }
 
   // Every 0.5 s: the CSVs to the operating system. run.mcap goes to it a chunk at a time as
@@ -438,12 +583,61 @@ class Recorder final : public service::Service {
     mcap_->write(it->second.first, it->second.second++, ns, ns, payload.data, payload.length);
   }
 
-  void on(const msg::SimClock& m) {
+  // Every recorded topic's channel, in kRecorded's order.
+  template <typename F>
+  void each_channel(F f) {
+    std::apply([&](auto&... c) { (f(c), ...); }, channels_);
+  }
+  template <typename Msg>
+  Channel<Msg>& channel() {
+    return std::get<Channel<Msg>>(channels_);
+  }
+  // The writers the readers of these topics have matched, in all.
+  template <typename... Msg>
+  int matched() {
+    return (channel<Msg>().reader->matched() + ...);
+  }
+  // The topic's reader (the acks: one per ack topic): each sample to the writing thread.
+  template <typename Msg>
+  void listen(Channel<Msg>& c) {
+    const auto each = [this, &c](const Msg& m) { enqueue([this, &c, m] { on(c, m); }); };
+    if constexpr (std::is_same_v<Msg, msg::LockstepAck>) {
+      c.reader = &acks(each);
+    } else {
+      c.reader = &input<Msg>(each);
+    }
+  }
+
+  // A sample of any topic: counted, to run.mcap and its CSV, then what it is besides.
+  template <typename Msg>
+  void on(Channel<Msg>& c, const Msg& m) {
     std::lock_guard<std::mutex> lock(mutex_);
     if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("sim/clock");
-    to_mcap(m, m.time_s());
-    clock_csv_.row(m.tick(), m.time_s(), m.dt_s(), m.lockstep(), m.end_of_run());
+    count(topic_of(m));
+    if (!c.how.sorted_at_end) {
+      if constexpr (HasTime<Msg>::value) {
+        to_mcap(m, m.time_s());
+      } else {
+        to_mcap(m, 0.0);
+      }
+    }
+    if (c.how.rows) c.how.rows(*c.csv, m);
+    take(m);
+  }
+  template <typename Msg>
+  static std::string topic_of(const Msg&) {
+    return Topic<Msg>::kName;
+  }
+  // Per ack topic: the readers let through only acks naming their topic's role, so the name
+  // gives the topic.
+  static std::string topic_of(const msg::LockstepAck& m) {
+    return table::ack_topic(m.service().to_string());
+  }
+
+  // What a sample is besides its record; most are only that.
+  template <typename Msg>
+  void take(const Msg&) {}
+  void take(const msg::SimClock& m) {
     if (m.tick() == 0 && !wall_start_) wall_start_ = std::chrono::steady_clock::now();
     last_time_s_ = m.time_s();
     if (m.end_of_run()) {
@@ -451,25 +645,12 @@ class Recorder final : public service::Service {
       wall_end_ = std::chrono::steady_clock::now();
     }
   }
-  void on(const msg::VehicleState& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("vehicle/state");
-    to_mcap(m, m.time_s());
-    state_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.position_m(), m.velocity_mps(),
-                      m.euler_rad(), m.body_rates_radps(), m.euler_rates_radps(), m.motors_cut(),
-                      m.command_tick());
+  void take(const msg::VehicleState& m) {
     if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) r->vehicle = from_msg(m);
     newest_state_tick_ = std::max(newest_state_tick_.value_or(m.tick()), m.tick());
     release_ticks();
   }
-  void on(const msg::SimEvent& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("sim/events");
-    to_mcap(m, m.time_s());
-    events_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.kind().to_string(),
-                       m.text().to_string());
+  void take(const msg::SimEvent& m) {
     if (m.kind().to_string() == "crash") {
       if (auto c = parse_crash(m.tick(), m.time_s(), m.text().to_string(), m.vehicle_id())) {
         crashes_.push_back(*c);
@@ -479,29 +660,13 @@ class Recorder final : public service::Service {
       }
     }
   }
-  void on(const msg::SimEnd& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;
-    count("sim/end");
-    to_mcap(m, m.time_s());
-    end_csv_.row(m.tick(), m.time_s(), m.reason().to_string());
-    completed_ = m.reason().to_string() == "completed";
-  }
-  void on(const msg::LockstepAck& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    // Per ack topic: the readers let through only acks naming their topic's role, so the name
-    // gives the topic.
-    count(table::ack_topic(m.service().to_string()));
+  void take(const msg::SimEnd& m) { completed_ = m.reason().to_string() == "completed"; }
+  void take(const msg::LockstepAck& m) {
     // Answers of different services (and vehicles) arrive in any order: kept and written sorted
     // at the end, so two lockstep runs record the same bytes.
     acks_seen_.emplace(m.tick(), m.service().to_string(), m.vehicle_id());
   }
-  void on(const msg::OctomapMsg& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("world/octomap");
-    to_mcap(m, 0.0);
+  void take(const msg::OctomapMsg& m) {
     map_bytes_ = m.data();
     const std::string path =
         dir_ + "/world_octomap." + (m.format().to_string() == "ot" ? "ot" : "bt");
@@ -520,26 +685,7 @@ class Recorder final : public service::Service {
     }
     release_ticks();
   }
-  void on(const msg::Proximity& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("sensors/proximity");
-    to_mcap(m, m.time_s());
-    proximity_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.range_max_m(), m.beams()[0].hit(),
-                          m.beams()[0].range_m(), m.beams()[0].hit_point_m(), m.beams()[1].hit(),
-                          m.beams()[1].range_m(), m.beams()[1].hit_point_m(), m.beams()[2].hit(),
-                          m.beams()[2].range_m(), m.beams()[2].hit_point_m(), m.beams()[3].hit(),
-                          m.beams()[3].range_m(), m.beams()[3].hit_point_m(), m.beams()[4].hit(),
-                          m.beams()[4].range_m(), m.beams()[4].hit_point_m(), m.beams()[5].hit(),
-                          m.beams()[5].range_m(), m.beams()[5].hit_point_m(), m.beams()[6].hit(),
-                          m.beams()[6].range_m(), m.beams()[6].hit_point_m(), m.beams()[7].hit(),
-                          m.beams()[7].range_m(), m.beams()[7].hit_point_m());
-  }
-  void on(const msg::TargetPath& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("target/path");
-    to_mcap(m, 0.0);
+  void take(const msg::TargetPath& m) {
     // The newest path of each vehicle (a replanned one replaces its first), every vehicle's in
     // the run's order (a vehicle_id the run has not: after them, by id).
     const std::uint32_t id = m.vehicle_id();
@@ -555,93 +701,15 @@ class Recorder final : public service::Service {
     }
     path.close();
   }
-  void on(const msg::TargetState& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("target/state");
-    to_mcap(m, m.time_s());
-    target_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.position_m(), m.velocity_mps(),
-                       m.yaw_rad(), m.yaw_rate_radps(), m.path_length_m(), m.finished());
+  void take(const msg::TargetState& m) {
     if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) r->target = from_msg(m);
   }
-  void on(const msg::AvoidanceCommand& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("avoidance/command");
-    to_mcap(m, m.time_s());
-    avoidance_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.force(), m.repulsive(),
-                          m.vortex(), m.blend_weight(), m.avoid_mode(), m.obstacle_found(),
-                          m.closest_distance_m(), m.sensing_ok());
-  }
-  void on(const msg::MotorCommand& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("control/motors");
-    to_mcap(m, m.time_s());
-    motors_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.thrust_n());
-  }
-  void on(const msg::ControlDebug& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("control/debug");
-    to_mcap(m, m.time_s());
-    debug_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.setpoint_m(), m.error_heading_m(),
-                      m.collective_thrust_n(), m.roll_cmd_rad(), m.pitch_cmd_rad(), m.yaw_cmd_rad(),
-                      m.torque_nm(), m.max_tilt_rad(), m.tilt_saturated(), m.avoidance_weight());
+  void take(const msg::ControlDebug& m) {
     if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) {
       r->tilt_saturated = m.tilt_saturated();
     }
   }
-  void on(const msg::ControlStatus& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("control/status");
-    to_mcap(m, m.time_s());
-    status_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.stage().to_string(),
-                       m.reason().to_string());
-  }
-
-  void on(const msg::WindState& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("world/wind");
-    to_mcap(m, m.time_s());
-    wind_csv_.row(m.tick(), m.time_s(), m.velocity_mps(), m.mean_mps());
-  }
-  void on(const msg::ImuSample& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("sensors/imu");
-    to_mcap(m, m.time_s());
-    imu_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.dt_s(), m.accel_mps2(), m.gyro_radps());
-  }
-  void on(const msg::PositionFix& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("sensors/position");
-    to_mcap(m, m.time_s());
-    fix_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.measurement_time_s(), m.position_m(),
-                    m.sigma_m());
-  }
-  void on(const msg::AltimeterSample& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("sensors/altimeter");
-    to_mcap(m, m.time_s());
-    altimeter_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.measurement_time_s(),
-                          m.height_m(), m.sigma_m());
-  }
-  void on(const msg::VehicleEstimate& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("vehicle/estimate");
-    to_mcap(m, m.time_s());
-    std::array<double, 9> sigma{};
-    for (int i = 0; i < 9; ++i) sigma[i] = std::sqrt(std::max(0.0, m.covariance()[10 * i]));
-    estimate_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.position_m(), m.velocity_mps(),
-                         m.euler_rad(), m.body_rates_radps(), m.accel_bias_mps2(),
-                         m.gyro_bias_radps(), sigma, m.fixes_accepted(), m.fixes_rejected(),
-                         m.fix_nis());
+  void take(const msg::VehicleEstimate& m) {
     if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) {
       EstimateRecord e;
       e.vehicle = from_msg(m);
@@ -651,31 +719,7 @@ class Recorder final : public service::Service {
       r->estimate = e;
     }
   }
-
-  void on(const msg::TargetDetections& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("sensors/detections");
-    to_mcap(m, m.time_s());
-    const std::size_t n = m.detections().size();
-    if (n == 0)
-      detections_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.measurement_time_s(), 0, 0.0,
-                             0.0, 0.0, 0.0, 0.0);
-    for (const msg::Detection& d : m.detections()) {
-      detections_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.measurement_time_s(), n,
-                             d.azimuth_rad(), d.elevation_rad(), d.range_m(), d.sigma_bearing_rad(),
-                             d.sigma_range_m());
-    }
-  }
-  void on(const msg::TargetTrack& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("target/estimate");
-    to_mcap(m, m.time_s());
-    track_csv_.row_of(m.vehicle_id(), m.tick(), m.time_s(), m.initialised(), m.lost(),
-                      m.last_detection_s(), m.position_m(), m.velocity_mps(), m.yaw_rad(),
-                      std::sqrt(std::max(0.0, m.covariance()[0])),
-                      std::sqrt(std::max(0.0, m.covariance()[5])), m.accepted(), m.rejected());
+  void take(const msg::TargetTrack& m) {
     if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) {
       TrackRecord t;
       t.initialised = m.initialised();
@@ -684,24 +728,13 @@ class Recorder final : public service::Service {
       r->track = t;
     }
   }
-  void on(const msg::WalkerStates& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (closed_) return;  // late samples (a stopped run) after metrics.json is written
-    count("world/walkers");
-    to_mcap(m, m.time_s());
-    for (std::size_t i = 0; i < m.walkers().size(); ++i) {
-      const msg::WalkerInfo& w = m.walkers()[i];
-      walkers_csv_.row(m.tick(), m.time_s(), i, w.position_m(), w.velocity_mps(), w.radius_m(),
-                       w.height_m());
-    }
-  }
 
   void write_metrics() {
     drain();
     flush();
     std::lock_guard<std::mutex> lock(mutex_);
     for (const auto& [tick, service, vehicle_id] : acks_seen_) {
-      ack_csv_.row_of(vehicle_id, service, tick);
+      channel<msg::LockstepAck>().csv->row_of(vehicle_id, service, tick);
       msg::LockstepAck a;
       a.vehicle_id(vehicle_id);
       a.service(service);
@@ -709,7 +742,7 @@ class Recorder final : public service::Service {
       to_mcap(a, static_cast<double>(std::max<std::int64_t>(tick, 0)) * s_.run.dt(),
               table::ack_topic(service));
     }
-    ack_csv_.flush();
+    channel<msg::LockstepAck>().csv->flush();
     // The ticks still held (the last kTickWindow, or all when the map never came).
     metrics_.release_all([this](std::size_t vehicle, TickRecord& r) { complete(vehicle, r); });
     if (metrics_.late() > 0) {
@@ -870,16 +903,11 @@ class Recorder final : public service::Service {
   bool closed_ = false;         // metrics.json written: the files take no more rows
   double last_time_s_ = 0.0;
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
-  Csv clock_csv_, state_csv_, events_csv_, end_csv_, ack_csv_, target_csv_, proximity_csv_,
-      avoidance_csv_, motors_csv_, debug_csv_, status_csv_, wind_csv_, imu_csv_, fix_csv_,
-      altimeter_csv_, estimate_csv_, detections_csv_, track_csv_, walkers_csv_;
+  using Channels = decltype(channels_of(kRecorded));
+  Channels channels_;
   std::vector<WalkerPath> walkers_;
   std::optional<mcap::Writer> mcap_;
   std::map<std::string, std::pair<std::uint16_t, std::uint32_t>> mcap_channels_;  // id, sequence
-  template <typename Msg>
-  service::Input<Msg>& record() {
-    return input<Msg>([this](const Msg& m) { enqueue([this, m] { on(m); }); });
-  }
   struct Job {
     std::function<void()> run;
     dds::Origin from;  // the writer of the sample it records
@@ -896,28 +924,6 @@ class Recorder final : public service::Service {
   static constexpr std::size_t kBatch = 256;
   static constexpr std::chrono::milliseconds kBatchWait{20};
   std::thread worker_;
-  service::Input<msg::SimClock>& clock_ = record<msg::SimClock>();
-  service::Input<msg::VehicleState>& state_ = record<msg::VehicleState>();
-  service::Input<msg::SimEvent>& events_ = record<msg::SimEvent>();
-  service::Input<msg::SimEnd>& end_ = record<msg::SimEnd>();
-  service::AckInputs& acks_ =
-      acks([this](const msg::LockstepAck& m) { enqueue([this, m] { on(m); }); });
-  service::Input<msg::OctomapMsg>& octomap_ = record<msg::OctomapMsg>();
-  service::Input<msg::Proximity>& proximity_ = record<msg::Proximity>();
-  service::Input<msg::TargetPath>& path_ = record<msg::TargetPath>();
-  service::Input<msg::TargetState>& target_ = record<msg::TargetState>();
-  service::Input<msg::AvoidanceCommand>& avoidance_ = record<msg::AvoidanceCommand>();
-  service::Input<msg::MotorCommand>& motors_ = record<msg::MotorCommand>();
-  service::Input<msg::ControlDebug>& debug_ = record<msg::ControlDebug>();
-  service::Input<msg::ControlStatus>& status_ = record<msg::ControlStatus>();
-  service::Input<msg::WindState>& wind_ = record<msg::WindState>();
-  service::Input<msg::ImuSample>& imu_ = record<msg::ImuSample>();
-  service::Input<msg::PositionFix>& fix_ = record<msg::PositionFix>();
-  service::Input<msg::AltimeterSample>& altimeter_ = record<msg::AltimeterSample>();
-  service::Input<msg::VehicleEstimate>& estimate_ = record<msg::VehicleEstimate>();
-  service::Input<msg::TargetDetections>& detections_ = record<msg::TargetDetections>();
-  service::Input<msg::TargetTrack>& track_ = record<msg::TargetTrack>();
-  service::Input<msg::WalkerStates>& walkers_in_ = record<msg::WalkerStates>();
 };
 
 }  // namespace
