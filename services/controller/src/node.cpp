@@ -63,7 +63,7 @@ class ControllerService final : public service::Service {
       const msg::TargetTrack* k = track_->get();
       in.has_target = k != nullptr && k->initialised();
       if (in.has_target) {
-        in.target = from_msg(*k);
+        in.target = target_of(from_msg(*k));
         in.target_seen_s = k->last_detection_s();
       }
     } else {

@@ -88,10 +88,6 @@ inline TargetSample from_msg(const msg::TargetState& m) {
   return t;
 }
 
-// The tracker's person as the target sample the controller follows (predicted to the track's
-// tick; its yaw the heading of its velocity).
-inline TargetSample from_msg(const msg::TargetTrack& m) { return target_from_msg(m); }
-
 inline msg::AvoidanceCommand to_msg(const AvoidanceSample& a, std::uint32_t vehicle_id) {
   msg::AvoidanceCommand m;
   m.vehicle_id(vehicle_id);
@@ -121,6 +117,211 @@ inline AvoidanceSample from_msg(const msg::AvoidanceCommand& m) {
   a.closest_distance_m = m.closest_distance_m();
   a.sensing_ok = m.sensing_ok();
   return a;
+}
+
+inline msg::Proximity to_msg(const ProximitySample& p, std::uint32_t vehicle_id) {
+  msg::Proximity m;
+  m.vehicle_id(vehicle_id);
+  m.tick(p.tick);
+  m.time_s(p.time_s);
+  m.range_max_m(p.range_max_m);
+  for (std::size_t i = 0; i < p.beams.size(); ++i) {
+    const BeamSample& in = p.beams[i];
+    msg::Beam& b = m.beams()[i];
+    b.hit(in.hit);
+    b.status(static_cast<std::uint8_t>(in.status));
+    b.range_m(in.range_m);
+    b.origin_m(to_array(in.origin_m));
+    b.direction(to_array(in.direction));
+    b.hit_point_m(to_array(in.hit_point_m));
+    b.hit_velocity_mps(to_array(in.hit_velocity_mps));
+  }
+  return m;
+}
+
+inline ProximitySample from_msg(const msg::Proximity& m) {
+  ProximitySample p;
+  p.tick = m.tick();
+  p.time_s = m.time_s();
+  p.range_max_m = m.range_max_m();
+  for (std::size_t i = 0; i < p.beams.size(); ++i) {
+    const msg::Beam& in = m.beams()[i];
+    BeamSample& b = p.beams[i];
+    b.hit = in.hit();
+    b.status = static_cast<BeamStatus>(in.status());
+    b.range_m = in.range_m();
+    b.origin_m = to_vec(in.origin_m());
+    b.direction = to_vec(in.direction());
+    b.hit_point_m = to_vec(in.hit_point_m());
+    b.hit_velocity_mps = to_vec(in.hit_velocity_mps());
+  }
+  return p;
+}
+
+inline msg::ImuSample to_msg(const ImuSample& s, std::uint32_t vehicle_id) {
+  msg::ImuSample m;
+  m.vehicle_id(vehicle_id);
+  m.tick(s.tick);
+  m.time_s(s.time_s);
+  m.dt_s(s.dt_s);
+  m.accel_mps2(to_array(s.accel_mps2));
+  m.gyro_radps(to_array(s.gyro_radps));
+  return m;
+}
+
+inline ImuSample from_msg(const msg::ImuSample& m) {
+  ImuSample s;
+  s.tick = m.tick();
+  s.time_s = m.time_s();
+  s.dt_s = m.dt_s();
+  s.accel_mps2 = to_vec(m.accel_mps2());
+  s.gyro_radps = to_vec(m.gyro_radps());
+  return s;
+}
+
+inline msg::PositionFix to_msg(const PositionFixSample& s, std::uint32_t vehicle_id) {
+  msg::PositionFix m;
+  m.vehicle_id(vehicle_id);
+  m.tick(s.tick);
+  m.time_s(s.time_s);
+  m.measurement_time_s(s.measurement_time_s);
+  m.position_m(to_array(s.position_m));
+  m.sigma_m(to_array(s.sigma_m));
+  return m;
+}
+
+inline PositionFixSample from_msg(const msg::PositionFix& m) {
+  PositionFixSample s;
+  s.tick = m.tick();
+  s.time_s = m.time_s();
+  s.measurement_time_s = m.measurement_time_s();
+  s.position_m = to_vec(m.position_m());
+  s.sigma_m = to_vec(m.sigma_m());
+  return s;
+}
+
+inline msg::AltimeterSample to_msg(const AltimeterSample& s, std::uint32_t vehicle_id) {
+  msg::AltimeterSample m;
+  m.vehicle_id(vehicle_id);
+  m.tick(s.tick);
+  m.time_s(s.time_s);
+  m.measurement_time_s(s.measurement_time_s);
+  m.height_m(s.height_m);
+  m.sigma_m(s.sigma_m);
+  return m;
+}
+
+inline AltimeterSample from_msg(const msg::AltimeterSample& m) {
+  AltimeterSample s;
+  s.tick = m.tick();
+  s.time_s = m.time_s();
+  s.measurement_time_s = m.measurement_time_s();
+  s.height_m = m.height_m();
+  s.sigma_m = m.sigma_m();
+  return s;
+}
+
+inline msg::VehicleEstimate to_msg(const EstimateSample& e, std::uint32_t vehicle_id) {
+  msg::VehicleEstimate m;
+  m.vehicle_id(vehicle_id);
+  m.tick(e.tick);
+  m.time_s(e.time_s);
+  m.position_m(to_array(e.position_m));
+  m.velocity_mps(to_array(e.velocity_mps));
+  m.euler_rad(to_array(e.euler_rad));
+  m.body_rates_radps(to_array(e.body_rates_radps));
+  m.euler_rates_radps(to_array(e.euler_rates_radps));
+  m.accel_bias_mps2(to_array(e.accel_bias_mps2));
+  m.gyro_bias_radps(to_array(e.gyro_bias_radps));
+  m.covariance(e.covariance);
+  m.fixes_accepted(e.fixes_accepted);
+  m.fixes_rejected(e.fixes_rejected);
+  m.fix_nis(e.fix_nis);
+  return m;
+}
+
+inline msg::TargetDetections to_msg(const DetectionsSample& f, std::uint32_t vehicle_id) {
+  msg::TargetDetections m;
+  m.vehicle_id(vehicle_id);
+  m.tick(f.tick);
+  m.time_s(f.time_s);
+  m.measurement_time_s(f.measurement_time_s);
+  for (const DetectionSample& d : f.detections) {
+    msg::Detection out;
+    out.azimuth_rad(d.azimuth_rad);
+    out.elevation_rad(d.elevation_rad);
+    out.range_m(d.range_m);
+    out.sigma_bearing_rad(d.sigma_bearing_rad);
+    out.sigma_range_m(d.sigma_range_m);
+    m.detections().push_back(out);
+  }
+  return m;
+}
+
+inline DetectionsSample from_msg(const msg::TargetDetections& m) {
+  DetectionsSample f;
+  f.tick = m.tick();
+  f.time_s = m.time_s();
+  f.measurement_time_s = m.measurement_time_s();
+  for (const msg::Detection& d : m.detections()) {
+    DetectionSample x;
+    x.azimuth_rad = d.azimuth_rad();
+    x.elevation_rad = d.elevation_rad();
+    x.range_m = d.range_m();
+    x.sigma_bearing_rad = d.sigma_bearing_rad();
+    x.sigma_range_m = d.sigma_range_m();
+    f.detections.push_back(x);
+  }
+  return f;
+}
+
+inline msg::TargetTrack to_msg(const TrackSample& k, std::uint32_t vehicle_id) {
+  msg::TargetTrack m;
+  m.vehicle_id(vehicle_id);
+  m.tick(k.tick);
+  m.time_s(k.time_s);
+  m.initialised(k.initialised);
+  m.lost(k.lost);
+  m.last_detection_s(k.last_detection_s);
+  m.position_m(to_array(k.position_m));
+  m.velocity_mps(to_array(k.velocity_mps));
+  m.yaw_rad(k.yaw_rad);
+  m.covariance(k.covariance);
+  m.accepted(k.accepted);
+  m.rejected(k.rejected);
+  return m;
+}
+
+inline TrackSample from_msg(const msg::TargetTrack& m) {
+  TrackSample k;
+  k.tick = m.tick();
+  k.time_s = m.time_s();
+  k.initialised = m.initialised();
+  k.lost = m.lost();
+  k.last_detection_s = m.last_detection_s();
+  k.position_m = to_vec(m.position_m());
+  k.velocity_mps = to_vec(m.velocity_mps());
+  k.yaw_rad = m.yaw_rad();
+  k.covariance = m.covariance();
+  k.accepted = m.accepted();
+  k.rejected = m.rejected();
+  return k;
+}
+
+inline msg::WalkerStates to_msg(const WalkersSample& w, std::uint32_t vehicle_id) {
+  msg::WalkerStates m;
+  m.vehicle_id(vehicle_id);
+  m.tick(w.tick);
+  m.time_s(w.time_s);
+  for (const WalkerSample& p : w.walkers) {
+    msg::WalkerInfo info;
+    info.position_m(to_array(p.position_m));
+    info.velocity_mps(to_array(p.velocity_mps));
+    info.radius_m(p.radius_m);
+    info.height_m(p.height_m);
+    m.walkers().push_back(info);
+  }
+  return m;
 }
 
 }  // namespace uav

@@ -77,15 +77,8 @@ struct Port {
   std::uint32_t period_ticks = 0;
 };
 
-// The tick a step runs for.
-struct TickInfo {
-  std::int64_t tick = 0;
-  double time_s = 0.0;  // [s] simulation time of the tick
-  double dt_s = 0.0;    // [s] tick length (run.rate_hz)
-  // The vehicle this step is for: its index in the run (Scenario::vehicle_spec). A service serves
-  // every vehicle of the run, stepping once per vehicle per tick, in order (vehicle 0 first).
-  std::size_t vehicle = 0;
-};
+// The tick a step runs for (uav/types.hpp: the roles' step functions take it too).
+using TickInfo = uav::TickInfo;
 
 // Where a service's wall time went, over the ticks it stepped.
 struct Timing {

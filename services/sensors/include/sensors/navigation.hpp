@@ -35,29 +35,10 @@
 
 namespace uav::sensors {
 
-struct ImuReading {
-  std::int64_t tick = 0;
-  double time_s = 0.0;  // [s] end of the interval
-  double dt_s = 0.0;    // [s] its length (0 at the first step)
-  math::Vec3 accel_mps2 = math::Vec3::Zero();  // body frame
-  math::Vec3 gyro_radps = math::Vec3::Zero();  // body frame
-};
-
-struct PositionReading {
-  std::int64_t tick = 0;               // the step that delivers it
-  double time_s = 0.0;                 // [s] of that step
-  double measurement_time_s = 0.0;     // [s] of the state it measured
-  math::Vec3 position_m = math::Vec3::Zero();
-  math::Vec3 sigma_m = math::Vec3::Zero();  // the declared noise, per world axis
-};
-
-struct AltimeterReading {
-  std::int64_t tick = 0;
-  double time_s = 0.0;
-  double measurement_time_s = 0.0;
-  double height_m = 0.0;
-  double sigma_m = 0.0;
-};
+// The readings are the samples of sensors/imu, sensors/position and sensors/altimeter.
+using ImuReading = uav::ImuSample;
+using PositionReading = uav::PositionFixSample;
+using AltimeterReading = uav::AltimeterSample;
 
 struct NavigationReadings {
   std::optional<ImuReading> imu;

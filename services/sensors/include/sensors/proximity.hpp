@@ -60,23 +60,9 @@ namespace uav::sensors {
 // The beams' indices, names and body directions are the project's (uav/beams.hpp): the
 // avoidance turns ranges back into points with the same directions.
 
-// The ranger's verdict on a reading (VL53L1X-like range status codes).
-enum class BeamStatus : std::uint8_t {
-  kValid = 0,       // a hit, range_m valid
-  kSigmaFail = 1,   // tof: the noise draw beyond 3 sigma, no hit reported
-  kSignalFail = 2,  // dropped out (tof: probability growing with range^2), no hit reported
-  kOutOfRange = 4,  // nothing within range_m
-};
-
-struct BeamReading {
-  bool hit = false;
-  BeamStatus status = BeamStatus::kOutOfRange;
-  double range_m = 0.0;                              // [m] from origin; range_max when no hit
-  math::Vec3 origin_m = math::Vec3::Zero();          // world frame, the vehicle centre
-  math::Vec3 direction = math::Vec3::UnitX();        // world frame, unit
-  math::Vec3 hit_point_m = math::Vec3::Zero();       // origin + range * direction
-  math::Vec2 hit_velocity_mps = math::Vec2::Zero();  // of what it hit: a walker's; 0 static
-};
+// The ranger's verdict on a reading and the reading: the samples of sensors/proximity.
+using BeamStatus = uav::BeamStatus;
+using BeamReading = uav::BeamSample;
 
 class ProximitySensors {
  public:
