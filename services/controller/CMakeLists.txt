@@ -1,6 +1,6 @@
 # Controller: the cascaded follow controller and mixer (DDS-free library), its unit test, and
 # the service executable that wires it to the topics.
-uav_add_service(controller SOURCES src/follow_controller.cpp LINK uav_core)
+uav_add_service(controller SOURCES src/follow_controller.cpp src/step.cpp LINK uav_core)
 
 # The controller flying the rigid body, without DDS: recovery from a tumble, landing to idle.
 uav_add_unit_test(closed_loop_test ${PROJECT_SOURCE_DIR}/tests/unit/closed_loop_test.cpp

@@ -1,5 +1,5 @@
 // uav_controller: the cascaded follow controller and the mixer (report sections 2.6, 3, 4.5).
-#include "controller/follow_controller.hpp"
+#include "controller/step.hpp"
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
 
@@ -14,21 +14,21 @@ const char* kAbout =
     "With a tracker in the run it follows target/estimate, its failsafe acting on the track's\n"
     "age, and points the camera (body x) at the person.\n";
 
-msg::MotorCommand motors_msg(const Output& out, const VehicleSample& v, std::uint32_t id) {
+msg::MotorCommand motors_msg(const StepOutputs& o, std::uint32_t id) {
   msg::MotorCommand m;
   m.vehicle_id(id);
-  m.tick(v.tick);
-  m.time_s(v.time_s);
-  m.thrust_n(out.thrust_n);
+  m.tick(o.tick);
+  m.time_s(o.time_s);
+  m.thrust_n(o.control.thrust_n);
   return m;
 }
 
-msg::ControlDebug debug_msg(const Output& out, const VehicleSample& v, std::uint32_t id,
-                            double max_tilt) {
+msg::ControlDebug debug_msg(const StepOutputs& o, std::uint32_t id) {
+  const Output& out = o.control;
   msg::ControlDebug d;
   d.vehicle_id(id);
-  d.tick(v.tick);
-  d.time_s(v.time_s);
+  d.tick(o.tick);
+  d.time_s(o.time_s);
   d.setpoint_m(to_array(out.setpoint_m));
   d.error_heading_m(to_array(out.error_heading_m));
   d.collective_thrust_n(out.collective_thrust_n);
@@ -36,52 +36,40 @@ msg::ControlDebug debug_msg(const Output& out, const VehicleSample& v, std::uint
   d.pitch_cmd_rad(out.pitch_cmd_rad);
   d.yaw_cmd_rad(out.yaw_cmd_rad);
   d.torque_nm(to_array(out.torque_nm));
-  d.max_tilt_rad(max_tilt);
+  d.max_tilt_rad(o.max_tilt_rad);
   d.tilt_saturated(out.tilt_saturated);
   d.avoidance_weight(out.avoidance_weight);
   return d;
+}
+
+msg::ControlStatus status_msg(const StepOutputs& o, std::uint32_t id) {
+  msg::ControlStatus st;
+  st.vehicle_id(id);
+  st.tick(o.tick);
+  st.time_s(o.time_s);
+  st.stage(stage_name(o.control.stage));
+  st.reason(o.control.reason);
+  return st;
 }
 
 class ControllerService final : public service::Service {
  public:
   explicit ControllerService(const ServiceOptions& o)
       : Service("controller", o, service::Kind::kTicking),
-        controllers_(per_vehicle<FollowController>([this](std::size_t i) {
-          return FollowController(scenario().controller_of(i), scenario().vehicle_of(i));
-        })),
-        has_avoidance_(scenario().services.has("avoidance")) {}
+        steps_(per_vehicle<Step>([this](std::size_t i) { return Step(scenario(), i); })) {}
 
  private:
   void step(const service::TickInfo& t) override {
     const std::uint32_t id = vehicle_id();
-    Input in;
-    // The estimate when the run has an estimator (it knows nothing of the motors: the truth's
-    // motors_cut and command_tick stay unknown to the controller), else the truth.
+    StepInputs in;
     in.vehicle = vehicle_.sample();
-    if (track_) {
-      // The tracker's person: a target once it has a track at all; stale as its detections.
-      const msg::TargetTrack* k = track_->get();
-      in.has_target = k != nullptr && k->initialised();
-      if (in.has_target) {
-        in.target = target_of(from_msg(*k));
-        in.target_seen_s = k->last_detection_s();
-      }
-    } else {
-      in.has_target = static_cast<bool>(*target_);
-      if (in.has_target) in.target = from_msg(**target_);
-    }
-    in.avoidance_expected = has_avoidance_;
-    in.has_avoidance = static_cast<bool>(avoidance_);
-    if (in.has_avoidance) in.avoidance = from_msg(*avoidance_);
-    const Output out = controllers_[t.vehicle].step(in, t.dt_s);
-    msg::MotorCommand m = motors_msg(out, in.vehicle, id);
-    msg::ControlDebug d = debug_msg(out, in.vehicle, id, scenario().controller.max_tilt_rad);
-    msg::ControlStatus st;
-    st.vehicle_id(id);
-    st.tick(in.vehicle.tick);
-    st.time_s(in.vehicle.time_s);
-    st.stage(stage_name(out.stage));
-    st.reason(out.reason);
+    if (track_ && *track_) in.track = from_msg(**track_);
+    if (target_ && *target_) in.target = from_msg(**target_);
+    if (avoidance_) in.avoidance = from_msg(*avoidance_);
+    const StepOutputs out = steps_[t.vehicle].step(in, t);
+    msg::MotorCommand m = motors_msg(out, id);
+    msg::ControlDebug d = debug_msg(out, id);
+    msg::ControlStatus st = status_msg(out, id);
     debug_.write(d);
     status_.write(st);
     motors_.write(m);
@@ -101,8 +89,7 @@ class ControllerService final : public service::Service {
   service::Output<msg::ControlStatus>& status_ = output<msg::ControlStatus>("each tick");
   service::Output<msg::MotorCommand>& motors_ =
       answer<msg::MotorCommand>("each tick, last: its answer");
-  std::vector<FollowController> controllers_;  // per vehicle
-  bool has_avoidance_;
+  std::vector<Step> steps_;  // per vehicle
 };
 
 }  // namespace
