@@ -4,8 +4,7 @@
 #include <memory>
 #include <optional>
 
-#include "sensors/navigation.hpp"
-#include "sensors/proximity.hpp"
+#include "sensors/step.hpp"
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
 #include "uav/world.hpp"
@@ -21,26 +20,6 @@ const char* kAbout =
 
 constexpr std::size_t kMaxMapBytes = 4194304;  // the IDL bound of OctomapMsg::data
 
-msg::Proximity to_proximity(const std::array<BeamReading, 8>& beams, const VehicleSample& v,
-                            std::uint32_t id, double range_m) {
-  msg::Proximity m;
-  m.vehicle_id(id);
-  m.tick(v.tick);
-  m.time_s(v.time_s);
-  m.range_max_m(range_m);
-  for (std::size_t i = 0; i < beams.size(); ++i) {
-    msg::Beam& b = m.beams()[i];
-    b.hit(beams[i].hit);
-    b.status(static_cast<std::uint8_t>(beams[i].status));
-    b.range_m(beams[i].range_m);
-    b.origin_m(to_array(beams[i].origin_m));
-    b.direction(to_array(beams[i].direction));
-    b.hit_point_m(to_array(beams[i].hit_point_m));
-    b.hit_velocity_mps(to_array(beams[i].hit_velocity_mps));
-  }
-  return m;
-}
-
 class SensorsService final : public service::Service {
  public:
   explicit SensorsService(const ServiceOptions& o)
@@ -52,13 +31,7 @@ class SensorsService final : public service::Service {
     const Scenario& s = scenario();
     map_ = world::build_map(s.world);
     // Per vehicle, each with its own noise (Scenario::sensors_of).
-    for (std::size_t i = 0; i < vehicle_count(); ++i) {
-      const SensorsConfig c = s.sensors_of(i);
-      sensors_.emplace_back(*map_, c, walker_paths(s.world));
-      if (s.sensors.navigation()) {
-        navigation_.emplace_back(c, s.run.rate_hz, s.run.dt() * period_ticks());
-      }
-    }
+    for (std::size_t i = 0; i < vehicle_count(); ++i) steps_.emplace_back(s, *map_, i);
     msg::OctomapMsg m;
     m.vehicle_id(vehicle_id());
     m.tick(-1);
@@ -77,52 +50,28 @@ class SensorsService final : public service::Service {
   }
 
   void step(const service::TickInfo& t) override {
-    const VehicleSample vehicle = from_msg(*state_);
-    if (!navigation_.empty()) publish(navigation_[t.vehicle].step(vehicle));
-    // The other vehicles of the tick: obstacles the beams meet.
-    std::vector<MovingSphere> others;
+    StepInputs in;
+    in.vehicle = from_msg(*state_);
     for (std::size_t i = 0; i < vehicle_count(); ++i) {
       const msg::VehicleState* o = state_.of(i);
-      if (i == t.vehicle || o == nullptr) continue;
-      others.push_back(sphere_of(from_msg(*o), scenario().vehicle.radius_m));
+      if (i != t.vehicle && o != nullptr) in.others.push_back(from_msg(*o));
     }
-    msg::Proximity m = to_proximity(sensors_[t.vehicle].cast(vehicle, others), vehicle,
-                                    vehicle_id(), scenario().sensors.range_m);
-    beams_.write(m);
-  }
-
-  void publish(const NavigationReadings& r) {
+    const StepOutputs out = steps_[t.vehicle].step(in, t);
     const std::uint32_t id = vehicle_id();
-    if (r.imu) {
-      msg::ImuSample m;
-      m.vehicle_id(id);
-      m.tick(r.imu->tick);
-      m.time_s(r.imu->time_s);
-      m.dt_s(r.imu->dt_s);
-      m.accel_mps2(to_array(r.imu->accel_mps2));
-      m.gyro_radps(to_array(r.imu->gyro_radps));
+    if (out.imu) {
+      msg::ImuSample m = to_msg(*out.imu, id);
       imu_.write(m);
     }
-    if (r.fix) {
-      msg::PositionFix m;
-      m.vehicle_id(id);
-      m.tick(r.fix->tick);
-      m.time_s(r.fix->time_s);
-      m.measurement_time_s(r.fix->measurement_time_s);
-      m.position_m(to_array(r.fix->position_m));
-      m.sigma_m(to_array(r.fix->sigma_m));
+    if (out.fix) {
+      msg::PositionFix m = to_msg(*out.fix, id);
       fix_.write(m);
     }
-    if (r.altimeter) {
-      msg::AltimeterSample m;
-      m.vehicle_id(id);
-      m.tick(r.altimeter->tick);
-      m.time_s(r.altimeter->time_s);
-      m.measurement_time_s(r.altimeter->measurement_time_s);
-      m.height_m(r.altimeter->height_m);
-      m.sigma_m(r.altimeter->sigma_m);
+    if (out.altimeter) {
+      msg::AltimeterSample m = to_msg(*out.altimeter, id);
       altimeter_.write(m);
     }
+    msg::Proximity m = to_msg(out.proximity, id);
+    beams_.write(m);
   }
 
   service::Input<msg::VehicleState>& state_ =
@@ -134,8 +83,7 @@ class SensorsService final : public service::Service {
       output<msg::AltimeterSample>("at sensors.altimeter_rate_hz");
   service::Output<msg::Proximity>& beams_ = answer<msg::Proximity>("each tick: its answer");
   std::unique_ptr<octomap::OcTree> map_;
-  std::vector<ProximitySensors> sensors_;      // per vehicle
-  std::vector<NavigationSensors> navigation_;  // per vehicle (none without navigation sensors)
+  std::vector<Step> steps_;  // per vehicle
 };
 
 }  // namespace
