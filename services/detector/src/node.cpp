@@ -2,9 +2,9 @@
 // vehicle pose and the true person it makes the frames a camera on the vehicle would give, at
 // detector.rate_hz, and publishes only those: bearings and ranges, never the truth.
 #include <memory>
-#include <optional>
+#include <vector>
 
-#include "detector/camera.hpp"
+#include "detector/step.hpp"
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
 #include "uav/world.hpp"
@@ -18,8 +18,6 @@ const char* kAbout =
     "range, false detections, and occlusion by the map (an OctoMap ray cast) and by walkers.\n"
     "It publishes its frames on sensors/detections, body frame, never the truth.\n";
 
-constexpr std::size_t kMaxDetections = 16;  // the IDL bound of TargetDetections
-
 class DetectorService final : public service::Service {
  public:
   explicit DetectorService(const ServiceOptions& o)
@@ -30,34 +28,14 @@ class DetectorService final : public service::Service {
     const Scenario& s = scenario();
     if (!s.world.empty()) map_ = world::build_map(s.world);
     // A camera per vehicle, each with its own draws (Scenario::detector_of).
-    for (std::size_t i = 0; i < vehicle_count(); ++i) {
-      cameras_.emplace_back(s.detector_of(i), map_.get(), walker_paths(s.world), s.run.rate_hz,
-                            s.run.dt() * period_ticks());
-    }
+    for (std::size_t i = 0; i < vehicle_count(); ++i) steps_.emplace_back(s, map_.get(), i);
   }
 
-  void step(const service::TickInfo& tick) override {
-    VehicleSample v = from_msg(*state_);
-    TargetSample t = from_msg(*target_);
-    const std::optional<Frame> f = cameras_[tick.vehicle].step(v, t);
-    // Every step of the detector's rate is a frame (a frame may see nothing).
-    msg::TargetDetections m;
-    m.vehicle_id(vehicle_id());
-    m.tick(v.tick);
-    m.time_s(v.time_s);
-    m.measurement_time_s(f ? f->measurement_time_s : v.time_s);
-    if (f) {
-      for (const Detection& d : f->detections) {
-        if (m.detections().size() >= kMaxDetections) break;
-        msg::Detection out;
-        out.azimuth_rad(d.azimuth_rad);
-        out.elevation_rad(d.elevation_rad);
-        out.range_m(d.range_m);
-        out.sigma_bearing_rad(d.sigma_bearing_rad);
-        out.sigma_range_m(d.sigma_range_m);
-        m.detections().push_back(out);
-      }
-    }
+  void step(const service::TickInfo& t) override {
+    StepInputs in;
+    in.vehicle = from_msg(*state_);
+    in.target = from_msg(*target_);
+    msg::TargetDetections m = to_msg(steps_[t.vehicle].step(in, t), vehicle_id());
     frames_.write(m);
   }
 
@@ -68,7 +46,7 @@ class DetectorService final : public service::Service {
   service::Output<msg::TargetDetections>& frames_ =
       answer<msg::TargetDetections>("each frame: its answer");
   std::unique_ptr<octomap::OcTree> map_;
-  std::vector<Camera> cameras_;  // per vehicle
+  std::vector<Step> steps_;  // per vehicle
 };
 
 }  // namespace
