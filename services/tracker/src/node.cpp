@@ -2,10 +2,9 @@
 // detector's frames, placed with the vehicle's pose of their measurement time (the estimate when
 // the run has an estimator, else the truth); target/estimate each tick, which the controller
 // follows when the run has a tracker.
-#include <cmath>
-#include <optional>
+#include <vector>
 
-#include "tracker/tracker.hpp"
+#include "tracker/step.hpp"
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
 
@@ -24,44 +23,10 @@ class TrackerService final : public service::Service {
 
  private:
   void step(const service::TickInfo& t) override {
-    const VehicleSample v = vehicle_.sample();
-    Person& person = people_[t.vehicle];
-    Tracker& tracker_ = person.tracker;
-    tracker_.add_pose(v);
-    if (frames_ && frames_->tick() != person.last_frame) {
-      person.last_frame = frames_->tick();
-      std::vector<DetectionIn> in;
-      for (const msg::Detection& d : frames_->detections()) {
-        DetectionIn x;
-        x.azimuth_rad = d.azimuth_rad();
-        x.elevation_rad = d.elevation_rad();
-        x.range_m = d.range_m();
-        x.sigma_bearing_rad = d.sigma_bearing_rad();
-        x.sigma_range_m = d.sigma_range_m();
-        in.push_back(x);
-      }
-      tracker_.update(frames_->measurement_time_s(), in);
-    }
-    const Track k = tracker_.estimate(v.time_s);
-    // The heading of the walk, held while the person (nearly) stands.
-    if (k.velocity_mps.norm() > 0.2) {
-      person.yaw_rad = std::atan2(k.velocity_mps.y(), k.velocity_mps.x());
-    }
-    msg::TargetTrack m;
-    m.vehicle_id(vehicle_id());
-    m.tick(t.tick);
-    m.time_s(v.time_s);
-    m.initialised(k.initialised);
-    m.lost(k.lost);
-    m.last_detection_s(k.last_detection_s);
-    m.position_m({k.position_m.x(), k.position_m.y(), 0.0});
-    m.velocity_mps({k.velocity_mps.x(), k.velocity_mps.y(), 0.0});
-    m.yaw_rad(person.yaw_rad);
-    for (int i = 0; i < 4; ++i) {
-      for (int j = 0; j < 4; ++j) m.covariance()[4 * i + j] = k.covariance(i, j);
-    }
-    m.accepted(static_cast<std::uint32_t>(k.accepted));
-    m.rejected(static_cast<std::uint32_t>(k.rejected));
+    StepInputs in;
+    in.vehicle = vehicle_.sample();
+    if (frames_) in.frames = from_msg(*frames_);
+    msg::TargetTrack m = to_msg(steps_[t.vehicle].step(in, t), vehicle_id());
     track_.write(m);
   }
 
@@ -69,15 +34,8 @@ class TrackerService final : public service::Service {
   service::Input<msg::TargetDetections>& frames_ = input<msg::TargetDetections>(
       service::Tick::kCurrent, service::Need::kRequired, "the detector's frames");
   service::Output<msg::TargetTrack>& track_ = answer<msg::TargetTrack>("each tick: its answer");
-  // Per vehicle, the track of the person it follows.
-  struct Person {
-    Tracker tracker;
-    std::int64_t last_frame = -1;
-    double yaw_rad = 0.0;
-  };
-  std::vector<Person> people_ = per_vehicle<Person>([this](std::size_t i) {
-    return Person{Tracker(scenario().tracker), -1, scenario().target_of(i).heading_rad};
-  });
+  std::vector<Step> steps_ =
+      per_vehicle<Step>([this](std::size_t i) { return Step(scenario(), i); });
 };
 
 }  // namespace
