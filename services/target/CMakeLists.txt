@@ -1,6 +1,6 @@
 # The target role: a scripted walker (line, sine) and the OMPL planner (report sections 3.6-3.7),
 # two executables on one DDS side (src/target_service.cpp). The libraries are DDS-free.
-add_library(target_lib STATIC src/scripted.cpp)
+add_library(target_lib STATIC src/scripted.cpp src/step.cpp)
 target_include_directories(target_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(target_lib PRIVATE ${UAV_WARNINGS})
 target_link_libraries(target_lib PUBLIC uav_core)
@@ -20,7 +20,7 @@ uav_add_unit_test(planner_test ${PROJECT_SOURCE_DIR}/tests/unit/planner_test.cpp
 
 add_library(target_service STATIC src/target_service.cpp)
 target_compile_options(target_service PRIVATE ${UAV_WARNINGS})
-target_link_libraries(target_service PUBLIC uav_dds)
+target_link_libraries(target_service PUBLIC target_lib uav_dds)
 
 add_library(target_scripted_service STATIC src/scripted_service.cpp)
 target_compile_options(target_scripted_service PRIVATE ${UAV_WARNINGS})

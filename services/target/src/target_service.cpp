@@ -29,26 +29,12 @@ void TargetService::publish_path(std::size_t person, const std::vector<math::Vec
 }
 
 void TargetService::step(const service::TickInfo& t) {
-  TargetSample s = at(scenario().vehicle_spec(t.vehicle).person, t.time_s);
-  s.tick = t.tick;
-  s.time_s = t.time_s;
-  if (!walkers_.empty() && t.vehicle == 0) {  // of the world: once a tick
-    msg::WalkerStates w;
-    w.vehicle_id(vehicle_id());
-    w.tick(t.tick);
-    w.time_s(t.time_s);
-    for (const WalkerPath& p : walkers_) {
-      const WalkerState st = p.at(t.time_s);
-      msg::WalkerInfo info;
-      info.position_m(to_array(st.position_m));
-      info.velocity_mps(to_array(st.velocity_mps));
-      info.radius_m(p.walker().radius_m);
-      info.height_m(p.walker().height_m);
-      w.walkers().push_back(info);
-    }
+  const StepOutputs out = steps_[t.vehicle].step(StepInputs{}, t);
+  if (out.walkers) {
+    msg::WalkerStates w = to_msg(*out.walkers, vehicle_id());
     walkers_out_.write(w);
   }
-  msg::TargetState m = to_msg(s, vehicle_id());
+  msg::TargetState m = to_msg(out.state, vehicle_id());
   state_.write(m);  // its answer, last
 }
 

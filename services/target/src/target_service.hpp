@@ -5,19 +5,23 @@
 // The target is a function of simulation time only: it never waits for anything but the clock.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "target/step.hpp"
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
-#include "uav/walkers.hpp"
 
 namespace uav::target {
 
 class TargetService : public service::Service {
  public:
   explicit TargetService(const ServiceOptions& o)
-      : Service("target", o, service::Kind::kTicking), walkers_(walker_paths(scenario().world)) {}
+      : Service("target", o, service::Kind::kTicking),
+        steps_(per_vehicle<Step>([this](std::size_t i) {
+          return Step(scenario(), i, [this](std::size_t p, double t) { return at(p, t); });
+        })) {}
 
  protected:
   // Person p (Scenario::person) at simulation time t [s] (tick and time_s are set by the caller).
@@ -36,7 +40,7 @@ class TargetService : public service::Service {
   service::Output<msg::TargetPath>& path_ = output<msg::TargetPath>("latched, once");
   service::Output<msg::WalkerStates>& walkers_out_ =
       output<msg::WalkerStates>("each tick of a world with walkers");
-  std::vector<WalkerPath> walkers_;
+  std::vector<Step> steps_;  // per vehicle
 };
 
 }  // namespace uav::target
