@@ -3,7 +3,8 @@
 find_package(Simbody REQUIRED)
 
 # uav_world: obstacle contacts are crashes, told from the same map as the recorder's clearance.
-uav_add_service(dynamics SOURCES src/rigid_body.cpp src/wind.cpp src/parallel.cpp LINK uav_world)
+uav_add_service(dynamics SOURCES src/rigid_body.cpp src/wind.cpp src/parallel.cpp src/step.cpp
+                LINK uav_world)
 target_link_libraries(dynamics_lib PRIVATE SimTKsimbody SimTKmath SimTKcommon)
 
 # Simbody's headers give its State classes extra bookkeeping members unless NDEBUG is defined, so

@@ -12,13 +12,10 @@
 #include <thread>
 
 #include "dynamics/parallel.hpp"
-#include "dynamics/rigid_body.hpp"
-#include "dynamics/wind.hpp"
+#include "dynamics/step.hpp"
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
 #include "uav/topic_table.hpp"
-#include "uav/walkers.hpp"
-#include "uav/world.hpp"
 
 namespace uav::dynamics {
 namespace {
@@ -38,33 +35,28 @@ const char* kAbout =
 
 using Clock = std::chrono::steady_clock;
 
+std::vector<std::uint32_t> vehicle_ids(const Scenario& s) {
+  std::vector<std::uint32_t> ids;
+  for (std::size_t i = 0; i < s.vehicle_count(); ++i) ids.push_back(s.vehicle_spec(i).id);
+  return ids;
+}
+
 class DynamicsService final : public service::Service {
-  // One vehicle of the run: its body, the command its rotors hold, and its contacts.
-  struct Vehicle {
-    Vehicle(const VehicleConfig& c, std::uint32_t vehicle_id) : body(c), id(vehicle_id) {}
-    RigidBody body;
-    std::uint32_t id;
-    std::int64_t command_tick = -1;  // of the command the rotors hold
-    Clock::time_point last_command = Clock::now();
-    bool have_command = false;
-    bool on_ground = false, on_obstacle = false, on_walker = false;
-    std::set<std::size_t> touching;  // the other vehicles it is in contact with
-    double speed_before = 0.0;
+  // What realtime keeps of a vehicle beyond the step's: when its last command came.
+  struct Command {
+    Clock::time_point last = Clock::now();
+    bool have = false;
+    std::int64_t tick = -1;  // of the newest command taken
   };
 
  public:
   explicit DynamicsService(const ServiceOptions& o)
-      : Service("dynamics", o, service::Kind::kMaster), s_(scenario()) {
-    // Obstacle contacts from the same map and radius as the recorder's clearance.
-    if (!s_.world.empty()) clearance_.emplace(*world::build_map(s_.world));
-    if (s_.wind.enabled()) wind_.emplace(s_.wind, s_.run.dt());
-    walkers_ = walker_paths(s_.world);
-    for (std::size_t i = 0; i < s_.vehicle_count(); ++i) {
-      auto v = std::make_unique<Vehicle>(s_.vehicle_of(i), s_.vehicle_spec(i).id);
-      v->on_ground = v->body.lowest_point_m() <= 0.0;  // started on its feet: no touchdown
-      vehicles_.push_back(std::move(v));
-    }
-    jobs_.emplace(ParallelJobs::count_for(vehicles_.size(), threads_wanted()));
+      : Service("dynamics", o, service::Kind::kMaster),
+        s_(scenario()),
+        step_(s_),
+        commands_(step_.vehicle_count()),
+        ids_(vehicle_ids(s_)) {
+    jobs_.emplace(ParallelJobs::count_for(ids_.size(), threads_wanted()));
   }
 
  private:
@@ -104,7 +96,7 @@ class DynamicsService final : public service::Service {
           std::string(lockstep ? "lockstep" : "realtime") + " run of " + std::to_string(ticks) +
               " ticks");
     wall_start_ = Clock::now();
-    for (auto& v : vehicles_) v->last_command = Clock::now();
+    for (Command& c : commands_) c.last = Clock::now();
     for (std::int64_t k = 0; k < ticks; ++k) {
       if (stopping()) {
         event(k, "end", "stopped by signal");
@@ -114,17 +106,19 @@ class DynamicsService final : public service::Service {
       const auto tick_start = Clock::now();
       auto wait_start = tick_start;
       double waited_s = 0.0;
-      const std::vector<VehicleSample> states = publish(k, false);
+      const std::vector<VehicleSample> states = publish(k);
       // Off the critical path: while the services work on tick k.
-      if (k > 0) check_contacts(k, states);
+      if (k > 0) {
+        for (const ContactEvent& e : step_.contacts(k, states)) event(k, e.kind, e.text, e.vehicle_id);
+      }
       if (lockstep) {
-        std::vector<std::optional<msg::MotorCommand>> commands(vehicles_.size());
+        std::vector<std::optional<msg::MotorCommand>> commands(ids_.size());
         const bool motors_due = k % motor_period == 0;
         wait_start = Clock::now();
         const auto commanded = [&] {
           bool all = true;
-          for (std::size_t i = 0; i < vehicles_.size(); ++i) {
-            if (!commands[i]) commands[i] = motors_.reader().take_tick(k, vehicles_[i]->id);
+          for (std::size_t i = 0; i < ids_.size(); ++i) {
+            if (!commands[i]) commands[i] = motors_.reader().take_tick(k, ids_[i]);
             all = all && commands[i].has_value();
           }
           return all;
@@ -137,47 +131,47 @@ class DynamicsService final : public service::Service {
         if (!answered) {
           if (stopping()) continue;  // handled at the top of the loop
           std::string late = missing(k, tick_roles_);
-          for (std::size_t i = 0; i < vehicles_.size() && motors_due; ++i) {
+          for (std::size_t i = 0; i < ids_.size() && motors_due; ++i) {
             if (commands[i]) continue;
             late += (late.empty() ? "" : ", ") + who("controller") + " on control/motors" +
-                    of_vehicle(vehicles_[i]->id);
+                    of_vehicle(ids_[i]);
           }
           return fail(k, "tick " + std::to_string(k) + " not answered within " +
                              format_number(s_.run.step_timeout_s) + " s by: " + late);
         }
-        for (std::size_t i = 0; i < vehicles_.size(); ++i) {
-          if (commands[i]) apply(*vehicles_[i], *commands[i]);
+        for (std::size_t i = 0; i < ids_.size(); ++i) {
+          if (commands[i]) apply(i, *commands[i]);
         }
       } else {
-        for (auto& vp : vehicles_) {
-          Vehicle& v = *vp;
-          if (auto command = motors_.reader().latest(v.id)) {
-            if (command->tick() != v.command_tick) {
-              const double silent_s =
-                  std::chrono::duration<double>(Clock::now() - v.last_command).count();
-              v.last_command = Clock::now();
-              v.have_command = true;
+        for (std::size_t i = 0; i < ids_.size(); ++i) {
+          Command& c = commands_[i];
+          RigidBody& body = step_.body(i);
+          if (auto command = motors_.reader().latest(ids_[i])) {
+            if (command->tick() != c.tick) {
+              const double silent_s = std::chrono::duration<double>(Clock::now() - c.last).count();
+              c.last = Clock::now();
+              c.have = true;
               // A new command after the cut: the ESCs re-arm.
-              if (v.body.state().motors_cut) {
-                v.body.arm_motors();
+              if (body.state().motors_cut) {
+                body.arm_motors();
                 event(k, "motors_armed",
-                      "control/motors back after " + format_number(silent_s) + " s", v.id);
+                      "control/motors back after " + format_number(silent_s) + " s", ids_[i]);
               }
-              apply(v, *command);
+              apply(i, *command);
             }
           }
-          const double silent_s =
-              std::chrono::duration<double>(Clock::now() - v.last_command).count();
-          if (v.have_command && !v.body.state().motors_cut &&
-              silent_s > s_.vehicle.motor_timeout_s) {
-            v.body.cut_motors();
-            event(k, "motors_cut", "no control/motors for " + format_number(silent_s) + " s", v.id);
+          const double silent_s = std::chrono::duration<double>(Clock::now() - c.last).count();
+          if (c.have && !body.state().motors_cut && silent_s > s_.vehicle.motor_timeout_s) {
+            body.cut_motors();
+            event(k, "motors_cut", "no control/motors for " + format_number(silent_s) + " s",
+                  ids_[i]);
           }
         }
       }
       // The vehicles' bodies are independent systems: integrated side by side, same result.
-      jobs_->run(vehicles_.size(), [&](std::size_t i) { vehicles_[i]->body.step(dt); });
-      if (wind_) wind_->step();
+      step_.integrate([this](std::size_t n, const std::function<void(std::size_t)>& job) {
+        jobs_->run(n, job);
+      });
       // The master's step: publishing the tick and integrating it, waiting excluded.
       timing().step_s +=
           std::chrono::duration<double>(Clock::now() - tick_start).count() - waited_s;
@@ -219,8 +213,8 @@ class DynamicsService final : public service::Service {
       }
       return false;
     }
-    for (const auto& v : vehicles_) {
-      const auto it = by_vehicle.find(v->id);
+    for (const std::uint32_t id : ids_) {
+      const auto it = by_vehicle.find(id);
       if (it == by_vehicle.end() || it->second < tick) return false;
     }
     return true;
@@ -273,78 +267,39 @@ class DynamicsService final : public service::Service {
     return wait([&] { return all_answered(k, roles); }, timeout_s);
   }
 
-  void apply(Vehicle& v, const msg::MotorCommand& m) {
-    v.body.set_motor_thrusts(m.thrust_n());
-    v.command_tick = m.tick();
+  void apply(std::size_t vehicle, const msg::MotorCommand& m) {
+    step_.command(vehicle, m.thrust_n(), m.tick());
+    commands_[vehicle].tick = m.tick();
   }
   // " of vehicle ID" in a run of several, else "".
   std::string of_vehicle(std::uint32_t id) const {
-    return vehicles_.size() > 1 ? " of vehicle " + std::to_string(id) : std::string();
+    return ids_.size() > 1 ? " of vehicle " + std::to_string(id) : std::string();
   }
 
-  // Contacts begun by the step to tick k (its state is the body's now), on sim/events: "crash" for
-  // a ground contact faster than vehicle.crash_speed_mps or any obstacle contact, else "touchdown".
-  // The speed is the vehicle's at the tick before the contact (the contact force then brakes it). A
-  // contact ends once the vehicle is clear by kReleaseM: resting does not make a new touchdown of
-  // each millimetre of settling.
-  void check_contacts(std::int64_t k, const std::vector<VehicleSample>& states) {
-    constexpr double kReleaseM = 0.005;
-    for (std::size_t i = 0; i < vehicles_.size(); ++i) {
-      Vehicle& vehicle = *vehicles_[i];
-      const VehicleSample& v = states[i];
-      const double lowest = vehicle.body.lowest_point_m();
-      if (lowest < 0.0 && !vehicle.on_ground) {
-        const bool crash = vehicle.speed_before > s_.vehicle.crash_speed_mps;
-        event(k, crash ? "crash" : "touchdown",
-              "ground at " + format_number(vehicle.speed_before) + " m/s", vehicle.id);
-        vehicle.on_ground = true;
-      } else if (lowest > kReleaseM) {
-        vehicle.on_ground = false;
-      }
-      if (clearance_) {
-        const double c = clearance_->clearance(v.position_m, s_.vehicle.radius_m);
-        if (c < 0.0 && !vehicle.on_obstacle) {
-          event(k, "crash", "obstacle at " + contact(v, c), vehicle.id);
-        }
-        vehicle.on_obstacle = c < 0.0;
-      }
-      if (!walkers_.empty()) {
-        // A walker is an obstacle that moves: the vehicle's sphere against its cylinder.
-        const double c = *walker_clearance(walkers_, v.time_s, v.position_m) - s_.vehicle.radius_m;
-        if (c < 0.0 && !vehicle.on_walker) {
-          event(k, "crash", "walker at " + contact(v, c), vehicle.id);
-        }
-        vehicle.on_walker = c < 0.0;
-      }
-      // Another vehicle is an obstacle too: two spheres of vehicle.radius_m. Each of the two
-      // tells the crash, naming the other.
-      for (std::size_t j = 0; j < vehicles_.size(); ++j) {
-        if (j == i) continue;
-        const double c = (v.position_m - states[j].position_m).norm() - 2.0 * s_.vehicle.radius_m;
-        const bool touching = c < 0.0;
-        if (touching && !vehicle.touching.count(j)) {
-          event(k, "crash", "vehicle " + std::to_string(vehicles_[j]->id) + " at " + contact(v, c),
-                vehicle.id);
-        }
-        if (touching) {
-          vehicle.touching.insert(j);
-        } else {
-          vehicle.touching.erase(j);
-        }
-      }
-      vehicle.speed_before = v.velocity_mps.norm();
+  // Publishes tick k on vehicle/state, world/wind and, last, sim/clock; returns the states.
+  std::vector<VehicleSample> publish(std::int64_t k) {
+    StepOutputs out = step_.publish(k);
+    for (std::size_t i = 0; i < out.states.size(); ++i) {
+      msg::VehicleState m = to_msg(out.states[i], ids_[i]);
+      state_.write(m);
     }
-  }
-  // "0.8 m/s, clearance -0.01 m at (x, y, z)": a contact's speed, depth and place.
-  static std::string contact(const VehicleSample& v, double clearance_m) {
-    return format_number(v.velocity_mps.norm()) + " m/s, clearance " + format_number(clearance_m) +
-           " m at (" + format_number(v.position_m.x()) + ", " + format_number(v.position_m.y()) +
-           ", " + format_number(v.position_m.z()) + ")";
+    if (out.wind) {
+      msg::WindState ws;
+      ws.vehicle_id(s_.run.vehicle_id);
+      ws.tick(out.wind->tick);
+      ws.time_s(out.wind->time_s);
+      ws.velocity_mps(to_array(out.wind->velocity_mps));
+      ws.mean_mps(to_array(out.wind->mean_mps));
+      wind_out_.write(ws);
+    }
+    write_clock(k, false);
+    return std::move(out.states);
   }
 
-  // Publishes tick k (end: only the end marker on sim/clock); returns the states it published,
-  // one per vehicle.
-  std::vector<VehicleSample> publish(std::int64_t k, bool end) {
+  // sim/clock of tick k (end: the end marker). Tick N = ticks is only the end marker: no service
+  // answers it and no vehicle/state goes with it, so the recording of every topic ends at tick
+  // N-1 whatever the timing.
+  void write_clock(std::int64_t k, bool end) {
     msg::SimClock c;
     c.vehicle_id(s_.run.vehicle_id);
     c.tick(k);
@@ -352,40 +307,12 @@ class DynamicsService final : public service::Service {
     c.dt_s(s_.run.dt());
     c.lockstep(s_.run.mode == TimeMode::kLockstep);
     c.end_of_run(end);
-    std::vector<VehicleSample> states;
-    states.reserve(vehicles_.size());
-    for (auto& vehicle : vehicles_) {
-      VehicleSample v = vehicle->body.state();
-      v.tick = k;
-      v.time_s = c.time_s();
-      v.command_tick = v.motors_cut ? -1 : vehicle->command_tick;
-      // Tick N = ticks is only the end marker: no service answers it, so the recording of every
-      // topic ends at tick N-1 whatever the timing.
-      if (!end) {
-        msg::VehicleState m = to_msg(v, vehicle->id);
-        state_.write(m);
-      }
-      states.push_back(v);
-    }
-    if (wind_ && !end) {
-      // The wind of the step from k to k + 1, held over it as the thrusts are; one wind for all.
-      const math::Vec3 w = wind_->velocity();
-      for (auto& vehicle : vehicles_) vehicle->body.set_wind(w);
-      msg::WindState ws;
-      ws.vehicle_id(s_.run.vehicle_id);
-      ws.tick(k);
-      ws.time_s(c.time_s());
-      ws.velocity_mps(to_array(w));
-      ws.mean_mps(to_array(wind_->mean()));
-      wind_out_.write(ws);
-    }
     clock_.write(c);
-    return states;
   }
 
   // The end marker; the skeleton then flushes every writer and says done.
   void publish_end(std::int64_t k, const std::string& reason) {
-    publish(k, true);
+    write_clock(k, true);
     msg::SimEnd e;
     e.vehicle_id(s_.run.vehicle_id);
     e.tick(k);
@@ -432,7 +359,9 @@ class DynamicsService final : public service::Service {
   std::mutex mutex_;
   // Per role, the newest tick each vehicle answered on its ack topic.
   std::map<std::string, std::map<std::uint32_t, std::int64_t>> answered_;
-  std::vector<std::unique_ptr<Vehicle>> vehicles_;
+  Step step_;                     // the bodies, the wind and the contacts
+  std::vector<Command> commands_;  // per vehicle
+  std::vector<std::uint32_t> ids_;  // the vehicles' ids, in the run's order
   std::optional<ParallelJobs> jobs_;  // integrates the vehicles of a tick, one thread per core
   service::Output<msg::SimClock>& clock_ = output<msg::SimClock>("each tick; end_of_run last");
   service::Output<msg::VehicleState>& state_ = output<msg::VehicleState>("each tick");
@@ -456,9 +385,6 @@ class DynamicsService final : public service::Service {
   service::Input<msg::VehicleEstimate>& estimate_answers_ = answers<msg::VehicleEstimate>();
   service::Input<msg::TargetDetections>& detector_answers_ = answers<msg::TargetDetections>();
   service::Input<msg::TargetTrack>& tracker_answers_ = answers<msg::TargetTrack>();
-  std::optional<world::Clearance> clearance_;  // obstacle worlds only
-  std::optional<Wind> wind_;                   // runs with wind only
-  std::vector<WalkerPath> walkers_;
   Clock::time_point wall_start_ = Clock::now();
   Clock::time_point last_progress_{};
 };

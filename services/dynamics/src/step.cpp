@@ -1,0 +1,115 @@
+#include "dynamics/step.hpp"
+
+#include "uav/params.hpp"
+
+namespace uav::dynamics {
+namespace {
+
+// "0.8 m/s, clearance -0.01 m at (x, y, z)": a contact's speed, depth and place.
+std::string contact(const VehicleSample& v, double clearance_m) {
+  return format_number(v.velocity_mps.norm()) + " m/s, clearance " + format_number(clearance_m) +
+         " m at (" + format_number(v.position_m.x()) + ", " + format_number(v.position_m.y()) +
+         ", " + format_number(v.position_m.z()) + ")";
+}
+
+}  // namespace
+
+Step::Step(const Scenario& s) : s_(s) {
+  // Obstacle contacts from the same map and radius as the recorder's clearance.
+  if (!s_.world.empty()) clearance_.emplace(*world::build_map(s_.world));
+  if (s_.wind.enabled()) wind_.emplace(s_.wind, s_.run.dt());
+  walkers_ = walker_paths(s_.world);
+  vehicles_.reserve(s_.vehicle_count());
+  for (std::size_t i = 0; i < s_.vehicle_count(); ++i) {
+    Vehicle& v = vehicles_.emplace_back(s_.vehicle_of(i), s_.vehicle_spec(i).id);
+    v.on_ground = v.body.lowest_point_m() <= 0.0;  // started on its feet: no touchdown
+  }
+}
+
+StepOutputs Step::publish(std::int64_t k) {
+  StepOutputs out;
+  const double time_s = static_cast<double>(k) * s_.run.dt();
+  out.states.reserve(vehicles_.size());
+  for (const Vehicle& vehicle : vehicles_) {
+    VehicleSample v = vehicle.body.state();
+    v.tick = k;
+    v.time_s = time_s;
+    v.command_tick = v.motors_cut ? -1 : vehicle.command_tick;
+    out.states.push_back(v);
+  }
+  if (wind_) {
+    // The wind of the step from k to k + 1, held over it as the thrusts are; one wind for all.
+    const math::Vec3 w = wind_->velocity();
+    for (Vehicle& vehicle : vehicles_) vehicle.body.set_wind(w);
+    out.wind = WindSample{k, time_s, w, wind_->mean()};
+  }
+  return out;
+}
+
+void Step::command(std::size_t vehicle, const MotorThrusts& thrust_n, std::int64_t tick) {
+  vehicles_[vehicle].body.set_motor_thrusts(thrust_n);
+  vehicles_[vehicle].command_tick = tick;
+}
+
+void Step::integrate(
+    const std::function<void(std::size_t, const std::function<void(std::size_t)>&)>& for_each) {
+  const double dt = s_.run.dt();
+  for_each(vehicles_.size(), [&](std::size_t i) { vehicles_[i].body.step(dt); });
+  if (wind_) wind_->step();
+}
+
+// A contact ends once the vehicle is clear by kReleaseM: resting does not make a new touchdown of
+// each millimetre of settling. The speed told is the vehicle's at the tick before the contact (the
+// contact force then brakes it).
+std::vector<ContactEvent> Step::contacts(std::int64_t k, const std::vector<VehicleSample>& states) {
+  constexpr double kReleaseM = 0.005;
+  std::vector<ContactEvent> events;
+  for (std::size_t i = 0; i < vehicles_.size(); ++i) {
+    Vehicle& vehicle = vehicles_[i];
+    const VehicleSample& v = states[i];
+    const double lowest = vehicle.body.lowest_point_m();
+    if (lowest < 0.0 && !vehicle.on_ground) {
+      const bool crash = vehicle.speed_before > s_.vehicle.crash_speed_mps;
+      events.push_back({k, vehicle.id, crash ? "crash" : "touchdown",
+                        "ground at " + format_number(vehicle.speed_before) + " m/s"});
+      vehicle.on_ground = true;
+    } else if (lowest > kReleaseM) {
+      vehicle.on_ground = false;
+    }
+    if (clearance_) {
+      const double c = clearance_->clearance(v.position_m, s_.vehicle.radius_m);
+      if (c < 0.0 && !vehicle.on_obstacle) {
+        events.push_back({k, vehicle.id, "crash", "obstacle at " + contact(v, c)});
+      }
+      vehicle.on_obstacle = c < 0.0;
+    }
+    if (!walkers_.empty()) {
+      // A walker is an obstacle that moves: the vehicle's sphere against its cylinder.
+      const double c = *walker_clearance(walkers_, v.time_s, v.position_m) - s_.vehicle.radius_m;
+      if (c < 0.0 && !vehicle.on_walker) {
+        events.push_back({k, vehicle.id, "crash", "walker at " + contact(v, c)});
+      }
+      vehicle.on_walker = c < 0.0;
+    }
+    // Another vehicle is an obstacle too: two spheres of vehicle.radius_m. Each of the two tells
+    // the crash, naming the other.
+    for (std::size_t j = 0; j < vehicles_.size(); ++j) {
+      if (j == i) continue;
+      const double c = (v.position_m - states[j].position_m).norm() - 2.0 * s_.vehicle.radius_m;
+      const bool touching = c < 0.0;
+      if (touching && !vehicle.touching.count(j)) {
+        events.push_back({k, vehicle.id, "crash",
+                          "vehicle " + std::to_string(vehicles_[j].id) + " at " + contact(v, c)});
+      }
+      if (touching) {
+        vehicle.touching.insert(j);
+      } else {
+        vehicle.touching.erase(j);
+      }
+    }
+    vehicle.speed_before = v.velocity_mps.norm();
+  }
+  return events;
+}
+
+}  // namespace uav::dynamics
