@@ -11,7 +11,8 @@ add_library(uav_core STATIC
   src/topic_table.cpp
   src/paths.cpp
   src/fatal.cpp
-  src/walkers.cpp)
+  src/walkers.cpp
+  src/csv.cpp)
 target_include_directories(uav_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(uav_core PRIVATE ${UAV_WARNINGS})
 target_link_libraries(uav_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)

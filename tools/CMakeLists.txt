@@ -8,9 +8,10 @@ add_executable(uav_mcap_info mcap_info.cpp)
 target_compile_options(uav_mcap_info PRIVATE ${UAV_WARNINGS})
 target_link_libraries(uav_mcap_info PRIVATE uav_mcap uav_core)
 
-# uav_floor: the logic of every service in the lockstep data flow of one run, in one process
-# without DDS; prints the compute cost per tick of each service and the real-time factor.
+# uav_floor: the step function of every role in the lockstep data flow of one run, in one process
+# without DDS; prints the compute cost per tick of each role and the real-time factor.
 add_executable(uav_floor floor.cpp)
 target_compile_options(uav_floor PRIVATE ${UAV_WARNINGS})
-target_link_libraries(uav_floor PRIVATE dynamics_lib sensors_lib avoidance_lib controller_lib
-                                        target_lib planner_lib uav_world uav_core)
+target_link_libraries(uav_floor PRIVATE dynamics_lib sensors_lib estimator_lib detector_lib
+                                        tracker_lib avoidance_lib controller_lib target_lib
+                                        planner_lib uav_world uav_core)
