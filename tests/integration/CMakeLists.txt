@@ -1,6 +1,9 @@
 # Integration tests: real processes over DDS started by deploy/run.sh, each on its own domain.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
-set(UAV_INTEGRATION_DOMAIN 10)
+# The first test's domain is one above this; a build tree beside another on the machine can take
+# a range of its own (-DUAV_INTEGRATION_DOMAIN_BASE=N).
+set(UAV_INTEGRATION_DOMAIN_BASE 10 CACHE STRING "DDS domain below the integration tests' domains")
+set(UAV_INTEGRATION_DOMAIN ${UAV_INTEGRATION_DOMAIN_BASE})
 function(uav_add_integration_test name script)
   math(EXPR domain "${UAV_INTEGRATION_DOMAIN} + 1")
   set(UAV_INTEGRATION_DOMAIN ${domain} PARENT_SCOPE)
@@ -34,6 +37,7 @@ uav_add_integration_test(integration_estimator test_estimator.py)
 uav_add_integration_test(integration_seeing test_seeing.py)
 uav_add_integration_test(integration_team test_team.py)
 uav_add_integration_test(integration_hosts test_hosts.py)
+uav_add_integration_test(integration_floor test_floor.py)
 # A realtime flight with timing-sensitive delivery, like the viewer's: alone on the machine.
 set_tests_properties(integration_foxglove PROPERTIES RUN_SERIAL TRUE)
 
