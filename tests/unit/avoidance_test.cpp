@@ -9,6 +9,7 @@
 #include <random>
 #include <vector>
 
+#include "avoidance/step.hpp"
 #include "avoidance/vortex_field.hpp"
 #include "uav/math.hpp"
 #include "uav/scenario.hpp"
@@ -1289,6 +1290,101 @@ TEST(Doorway, APointMassPassesTheDoorWithoutOscillating) {
   AvoidanceConfig off;
   const DoorPass without = fly_door(off, 0.1);
   EXPECT_GT(without.overshoot_m, 0.1);
+}
+
+// --- avoidance::Step: the role's tick around the field, as the node and uav_floor call it ---
+
+// A run of the default scenario with these roles (besides dynamics and the controller).
+Scenario run_with(std::initializer_list<const char*> roles) {
+  Scenario s;
+  s.avoidance.moving_obstacles = true;
+  for (const char* r : roles) s.services.executables[r] = std::string("uav_") + r;
+  return s;
+}
+
+VehicleSample at(double x, double y, std::int64_t tick) {
+  VehicleSample v;
+  v.tick = tick;
+  v.time_s = 0.01 * static_cast<double>(tick);
+  v.position_m = Vec3(x, y, 1.5);
+  return v;
+}
+
+// The beams of `from`'s tick with the N beam (body +x) hitting at `range_m`, moving at `velocity`.
+ProximitySample north_hit(const VehicleSample& from, double range_m, Vec2 velocity = Vec2::Zero()) {
+  ProximitySample p;
+  p.tick = from.tick;
+  p.time_s = from.time_s;
+  p.range_max_m = 1.6;
+  BeamSample& b = p.beams[kNorth];
+  b.hit = true;
+  b.status = BeamStatus::kValid;
+  b.range_m = range_m;
+  b.origin_m = from.position_m;
+  b.direction = Vec3::UnitX();
+  b.hit_point_m = from.position_m + range_m * Vec3::UnitX();
+  b.hit_velocity_mps = velocity;
+  return p;
+}
+
+TargetSample person_at(double x, double y) {
+  TargetSample t;
+  t.position_m = Vec3(x, y, 0.0);
+  return t;
+}
+
+TEST(AvoidanceStep, OnAnEstimateTheBeamsArePointsFromTheEstimatedPose) {
+  // GIVEN the truth at the origin with an obstacle 0.8 m ahead on its N beam, and an estimate
+  // 0.3 m behind and 0.2 m to the left of it, of the same tick
+  const VehicleSample truth = at(0.0, 0.0, 5);
+  const VehicleSample estimate = at(-0.3, 0.2, 5);
+  const ProximitySample beams = north_hit(truth, 0.8);
+  const TickInfo t{5, 0.05, kControlDt, 0};
+  // WHEN a run with an estimator flies on the estimate, and one without flies on the truth
+  Step estimated(run_with({"sensors", "estimator"}), 0);
+  Step on_truth(run_with({"sensors"}), 0);
+  const AvoidanceSample a = estimated.step({estimate, person_at(5.0, 0.0), beams}, t);
+  const AvoidanceSample b = on_truth.step({truth, person_at(5.3, -0.2), beams}, t);
+  // THEN both see the obstacle 0.8 m ahead of themselves (the range along the beam's body
+  // direction from the pose the vehicle believes in, as a real vehicle knows its sensors): the
+  // same command, to rounding of the rebuilt point
+  ASSERT_TRUE(a.obstacle_found);
+  EXPECT_NEAR(a.closest_distance_m, b.closest_distance_m, kTight);
+  EXPECT_NEAR(a.force.x(), b.force.x(), kTight);
+  EXPECT_NEAR(a.force.y(), b.force.y(), kTight);
+  // AND the truth's hit point taken as it is would put it elsewhere relative to the estimate
+  Step naive(run_with({"sensors"}), 0);
+  const AvoidanceSample c = naive.step({estimate, person_at(5.0, 0.0), beams}, t);
+  EXPECT_GT(std::abs(c.closest_distance_m - a.closest_distance_m), 0.05);
+}
+
+TEST(AvoidanceStep, TheWalkersVelocitiesReachTheField) {
+  // GIVEN moving obstacles on and a hit 0.9 m ahead, to the side of the way to the person
+  const VehicleSample v = at(0.0, 0.0, 3);
+  const TickInfo t{3, 0.03, kControlDt, 0};
+  Step still(run_with({"sensors"}), 0), moving(run_with({"sensors"}), 0);
+  // WHEN the thing hit stands still, or crosses at 1 m/s
+  const AvoidanceSample a = still.step({v, person_at(5.0, 0.3), north_hit(v, 0.9)}, t);
+  const AvoidanceSample b =
+      moving.step({v, person_at(5.0, 0.3), north_hit(v, 0.9, Vec2(0.0, 1.0))}, t);
+  // THEN the crossing one changes the command (the vortex passes behind it): its velocity was
+  // handed to the field with its hit
+  ASSERT_TRUE(a.obstacle_found && b.obstacle_found);
+  EXPECT_GT((a.force - b.force).norm(), 1e-6);
+}
+
+TEST(AvoidanceStep, StaleOrMissingBeamsMakeTheCommandBlind) {
+  const VehicleSample v = at(0.0, 0.0, 100);
+  const TickInfo t{100, 1.0, kControlDt, 0};
+  // GIVEN a run with sensors: no beams (tick 0, or none came), beams older than
+  // controller.sensing_timeout_s, and the beams of the previous tick
+  Step s(run_with({"sensors"}), 0);
+  EXPECT_FALSE(s.step({v, std::nullopt, std::nullopt}, t).sensing_ok);
+  EXPECT_FALSE(s.step({v, std::nullopt, north_hit(at(0.0, 0.0, 70), 1.0)}, t).sensing_ok);
+  EXPECT_TRUE(s.step({v, std::nullopt, north_hit(at(0.0, 0.0, 99), 1.0)}, t).sensing_ok);
+  // AND a run without sensors is never blind for want of beams
+  Step none(run_with({}), 0);
+  EXPECT_TRUE(none.step({v, std::nullopt, std::nullopt}, t).sensing_ok);
 }
 
 }  // namespace
