@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "controller/follow_controller.hpp"
+#include "controller/step.hpp"
 #include "uav/math.hpp"
 #include "uav/rotors.hpp"
 #include "uav/scenario.hpp"
@@ -807,6 +808,51 @@ TEST(FollowController, SameInputsGiveIdenticalOutputs) {
   for (const Input& in : inputs) again.push_back(controller.step(in, kControlDt));
   // THEN it answers exactly as a fresh one: reset forgets the integral
   expect_identical(once, again);
+}
+
+// --- controller::Step: the role's tick around the controller, as the node and uav_floor call it ---
+
+TEST(ControllerStep, WithATrackerItFollowsTheTrackOnceInitialisedAndActsOnItsAge) {
+  // GIVEN a run with a tracker (and no avoidance), the vehicle hovering at 1.5 m at t = 2 s
+  Scenario s;
+  s.services.executables["tracker"] = "uav_tracker";
+  VehicleSample v;
+  v.tick = 200;
+  v.time_s = 2.0;
+  v.position_m = math::Vec3(0.0, 0.0, 1.5);
+  const TickInfo t{200, 2.0, 0.01, 0};
+  TrackSample track;
+  track.tick = 199;
+  track.time_s = 1.99;
+  track.position_m = math::Vec3(1.2, 0.0, 0.0);
+  TargetSample person;
+  person.tick = 199;
+  person.time_s = 1.99;
+  person.position_m = math::Vec3(1.2, 0.0, 0.0);
+  // WHEN the track is not initialised yet THEN there is no target, whatever the person does
+  StepInputs in;
+  in.vehicle = v;
+  in.track = track;
+  in.target = person;
+  EXPECT_EQ(Step(s, 0).step(in, t).control.stage, Stage::kWait);
+  // WHEN it is, with a detection 0.1 s old THEN it follows it
+  in.track->initialised = true;
+  in.track->last_detection_s = 1.9;
+  EXPECT_EQ(Step(s, 0).step(in, t).control.stage, Stage::kFollow);
+  // WHEN its newest detection is older than controller.target_timeout_s THEN the failsafe acts
+  // on that age, though the track's sample itself is fresh
+  in.track->last_detection_s = 2.0 - s.controller.target_timeout_s - 0.05;
+  EXPECT_EQ(Step(s, 0).step(in, t).control.stage, Stage::kPredict);
+  // AND a run without a tracker follows the person and never reads a track
+  Scenario untracked;
+  StepInputs plain;
+  plain.vehicle = v;
+  plain.track = in.track;
+  EXPECT_EQ(Step(untracked, 0).step(plain, t).control.stage, Stage::kWait);
+  plain.target = person;
+  const StepOutputs out = Step(untracked, 0).step(plain, t);
+  EXPECT_EQ(out.control.stage, Stage::kFollow);
+  EXPECT_EQ(out.tick, v.tick);
 }
 
 }  // namespace
