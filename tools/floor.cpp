@@ -75,10 +75,19 @@ struct Meter {
 };
 
 // The roles, in the order the timing lists them.
-enum Role { kDynamics, kSensors, kTarget, kEstimator, kDetector, kTracker, kAvoidance, kController,
-            kRoles };
-const char* const kRoleNames[kRoles] = {"dynamics",  "sensors", "target",    "estimator",
-                                        "detector",  "tracker", "avoidance", "controller"};
+enum Role {
+  kDynamics,
+  kSensors,
+  kTarget,
+  kEstimator,
+  kDetector,
+  kTracker,
+  kAvoidance,
+  kController,
+  kRoles
+};
+const char* const kRoleNames[kRoles] = {"dynamics", "sensors", "target",    "estimator",
+                                        "detector", "tracker", "avoidance", "controller"};
 
 struct RunResult {
   double role_us[kRoles] = {};
@@ -154,7 +163,8 @@ struct VehicleLoop {
         estimator.emplace(s, i);
       }
     }
-    if (s.services.has("detector")) detector.emplace(s, s.world.empty() ? nullptr : setup.map.get(), i);
+    if (s.services.has("detector"))
+      detector.emplace(s, s.world.empty() ? nullptr : setup.map.get(), i);
     if (s.services.has("tracker")) tracker.emplace(s, i);
     if (s.services.has("avoidance")) avoidance.emplace(s, i);
     controller.emplace(s, i);
@@ -207,8 +217,7 @@ struct VehicleLoop {
 
 // The sample a step needs and the lockstep run would wait for.
 template <class T>
-const T& need(const std::optional<T>& sample, const char* role, const char* topic,
-              std::int64_t k) {
+const T& need(const std::optional<T>& sample, const char* role, const char* topic, std::int64_t k) {
   if (!sample) {
     throw std::runtime_error(std::string(role) + " needs " + topic + " at tick " +
                              std::to_string(k) + ", and no role of the scenario wrote one");
@@ -272,14 +281,14 @@ RunResult run_once(const Setup& setup, std::vector<VehicleSample>* record) {
         v.proximity.newest = out.proximity;
       });
     }
-    for (std::size_t i = 0; i < n && (vehicles[i]->estimator || vehicles[i]->truth) &&
-                            due(kEstimator);
-         ++i) {
+    for (std::size_t i = 0;
+         i < n && (vehicles[i]->estimator || vehicles[i]->truth) && due(kEstimator); ++i) {
       VehicleLoop& v = *vehicles[i];
       meter[kEstimator]([&] {
         if (v.truth) {
           const VehicleSample& truth = *v.state.newest;
-          v.estimate.newest = v.truth->step(truth, tick_of(kEstimator, truth.tick, truth.time_s, i));
+          v.estimate.newest =
+              v.truth->step(truth, tick_of(kEstimator, truth.tick, truth.time_s, i));
           return;
         }
         estimator::StepInputs in;
@@ -293,7 +302,8 @@ RunResult run_once(const Setup& setup, std::vector<VehicleSample>* record) {
     for (std::size_t i = 0; i < n && vehicles[i]->target && due(kTarget); ++i) {
       VehicleLoop& v = *vehicles[i];
       // The walkers go to the record only: no role reads them.
-      meter[kTarget]([&] { v.person.newest = v.target->step({}, tick_of(kTarget, k, t, i)).state; });
+      meter[kTarget](
+          [&] { v.person.newest = v.target->step({}, tick_of(kTarget, k, t, i)).state; });
     }
     for (std::size_t i = 0; i < n && vehicles[i]->detector && due(kDetector); ++i) {
       VehicleLoop& v = *vehicles[i];
@@ -445,7 +455,8 @@ int run(int argc, char** argv) {
     std::printf("  %-10s %9.2f us/tick\n", kRoleNames[role],
                 med([role](const RunResult& r) { return r.role_us[role]; }));
   }
-  std::printf("  %-10s %9.2f us/tick\n", "total", med([](const RunResult& r) { return r.total_us; }));
+  std::printf("  %-10s %9.2f us/tick\n", "total",
+              med([](const RunResult& r) { return r.total_us; }));
   std::printf("  real-time factor %.0fx\n",
               med([](const RunResult& r) { return r.real_time_factor; }));
   std::printf("  distance mean after %g s: %.4f m\n", s.run.settle_s,

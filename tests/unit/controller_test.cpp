@@ -810,7 +810,8 @@ TEST(FollowController, SameInputsGiveIdenticalOutputs) {
   expect_identical(once, again);
 }
 
-// --- controller::Step: the role's tick around the controller, as the node and uav_floor call it ---
+// --- controller::Step: the role's tick around the controller, as the node and uav_floor call it
+// ---
 
 TEST(ControllerStep, WithATrackerItFollowsTheTrackOnceInitialisedAndActsOnItsAge) {
   // GIVEN a run with a tracker (and no avoidance), the vehicle hovering at 1.5 m at t = 2 s

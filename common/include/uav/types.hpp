@@ -1,7 +1,8 @@
 // Plain samples the service libraries exchange with their nodes (never DDS types in a library):
-// one struct per topic between the roles, so a role's step (services/<role>/include/<role>/step.hpp)
-// returns what the next role's step takes, alike in its DDS node, the composed process and
-// uav_floor. The nodes convert them to and from the IDL messages (uav/convert.hpp and node.cpp).
+// one struct per topic between the roles, so a role's step
+// (services/<role>/include/<role>/step.hpp) returns what the next role's step takes, alike in its
+// DDS node, the composed process and uav_floor. The nodes convert them to and from the IDL messages
+// (uav/convert.hpp and node.cpp).
 #pragma once
 
 #include <array>

@@ -6,9 +6,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <memory>
 #include <optional>
-#include <set>
 #include <thread>
 
 #include "dynamics/parallel.hpp"
@@ -109,7 +107,8 @@ class DynamicsService final : public service::Service {
       const std::vector<VehicleSample> states = publish(k);
       // Off the critical path: while the services work on tick k.
       if (k > 0) {
-        for (const ContactEvent& e : step_.contacts(k, states)) event(k, e.kind, e.text, e.vehicle_id);
+        for (const ContactEvent& e : step_.contacts(k, states))
+          event(k, e.kind, e.text, e.vehicle_id);
       }
       if (lockstep) {
         std::vector<std::optional<msg::MotorCommand>> commands(ids_.size());
@@ -359,9 +358,9 @@ class DynamicsService final : public service::Service {
   std::mutex mutex_;
   // Per role, the newest tick each vehicle answered on its ack topic.
   std::map<std::string, std::map<std::uint32_t, std::int64_t>> answered_;
-  Step step_;                     // the bodies, the wind and the contacts
-  std::vector<Command> commands_;  // per vehicle
-  std::vector<std::uint32_t> ids_;  // the vehicles' ids, in the run's order
+  Step step_;                         // the bodies, the wind and the contacts
+  std::vector<Command> commands_;     // per vehicle
+  std::vector<std::uint32_t> ids_;    // the vehicles' ids, in the run's order
   std::optional<ParallelJobs> jobs_;  // integrates the vehicles of a tick, one thread per core
   service::Output<msg::SimClock>& clock_ = output<msg::SimClock>("each tick; end_of_run last");
   service::Output<msg::VehicleState>& state_ = output<msg::VehicleState>("each tick");

@@ -9,9 +9,9 @@ Step::Step(const Scenario& s, std::size_t vehicle)
   // The declared start pose (the vehicle on its pad), off by the configured error.
   const VehicleSpec v = s.vehicle_spec(vehicle);
   const auto& error = s.estimator.initial_position_error_m;
-  initial_.position_m = math::Vec3(v.initial_position_m[0], v.initial_position_m[1],
-                                   v.initial_position_m[2]) +
-                        math::Vec3(error[0], error[1], error[2]);
+  initial_.position_m =
+      math::Vec3(v.initial_position_m[0], v.initial_position_m[1], v.initial_position_m[2]) +
+      math::Vec3(error[0], error[1], error[2]);
   initial_.euler_rad = math::Vec3(0.0, 0.0, v.initial_yaw_rad);
 }
 

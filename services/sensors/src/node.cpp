@@ -2,7 +2,6 @@
 // (report section 2.5) cast over it from the vehicle's state of each tick.
 #include <iostream>
 #include <memory>
-#include <optional>
 
 #include "sensors/step.hpp"
 #include "uav/convert.hpp"

@@ -20,7 +20,8 @@ StepOutputs Step::step(const StepInputs&, const TickInfo& t) {
     w.time_s = t.time_s;
     for (const WalkerPath& p : walkers_) {
       const WalkerState st = p.at(t.time_s);
-      w.walkers.push_back({st.position_m, st.velocity_mps, p.walker().radius_m, p.walker().height_m});
+      w.walkers.push_back(
+          {st.position_m, st.velocity_mps, p.walker().radius_m, p.walker().height_m});
     }
     out.walkers = std::move(w);
   }

@@ -5,7 +5,6 @@
 // The target is a function of simulation time only: it never waits for anything but the clock.
 #pragma once
 
-#include <optional>
 #include <string>
 #include <vector>
 

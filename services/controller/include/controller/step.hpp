@@ -32,7 +32,7 @@ struct StepInputs {
 struct StepOutputs {
   std::int64_t tick = 0;  // the vehicle's: of every output
   double time_s = 0.0;
-  Output control;              // the thrusts, the debug record, the stage and why
+  Output control;             // the thrusts, the debug record, the stage and why
   double max_tilt_rad = 0.0;  // [rad] the roll and pitch limit, for the debug record
 };
 
@@ -44,8 +44,8 @@ class Step {
 
  private:
   FollowController controller_;
-  bool tracked_;          // the run has a tracker: follow its track
-  bool has_avoidance_;    // the run has an avoidance role
+  bool tracked_;        // the run has a tracker: follow its track
+  bool has_avoidance_;  // the run has an avoidance role
   double max_tilt_rad_;
 };
 

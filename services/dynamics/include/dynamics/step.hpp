@@ -60,8 +60,8 @@ class Step {
   void command(std::size_t vehicle, const MotorThrusts& thrust_n, std::int64_t tick);
   // Every body to the next tick, each by one call of for_each's job (for_each(n, job) calls
   // job(0) ... job(n - 1), in any order, on any threads); then the next wind.
-  void integrate(const std::function<void(std::size_t, const std::function<void(std::size_t)>&)>&
-                     for_each);
+  void integrate(
+      const std::function<void(std::size_t, const std::function<void(std::size_t)>&)>& for_each);
   // The contacts begun by the step to tick k (k > 0), from that tick's states: "crash" for a
   // ground contact faster than vehicle.crash_speed_mps or any obstacle, walker or vehicle contact,
   // else "touchdown".
