@@ -351,9 +351,10 @@ RunResult run_once(const Setup& setup, std::vector<VehicleSample>* record) {
             v.controller->step(in, tick_of(kController, in.vehicle.tick, in.vehicle.time_s, i));
       });
     }
-    // The first vehicle's distance, as metrics.json's top level has it.
+    // The first vehicle's distance, as metrics.json's top level has it: on the ticks with a
+    // person's state of the same tick (a target of a slower rate skips the others).
     const VehicleLoop& first = *vehicles[0];
-    if (first.person.newest && t >= s.run.settle_s) {
+    if (first.person.newest && first.person.newest->tick == k && t >= s.run.settle_s) {
       distance_sum +=
           (first.state.newest->position_m.head<2>() - first.person.newest->position_m.head<2>())
               .norm();
