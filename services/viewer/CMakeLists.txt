@@ -17,7 +17,8 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
              ${CMAKE_CURRENT_SOURCE_DIR}/schemas/SceneUpdate.json
              ${CMAKE_CURRENT_SOURCE_DIR}/schemas/FrameTransform.json)
 
-add_library(viewer_lib STATIC src/viewer.cpp src/foxglove_server.cpp src/foxglove_scene.cpp)
+add_library(viewer_lib STATIC src/viewer.cpp src/foxglove_server.cpp src/foxglove_scene.cpp
+            src/foxglove_session.cpp src/client_limits.cpp)
 target_include_directories(viewer_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(viewer_lib PRIVATE ${_viewer_gen})
 # Third-party headers as SYSTEM: their warnings are not ours to fix.
@@ -35,3 +36,6 @@ uav_add_unit_test(viewer_test ${PROJECT_SOURCE_DIR}/tests/unit/viewer_test.cpp v
 target_link_libraries(viewer_test PRIVATE nlohmann_json::nlohmann_json)
 uav_add_unit_test(foxglove_test ${PROJECT_SOURCE_DIR}/tests/unit/foxglove_test.cpp viewer_lib)
 target_link_libraries(foxglove_test PRIVATE nlohmann_json::nlohmann_json)
+uav_add_unit_test(viewer_limits_test ${PROJECT_SOURCE_DIR}/tests/unit/viewer_limits_test.cpp
+                  viewer_lib)
+target_link_libraries(viewer_limits_test PRIVATE nlohmann_json::nlohmann_json)

@@ -6,12 +6,15 @@
 #include <future>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <stdexcept>
 #include <thread>
 #include <utility>
 #include <websocketpp/config/asio_no_tls.hpp>
 #include <websocketpp/server.hpp>
 
+#include "client_limits.hpp"
+#include "foxglove_session.hpp"
 #include "viewer.hpp"
 #include "ws_listen.hpp"
 
@@ -25,13 +28,8 @@ using WsServer = websocketpp::server<websocketpp::config::asio>;
 using Hdl = websocketpp::connection_hdl;
 using Clock = std::chrono::steady_clock;
 
-// A client further behind than this skips messages until it catches up: a Foxglove subscribed
-// to every topic of a lockstep run (thousands of ticks a second) must not grow the viewer's
-// memory without bound. Larger than the page's limit: one map alone may be 4 MiB.
-constexpr std::size_t kMaxBacklogBytes = 16u << 20;
+// A client whose queue overflowed is told so by a status warning, at most this often.
 constexpr auto kSkipWarningPeriod = std::chrono::seconds(5);
-
-enum class Level { kInfo = 0, kWarning = 1, kError = 2 };
 
 void put_le(std::string& out, std::uint64_t v, int bytes) {
   for (int i = 0; i < bytes; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xff));
@@ -40,6 +38,12 @@ void put_le(std::string& out, std::uint64_t v, int bytes) {
 std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
 
 }  // namespace
+
+Limits default_limits() {
+  Limits l;
+  l.max_queue_bytes = kFoxgloveQueueBytes;
+  return l;
+}
 
 std::string message_frame(std::uint32_t subscription, std::uint64_t log_time_ns,
                           std::string_view payload) {
@@ -66,17 +70,23 @@ struct Server::Impl {
     std::shared_ptr<const std::string> payload;
   };
   struct Client {
-    std::map<std::uint32_t, std::uint32_t> subscriptions;  // subscription id -> channel id
+    Client(std::size_t n_channels, const Limits& limits)
+        : session(n_channels, limits), queue(limits.max_queue_bytes, limits.max_queue_messages) {}
+    Session session;
+    SendQueue queue;
     std::uint64_t skipped = 0, reported = 0;
     std::optional<Clock::time_point> warned;
   };
 
-  explicit Impl(std::size_t n_channels)
-      : subscribers(new std::atomic<int>[n_channels + 1]), latched(n_channels + 1) {
+  Impl(std::size_t n_channels, Limits l)
+      : limits(std::move(l)),
+        subscribers(new std::atomic<int>[n_channels + 1]),
+        latched(n_channels + 1) {
     for (std::size_t i = 0; i <= n_channels; ++i) subscribers[i] = 0;
   }
 
   WsServer ws;
+  const Limits limits;
   std::string address;
   bool any_address = false;
   std::string server_info, advertise;
@@ -84,10 +94,13 @@ struct Server::Impl {
   // Per channel id (0 unused): subscriptions of every client. Written on the I/O thread, read by
   // wanted() from any.
   std::unique_ptr<std::atomic<int>[]> subscribers;
-  // Touched only on the I/O thread.
+  // Touched only on the I/O thread. Admitted: handshakes accepted (open or opening), at most
+  // limits.max_clients.
+  std::set<Hdl, std::owner_less<Hdl>> admitted;
   std::map<Hdl, Client, std::owner_less<Hdl>> clients;
   std::vector<std::vector<Kept>> latched;  // per channel id
   std::optional<std::uint64_t> time_ns;
+  std::optional<QueuePump<WsServer>> pump;
   std::atomic<std::size_t> count{0};
   std::atomic<std::uint64_t> skipped{0};
   std::thread thread;
@@ -101,130 +114,81 @@ struct Server::Impl {
     return host == address || host == "[" + address + "]";
   }
 
-  void send_text(const Hdl& hdl, const std::string& text) {
-    websocketpp::lib::error_code ec;
-    ws.send(hdl, text, websocketpp::frame::opcode::text, ec);
-  }
-
-  void status(const Hdl& hdl, Level level, const std::string& message) {
-    send_text(hdl,
-              dump({{"op", "status"}, {"level", static_cast<int>(level)}, {"message", message}}));
-  }
-
-  // A message to one subscription, unless its client is too far behind.
-  void deliver(const Hdl& hdl, Client& client, std::uint32_t subscription, std::uint64_t t,
-               const std::string& payload) {
-    websocketpp::lib::error_code ec;
-    WsServer::connection_ptr con = ws.get_con_from_hdl(hdl, ec);
-    if (ec || con->get_state() != websocketpp::session::state::open) return;
-    if (con->get_buffered_amount() > kMaxBacklogBytes) {
-      ++client.skipped;
-      ++skipped;
+  // Into the client's queue, then as much as its socket takes. A client whose queue overflowed
+  // is warned, at most every kSkipWarningPeriod: straight to its socket (a few hundred bytes),
+  // as the queue would drop the warning first.
+  void enqueue(const Hdl& hdl, Client& client, SendQueue::Message m) {
+    const std::size_t dropped = client.queue.push(std::move(m));
+    if (dropped > 0) {
+      client.skipped += dropped;
+      skipped += dropped;
       const Clock::time_point now = Clock::now();
       if (!client.warned || now - *client.warned >= kSkipWarningPeriod) {
         client.warned = now;
-        status(hdl, Level::kWarning,
-               "uav_viewer skipped " + std::to_string(client.skipped - client.reported) +
-                   " message(s): this connection reads slower than the run writes (a lockstep "
-                   "run goes many times faster than real time); subscribe to fewer topics");
+        websocketpp::lib::error_code ec;
+        ws.send(
+            hdl,
+            status_json(Level::kWarning,
+                        "uav_viewer skipped " + std::to_string(client.skipped - client.reported) +
+                            " message(s): this connection reads slower than the run writes "
+                            "(a lockstep run goes many times faster than real time); "
+                            "subscribe to fewer topics"),
+            websocketpp::frame::opcode::text, ec);
         client.reported = client.skipped;
       }
-      return;
     }
-    con->send(message_frame(subscription, t, payload), websocketpp::frame::opcode::binary);
+    pump->drain(hdl, client.queue);
   }
 
-  void on_subscribe(const Hdl& hdl, Client& client, const json& j) {
-    const auto it = j.find("subscriptions");
-    if (it == j.end() || !it->is_array()) {
-      status(hdl, Level::kError, "subscribe: 'subscriptions' must be a list of {id, channelId}");
-      return;
-    }
-    for (const json& s : *it) {
-      const auto id = s.is_object() ? s.find("id") : s.end();
-      const auto ch = s.is_object() ? s.find("channelId") : s.end();
-      if (!s.is_object() || id == s.end() || ch == s.end() || !id->is_number_unsigned() ||
-          !ch->is_number_unsigned() || id->get<std::uint64_t>() > UINT32_MAX) {
-        status(
-            hdl, Level::kError,
-            "subscribe: each subscription needs an unsigned 32-bit id and a channelId: " + dump(s));
-        continue;
-      }
-      const auto sub = id->get<std::uint32_t>();
-      const std::uint64_t channel = ch->get<std::uint64_t>();
-      if (channel == 0 || channel > n_channels) {
-        status(hdl, Level::kError, "subscribe: no channel " + std::to_string(channel));
-        continue;
-      }
-      if (!client.subscriptions.emplace(sub, static_cast<std::uint32_t>(channel)).second) {
-        status(hdl, Level::kError,
-               "subscribe: subscription id " + std::to_string(sub) + " is already in use");
-        continue;
-      }
-      ++subscribers[channel];
-      for (const Kept& k : latched[channel]) deliver(hdl, client, sub, k.log_time_ns, *k.payload);
-    }
+  void send_text(const Hdl& hdl, Client& client, const std::string& text) {
+    SendQueue::Message m;
+    m.body = std::make_shared<const std::string>(text);
+    enqueue(hdl, client, std::move(m));
   }
 
-  void on_unsubscribe(const Hdl& hdl, Client& client, const json& j) {
-    const auto it = j.find("subscriptionIds");
-    if (it == j.end() || !it->is_array()) {
-      status(hdl, Level::kError, "unsubscribe: 'subscriptionIds' must be a list of ids");
-      return;
-    }
-    for (const json& id : *it) {
-      const auto found = id.is_number_unsigned()
-                             ? client.subscriptions.find(id.get<std::uint32_t>())
-                             : client.subscriptions.end();
-      if (found == client.subscriptions.end()) {
-        status(hdl, Level::kWarning, "unsubscribe: no subscription " + dump(id));
-        continue;
-      }
-      --subscribers[found->second];
-      client.subscriptions.erase(found);
-    }
+  // A message to one subscription; a latched channel's replaces the one of the same key still
+  // queued.
+  void deliver(const Hdl& hdl, Client& client, std::uint32_t subscription, std::uint64_t t,
+               const std::shared_ptr<const std::string>& payload, const std::string* latch_key) {
+    SendQueue::Message m;
+    m.head = message_frame(subscription, t, {});
+    m.body = payload;
+    m.binary = true;
+    if (latch_key) m.key = std::to_string(subscription) + "/" + *latch_key;
+    enqueue(hdl, client, std::move(m));
   }
 
   void on_message(const Hdl& hdl, const WsServer::message_ptr& msg) {
     const auto it = clients.find(hdl);
     if (it == clients.end()) return;
     Client& client = it->second;
-    if (msg->get_opcode() != websocketpp::frame::opcode::text) {
-      status(hdl, Level::kError,
-             "binary client messages are not supported: this server takes no client publishing "
-             "nor service calls");
-      return;
-    }
-    const json j = json::parse(msg->get_payload(), nullptr, false);
-    if (j.is_discarded() || !j.is_object() || !j.contains("op") || !j["op"].is_string()) {
-      status(hdl, Level::kError, "not a JSON object with a string 'op'");
-      return;
-    }
-    const std::string op = j["op"].get<std::string>();
-    if (op == "subscribe") {
-      on_subscribe(hdl, client, j);
-    } else if (op == "unsubscribe") {
-      on_unsubscribe(hdl, client, j);
-    } else {
-      status(hdl, Level::kError,
-             "operation '" + op +
-                 "' is not supported: this server has the capability 'time' "
-                 "only (subscribe and unsubscribe)");
+    const Session::Outcome o = client.session.handle(
+        msg->get_payload(), msg->get_opcode() != websocketpp::frame::opcode::text);
+    for (const std::uint32_t channel : o.unsubscribed) --subscribers[channel];
+    for (const std::string& status : o.statuses) send_text(hdl, client, status);
+    for (const auto& [sub, channel] : o.subscribed) {
+      ++subscribers[channel];
+      for (const Kept& k : latched[channel]) {
+        deliver(hdl, client, sub, k.log_time_ns, k.payload, &k.key);
+      }
     }
   }
 
   void forget(const Hdl& hdl) {
+    admitted.erase(hdl);
     const auto it = clients.find(hdl);
     if (it == clients.end()) return;
-    for (const auto& [sub, channel] : it->second.subscriptions) --subscribers[channel];
+    for (const auto& [sub, channel] : it->second.session.subscriptions()) --subscribers[channel];
     clients.erase(it);
     count = clients.size();
+    release_memory();
   }
 };
 
 Server::Server(std::vector<Channel> channels, const std::string& address, std::uint16_t port,
-               std::string name, std::map<std::string, std::string> metadata)
-    : channels_(std::move(channels)), impl_(std::make_unique<Impl>(channels_.size())) {
+               std::string name, std::map<std::string, std::string> metadata, Limits limits)
+    : channels_(std::move(channels)),
+      impl_(std::make_unique<Impl>(channels_.size(), std::move(limits))) {
   Impl& d = *impl_;
   d.n_channels = channels_.size();
   d.address = host_name(address);
@@ -260,6 +224,11 @@ Server::Server(std::vector<Channel> channels, const std::string& address, std::u
   d.ws.clear_error_channels(websocketpp::log::elevel::all);
   d.ws.init_asio();
   d.ws.set_reuse_addr(true);
+  d.ws.set_max_message_size(d.limits.max_message_bytes);
+  d.ws.set_max_http_body_size(d.limits.max_message_bytes);
+  d.pump.emplace(d.ws, d.limits.socket_watermark, [&d] {
+    for (auto& [hdl, client] : d.clients) d.pump->drain(hdl, client.queue);
+  });
 
   // A plain HTTP request (a browser, curl) learns what this port is.
   d.ws.set_http_handler([&d, this](Hdl hdl) {
@@ -268,6 +237,10 @@ Server::Server(std::vector<Channel> channels, const std::string& address, std::u
     if (!d.host_allowed(con->get_request_header("Host"))) {
       con->set_status(websocketpp::http::status_code::forbidden);
       con->set_body("loopback only\n");
+      return;
+    }
+    if (!origin_allowed(con->get_request_header("Origin"), d.limits.allowed_origins)) {
+      refuse_origin(*con);
       return;
     }
     con->set_status(websocketpp::http::status_code::upgrade_required);
@@ -283,6 +256,10 @@ Server::Server(std::vector<Channel> channels, const std::string& address, std::u
       con->set_body("loopback only\n");
       return false;
     }
+    if (!origin_allowed(con->get_request_header("Origin"), d.limits.allowed_origins)) {
+      refuse_origin(*con);
+      return false;
+    }
     const auto& asked = con->get_requested_subprotocols();
     if (std::find(asked.begin(), asked.end(), kSubprotocol) == asked.end()) {
       con->set_status(websocketpp::http::status_code::bad_request);
@@ -290,18 +267,28 @@ Server::Server(std::vector<Channel> channels, const std::string& address, std::u
                     kSubprotocol + "\n");
       return false;
     }
+    if (d.admitted.size() >= d.limits.max_clients) {
+      refuse_full(*con, d.limits.max_clients);
+      return false;
+    }
     websocketpp::lib::error_code ec;
     con->select_subprotocol(kSubprotocol, ec);
-    return !ec;
+    if (ec) return false;
+    d.admitted.insert(hdl);
+    return true;
   });
   d.ws.set_open_handler([&d](Hdl hdl) {
-    d.clients.emplace(hdl, Impl::Client{});
+    Impl::Client& client =
+        d.clients.emplace(hdl, Impl::Client(d.n_channels, d.limits)).first->second;
     d.count = d.clients.size();
-    d.send_text(hdl, d.server_info);
-    d.send_text(hdl, d.advertise);
+    d.send_text(hdl, client, d.server_info);
+    d.send_text(hdl, client, d.advertise);
     if (d.time_ns) {
-      websocketpp::lib::error_code ec;
-      d.ws.send(hdl, time_frame(*d.time_ns), websocketpp::frame::opcode::binary, ec);
+      SendQueue::Message m;
+      m.body = std::make_shared<const std::string>(time_frame(*d.time_ns));
+      m.binary = true;
+      m.key = "time";
+      d.enqueue(hdl, client, std::move(m));
     }
   });
   d.ws.set_message_handler(
@@ -350,8 +337,9 @@ void Server::publish(std::uint32_t channel, std::uint64_t log_time_ns, std::stri
           }
         }
         for (auto& [hdl, client] : d.clients) {
-          for (const auto& [sub, ch] : client.subscriptions) {
-            if (ch == channel) d.deliver(hdl, client, sub, log_time_ns, *shared);
+          for (const auto& [sub, ch] : client.session.subscriptions()) {
+            if (ch == channel)
+              d.deliver(hdl, client, sub, log_time_ns, shared, latched ? &key : nullptr);
           }
         }
       });
@@ -361,10 +349,14 @@ void Server::publish_time(std::uint64_t time_ns) {
   Impl& d = *impl_;
   websocketpp::lib::asio::post(d.ws.get_io_service(), [&d, time_ns] {
     d.time_ns = time_ns;
-    const std::string frame = time_frame(time_ns);
-    for (const auto& entry : d.clients) {
-      websocketpp::lib::error_code ec;
-      d.ws.send(entry.first, frame, websocketpp::frame::opcode::binary, ec);
+    const auto frame = std::make_shared<const std::string>(time_frame(time_ns));
+    for (auto& [hdl, client] : d.clients) {
+      // Only the newest time waits for a slow client.
+      SendQueue::Message m;
+      m.body = frame;
+      m.binary = true;
+      m.key = "time";
+      d.enqueue(hdl, client, std::move(m));
     }
   });
 }
@@ -376,6 +368,7 @@ void Server::stop() {
   std::lock_guard<std::mutex> lock(d.stop_mutex);
   if (d.stopped) return;
   d.stopped = true;
+  websocketpp::lib::asio::post(d.ws.get_io_service(), [&d] { d.pump->stop(); });
   close_and_join(
       d.ws,
       [&d](const auto& close) {

@@ -58,12 +58,36 @@ const char* kPortHelp =
     "                   the Foxglove WebSocket port (default 8766; 0: a free one; off: none)\n"
     "  --foxglove-address A\n"
     "                   the address it listens on (default 127.0.0.1; e.g. 0.0.0.0 to let other\n"
-    "                   machines connect: anyone who reaches it then reads the whole run)\n";
+    "                   machines connect: anyone who reaches it then reads the whole run)\n"
+    "  --allow-origin ORIGIN\n"
+    "                   also serve pages of ORIGIN (scheme://host[:port], e.g.\n"
+    "                   https://app.foxglove.dev), on both servers; repeatable. A browser\n"
+    "                   names the page that opens a WebSocket in its Origin header: by default\n"
+    "                   only pages of this machine's loopback (http(s)://127.0.0.1, localhost,\n"
+    "                   [::1], any port) and clients that send none (not browsers) are served,\n"
+    "                   others get HTTP 403, so a web page of any site cannot read the run\n"
+    "Limits (per server; a client cannot knock the viewer over nor bloat it):\n"
+    "  a client message larger than 64 KiB closes its connection (1009, message too big);\n"
+    "  JSON nested deeper than 64 levels is refused unread (a Foxglove status error);\n"
+    "  at most 16 WebSocket connections at once (the next handshake: HTTP 503);\n"
+    "  at most 1024 subscriptions per Foxglove connection (the rest: a status error);\n"
+    "  a client that reads slower than the run writes has a queue of at most 4096 messages and\n"
+    "  4 MiB (the page) or 16 MiB (Foxglove; one payload held once for every client): past that\n"
+    "  its oldest messages are dropped (Foxglove: counted in a status warning, at most every\n"
+    "  5 s); its socket is handed 1 MiB at a time. Memory goes back when a client leaves.\n";
+
+// The help above names the limits: it must follow them.
+static_assert(kMaxMessageBytes == 64 * 1024 && kMaxJsonDepth == 64 && kMaxClients == 16 &&
+                  kMaxSubscriptions == 1024 && kMaxQueuedMessages == 4096 &&
+                  kPageQueueBytes == 4u << 20 && kFoxgloveQueueBytes == 16u << 20 &&
+                  kSocketWatermark == 1u << 20,
+              "the limits changed: update kPortHelp");
 
 struct Options {
   std::uint16_t port = kDefaultPort;
   std::optional<std::uint16_t> foxglove_port = kDefaultFoxglovePort;
   std::string foxglove_address = "127.0.0.1";
+  std::vector<std::string> allowed_origins;
 };
 
 // Cells of a map-file world drawn at most: a large map as cubes would be megabytes of JSON.
@@ -159,7 +183,10 @@ class ViewerService final : public service::Service {
 
  private:
   void before_open() override {
-    server_.emplace(read_page(), opts_.port, [this] { return scene_.snapshot_json(); });
+    Limits page;
+    page.allowed_origins = opts_.allowed_origins;
+    server_.emplace(
+        read_page(), opts_.port, [this] { return scene_.snapshot_json(); }, page);
     if (!opts_.foxglove_port) return;
     // Every topic of the table under the recorder's MCAP schemas (so a Foxglove layout made on
     // a run.mcap works live too), then the viewer's own.
@@ -173,13 +200,16 @@ class ViewerService final : public service::Service {
     channels.push_back({"viewer/tf", "json", "foxglove.FrameTransform",
                         foxglove::frame_transform_schema(), "jsonschema", true});
     const Scenario& s = scenario();
+    Limits fox_limits = foxglove::default_limits();
+    fox_limits.allowed_origins = opts_.allowed_origins;
     try {
       fox_.emplace(
           std::move(channels), opts_.foxglove_address, *opts_.foxglove_port, "uav_viewer",
           std::map<std::string, std::string>{{"scenario", s.run.name},
                                              {"run_id", options().run_id},
                                              {"vehicle_id", std::to_string(id_)},
-                                             {"mode", lockstep() ? "lockstep" : "realtime"}});
+                                             {"mode", lockstep() ? "lockstep" : "realtime"}},
+          fox_limits);
     } catch (const std::exception& e) {
       throw std::runtime_error(std::string("Foxglove WebSocket server (--foxglove-port, "
                                            "--foxglove-address): ") +
@@ -212,8 +242,13 @@ class ViewerService final : public service::Service {
       if (scene_.version() != pushed && (final_push || throttle.allow(now))) {
         pushed = scene_.version();
         const std::uint64_t statics = scene_.static_version();
-        // The obstacles and the path go out again only when they changed.
-        server.broadcast(statics != pushed_static ? scene_.snapshot_json() : scene_.state_json());
+        // The obstacles and the path go out again only when they changed. A slow page keeps the
+        // newest of each kind only.
+        if (statics != pushed_static) {
+          server.broadcast(scene_.snapshot_json(), "snapshot");
+        } else {
+          server.broadcast(scene_.state_json(), "state");
+        }
         if (fox_) publish_foxglove(statics != pushed_static);
         pushed_static = statics;
       }
@@ -517,6 +552,16 @@ int main(int argc, char** argv) {
         std::cerr << argv[0] << ": --foxglove-address needs an IPv4 or IPv6 address\n";
         std::exit(2);
       }
+    } else if (option == "--allow-origin") {
+      std::string v = value(i, argc, argv);
+      while (!v.empty() && v.back() == '/') v.pop_back();
+      if (v.find("://") == std::string::npos ||
+          v.find('/', v.find("://") + 3) != std::string::npos) {
+        std::cerr << argv[0] << ": --allow-origin " << v
+                  << " is not an origin: scheme://host[:port], no path\n";
+        std::exit(2);
+      }
+      options.allowed_origins.push_back(v);
     } else {
       return false;
     }

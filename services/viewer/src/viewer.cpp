@@ -294,10 +294,6 @@ namespace {
 using WsServer = websocketpp::server<websocketpp::config::asio>;
 using Hdl = websocketpp::connection_hdl;
 
-// A client further behind than this skips pushes until it catches up: a stalled tab must not
-// grow the viewer's memory.
-constexpr std::size_t kMaxBacklogBytes = 4u << 20;
-
 }  // namespace
 
 std::string host_name(const std::string& host_header) {
@@ -320,20 +316,34 @@ bool loopback_host(const std::string& host_header) {
 }
 
 struct Server::Impl {
+  explicit Impl(Limits l) : limits(std::move(l)) {}
   WsServer ws;
+  const Limits limits;
   std::string html;
   std::function<std::string()> on_open;
-  // Touched only on the I/O thread.
-  std::set<Hdl, std::owner_less<Hdl>> connections;
+  // Touched only on the I/O thread. Admitted: handshakes accepted (open or opening).
+  std::set<Hdl, std::owner_less<Hdl>> admitted;
+  std::map<Hdl, SendQueue, std::owner_less<Hdl>> connections;
+  std::optional<QueuePump<WsServer>> pump;
   std::atomic<std::size_t> count{0};
   std::thread thread;
   std::future<void> done;
   std::mutex stop_mutex;
   bool stopped = false;
+
+  void enqueue(const Hdl& hdl, SendQueue& queue, std::shared_ptr<const std::string> message,
+               std::string key) {
+    SendQueue::Message m;
+    m.body = std::move(message);
+    m.key = std::move(key);
+    queue.push(std::move(m));
+    pump->drain(hdl, queue);
+  }
 };
 
-Server::Server(std::string index_html, std::uint16_t port, std::function<std::string()> on_open)
-    : impl_(std::make_unique<Impl>()) {
+Server::Server(std::string index_html, std::uint16_t port, std::function<std::string()> on_open,
+               Limits limits)
+    : impl_(std::make_unique<Impl>(std::move(limits))) {
   Impl& d = *impl_;
   d.html = std::move(index_html);
   d.on_open = std::move(on_open);
@@ -341,12 +351,23 @@ Server::Server(std::string index_html, std::uint16_t port, std::function<std::st
   d.ws.clear_error_channels(websocketpp::log::elevel::all);
   d.ws.init_asio();
   d.ws.set_reuse_addr(true);
+  // The page sends nothing: anything large closes its connection (1009), as a large HTTP body
+  // is refused (413).
+  d.ws.set_max_message_size(d.limits.max_message_bytes);
+  d.ws.set_max_http_body_size(d.limits.max_message_bytes);
+  d.pump.emplace(d.ws, d.limits.socket_watermark, [&d] {
+    for (auto& [hdl, queue] : d.connections) d.pump->drain(hdl, queue);
+  });
 
   d.ws.set_http_handler([&d](Hdl hdl) {
     WsServer::connection_ptr con = d.ws.get_con_from_hdl(hdl);
     if (!loopback_host(con->get_request_header("Host"))) {
       con->set_status(websocketpp::http::status_code::forbidden);
       con->set_body("loopback only\n");
+      return;
+    }
+    if (!origin_allowed(con->get_request_header("Origin"), d.limits.allowed_origins)) {
+      refuse_origin(*con);
       return;
     }
     const std::string resource = con->get_resource();
@@ -369,19 +390,34 @@ Server::Server(std::string index_html, std::uint16_t port, std::function<std::st
   });
   d.ws.set_validate_handler([&d](Hdl hdl) {
     WsServer::connection_ptr con = d.ws.get_con_from_hdl(hdl);
-    return con->get_resource() == "/ws" && loopback_host(con->get_request_header("Host"));
+    if (con->get_resource() != "/ws" || !loopback_host(con->get_request_header("Host"))) {
+      return false;
+    }
+    if (!origin_allowed(con->get_request_header("Origin"), d.limits.allowed_origins)) {
+      refuse_origin(*con);
+      return false;
+    }
+    if (d.admitted.size() >= d.limits.max_clients) {
+      refuse_full(*con, d.limits.max_clients);
+      return false;
+    }
+    d.admitted.insert(hdl);
+    return true;
   });
   d.ws.set_open_handler([&d](Hdl hdl) {
-    d.connections.insert(hdl);
+    SendQueue& queue =
+        d.connections.emplace(hdl, SendQueue(d.limits.max_queue_bytes, d.limits.max_queue_messages))
+            .first->second;
     d.count = d.connections.size();
     if (d.on_open) {
-      websocketpp::lib::error_code ec;
-      d.ws.send(hdl, d.on_open(), websocketpp::frame::opcode::text, ec);
+      d.enqueue(hdl, queue, std::make_shared<const std::string>(d.on_open()), "snapshot");
     }
   });
   const auto forget = [&d](Hdl hdl) {
-    d.connections.erase(hdl);
+    d.admitted.erase(hdl);
+    if (d.connections.erase(hdl) == 0) return;
     d.count = d.connections.size();
+    release_memory();
   };
   d.ws.set_close_handler(forget);
   d.ws.set_fail_handler(forget);
@@ -392,17 +428,11 @@ Server::Server(std::string index_html, std::uint16_t port, std::function<std::st
 
 Server::~Server() { stop(); }
 
-void Server::broadcast(std::string message) {
+void Server::broadcast(std::string message, std::string key) {
   Impl& d = *impl_;
   auto shared = std::make_shared<const std::string>(std::move(message));
-  websocketpp::lib::asio::post(d.ws.get_io_service(), [&d, shared] {
-    for (const Hdl& hdl : d.connections) {
-      websocketpp::lib::error_code ec;
-      WsServer::connection_ptr con = d.ws.get_con_from_hdl(hdl, ec);
-      if (ec || con->get_state() != websocketpp::session::state::open) continue;
-      if (con->get_buffered_amount() > kMaxBacklogBytes) continue;
-      con->send(*shared, websocketpp::frame::opcode::text);
-    }
+  websocketpp::lib::asio::post(d.ws.get_io_service(), [&d, shared, key = std::move(key)] {
+    for (auto& [hdl, queue] : d.connections) d.enqueue(hdl, queue, shared, key);
   });
 }
 
@@ -413,10 +443,11 @@ void Server::stop() {
   std::lock_guard<std::mutex> lock(d.stop_mutex);
   if (d.stopped) return;
   d.stopped = true;
+  websocketpp::lib::asio::post(d.ws.get_io_service(), [&d] { d.pump->stop(); });
   close_and_join(
       d.ws,
       [&d](const auto& close) {
-        for (const Hdl& hdl : d.connections) close(hdl);
+        for (const auto& entry : d.connections) close(entry.first);
       },
       d.done, d.thread);
 }

@@ -28,6 +28,8 @@
 #include <string>
 #include <vector>
 
+#include "client_limits.hpp"
+
 namespace uav::viewer {
 
 struct VehicleView {
@@ -187,19 +189,25 @@ bool loopback_host(const std::string& host_header);
 
 // HTTP + WebSocket on one port, bound to 127.0.0.1: GET / returns the page, /ws upgrades to a
 // WebSocket that receives the scene. Runs its own I/O thread; every method is thread-safe.
+// Refused: a Host that is not a loopback name (403), an Origin that is not a loopback one nor in
+// limits.allowed_origins (403), a WebSocket past limits.max_clients (503); a client message
+// larger than limits.max_message_bytes closes its connection (1009; the page sends nothing).
 class Server {
  public:
   // `on_open` returns the first message for a new client (the full snapshot). Port 0 picks a
   // free port. Throws std::runtime_error when the port cannot be bound.
-  Server(std::string index_html, std::uint16_t port, std::function<std::string()> on_open);
+  Server(std::string index_html, std::uint16_t port, std::function<std::string()> on_open,
+         Limits limits = {});
   ~Server();
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;
 
   std::uint16_t port() const { return port_; }
-  // Sends `message` to every open client; a client whose unsent backlog exceeds a limit skips
-  // this message (it is slow, and a newer state follows).
-  void broadcast(std::string message);
+  // Sends `message` to every open client, through its queue (one copy for all): a slow client's
+  // queue past limits.max_queue_bytes or max_queue_messages drops its oldest messages, and a
+  // message of a non-empty `key` replaces the one of the same key still queued (a newer state
+  // makes an unsent one useless; the node keys states "state" and snapshots "snapshot").
+  void broadcast(std::string message, std::string key = {});
   std::size_t clients() const;
   // Closes every client (going away), stops listening and joins the I/O thread.
   void stop();

@@ -5,12 +5,15 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <future>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <websocketpp/config/asio_no_tls.hpp>
 #include <websocketpp/server.hpp>
+
+#include "client_limits.hpp"
 
 namespace uav::viewer {
 
@@ -61,5 +64,73 @@ void close_and_join(WsServer& ws, ForEachConnection for_each_connection, std::fu
   if (done.wait_for(std::chrono::seconds(2)) != std::future_status::ready) ws.stop();
   if (thread.joinable()) thread.join();
 }
+
+// A handshake refused for its Origin (a page of another site): 403.
+template <typename Connection>
+void refuse_origin(Connection& con) {
+  std::string origin = con.get_request_header("Origin");
+  if (origin.size() > 100) origin = origin.substr(0, 97) + "...";
+  con.set_status(websocketpp::http::status_code::forbidden);
+  con.set_body("origin " + origin +
+               " refused: pages of this machine's loopback only (uav_viewer --allow-origin " +
+               "ORIGIN allows another)\n");
+}
+
+// A handshake refused because max_clients connections are open: 503.
+template <typename Connection>
+void refuse_full(Connection& con, std::size_t max_clients) {
+  con.set_status(websocketpp::http::status_code::service_unavailable);
+  con.set_body("at most " + std::to_string(max_clients) +
+               " connections at once: close one first\n");
+}
+
+// Hands each client's queued messages to its connection while the connection holds less than
+// `watermark` bytes unsent (plus one message); what stays is tried again every 5 ms, by a timer
+// on the I/O thread armed only while something waits (websocketpp tells nobody when it has
+// written). Used on the I/O thread only; `drain_all` drains every client.
+template <typename WsServer>
+class QueuePump {
+ public:
+  QueuePump(WsServer& ws, std::size_t watermark, std::function<void()> drain_all)
+      : ws_(ws),
+        watermark_(watermark),
+        drain_all_(std::move(drain_all)),
+        timer_(ws.get_io_service()) {}
+
+  void drain(const websocketpp::connection_hdl& hdl, SendQueue& queue) {
+    if (queue.empty()) return;
+    websocketpp::lib::error_code ec;
+    const auto con = ws_.get_con_from_hdl(hdl, ec);
+    if (ec || con->get_state() != websocketpp::session::state::open) return;
+    while (!queue.empty() && con->get_buffered_amount() < watermark_) {
+      const auto m = queue.pop();
+      con->send(m->text(),
+                m->binary ? websocketpp::frame::opcode::binary : websocketpp::frame::opcode::text);
+    }
+    if (!queue.empty()) arm();
+  }
+  // No timer from now on (the I/O loop can end).
+  void stop() {
+    stopped_ = true;
+    timer_.cancel();
+  }
+
+ private:
+  void arm() {
+    if (armed_ || stopped_) return;
+    armed_ = true;
+    timer_.expires_after(std::chrono::milliseconds(5));
+    timer_.async_wait([this](const websocketpp::lib::asio::error_code& ec) {
+      armed_ = false;
+      if (!ec && !stopped_) drain_all_();
+    });
+  }
+
+  WsServer& ws_;
+  std::size_t watermark_;
+  std::function<void()> drain_all_;
+  websocketpp::lib::asio::steady_timer timer_;
+  bool armed_ = false, stopped_ = false;
+};
 
 }  // namespace uav::viewer
