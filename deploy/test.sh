@@ -18,5 +18,5 @@ cmake --build "$root/build" -- -j"$jobs"
 
 cmake -S "$root" -B "$root/build-fuzz" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_CXX_COMPILER=clang++ -DUAV_FUZZ=ON >/dev/null
-cmake --build "$root/build-fuzz" --target fuzz_scenario fuzz_idl -- -j"$jobs"
+cmake --build "$root/build-fuzz" --target fuzz_scenario fuzz_idl fuzz_viewer -- -j"$jobs"
 (cd "$root/build-fuzz" && ctest --output-on-failure -j"$jobs" -L fuzz)

@@ -1,21 +1,34 @@
-# Fuzz targets: the scenario loader and the decoding of every IDL type.
+# Fuzz targets: the scenario loader, the decoding of every IDL type, and the viewer's handling of
+# a Foxglove client's messages (its sources compiled into the target, so that they are
+# instrumented).
 #  - every build replays the corpus (tests/fuzz/corpus, including regressions) with a plain main;
 #  - with -DUAV_FUZZ=ON and clang, real libFuzzer binaries run about 10 s each (ctest label fuzz).
 file(GLOB UAV_SCENARIO_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/scenario/*)
 file(GLOB UAV_IDL_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/idl/*)
-foreach(target scenario idl)
+file(GLOB UAV_VIEWER_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus/viewer/*)
+find_package(nlohmann_json 3 REQUIRED)
+set(_viewer_src ${PROJECT_SOURCE_DIR}/services/viewer/src)
+foreach(target scenario idl viewer)
+  set(sources)
   if(target STREQUAL scenario)
     set(corpus ${UAV_SCENARIO_CORPUS})
     set(lib uav_core)
-  else()
+  elseif(target STREQUAL idl)
     set(corpus ${UAV_IDL_CORPUS})
     set(lib uav_dds)
+  else()
+    set(corpus ${UAV_VIEWER_CORPUS})
+    set(lib nlohmann_json::nlohmann_json)
+    set(sources ${_viewer_src}/foxglove_session.cpp ${_viewer_src}/client_limits.cpp)
   endif()
   if(UAV_FUZZ)
-    add_executable(fuzz_${target} fuzz_${target}.cpp)
+    add_executable(fuzz_${target} fuzz_${target}.cpp ${sources})
     target_compile_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_libraries(fuzz_${target} PRIVATE ${lib})
+    if(sources)
+      target_include_directories(fuzz_${target} PRIVATE ${_viewer_src})
+    endif()
     add_test(NAME fuzz_${target}
              COMMAND fuzz_${target} -max_total_time=10 -timeout=5 -rss_limit_mb=2048
                      -artifact_prefix=${CMAKE_BINARY_DIR}/fuzz-${target}-
@@ -23,9 +36,12 @@ foreach(target scenario idl)
     file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz-corpus-${target})
     set_tests_properties(fuzz_${target} PROPERTIES LABELS fuzz TIMEOUT 120)
   else()
-    add_executable(replay_${target} fuzz_${target}.cpp replay_main.cpp)
+    add_executable(replay_${target} fuzz_${target}.cpp replay_main.cpp ${sources})
     target_compile_options(replay_${target} PRIVATE ${UAV_WARNINGS})
     target_link_libraries(replay_${target} PRIVATE ${lib})
+    if(sources)
+      target_include_directories(replay_${target} PRIVATE ${_viewer_src})
+    endif()
     if(corpus)
       add_test(NAME fuzz_regressions_${target} COMMAND replay_${target} ${corpus})
       set_tests_properties(fuzz_regressions_${target} PROPERTIES LABELS unit)
