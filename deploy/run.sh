@@ -739,6 +739,12 @@ for role in "${roles[@]}"; do
     log_tail "$role"
   fi
 done
+if [ -n "$viewer_code" ] && [ "$viewer_code" != 0 ]; then
+  status=1
+  echo "run.sh: the viewer (uav_viewer) died with exit status $viewer_code$( [ "$viewer_code" -gt 128 ] \
+       && echo " (signal $((viewer_code - 128)))"); its log:" >&2
+  log_tail viewer
+fi
 if [ -n "$ds_died" ]; then
   status=1
   echo "run.sh: the discovery server exited during the run (status $ds_died; log:" \

@@ -34,10 +34,12 @@ uav_add_integration_test(integration_estimator test_estimator.py)
 uav_add_integration_test(integration_seeing test_seeing.py)
 uav_add_integration_test(integration_team test_team.py)
 uav_add_integration_test(integration_hosts test_hosts.py)
+uav_add_integration_test(integration_viewer_limits test_viewer_limits.py)
 # A realtime flight with timing-sensitive delivery, like the viewer's: alone on the machine.
 set_tests_properties(integration_foxglove PROPERTIES RUN_SERIAL TRUE)
 
 # The realtime runs (wall-clock paced, with timing assertions) run alone, so a parallel lockstep
 # test cannot starve them of the machine's two cores.
 set_tests_properties(integration_faults integration_viewer integration_security
-                     integration_loaded integration_hosts PROPERTIES RUN_SERIAL TRUE)
+                     integration_loaded integration_hosts integration_viewer_limits
+                     PROPERTIES RUN_SERIAL TRUE)
