@@ -63,7 +63,7 @@ bool loopback_origin(std::string_view origin);
 bool origin_allowed(std::string_view origin, const std::vector<std::string>& allowed);
 
 // Hands the heap's free memory back to the system (glibc keeps it otherwise: after 200 clients
-// left, 2.96 GB stayed). Called when a client leaves.
+// left, 2.96 GB stayed). Called a second after a client left (QueuePump::release_memory_soon).
 void release_memory();
 
 // What waits to be sent to one client. A message is a per-client head (a Foxglove frame's header)

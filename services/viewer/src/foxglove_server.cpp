@@ -181,7 +181,7 @@ struct Server::Impl {
     for (const auto& [sub, channel] : it->second.session.subscriptions()) --subscribers[channel];
     clients.erase(it);
     count = clients.size();
-    release_memory();
+    pump->release_memory_soon();
   }
 };
 

@@ -417,7 +417,7 @@ Server::Server(std::string index_html, std::uint16_t port, std::function<std::st
     d.admitted.erase(hdl);
     if (d.connections.erase(hdl) == 0) return;
     d.count = d.connections.size();
-    release_memory();
+    d.pump->release_memory_soon();
   };
   d.ws.set_close_handler(forget);
   d.ws.set_fail_handler(forget);

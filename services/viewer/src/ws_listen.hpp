@@ -95,7 +95,8 @@ class QueuePump {
       : ws_(ws),
         watermark_(watermark),
         drain_all_(std::move(drain_all)),
-        timer_(ws.get_io_service()) {}
+        timer_(ws.get_io_service()),
+        trim_timer_(ws.get_io_service()) {}
 
   void drain(const websocketpp::connection_hdl& hdl, SendQueue& queue) {
     if (queue.empty()) return;
@@ -109,10 +110,22 @@ class QueuePump {
     }
     if (!queue.empty()) arm();
   }
+  // The heap's free memory back to the system, 1 s from now (once): a client that left still
+  // holds its connection's buffers until websocketpp's last handler of it has run.
+  void release_memory_soon() {
+    if (trim_armed_ || stopped_) return;
+    trim_armed_ = true;
+    trim_timer_.expires_after(std::chrono::seconds(1));
+    trim_timer_.async_wait([this](const websocketpp::lib::asio::error_code& ec) {
+      trim_armed_ = false;
+      if (!ec) release_memory();
+    });
+  }
   // No timer from now on (the I/O loop can end).
   void stop() {
     stopped_ = true;
     timer_.cancel();
+    trim_timer_.cancel();
   }
 
  private:
@@ -129,8 +142,8 @@ class QueuePump {
   WsServer& ws_;
   std::size_t watermark_;
   std::function<void()> drain_all_;
-  websocketpp::lib::asio::steady_timer timer_;
-  bool armed_ = false, stopped_ = false;
+  websocketpp::lib::asio::steady_timer timer_, trim_timer_;
+  bool armed_ = false, trim_armed_ = false, stopped_ = false;
 };
 
 }  // namespace uav::viewer
