@@ -60,7 +60,7 @@ Input input_with(const std::vector<Vec2>& hits, const Vec2& velocity = Vec2::Zer
 }
 
 AvoidanceSample one_step(const AvoidanceConfig& c, const Input& in, double dt = kControlDt) {
-  VortexField field(c, ControllerConfig{});
+  VortexField field(c);
   return field.step(in, dt);
 }
 
@@ -194,7 +194,7 @@ TEST(BlendingWeight, ReachesTheControllerOnlyWhenBlendingIsOnAndAvoiding) {
 TEST(Hysteresis, EntersBelowDOnHoldsInTheBandAndLeavesAboveDOff) {
   // GIVEN hysteresis with d_on = 0.6 m, d_off = 1.2 m
   const AvoidanceConfig c;
-  VortexField field(c, ControllerConfig{});
+  VortexField field(c);
   const auto at = [&](double clearance) {
     return field.step(input_with({hit_at(clearance, 0.0, c)}), kControlDt).avoid_mode;
   };
@@ -218,7 +218,7 @@ TEST(Hysteresis, EntersBelowDOnHoldsInTheBandAndLeavesAboveDOff) {
 TEST(Hysteresis, ChatteringAroundOneThresholdDoesNotToggleTheMode) {
   // GIVEN a clearance oscillating by +-5 cm around d_on once the mode is on
   const AvoidanceConfig c;
-  VortexField field(c, ControllerConfig{});
+  VortexField field(c);
   ASSERT_TRUE(field.step(input_with({hit_at(0.5, 0.0, c)}), kControlDt).avoid_mode);
   for (int k = 0; k < 50; ++k) {
     const double clearance = 0.6 + (k % 2 == 0 ? 0.05 : -0.05);
@@ -230,7 +230,7 @@ TEST(Hysteresis, WithoutItTheModeFollowsTheInfluenceRadius) {
   // GIVEN no hysteresis (scenario 2): the raw field acts wherever it is non-zero
   AvoidanceConfig c;
   c.hysteresis = false;
-  VortexField field(c, ControllerConfig{});
+  VortexField field(c);
   const auto at = [&](double clearance) {
     return field.step(input_with({hit_at(clearance, 0.0, c)}), kControlDt);
   };
@@ -305,10 +305,10 @@ TEST(Vortex, TheVirtualTargetNotTheTargetDecidesTheSide) {
 TEST(Vortex, LateralOffsetMovesTheVirtualTarget) {
   // GIVEN a target straight ahead walking +x and an obstacle dead ahead
   const AvoidanceConfig c = raw_field();
-  ControllerConfig left_offset;
-  left_offset.lateral_offset_m = 1.0;
-  ControllerConfig right_offset;
-  right_offset.lateral_offset_m = -1.0;
+  FollowOffset left_offset;
+  left_offset.left_m = 1.0;
+  FollowOffset right_offset;
+  right_offset.left_m = -1.0;
   const Input in = input_with({hit_at(0.5, 0.0, c)});
   VortexField to_left(c, left_offset);
   VortexField to_right(c, right_offset);
@@ -352,7 +352,7 @@ TEST(Smoothing, StepResponseIsOneMinusOneMinusAlphaToTheNAtTheReportStep) {
   const Input in = input_with({hit_at(0.5, deg(30.0), c)});
   const AvoidanceSample raw = one_step(raw_field(), in);
   ASSERT_GT(raw.force.norm(), 0.1);
-  VortexField field(c, ControllerConfig{});
+  VortexField field(c);
   // WHEN an obstacle appears and stays THEN after n ticks each part is 1 - 0.6^n of the raw one
   for (int n = 1; n <= 12; ++n) {
     const auto out = field.step(in, kReportDt);
@@ -370,7 +370,7 @@ TEST(Smoothing, KeepsTheReportsTimeConstantAtAnyRate) {
   c.smoothing_factor = 0.2;
   const Input in = input_with({hit_at(0.5, 0.0, c)});
   const AvoidanceSample raw = one_step(raw_field(), in);
-  VortexField field(c, ControllerConfig{});
+  VortexField field(c);
   AvoidanceSample out;
   for (int n = 1; n <= 6; ++n) {
     for (int k = 0; k < 5; ++k) out = field.step(in, kControlDt);
@@ -388,7 +388,7 @@ TEST(Smoothing, OffPassesTheRawFieldAndOnDecaysAfterTheObstacleIsGone) {
   // GIVEN smoothing on and a settled filter WHEN the obstacle vanishes
   c.smoothing = true;
   c.smoothing_factor = 0.5;
-  VortexField field(c, ControllerConfig{});
+  VortexField field(c);
   for (int k = 0; k < 100; ++k) field.step(seen, kReportDt);
   const auto first = field.step(input_with({}), kReportDt);
   const auto second = field.step(input_with({}), kReportDt);
@@ -501,7 +501,7 @@ TEST(Combine, SumAddsEveryHit) {
 TEST(Enabled, FalseGivesNoAvoidanceButStillReportsTheClearance) {
   AvoidanceConfig c;
   c.enabled = false;
-  VortexField field(c, ControllerConfig{});
+  VortexField field(c);
   for (int k = 0; k < 5; ++k) {
     const auto out = field.step(input_with({hit_at(0.1, 0.0, c)}, Vec2(1.0, 0.0)), kControlDt);
     EXPECT_EQ(out.force, Vec2::Zero());
@@ -529,8 +529,8 @@ TEST(AllHeuristics, BoundTheForceWhereTheRawFieldDoesNot) {
   const Input in =
       input_with({hit_at(0.1, deg(-10.0), raw), hit_at(0.1, 0.0, raw), hit_at(0.1, deg(10.0), raw)},
                  Vec2(1.0, 0.0));
-  VortexField unbounded(raw, ControllerConfig{});
-  VortexField stabilised(all, ControllerConfig{});
+  VortexField unbounded(raw);
+  VortexField stabilised(all);
   for (int k = 0; k < 20; ++k) {
     const auto r = unbounded.step(in, kControlDt);
     const auto s = stabilised.step(in, kControlDt);
@@ -575,8 +575,8 @@ bool identical(const AvoidanceSample& a, const AvoidanceSample& b) {
 
 TEST(Determinism, SameInputsGiveTheSameOutputsBitForBitAndResetStartsOver) {
   const AvoidanceConfig c;
-  VortexField first(c, ControllerConfig{});
-  VortexField second(c, ControllerConfig{});
+  VortexField first(c);
+  VortexField second(c);
   const auto a = scripted_run(first);
   const auto b = scripted_run(second);
   first.reset();
@@ -613,7 +613,7 @@ TEST(ClassicalField, WithoutShapingTheForceIsSectionFourOneAndUnbounded) {
   const double d0 = c.influence_m + c.drone_radius_m;
   EXPECT_DOUBLE_EQ(classical_strength(d0, c), 0.0);
   EXPECT_NEAR(classical_strength(0.5, c), (1.0 / 0.5 - 1.0 / d0) / 0.25, 1e-12);
-  VortexField field(c, ControllerConfig{});
+  VortexField field(c);
   Input in;
   in.vehicle.position_m = {0.0, 0.0, 1.5};
   in.hits_m = {math::Vec2(0.4, 0.0)};
@@ -621,7 +621,7 @@ TEST(ClassicalField, WithoutShapingTheForceIsSectionFourOneAndUnbounded) {
   EXPECT_NEAR(near.repulsive.x(), -c.repulsive_gain * classical_strength(0.4, c), 1e-12);
   EXPECT_GT(near.repulsive.norm(), 5.0 * c.repulsive_gain);  // far beyond the shaped bound
   c.shaping = true;
-  VortexField shaped(c, ControllerConfig{});
+  VortexField shaped(c);
   EXPECT_LE(shaped.step(in, 0.01).repulsive.norm(), c.repulsive_gain + 1e-12);
 }
 
@@ -831,8 +831,8 @@ TEST(Extensions, SwitchedOffEveryOutputIsBitForBitThePreExtensionField) {
   for (const AvoidanceConfig& c : configs_to_compare()) {
     ASSERT_FALSE(c.moving_obstacles);
     ASSERT_FALSE(c.adaptive_influence);
-    VortexField given(c, ControllerConfig{});
-    VortexField bare_field(c, ControllerConfig{});
+    VortexField given(c);
+    VortexField bare_field(c);
     legacy::Field reference(c, ControllerConfig{});
     std::mt19937 rng(20240607);
     int avoiding = 0;
@@ -860,7 +860,7 @@ TEST(Extensions, OnButWithNothingToActOnTheyChangeNothing) {
   AvoidanceConfig on;
   on.moving_obstacles = true;
   on.adaptive_influence = true;
-  VortexField extended(on, ControllerConfig{});
+  VortexField extended(on);
   legacy::Field reference(AvoidanceConfig{}, ControllerConfig{});
   int avoiding = 0;
   for (int k = 0; k < 400; ++k) {
@@ -1022,7 +1022,7 @@ TEST(MovingObstacle, BelowTheMinimumSpeedItIsStaticBitForBit) {
   // GIVEN obstacle velocities just below moving_min_speed_mps (0.2 m/s) on the scripted pass
   AvoidanceConfig c;
   c.moving_obstacles = true;
-  VortexField slow(c, ControllerConfig{});
+  VortexField slow(c);
   legacy::Field reference(AvoidanceConfig{}, ControllerConfig{});
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> angle(-math::kPi, math::kPi);
@@ -1235,7 +1235,7 @@ struct DoorPass {
 
 DoorPass fly_door(const AvoidanceConfig& c, double y0, double deadband = 0.01) {
   const ControllerConfig follow;  // avoidance_accel_gain 3 m/s^2 per unit force
-  VortexField field(c, follow);
+  VortexField field(c, follow_offset(follow), follow.avoidance_accel_gain);
   Vec2 q(0.0, y0);
   Vec2 v(0.8, 0.0);
   DoorPass pass;

@@ -6,7 +6,8 @@
 namespace uav::avoidance {
 
 Step::Step(const Scenario& s, std::size_t vehicle)
-    : field_(s.avoidance, s.controller_of(vehicle)),
+    : field_(s.avoidance, follow_offset(s.controller_of(vehicle)),
+             s.controller.avoidance_accel_gain),
       estimated_(s.services.has("estimator")),
       has_sensors_(s.services.has("sensors")),
       sensing_timeout_s_(s.controller.sensing_timeout_s) {}

@@ -138,16 +138,13 @@ double doorway_influence(double centred_clearance_m, const AvoidanceConfig& conf
                   std::max(centred_clearance_m + config.adaptive_margin_m, floor));
 }
 
-Vec2 virtual_target(const TargetSample& target, const ControllerConfig& follow) {
-  const double c = std::cos(target.yaw_rad);
-  const double s = std::sin(target.yaw_rad);
-  const double d = follow.follow_distance_m;
-  const double l = follow.lateral_offset_m;
-  return {target.position_m.x() - d * c - l * s, target.position_m.y() - d * s + l * c};
+Vec2 virtual_target(const TargetSample& target, const FollowOffset& follow) {
+  return follow_point(target, follow).head<2>();
 }
 
-VortexField::VortexField(const AvoidanceConfig& config, const ControllerConfig& follow)
-    : config_(config), follow_(follow) {}
+VortexField::VortexField(const AvoidanceConfig& config, const FollowOffset& follow,
+                         double avoidance_accel_gain)
+    : config_(config), follow_(follow), avoidance_accel_gain_(avoidance_accel_gain) {}
 
 void VortexField::reset() {
   avoid_mode_ = false;
@@ -320,7 +317,7 @@ AvoidanceSample VortexField::step(const Input& in, double dt_s) {
 
   // --- 2b. Doorway damping across the doorway axis, critical for the two walls' centring -----
   if (doorway && avoid_mode_) {
-    const double damping = doorway_damping(centred, config_, follow_.avoidance_accel_gain);
+    const double damping = doorway_damping(centred, config_, avoidance_accel_gain_);
     out.repulsive -= damping * velocity.dot(doorway_axis) * doorway_axis;
   }
 

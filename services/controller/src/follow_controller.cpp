@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "uav/follow.hpp"
+
 namespace uav::controller {
 namespace {
 
@@ -246,17 +248,11 @@ Output FollowController::step(const Input& in, double dt_s) {
     hold_.reset();
     trail_.clear();
     const TargetSample& t = predicted;
-    const double c = std::cos(t.yaw_rad);
-    const double s = std::sin(t.yaw_rad);
-    const double d = config_.follow_distance_m;
-    const double l = config_.lateral_offset_m;
-    setpoint = t.position_m + math::Vec3(-d * c - l * s, -d * s + l * c, config_.height_m);
+    setpoint = follow_point(t, follow_offset(config_));
     yaw_setpoint = t.yaw_rad;
     if (config_.velocity_feedforward) {
-      const double w = t.yaw_rate_radps;
-      setpoint_velocity =
-          t.velocity_mps + math::Vec3(d * w * s - l * w * c, -d * w * c - l * w * s, 0.0);
-      yaw_rate_setpoint = w;
+      setpoint_velocity = follow_point_velocity(t, follow_offset(config_));
+      yaw_rate_setpoint = t.yaw_rate_radps;
     }
     if (look) yaw_setpoint = std::atan2(to_person.y(), to_person.x());
   } else {

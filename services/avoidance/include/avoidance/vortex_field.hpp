@@ -38,7 +38,7 @@
 //   F_vor =  vortex_gain sigma^3 rho u_tan,  u_tan = (-u_y, u_x)   (section 4.4, k_vor)
 //     rho = +1 when cross(u_obs, to_target) >= 0, else -1, where to_target is the direction from
 //     the vehicle to the virtual target p_t - d_f (cos psi_t, sin psi_t) + l (-sin psi_t, cos
-//     psi_t) (section 2.6, follow_distance_m and lateral_offset_m of the ControllerConfig). The
+//     psi_t) (section 2.6: the follow point of uav/follow.hpp, where the controller flies). The
 //     vortex then turns the vehicle toward the side of the obstacle on which the target lies, with
 //     a component along to_target: it goes around, not back. (A moving obstacle may use the
 //     behind rule instead, below; a doorway tick has no vortex.)
@@ -102,9 +102,9 @@
 //         c_door = 2 sqrt(K / g)     (doorway_damping),   K = 2 k_rep |dS/dd| at d = c
 //       (doorway_stiffness; S = sigma^3 at D0 = d0': 2 k_rep 3 sigma(c)^2 / (d0' - d_min), 0 where
 //       sigma is flat; classical: 2 k_rep (3 / r^4 - 2 / (R r^3)) at r = c + drone_radius_m) and
-//       g = avoidance_accel_gain of the ControllerConfig. K is how fast the walls' net push grows
-//       per metre off centre, so the centring e'' = -g K e - g c_door e' is critically damped.
-//       Without it the walls are a stiff, barely damped spring (sqrt(g K) = 6.4 rad/s for the
+//       g = the controller's avoidance_accel_gain, given to the field. K is how fast the walls'
+//       net push grows per metre off centre, so the centring e'' = -g K e - g c_door e' is
+//       critically damped. Without it the walls are a stiff, barely damped spring (sqrt(g K) = 6.4 rad/s for the
 //       door above) whose smoothing lag pumps energy in: a point mass 10 cm off centre swings into
 //       the walls. For that door and g = 3 m/s^2: K = 13.5 per m, c_door = 4.24 per m/s.
 //   The avoid mode thresholds d_on, d_off, d_soft and the blending weight stay as they are, on
@@ -163,6 +163,7 @@
 
 #include <vector>
 
+#include "uav/follow.hpp"
 #include "uav/math.hpp"
 #include "uav/scenario.hpp"
 #include "uav/types.hpp"
@@ -238,13 +239,17 @@ double doorway_stiffness(double centred_clearance_m, const AvoidanceConfig& conf
 double doorway_damping(double centred_clearance_m, const AvoidanceConfig& config,
                        double accel_gain_mps2);
 
-// Horizontal virtual target of section 2.6: behind the target by follow_distance_m along its
-// heading, lateral_offset_m to its left.
-math::Vec2 virtual_target(const TargetSample& target, const ControllerConfig& follow);
+// Horizontal virtual target of section 2.6: the follow point (uav/follow.hpp), where the
+// controller takes the vehicle.
+math::Vec2 virtual_target(const TargetSample& target, const FollowOffset& follow);
 
 class VortexField {
  public:
-  VortexField(const AvoidanceConfig& config, const ControllerConfig& follow);
+  // Its own section, and two inputs of the vehicle it steers: where it follows its person
+  // (follow_offset of its controller section) and how hard the controller pushes it per unit
+  // of force (controller.avoidance_accel_gain [m/s^2], for the doorway damping; 0: none).
+  explicit VortexField(const AvoidanceConfig& config, const FollowOffset& follow = {},
+                       double avoidance_accel_gain = ControllerConfig{}.avoidance_accel_gain);
 
   // One control tick of dt_s seconds (dt_s <= 0 holds the smoothing filter where it is).
   // tick and time_s of the result are those of in.vehicle.
@@ -255,7 +260,8 @@ class VortexField {
 
  private:
   AvoidanceConfig config_;
-  ControllerConfig follow_;
+  FollowOffset follow_;
+  double avoidance_accel_gain_;
   bool avoid_mode_ = false;
   math::Vec2 repulsive_ = math::Vec2::Zero();  // smoothing filter state, F_rep
   math::Vec2 vortex_ = math::Vec2::Zero();     // smoothing filter state, F_vor
