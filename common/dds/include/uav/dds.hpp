@@ -30,7 +30,9 @@
 #include <shared_mutex>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <typeinfo>
+#include <utility>
 #include <vector>
 
 #include "uav/topics.hpp"
@@ -313,6 +315,15 @@ class Writer : public fdds::DataWriterListener {
   std::uint64_t written_ = 0;
 };
 
+// Whether a message type carries a tick and a vehicle (Reader takes those in their writer's
+// order).
+template <class M, class = void>
+struct TickedPerVehicle : std::false_type {};
+template <class M>
+struct TickedPerVehicle<M, std::void_t<decltype(std::declval<const M&>().tick()),
+                                       decltype(std::declval<const M&>().vehicle_id())>>
+    : std::true_type {};
+
 // A typed reader: its listener takes every sample into an inbox (or hands it to a callback)
 // and wakes the wait loop.
 //
@@ -369,9 +380,25 @@ class Reader : public fdds::DataReaderListener {
     Msg sample;
     fdds::SampleInfo info;
     bool any = false;
-    while (reader->take_next_sample(&sample, &info) == ReturnCode::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      any = accept(sample, origin_of(info)) || any;
+    if constexpr (TickedPerVehicle<Msg>::value) {
+      // Samples that waited (a reader fallen behind) are taken instance by instance, vehicle by
+      // vehicle; their writer wrote them tick by tick, each tick's vehicles in order. Taken in
+      // that order again, a sample's place among the others does not depend on how late this
+      // reader was: a lockstep recording is the same however slow its recorder.
+      std::vector<std::pair<Msg, Origin>> batch;
+      while (reader->take_next_sample(&sample, &info) == ReturnCode::RETCODE_OK) {
+        if (info.valid_data) batch.emplace_back(sample, origin_of(info));
+      }
+      std::stable_sort(batch.begin(), batch.end(), [](const auto& a, const auto& b) {
+        return std::make_pair(a.first.tick(), a.first.vehicle_id()) <
+               std::make_pair(b.first.tick(), b.first.vehicle_id());
+      });
+      for (const auto& [m, origin] : batch) any = accept(m, origin) || any;
+    } else {
+      while (reader->take_next_sample(&sample, &info) == ReturnCode::RETCODE_OK) {
+        if (!info.valid_data) continue;
+        any = accept(sample, origin_of(info)) || any;
+      }
     }
     if (any) participant_.waker().notify();
   }
