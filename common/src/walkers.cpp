@@ -140,12 +140,12 @@ std::optional<WalkerHit> cast_walkers(const std::vector<WalkerPath>& walkers, do
   return best;
 }
 
-std::optional<double> walker_clearance(const std::vector<WalkerPath>& walkers, double time_s,
-                                       const math::Vec3& point) {
-  std::optional<double> best;
-  for (const WalkerPath& p : walkers) {
-    const Walker& w = p.walker();
-    const WalkerState st = p.at(time_s);
+std::optional<NearestWalker> nearest_walker(const std::vector<WalkerPath>& walkers, double time_s,
+                                            const math::Vec3& point) {
+  std::optional<NearestWalker> best;
+  for (std::size_t i = 0; i < walkers.size(); ++i) {
+    const Walker& w = walkers[i].walker();
+    const WalkerState st = walkers[i].at(time_s);
     const double radial =
         math::Vec2(point.x() - st.position_m.x(), point.y() - st.position_m.y()).norm() -
         w.radius_m;
@@ -157,9 +157,16 @@ std::optional<double> walker_clearance(const std::vector<WalkerPath>& walkers, d
     } else {
       d = radial <= 0.0 ? above : std::hypot(radial, above);
     }
-    if (!best || d < *best) best = d;
+    if (!best || d < best->distance_m) best = NearestWalker{i, d};
   }
   return best;
+}
+
+std::optional<double> walker_clearance(const std::vector<WalkerPath>& walkers, double time_s,
+                                       const math::Vec3& point) {
+  const std::optional<NearestWalker> n = nearest_walker(walkers, time_s, point);
+  if (!n) return std::nullopt;
+  return n->distance_m;
 }
 
 }  // namespace uav

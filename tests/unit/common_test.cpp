@@ -474,6 +474,29 @@ TEST(Walkers, RaysMeetTheirCylindersAndClearanceIsToTheSurface) {
   EXPECT_FALSE(walker_clearance({}, 0.0, math::Vec3::Zero()).has_value());
 }
 
+TEST(Walkers, TheNearestWalkerIsNamedByItsIndex) {
+  // GIVEN three standing walkers at x = 0, 3 and 6 (the third as near as the second to x = 4.5)
+  std::vector<WalkerPath> ws;
+  for (double x : {0.0, 3.0, 6.0}) {
+    Walker w;
+    w.radius_m = 0.3;
+    w.height_m = 1.8;
+    w.waypoints_m = {{x, 0.0}};
+    ws.emplace_back(w);
+  }
+  // THEN the point inside the second one names walker 1, with its (negative) distance
+  const auto inside = nearest_walker(ws, 0.0, math::Vec3(3.1, 0.0, 1.0));
+  ASSERT_TRUE(inside.has_value());
+  EXPECT_EQ(inside->walker, 1u);
+  EXPECT_NEAR(inside->distance_m, -0.2, 1e-12);
+  EXPECT_EQ(nearest_walker(ws, 0.0, math::Vec3(6.5, 0.0, 1.0))->walker, 2u);
+  EXPECT_EQ(nearest_walker(ws, 0.0, math::Vec3(-1.0, 0.0, 1.0))->walker, 0u);
+  // AND of two at the same distance, the first; walker_clearance is its distance
+  EXPECT_EQ(nearest_walker(ws, 0.0, math::Vec3(4.5, 0.0, 1.0))->walker, 1u);
+  EXPECT_DOUBLE_EQ(*walker_clearance(ws, 0.0, math::Vec3(3.1, 0.0, 1.0)), inside->distance_m);
+  EXPECT_FALSE(nearest_walker({}, 0.0, math::Vec3::Zero()).has_value());
+}
+
 TEST(Params, WalkersAreReadAndCheckedNamingTheEntry) {
   const Scenario s = Scenario::parse(
       std::string(kMinimal) +

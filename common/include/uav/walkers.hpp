@@ -74,8 +74,16 @@ std::optional<SphereHit> cast_spheres(const std::vector<MovingSphere>& spheres,
                                       const math::Vec3& origin, const math::Vec3& direction,
                                       double min_range_m, double max_range_m);
 
-// Distance from a point to the surface of the nearest walker at time_s (negative inside one);
-// nullopt without walkers. The cylinders' tops count: above a walker, the distance is to its top.
+// The nearest walker to a point at time_s: which one (the first of equals) and the distance from
+// the point to its surface (negative inside it); nullopt without walkers. The cylinders' tops
+// count: above a walker, the distance is to its top.
+struct NearestWalker {
+  std::size_t walker = 0;  // its index in the world
+  double distance_m = 0.0;
+};
+std::optional<NearestWalker> nearest_walker(const std::vector<WalkerPath>& walkers, double time_s,
+                                            const math::Vec3& point);
+// nearest_walker's distance alone.
 std::optional<double> walker_clearance(const std::vector<WalkerPath>& walkers, double time_s,
                                        const math::Vec3& point);
 
