@@ -14,7 +14,8 @@ const std::vector<TopicRow>& topics() {
     {"vehicle/state", "uav::msg::VehicleState", "control", "control", "record", false,
      "ground truth 12-state of the rigid body at the tick"},
     {"sim/events", "uav::msg::SimEvent", "control", "control", "record", false,
-     "start, end, motors cut, faults"},
+     "start, end, motors cut, faults; contacts (crash, touchdown) with what was hit, which, speed, "
+     "clearance and position as fields"},
     // One ack topic per role that answers (ack_topic()): the permissions of DDS Security let a
     // role write only its own, so no role can answer in another's name.
     {"sim/ack/sensors", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",

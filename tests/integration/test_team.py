@@ -112,9 +112,9 @@ class Team(unittest.TestCase):
         self.assertGreaterEqual(m["team"]["vehicle_contacts"], 1)
         self.assertLess(m["team"]["min_vehicle_separation_m"], 0.0)
         events = [e for e in harness.rows(out, "sim_events.csv") if e["kind"] == "crash"]
-        told = {(e["vehicle_id"], e["text"].split(" at ")[0]) for e in events}
-        self.assertIn(("1", "vehicle 2"), told)
-        self.assertIn(("2", "vehicle 1"), told)
+        told = {(e["vehicle_id"], e["hit"], e["hit_index"]) for e in events}
+        self.assertIn(("1", "vehicle", "2"), told)
+        self.assertIn(("2", "vehicle", "1"), told)
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "uav/convert.hpp"
 #include "uav/service.hpp"
 #include "uav/topic_table.hpp"
 #include "uav/topics.hpp"
@@ -113,6 +114,44 @@ TEST(SafeType, CountsAPayloadThatDoesNotDecode) {
   msg::TargetState out;
   EXPECT_FALSE(type.deserialize(&payload, &out));
   EXPECT_EQ(type.undecodable_count(), 1u);
+}
+
+TEST(SimEvent, AContactsFieldsGoThroughTheWireAsTheyAre) {
+  // GIVEN a walker crash of vehicle 2 as the dynamics tells it
+  ContactSample c;
+  c.tick = 812;
+  c.time_s = 8.12;
+  c.vehicle_id = 2;
+  c.kind = "crash";
+  c.hit = "walker";
+  c.hit_index = 3;
+  c.speed_mps = 0.75;
+  c.clearance_m = -0.02;
+  c.position_m = math::Vec3(4.0, -1.5, 1.2);
+  c.text = "walker 3 at 0.75 m/s, clearance -0.02 m at (4, -1.5, 1.2)";
+  // WHEN it is written as a SimEvent and read back from its CDR bytes
+  Topic<msg::SimEvent>::PubSub type;
+  msg::SimEvent m = to_msg(c);
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(&m)());
+  ASSERT_TRUE(type.serialize(&m, &payload));
+  msg::SimEvent back;
+  ASSERT_TRUE(type.deserialize(&payload, &back));
+  const ContactSample r = from_msg(back);
+  // THEN every field is the same
+  EXPECT_EQ(r.tick, c.tick);
+  EXPECT_EQ(r.time_s, c.time_s);
+  EXPECT_EQ(r.vehicle_id, c.vehicle_id);
+  EXPECT_EQ(r.kind, c.kind);
+  EXPECT_EQ(r.hit, c.hit);
+  EXPECT_EQ(r.hit_index, c.hit_index);
+  EXPECT_EQ(r.speed_mps, c.speed_mps);
+  EXPECT_EQ(r.clearance_m, c.clearance_m);
+  EXPECT_EQ(r.position_m, c.position_m);
+  EXPECT_EQ(r.text, c.text);
+  // AND an event that is no contact has no hit
+  msg::SimEvent start;
+  start.kind("start");
+  EXPECT_TRUE(from_msg(start).hit.empty());
 }
 
 TEST(Validate, RefusesNanInfAndOutOfRangeValues) {

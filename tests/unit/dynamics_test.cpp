@@ -19,6 +19,7 @@
 
 #include "dynamics/parallel.hpp"
 #include "dynamics/rigid_body.hpp"
+#include "dynamics/step.hpp"
 #include "uav/math.hpp"
 #include "uav/rotors.hpp"
 #include "uav/scenario.hpp"
@@ -960,6 +961,131 @@ TEST(ParallelJobsTest, EveryJobRunsOnceAndTheFirstFailureIsRethrown) {
   EXPECT_EQ(ParallelJobs::count_for(10, 4), 4u);
   EXPECT_EQ(ParallelJobs::count_for(3, 8), 3u);
   EXPECT_GE(ParallelJobs::count_for(10, 0), 1u);
+}
+
+
+// ---- The contacts the dynamics tells (Step::contacts), with their fields -----------------------
+
+// Steps vehicle 0 of `step` with its motors off until a contact begins (at most 3 s at 100 Hz).
+std::vector<ContactEvent> fall_until_contact(Step& step) {
+  for (std::int64_t k = 0; k < 300; ++k) {
+    const StepOutputs out = step.publish(k);
+    if (k > 0) {
+      std::vector<ContactEvent> events = step.contacts(k, out.states);
+      if (!events.empty()) return events;
+    }
+    step.integrate([](std::size_t n, const std::function<void(std::size_t)>& job) {
+      for (std::size_t i = 0; i < n; ++i) job(i);
+    });
+  }
+  return {};
+}
+
+TEST(ContactsTest, AHardFallIsAGroundCrashWithItsFieldsAndASoftOneATouchdown) {
+  // GIVEN a vehicle dropped from 1.5 m (about 5 m/s at the ground, above crash_speed_mps)
+  Scenario s;
+  s.vehicle.initial_position_m = {1.0, 2.0, 1.5};
+  s.run.vehicle_id = 7;
+  Step hard(s);
+  // WHEN it falls THEN it tells one ground crash: no index, its speed, how deep, where
+  const std::vector<ContactEvent> events = fall_until_contact(hard);
+  ASSERT_EQ(events.size(), 1u);
+  const ContactEvent& e = events[0];
+  EXPECT_EQ(e.kind, "crash");
+  EXPECT_EQ(e.hit, "ground");
+  EXPECT_EQ(e.hit_index, -1);
+  EXPECT_EQ(e.vehicle_id, 7u);
+  EXPECT_NEAR(e.speed_mps, std::sqrt(2.0 * kGravity * (1.5 - s.vehicle.gear_height_m)), 0.15);
+  EXPECT_LT(e.clearance_m, 0.0);
+  EXPECT_GT(e.clearance_m, -0.05);
+  EXPECT_NEAR(e.position_m.x(), 1.0, 1e-6);
+  EXPECT_NEAR(e.position_m.y(), 2.0, 1e-6);
+  EXPECT_NEAR(e.position_m.z(), s.vehicle.gear_height_m, 0.05);
+  EXPECT_DOUBLE_EQ(e.time_s, static_cast<double>(e.tick) * s.run.dt());
+  EXPECT_EQ(e.text.rfind("ground at ", 0), 0u) << e.text;
+  // AND from 0.2 m (under 2 m/s) the same contact is a touchdown
+  Scenario soft;
+  soft.vehicle.initial_position_m = {0.0, 0.0, 0.2};
+  Step low(soft);
+  const std::vector<ContactEvent> landed = fall_until_contact(low);
+  ASSERT_EQ(landed.size(), 1u);
+  EXPECT_EQ(landed[0].kind, "touchdown");
+  EXPECT_EQ(landed[0].hit, "ground");
+  EXPECT_LT(landed[0].speed_mps, soft.vehicle.crash_speed_mps);
+}
+
+TEST(ContactsTest, ObstacleWalkerAndVehicleContactsNameWhatTheyHit) {
+  // GIVEN a box with its face at x = 4.5, three standing walkers at y = 10, 20, 30, and two
+  // vehicles (ids 4 and 9) flying at 1 m
+  Scenario s;
+  Obstacle box;
+  box.kind = Obstacle::Kind::kBox;
+  box.center_m = {5.0, 0.0, 1.0};
+  box.size_m = {1.0, 1.0, 2.0};
+  s.world.obstacles = {box};
+  for (double y : {10.0, 20.0, 30.0}) {
+    Walker w;
+    w.speed_mps = 0.0;
+    w.waypoints_m = {{0.0, y}};
+    s.world.walkers.push_back(w);
+  }
+  VehicleSpec a, b;
+  a.id = 4;
+  a.initial_position_m = {0.0, -10.0, 1.0};
+  b.id = 9;
+  b.initial_position_m = {0.0, -20.0, 1.0};
+  s.vehicles = {a, b};
+  s.run.vehicle_id = 4;
+  Step step(s);
+  const double r = s.vehicle.radius_m;
+  const auto states = [&](const Vec3& pa, const Vec3& pb, std::int64_t k) {
+    std::vector<VehicleSample> v(2);
+    v[0].position_m = pa;
+    v[1].position_m = pb;
+    v[0].velocity_mps = Vec3(0.8, 0.0, 0.0);
+    v[1].velocity_mps = Vec3(0.0, -0.6, 0.0);
+    for (VehicleSample& x : v) {
+      x.tick = k;
+      x.time_s = 0.01 * static_cast<double>(k);
+    }
+    return v;
+  };
+  const Vec3 far_b(0.0, -20.0, 1.0);
+  // WHEN vehicle 4 flies clear, then into the box's face
+  EXPECT_TRUE(step.contacts(1, states({0.0, -10.0, 1.0}, far_b, 1)).empty());
+  std::vector<ContactEvent> e = step.contacts(2, states({4.5 - r + 0.1, 0.0, 1.0}, far_b, 2));
+  // THEN it tells an obstacle crash: the map has no index; its speed, depth and place
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(e[0].kind, "crash");
+  EXPECT_EQ(e[0].hit, "obstacle");
+  EXPECT_EQ(e[0].hit_index, -1);
+  EXPECT_EQ(e[0].vehicle_id, 4u);
+  EXPECT_EQ(e[0].tick, 2);
+  EXPECT_DOUBLE_EQ(e[0].speed_mps, 0.8);
+  EXPECT_NEAR(e[0].clearance_m, -0.1, s.world.resolution_m);
+  EXPECT_EQ(e[0].position_m, Vec3(4.5 - r + 0.1, 0.0, 1.0));
+  // AND staying in it tells nothing more
+  EXPECT_TRUE(step.contacts(3, states({4.5 - r + 0.1, 0.0, 1.0}, far_b, 3)).empty());
+  // WHEN it flies into the second walker THEN the crash names walker 1
+  e = step.contacts(4, states({0.3 + r - 0.05, 20.0, 1.0}, far_b, 4));
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(e[0].hit, "walker");
+  EXPECT_EQ(e[0].hit_index, 1);
+  EXPECT_NEAR(e[0].clearance_m, -0.05, 1e-12);
+  EXPECT_EQ(e[0].text.rfind("walker 1 at ", 0), 0u) << e[0].text;
+  // WHEN the two vehicles touch (centres 0.5 m apart) THEN each tells it, naming the other's id
+  e = step.contacts(5, states({0.0, -10.0, 1.0}, {0.5, -10.0, 1.0}, 5));
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_EQ(e[0].vehicle_id, 4u);
+  EXPECT_EQ(e[0].hit, "vehicle");
+  EXPECT_EQ(e[0].hit_index, 9);
+  EXPECT_NEAR(e[0].clearance_m, 0.5 - 2.0 * r, 1e-12);
+  EXPECT_EQ(e[0].text.rfind("vehicle 9 at ", 0), 0u) << e[0].text;
+  EXPECT_EQ(e[1].vehicle_id, 9u);
+  EXPECT_EQ(e[1].hit, "vehicle");
+  EXPECT_EQ(e[1].hit_index, 4);
+  EXPECT_DOUBLE_EQ(e[1].speed_mps, 0.6);
+  EXPECT_EQ(e[1].position_m, Vec3(0.5, -10.0, 1.0));
 }
 
 }  // namespace

@@ -16,6 +16,23 @@ using Json = nlohmann::ordered_json;
 // metrics.json read back, its keys in the file's order.
 Json parse(const Metrics& m) { return Json::parse(to_json(m)); }
 
+// A crash event as the recorder takes it from sim/events' fields.
+Crash crash_event(std::int64_t tick, double time_s, std::uint32_t vehicle_id, const std::string& hit,
+                  std::int64_t hit_index, double speed_mps, const std::string& text = "") {
+  Crash c;
+  c.tick = tick;
+  c.time_s = time_s;
+  c.vehicle_id = vehicle_id;
+  c.kind = "crash";
+  c.hit = hit;
+  c.hit_index = hit_index;
+  c.speed_mps = speed_mps;
+  c.clearance_m = -0.01;
+  c.position_m = {1.0, 2.0, 1.5};
+  c.text = text;
+  return c;
+}
+
 TickRecord record(std::int64_t k, double dt, double distance, bool saturated) {
   TickRecord r;
   r.tick = k;
@@ -235,25 +252,34 @@ TEST(Samples, TheKeysExistWhenNothingWasCounted) {
   }
 }
 
-TEST(Crashes, TheDynamicsEventsAreReadAndMakeTheVerdict) {
-  // GIVEN the texts the dynamics writes on sim/events for a ground and an obstacle crash
-  const auto ground = parse_crash(927, 9.27, "ground at 5.3017 m/s");
-  const auto obstacle =
-      parse_crash(1200, 12.0, "obstacle at 0.8 m/s, clearance -0.01 m at (1, 2, 1.5)");
-  // THEN both are read, with what was hit and the speed; anything else is not a crash
-  ASSERT_TRUE(ground && obstacle);
-  EXPECT_EQ(ground->what, "ground");
-  EXPECT_DOUBLE_EQ(ground->speed_mps, 5.3017);
-  EXPECT_EQ(obstacle->what, "obstacle");
-  EXPECT_DOUBLE_EQ(obstacle->speed_mps, 0.8);
-  EXPECT_FALSE(parse_crash(0, 0.0, "water at 1 m/s"));
-  EXPECT_FALSE(parse_crash(0, 0.0, "ground"));
+TEST(Crashes, TheEventsFieldsAreTheCrashAndMakeTheVerdict) {
+  // GIVEN a ground crash and an obstacle crash as their events' fields, the texts saying nothing
+  // a program could read
+  const Crash ground = crash_event(927, 9.27, 1, "ground", -1, 5.3017, "for people");
+  const Crash obstacle = crash_event(1200, 12.0, 1, "obstacle", -1, 0.8, "");
+  // THEN what was hit is one the dynamics tells; anything else is not (but still a crash)
+  EXPECT_TRUE(known_hit(ground.hit) && known_hit(obstacle.hit));
+  EXPECT_TRUE(known_hit("walker") && known_hit("vehicle"));
+  EXPECT_FALSE(known_hit("water"));
+  EXPECT_FALSE(known_hit(""));
+  // AND metrics.json has each crash event's fields, whatever its text
+  Metrics two;
+  two.crashes = {ground, obstacle};
+  EXPECT_EQ(parse(two).at("crash_events"),
+            Json::parse(R"json([
+              {"tick": 927, "time_s": 9.27, "vehicle_id": 1, "kind": "crash", "hit": "ground",
+               "hit_index": -1, "speed_mps": 5.3017, "clearance_m": -0.01,
+               "position_m": [1, 2, 1.5], "text": "for people"},
+              {"tick": 1200, "time_s": 12, "vehicle_id": 1, "kind": "crash", "hit": "obstacle",
+               "hit_index": -1, "speed_mps": 0.8, "clearance_m": -0.01,
+               "position_m": [1, 2, 1.5], "text": ""}])json"))
+      << to_json(two);
   // AND a run with a crash is crashed whatever else; without, ok only when it completed
   Metrics m;
   EXPECT_EQ(verdict(m), "incomplete");
   m.completed = true;
   EXPECT_EQ(verdict(m), "ok");
-  m.crashes.push_back(*ground);
+  m.crashes.push_back(ground);
   EXPECT_EQ(verdict(m), "crashed");
   const Json json = parse(m);
   EXPECT_EQ(json.at("verdict"), "crashed");
@@ -319,10 +345,13 @@ TEST(Tracking, TheTrackAgainstTheTruthTimeLostAndReacquisitions) {
   const Json json = parse(m);
   EXPECT_EQ(json.at("tracking").at("lost_episodes"), 2);
   EXPECT_EQ(json.at("min_walker_clearance_m"), -0.02);
-  // AND a walker crash event is a crash
-  const auto crash = parse_crash(5, 0.05, "walker at 0.4 m/s, clearance -0.01 m at (1, 2, 3)");
-  ASSERT_TRUE(crash);
-  EXPECT_EQ(crash->what, "walker");
+  // AND a walker crash event is a crash naming the walker
+  Metrics crashed;
+  crashed.crashes = {crash_event(5, 0.05, 1, "walker", 3, 0.4)};
+  EXPECT_EQ(verdict(crashed), "crashed");
+  const Json walker = parse(crashed).at("crash_events").at(0);
+  EXPECT_EQ(walker.at("hit"), "walker");
+  EXPECT_EQ(walker.at("hit_index"), 3);
 }
 
 // ---- several vehicles -------------------------------------------------------------------------
@@ -386,7 +415,7 @@ TEST(Vehicles, EachVehicleHasItsOwnMetricsAndTheTeamTheWorst) {
   }
   for (std::int64_t k = 970; k < 1000; ++k) fill_target(2, k);
   run.release_all(sink);
-  Crash ground = *parse_crash(300, 3.0, "ground at 4 m/s", 2);
+  Crash ground = crash_event(300, 3.0, 2, "ground", -1, 4.0, "ground at 4 m/s");
   const Metrics m = run.result(1000, 10.0, 2.0, {ground});
 
   // THEN every tick of every vehicle was handed on once, tick by tick (each tick's vehicles in
@@ -557,7 +586,7 @@ TEST(Vehicles, OneVehicleGivesTheMetricsOfBefore) {
     run.release(k, {});
   }
   run.release_all({});
-  const Crash crash = *parse_crash(1500, 15.0, "obstacle at 0.8 m/s, clearance -0.01 m", 1);
+  const Crash crash = crash_event(1500, 15.0, 1, "obstacle", -1, 0.8);
   Metrics alone = compute_metrics(whole, c, 2000, 20.0, 2.0);
   alone.crashes = {crash};
   const Metrics m = run.result(2000, 20.0, 2.0, {crash});
@@ -589,30 +618,15 @@ TEST(Vehicles, ASampleOfAVehicleTheRunHasNotIsCountedNotKept) {
 }
 
 TEST(Crashes, AnotherVehicleIsACrashNamingIt) {
-  // GIVEN the text each of two touching vehicles' crash events carries, naming the other
-  const auto crash =
-      parse_crash(640, 6.4, "vehicle 12 at 0.8 m/s, clearance -0.01 m at (1, 2, 1.5)", 3);
-  // THEN it is a crash of vehicle 3 against vehicle 12, at 0.8 m/s
-  ASSERT_TRUE(crash);
-  EXPECT_EQ(crash->what, "vehicle");
-  EXPECT_EQ(crash->vehicle_id, 3u);
-  EXPECT_EQ(crash->other_vehicle_id, std::optional<std::uint32_t>(12));
-  EXPECT_DOUBLE_EQ(crash->speed_mps, 0.8);
-  EXPECT_FALSE(parse_crash(0, 0.0, "ground at 1 m/s", 3)->other_vehicle_id.has_value());
-  // AND without the other's id, or with a malformed one, it is no crash the dynamics writes
-  for (const char* text : {"vehicle at 0.8 m/s", "vehicle x at 0.8 m/s", "vehicle -1 at 0.8 m/s",
-                           "vehicle 99999999999 at 0.8 m/s", "vehicle 2 near 0.8 m/s", "vehicle 2",
-                           "vehicle 2 at fast"}) {
-    EXPECT_FALSE(parse_crash(0, 0.0, text, 1)) << text;
-  }
-  // AND metrics.json names both vehicles
+  // GIVEN the crash event of vehicle 3 touching vehicle 12 (hit_index: the other's vehicle_id)
   Metrics m;
-  m.crashes = {*crash};
-  EXPECT_EQ(parse(m).at("crash_events"),
-            Json::parse(R"json([{"tick": 640, "time_s": 6.4, "hit": "vehicle", "speed_mps": 0.8,
-                "text": "vehicle 12 at 0.8 m/s, clearance -0.01 m at (1, 2, 1.5)",
-                "vehicle_id": 3, "other_vehicle_id": 12}])json"))
-      << to_json(m);
+  m.crashes = {crash_event(640, 6.4, 3, "vehicle", 12, 0.8, "vehicle 12 at 0.8 m/s")};
+  // THEN metrics.json names both vehicles
+  const Json e = parse(m).at("crash_events").at(0);
+  EXPECT_EQ(e.at("vehicle_id"), 3) << to_json(m);
+  EXPECT_EQ(e.at("hit"), "vehicle") << to_json(m);
+  EXPECT_EQ(e.at("hit_index"), 12) << to_json(m);
+  EXPECT_EQ(e.at("speed_mps"), 0.8) << to_json(m);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "uav/beams.hpp"
@@ -200,6 +201,21 @@ struct WalkersSample {
   std::int64_t tick = 0;
   double time_s = 0.0;
   std::vector<WalkerSample> walkers;
+};
+
+// sim/events of a contact that began (kind "crash" or "touchdown"), its fields as the IDL's
+// SimEvent has them (units and frames there): what was hit, which one, how fast, how deep, where.
+struct ContactSample {
+  std::int64_t tick = 0;
+  double time_s = 0.0;           // [s]
+  std::uint32_t vehicle_id = 0;  // the vehicle that touched
+  std::string kind;              // "crash" or "touchdown"
+  std::string hit;               // "ground", "obstacle", "walker" or "vehicle"
+  std::int64_t hit_index = -1;   // walker: index in world.walkers; vehicle: its vehicle_id
+  double speed_mps = 0.0;        // ground: at the tick before; else at the contact's
+  double clearance_m = 0.0;      // negative: how deep
+  math::Vec3 position_m = math::Vec3::Zero();  // centre of mass, world frame
+  std::string text;                            // for people
 };
 
 }  // namespace uav

@@ -107,8 +107,10 @@ class DynamicsService final : public service::Service {
       const std::vector<VehicleSample> states = publish(k);
       // Off the critical path: while the services work on tick k.
       if (k > 0) {
-        for (const ContactEvent& e : step_.contacts(k, states))
-          event(k, e.kind, e.text, e.vehicle_id);
+        for (const ContactEvent& e : step_.contacts(k, states)) {
+          msg::SimEvent m = to_msg(e);
+          events_.write(m);
+        }
       }
       if (lockstep) {
         std::vector<std::optional<msg::MotorCommand>> commands(ids_.size());
@@ -329,6 +331,7 @@ class DynamicsService final : public service::Service {
     e.time_s(static_cast<double>(k) * s_.run.dt());
     e.kind(kind);
     e.text(text.substr(0, 255));
+    e.hit_index(-1);  // no contact: hit empty, nothing hit
     events_.write(e);
   }
 

@@ -1,15 +1,35 @@
 #include "dynamics/step.hpp"
 
+#include <utility>
+
 #include "uav/params.hpp"
 
 namespace uav::dynamics {
 namespace {
 
-// "0.8 m/s, clearance -0.01 m at (x, y, z)": a contact's speed, depth and place.
-std::string contact(const VehicleSample& v, double clearance_m) {
-  return format_number(v.velocity_mps.norm()) + " m/s, clearance " + format_number(clearance_m) +
-         " m at (" + format_number(v.position_m.x()) + ", " + format_number(v.position_m.y()) +
-         ", " + format_number(v.position_m.z()) + ")";
+// "0.8 m/s, clearance -0.01 m at (x, y, z)": a contact's speed, depth and place, for people.
+std::string contact_text(const ContactEvent& e) {
+  return format_number(e.speed_mps) + " m/s, clearance " + format_number(e.clearance_m) +
+         " m at (" + format_number(e.position_m.x()) + ", " + format_number(e.position_m.y()) +
+         ", " + format_number(e.position_m.z()) + ")";
+}
+
+// A contact of vehicle `id` at state v; its text is what (and which) it hit, then contact_text.
+ContactEvent contact(std::int64_t k, std::uint32_t id, const VehicleSample& v, std::string kind,
+                     std::string hit, std::int64_t hit_index, double speed_mps,
+                     double clearance_m) {
+  ContactEvent e;
+  e.tick = k;
+  e.time_s = v.time_s;
+  e.vehicle_id = id;
+  e.kind = std::move(kind);
+  e.hit = std::move(hit);
+  e.hit_index = hit_index;
+  e.speed_mps = speed_mps;
+  e.clearance_m = clearance_m;
+  e.position_m = v.position_m;
+  e.text = e.hit + (hit_index >= 0 ? " " + std::to_string(hit_index) : std::string()) + " at ";
+  return e;
 }
 
 }  // namespace
@@ -70,8 +90,10 @@ std::vector<ContactEvent> Step::contacts(std::int64_t k, const std::vector<Vehic
     const double lowest = vehicle.body.lowest_point_m();
     if (lowest < 0.0 && !vehicle.on_ground) {
       const bool crash = vehicle.speed_before > s_.vehicle.crash_speed_mps;
-      events.push_back({k, vehicle.id, crash ? "crash" : "touchdown",
-                        "ground at " + format_number(vehicle.speed_before) + " m/s"});
+      ContactEvent e = contact(k, vehicle.id, v, crash ? "crash" : "touchdown", "ground", -1,
+                               vehicle.speed_before, lowest);
+      e.text += format_number(vehicle.speed_before) + " m/s";
+      events.push_back(std::move(e));
       vehicle.on_ground = true;
     } else if (lowest > kReleaseM) {
       vehicle.on_ground = false;
@@ -79,15 +101,23 @@ std::vector<ContactEvent> Step::contacts(std::int64_t k, const std::vector<Vehic
     if (clearance_) {
       const double c = clearance_->clearance(v.position_m, s_.vehicle.radius_m);
       if (c < 0.0 && !vehicle.on_obstacle) {
-        events.push_back({k, vehicle.id, "crash", "obstacle at " + contact(v, c)});
+        ContactEvent e =
+            contact(k, vehicle.id, v, "crash", "obstacle", -1, v.velocity_mps.norm(), c);
+        e.text += contact_text(e);
+        events.push_back(std::move(e));
       }
       vehicle.on_obstacle = c < 0.0;
     }
     if (!walkers_.empty()) {
-      // A walker is an obstacle that moves: the vehicle's sphere against its cylinder.
-      const double c = *walker_clearance(walkers_, v.time_s, v.position_m) - s_.vehicle.radius_m;
+      // A walker is an obstacle that moves: the vehicle's sphere against its cylinder; the
+      // nearest one is the one it touches.
+      const NearestWalker n = *nearest_walker(walkers_, v.time_s, v.position_m);
+      const double c = n.distance_m - s_.vehicle.radius_m;
       if (c < 0.0 && !vehicle.on_walker) {
-        events.push_back({k, vehicle.id, "crash", "walker at " + contact(v, c)});
+        ContactEvent e = contact(k, vehicle.id, v, "crash", "walker",
+                                 static_cast<std::int64_t>(n.walker), v.velocity_mps.norm(), c);
+        e.text += contact_text(e);
+        events.push_back(std::move(e));
       }
       vehicle.on_walker = c < 0.0;
     }
@@ -98,8 +128,10 @@ std::vector<ContactEvent> Step::contacts(std::int64_t k, const std::vector<Vehic
       const double c = (v.position_m - states[j].position_m).norm() - 2.0 * s_.vehicle.radius_m;
       const bool touching = c < 0.0;
       if (touching && !vehicle.touching.count(j)) {
-        events.push_back({k, vehicle.id, "crash",
-                          "vehicle " + std::to_string(vehicles_[j].id) + " at " + contact(v, c)});
+        ContactEvent e = contact(k, vehicle.id, v, "crash", "vehicle", vehicles_[j].id,
+                                 v.velocity_mps.norm(), c);
+        e.text += contact_text(e);
+        events.push_back(std::move(e));
       }
       if (touching) {
         vehicle.touching.insert(j);

@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <stdexcept>
 
 namespace uav::recorder {
@@ -196,31 +195,8 @@ void TickAssembler::release_all(const Sink& sink) {
   }
 }
 
-std::optional<Crash> parse_crash(std::int64_t tick, double time_s, const std::string& text,
-                                 std::uint32_t vehicle_id) {
-  Crash c;
-  c.tick = tick;
-  c.time_s = time_s;
-  c.vehicle_id = vehicle_id;
-  c.text = text;
-  std::istringstream in(text);
-  if (!(in >> c.what)) return std::nullopt;
-  if (c.what == "vehicle") {
-    // "vehicle 2 at ...": the other vehicle's id, a whole number.
-    std::string id;
-    if (!(in >> id) || id.empty() || id.size() > 10 ||
-        id.find_first_not_of("0123456789") != std::string::npos) {
-      return std::nullopt;
-    }
-    const unsigned long long other = std::stoull(id);
-    if (other > 0xffffffffULL) return std::nullopt;
-    c.other_vehicle_id = static_cast<std::uint32_t>(other);
-  } else if (c.what != "ground" && c.what != "obstacle" && c.what != "walker") {
-    return std::nullopt;
-  }
-  std::string at;
-  if (!(in >> at >> c.speed_mps) || at != "at") return std::nullopt;
-  return c;
+bool known_hit(const std::string& hit) {
+  return hit == "ground" || hit == "obstacle" || hit == "walker" || hit == "vehicle";
 }
 
 SeparationAccumulator::SeparationAccumulator(std::size_t vehicles, double radius_m)
@@ -416,12 +392,19 @@ Json tracking_json(const std::optional<TrackingMetrics>& tracking) {
           {"lost_at_end", t.lost_at_end}};
 }
 
+// A crash event of metrics.json: the event's fields (the text only for people).
 Json crash_json(const Crash& c) {
-  Json j = {{"tick", c.tick}, {"time_s", number(c.time_s)},
-            {"hit", c.what},  {"speed_mps", number(c.speed_mps)},
-            {"text", c.text}, {"vehicle_id", c.vehicle_id}};
-  if (c.other_vehicle_id) j["other_vehicle_id"] = *c.other_vehicle_id;
-  return j;
+  return {{"tick", c.tick},
+          {"time_s", number(c.time_s)},
+          {"vehicle_id", c.vehicle_id},
+          {"kind", c.kind},
+          {"hit", c.hit},
+          {"hit_index", c.hit_index},
+          {"speed_mps", number(c.speed_mps)},
+          {"clearance_m", number(c.clearance_m)},
+          {"position_m", Json::array({number(c.position_m.x()), number(c.position_m.y()),
+                                      number(c.position_m.z())})},
+          {"text", c.text}};
 }
 
 // The keys metrics.json's top level and each of its vehicles share, in three runs: the distance

@@ -194,9 +194,13 @@ const auto kRecorded = std::make_tuple(  // in the order of the ports (--help)
           c.sample(m, m.position_m(), m.velocity_mps(), m.euler_rad(), m.body_rates_radps(),
                    m.euler_rates_radps(), m.motors_cut(), m.command_tick());
         }},
-    Recorded<msg::SimEvent>{"tick,time_s,kind,text", nullptr,
+    // A contact's fields after the text (empty hit and defaults for the other kinds).
+    Recorded<msg::SimEvent>{"tick,time_s,kind,text,hit,hit_index,speed_mps,clearance_m,x_m,y_m,z_m",
+                            nullptr,
                             [](Csv& c, const msg::SimEvent& m) {
-                              c.sample(m, m.kind().to_string(), m.text().to_string());
+                              c.sample(m, m.kind().to_string(), m.text().to_string(),
+                                       m.hit().to_string(), m.hit_index(), m.speed_mps(),
+                                       m.clearance_m(), m.position_m());
                             }},
     Recorded<msg::SimEnd>{
         "tick,time_s,reason", nullptr,
@@ -650,15 +654,17 @@ class Recorder final : public service::Service {
     newest_state_tick_ = std::max(newest_state_tick_.value_or(m.tick()), m.tick());
     release_ticks();
   }
+  // A crash is taken from the event's fields (the text is for people); one that hit something
+  // the dynamics does not tell of is still a crash, with a warning.
   void take(const msg::SimEvent& m) {
-    if (m.kind().to_string() == "crash") {
-      if (auto c = parse_crash(m.tick(), m.time_s(), m.text().to_string(), m.vehicle_id())) {
-        crashes_.push_back(*c);
-      } else {
-        std::cerr << "uav_recorder: warning: a crash event this recorder cannot read: "
-                  << m.text().to_string() << "\n";
-      }
+    if (m.kind().to_string() != "crash") return;
+    Crash c = from_msg(m);
+    if (!known_hit(c.hit)) {
+      std::cerr << "uav_recorder: warning: a crash of vehicle " << c.vehicle_id << " at tick "
+                << c.tick << " hit \"" << c.hit
+                << "\", none of ground, obstacle, walker or vehicle (text: " << c.text << ")\n";
     }
+    crashes_.push_back(std::move(c));
   }
   void take(const msg::SimEnd& m) { completed_ = m.reason().to_string() == "completed"; }
   void take(const msg::LockstepAck& m) {

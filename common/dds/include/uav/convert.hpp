@@ -324,4 +324,34 @@ inline msg::WalkerStates to_msg(const WalkersSample& w, std::uint32_t vehicle_id
   return m;
 }
 
+// sim/events of a contact; from_msg reads any event's fields (a non-contact leaves hit empty).
+inline msg::SimEvent to_msg(const ContactSample& c) {
+  msg::SimEvent m;
+  m.vehicle_id(c.vehicle_id);
+  m.tick(c.tick);
+  m.time_s(c.time_s);
+  m.kind(c.kind.substr(0, 31));
+  m.text(c.text.substr(0, 255));
+  m.hit(c.hit.substr(0, 15));
+  m.hit_index(c.hit_index);
+  m.speed_mps(c.speed_mps);
+  m.clearance_m(c.clearance_m);
+  m.position_m(to_array(c.position_m));
+  return m;
+}
+inline ContactSample from_msg(const msg::SimEvent& m) {
+  ContactSample c;
+  c.vehicle_id = m.vehicle_id();
+  c.tick = m.tick();
+  c.time_s = m.time_s();
+  c.kind = m.kind().to_string();
+  c.text = m.text().to_string();
+  c.hit = m.hit().to_string();
+  c.hit_index = m.hit_index();
+  c.speed_mps = m.speed_mps();
+  c.clearance_m = m.clearance_m();
+  c.position_m = to_vec(m.position_m());
+  return c;
+}
+
 }  // namespace uav

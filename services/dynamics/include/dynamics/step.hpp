@@ -41,13 +41,9 @@ struct StepOutputs {
   std::optional<WindSample> wind;     // a run with wind
 };
 
-// A contact that began (sim/events): "crash" or "touchdown", told by vehicle `vehicle_id`.
-struct ContactEvent {
-  std::int64_t tick = 0;
-  std::uint32_t vehicle_id = 0;
-  std::string kind;
-  std::string text;
-};
+// A contact that began (sim/events): "crash" or "touchdown", told by vehicle `vehicle_id`, with
+// its fields (what was hit, which one, speed, clearance, position) and a text for people.
+using ContactEvent = ContactSample;
 
 class Step {
  public:
@@ -64,7 +60,8 @@ class Step {
       const std::function<void(std::size_t, const std::function<void(std::size_t)>&)>& for_each);
   // The contacts begun by the step to tick k (k > 0), from that tick's states: "crash" for a
   // ground contact faster than vehicle.crash_speed_mps or any obstacle, walker or vehicle contact,
-  // else "touchdown".
+  // else "touchdown". A walker contact names the nearest walker (its index in world.walkers), a
+  // vehicle contact the other vehicle (its vehicle_id).
   std::vector<ContactEvent> contacts(std::int64_t k, const std::vector<VehicleSample>& states);
   // Vehicle i's body, for what only realtime does (cutting and arming the motors).
   RigidBody& body(std::size_t vehicle) { return vehicles_[vehicle].body; }

@@ -82,22 +82,13 @@ struct MetricsConfig {
   std::int64_t command_period_ticks = 1;  // the controller's period
 };
 
-// A crash as the dynamics told it on sim/events (kind "crash"): "ground at 3.2 m/s", or
-// "obstacle at 0.8 m/s, clearance -0.01 m at (x, y, z)", or "walker at ..." (a moving obstacle),
-// or "vehicle 2 at ..." (another vehicle of the run: each of the two tells it, naming the other).
-struct Crash {
-  std::int64_t tick = 0;
-  double time_s = 0.0;
-  std::uint32_t vehicle_id = 0;  // the vehicle that crashed: the event's vehicle_id
-  std::string what;              // "ground", "obstacle", "walker" or "vehicle"
-  std::optional<std::uint32_t> other_vehicle_id;  // "vehicle": the one it touched
-  double speed_mps = 0.0;
-  std::string text;  // the event's text
-};
-// Parses a crash event's text (of vehicle `vehicle_id`); nullopt when it is not one the dynamics
-// writes.
-std::optional<Crash> parse_crash(std::int64_t tick, double time_s, const std::string& text,
-                                 std::uint32_t vehicle_id = 0);
+// A crash as the dynamics told it on sim/events (kind "crash"), read from the event's fields,
+// never its text: the vehicle that crashed (the event's vehicle_id), what it hit ("ground",
+// "obstacle", "walker" or "vehicle"), which one (hit_index: the walker's index in world.walkers,
+// the other vehicle's vehicle_id, -1 for the ground and the map), speed, clearance and position.
+using Crash = ContactSample;
+// Whether a crash's hit is one the dynamics tells (a crash with another is still a crash).
+bool known_hit(const std::string& hit);
 
 // One writer incarnation: a service's participant, which writes its hello and its samples (a
 // service restarted in a run is a second incarnation of its role). Its done hello gives what it
