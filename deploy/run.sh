@@ -782,12 +782,46 @@ if [ -f "$out/metrics.json" ]; then
   echo "metrics ($out/metrics.json):"
   cat "$out/metrics.json"
   # The services may all have succeeded while the vehicle did not: a crash is the run's result.
-  if grep -q '^  "verdict": "crashed"' "$out/metrics.json"; then
-    echo "run.sh: the vehicle crashed:" >&2
-    python3 -c 'import json, sys
-for c in json.load(open(sys.argv[1]))["crash_events"]:
-    print("    at %s s: %s" % (c["time_s"], c["text"]))' "$out/metrics.json" >&2
+  # Read from metrics.json's fields (the verdict, each crash event's), never from its text: one
+  # line per crash event. Exit status 3: crashed; 0: not; else metrics.json is unreadable.
+  set +e
+  python3 - "$out/metrics.json" >&2 <<'PY'
+import json, sys
+
+m = json.load(open(sys.argv[1]))
+if m.get("verdict") != "crashed":
+    sys.exit(0)
+events = m.get("crash_events") or []
+
+
+def num(v, fmt):
+    return "?" if not isinstance(v, (int, float)) else fmt % v
+
+
+vehicles = sorted({c.get("vehicle_id") for c in events if c.get("vehicle_id") is not None})
+who = ("the vehicle" if len(vehicles) <= 1 else
+       "vehicles %s" % ", ".join(str(v) for v in vehicles))
+print("run.sh: %s crashed (%d crash event%s):" % (who, len(events), "" if len(events) == 1 else "s"))
+for c in events:
+    hit = c.get("hit") or "?"
+    if isinstance(c.get("hit_index"), int) and c["hit_index"] >= 0:
+        hit += " %d" % c["hit_index"]
+    p = (list(c.get("position_m") or []) + [None] * 3)[:3]
+    print("    at %s s: vehicle %s %s, hit %s at %s m/s (clearance %s m at %s, %s, %s m)" % (
+        num(c.get("time_s"), "%.2f"), c.get("vehicle_id", "?"), c.get("kind", "crash"), hit,
+        num(c.get("speed_mps"), "%.2f"), num(c.get("clearance_m"), "%.3f"),
+        *(num(x, "%.2f") for x in p)))
+if not events:
+    print("    metrics.json has the verdict crashed but no crash event")
+sys.exit(3)
+PY
+  c=$?
+  set -e
+  if [ "$c" -eq 3 ]; then
     [ "$status" -ne 0 ] || status=3
+  elif [ "$c" -ne 0 ]; then
+    echo "run.sh: cannot read the verdict of $out/metrics.json" >&2
+    status=1
   fi
 fi
 exit $status

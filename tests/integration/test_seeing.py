@@ -1,7 +1,9 @@
 """Seeing the person and moving things (issue 12): in scenario 6 the person is seen only by the
 camera-like detector and followed through the tracker, lost behind walls and reacquired; in
 scenario 7 walkers cross the walk, are recorded, and a vehicle touching one is a crash; in
-scenario 8 the vehicle passes a 1.3 m door without swinging from jamb to jamb."""
+scenario 8 the vehicle passes a 1.3 m door without swinging from jamb to jamb. A vehicle flown
+through standing walkers tells each crash naming the walker, in sim_events.csv's fields, in
+metrics.json's crash events and in run.sh's summary, one line each."""
 import csv
 import filecmp
 import os
@@ -99,6 +101,56 @@ class Seeing(unittest.TestCase):
         self.assertLessEqual(sign_changes(vy), 2)
         self.assertLessEqual(m["distance_peak_m"], 2.0)
         self.assertEqual(m["crashes"], 0)
+
+
+    def test_walker_crashes_name_the_walker_everywhere(self):
+        # GIVEN scenario 1's line with no avoidance and three standing walkers, taller than the
+        # flight: 0 off the way, 1 and 2 on the line the vehicle follows (at 6 m and 12 m)
+        work = harness.scratch("walker-crash")
+        out = os.path.join(work, "run")
+        walkers = "".join(
+            "    - {radius: 0.3, height: 1.8, speed: 0.0, waypoints: [[%.3f, %.3f]]}\n" % (x, y)
+            for x, y in ((0.0, 10.0), (5.196, 3.0), (10.392, 6.0)))
+        s = harness.derived_scenario("scenario1_line", os.path.join(work, "s.yaml"), [
+            ("duration_s: 30.0", "duration_s: 20.0"),
+            ("services:\n", "world:\n  walkers:\n" + walkers + "\nservices:\n")])
+        # WHEN it flies (a crash: run.sh exits 3)
+        p = harness.run(s, out, "--composed", "--no-figures", check=False)
+        self.assertEqual(p.returncode, 3, p.stdout + p.stderr)
+        m = harness.metrics(out)
+        crashes = m["crash_events"]
+        print("walker crashes:", [(c["time_s"], c["hit"], c["hit_index"]) for c in crashes])
+        # THEN the crashes name walkers 1 and 2, in order, from the fields
+        self.assertEqual([(c["hit"], c["hit_index"]) for c in crashes],
+                         [("walker", 1), ("walker", 2)])
+        self.assertEqual(m["crashes"], 2)
+        self.assertEqual(m["collisions"], 0)  # the static map's contacts only: there is none
+        for c in crashes:
+            self.assertEqual(c["vehicle_id"], 1)
+            self.assertEqual(c["kind"], "crash")
+            self.assertLess(c["clearance_m"], 0.0)
+            self.assertGreater(c["speed_mps"], 0.1)
+            self.assertAlmostEqual(c["position_m"][2], 1.5, delta=0.2)
+            self.assertTrue(c["text"].startswith("walker %d at " % c["hit_index"]), c["text"])
+        # AND sim_events.csv has the fields as columns, the same as metrics.json's
+        with open(os.path.join(out, "sim_events.csv")) as f:
+            header = f.readline().strip()
+        self.assertEqual(header, "tick,time_s,kind,text,hit,hit_index,speed_mps,clearance_m,"
+                                 "x_m,y_m,z_m")
+        rows = [r for r in harness.rows(out, "sim_events.csv") if r["kind"] == "crash"]
+        self.assertEqual([(int(r["tick"]), r["hit"], int(r["hit_index"])) for r in rows],
+                         [(c["tick"], c["hit"], c["hit_index"]) for c in crashes])
+        for r, c in zip(rows, crashes):
+            self.assertAlmostEqual(float(r["speed_mps"]), c["speed_mps"], places=6)
+            self.assertAlmostEqual(float(r["x_m"]), c["position_m"][0], places=6)
+        self.assertEqual({r["hit"] for r in harness.rows(out, "sim_events.csv")
+                          if r["kind"] not in ("crash", "touchdown")}, {""})
+        # AND run.sh's summary has one line per crash event, with its fields
+        self.assertIn("run.sh: the vehicle crashed (2 crash events):", p.stderr)
+        for c in crashes:
+            line = "    at %.2f s: vehicle 1 crash, hit walker %d at %.2f m/s (clearance %.3f m at " % (
+                c["time_s"], c["hit_index"], c["speed_mps"], c["clearance_m"])
+            self.assertIn(line, p.stderr)
 
 
 if __name__ == "__main__":
