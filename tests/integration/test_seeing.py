@@ -145,6 +145,9 @@ class Seeing(unittest.TestCase):
             self.assertAlmostEqual(float(r["x_m"]), c["position_m"][0], places=6)
         self.assertEqual({r["hit"] for r in harness.rows(out, "sim_events.csv")
                           if r["kind"] not in ("crash", "touchdown")}, {""})
+        # AND the progress line, from the run's clock as the recorder recorded it, says the end
+        with open(os.path.join(out, "progress")) as f:
+            self.assertTrue(f.read().startswith("sim 20 s of 20 s, tick 2000/2000, "))
         # AND run.sh's summary has one line per crash event, with its fields
         self.assertIn("run.sh: the vehicle crashed (2 crash events):", p.stderr)
         for c in crashes:

@@ -1,9 +1,7 @@
 // uav_dynamics: the lockstep master and the only source of ground truth. Simbody integrates the
 // quadrotor's rigid body under the four rotor thrusts.
 #include <chrono>
-#include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <iostream>
 #include <map>
 #include <optional>
@@ -182,11 +180,9 @@ class DynamicsService final : public service::Service {
                                       std::chrono::duration_cast<Clock::duration>(
                                           std::chrono::duration<double>((k + 1) * dt)));
       }
-      progress(k + 1, ticks, false);
     }
     event(ticks, "end", "completed " + std::to_string(ticks) + " ticks");
     publish_end(ticks, "completed");
-    progress(ticks, ticks, true);
     return 0;
   }
 
@@ -342,21 +338,6 @@ class DynamicsService final : public service::Service {
     return 1;
   }
 
-  // A one-line progress file in the run directory, read by deploy/run.sh.
-  void progress(std::int64_t k, std::int64_t ticks, bool force) {
-    const auto now = Clock::now();
-    if (!force && now - last_progress_ < std::chrono::milliseconds(250)) return;
-    last_progress_ = now;
-    const double sim = static_cast<double>(k) * s_.run.dt();
-    const double wall = std::chrono::duration<double>(now - wall_start_).count();
-    const std::string path = options().out_dir + "/progress";
-    std::ofstream f(path + ".tmp");
-    f << "sim " << sim << " s of " << s_.run.duration_s << " s, tick " << k << "/" << ticks
-      << ", real-time factor " << (wall > 0 ? sim / wall : 0.0) << "\n";
-    f.close();
-    std::rename((path + ".tmp").c_str(), path.c_str());
-  }
-
   const Scenario& s_;
   std::mutex mutex_;
   // Per role, the newest tick each vehicle answered on its ack topic.
@@ -388,7 +369,6 @@ class DynamicsService final : public service::Service {
   service::Input<msg::TargetDetections>& detector_answers_ = answers<msg::TargetDetections>();
   service::Input<msg::TargetTrack>& tracker_answers_ = answers<msg::TargetTrack>();
   Clock::time_point wall_start_ = Clock::now();
-  Clock::time_point last_progress_{};
 };
 
 }  // namespace

@@ -46,7 +46,8 @@ const char* kAbout =
     "uav_recorder: records every topic of a run and computes metrics.json.\n"
     "Reads every topic reliably, keep-all (nothing lost); writes RUN_DIR/<topic>.csv,\n"
     "run.mcap, world_octomap.bt, target_path.csv, services.csv and metrics.json. Exits after\n"
-    "the end-of-run marker once every other service of the run has flushed and said done.\n";
+    "the end-of-run marker once every other service of the run has flushed and said done.\n"
+    "RUN_DIR/progress: the run's progress from sim/clock, for deploy/run.sh.\n";
 
 // A file the recorder cannot write: "PATH: CAUSE" (errno's text, e.g. "No space left on device").
 std::runtime_error write_error(const std::string& path, const char* doing = nullptr) {
@@ -648,6 +649,26 @@ class Recorder final : public service::Service {
       end_tick_ = m.tick();
       wall_end_ = std::chrono::steady_clock::now();
     }
+    write_progress(m);
+  }
+  // RUN_DIR/progress, the line deploy/run.sh shows: "sim T s of D s, tick K/N, real-time factor
+  // R", from sim/clock as recorded (so whatever program plays dynamics, the run's clock gives it),
+  // at most four times a second and at the end marker. Replaced whole (written aside, renamed),
+  // so a reader never sees half a line; for people and run.sh's polling only, so a write that
+  // fails is no failure of the recording.
+  void write_progress(const msg::SimClock& m) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!m.end_of_run() && last_progress_ && now - *last_progress_ < std::chrono::milliseconds(250))
+      return;
+    last_progress_ = now;
+    const double wall =
+        wall_start_ ? std::chrono::duration<double>(now - *wall_start_).count() : 0.0;
+    const std::string path = dir_ + "/progress";
+    std::ofstream f(path + ".tmp");
+    f << "sim " << m.time_s() << " s of " << s_.run.duration_s << " s, tick " << m.tick() << "/"
+      << s_.run.ticks() << ", real-time factor " << (wall > 0 ? m.time_s() / wall : 0.0) << "\n";
+    f.close();
+    if (f) std::rename((path + ".tmp").c_str(), path.c_str());
   }
   void take(const msg::VehicleState& m) {
     if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) r->vehicle = from_msg(m);
@@ -909,6 +930,7 @@ class Recorder final : public service::Service {
   bool closed_ = false;         // metrics.json written: the files take no more rows
   double last_time_s_ = 0.0;
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
+  std::optional<std::chrono::steady_clock::time_point> last_progress_;  // of RUN_DIR/progress
   using Channels = decltype(channels_of(kRecorded));
   Channels channels_;
   std::vector<WalkerPath> walkers_;
