@@ -138,8 +138,14 @@ class LineSink final : public ValueSink {
     for (std::size_t i = 0; i < n; ++i) s += (i ? " " : "") + format_number(v[i]);
     line(k, s);
   }
-  void open_map(const std::string& k) override { path_.push_back(name(k)); count_.push_back(-1); }
-  void open_list(const std::string& k) override { path_.push_back(name(k)); count_.push_back(0); }
+  void open_map(const std::string& k) override {
+    path_.push_back(name(k));
+    count_.push_back(-1);
+  }
+  void open_list(const std::string& k) override {
+    path_.push_back(name(k));
+    count_.push_back(0);
+  }
   void close() override {
     path_.pop_back();
     count_.pop_back();
@@ -206,9 +212,9 @@ TEST(Params, WindOnAVehicleWithoutDragIsWarnedOf) {
   // AND with any one air term, or without wind, there is none
   for (const char* vehicle : {"{rotor_drag_kd: 1.0e-4}", "{translational_lift_kh: 1.0e-3}",
                               "{drag_linear: [0, 0.1, 0]}", "{preset: hummingbird}"}) {
-    const Scenario felt = Scenario::parse(std::string(kMinimal) + "vehicle: " + vehicle +
-                                              "\nwind: {mean_mps: [0, 3, 0]}\n",
-                                          "felt.yaml");
+    const Scenario felt = Scenario::parse(
+        std::string(kMinimal) + "vehicle: " + vehicle + "\nwind: {mean_mps: [0, 3, 0]}\n",
+        "felt.yaml");
     EXPECT_TRUE(felt.warnings().empty()) << vehicle;
   }
   EXPECT_TRUE(Scenario::parse(kMinimal, "calm.yaml").warnings().empty());
@@ -529,9 +535,9 @@ std::string load_refusal(const std::string& path) {
 
 TEST(Params, WhatIsNoScenarioFileIsRefusedWithTheReason) {
   // GIVEN a directory, a symlink loop and a device given as the scenario
-  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                    ("uav-load-" + std::to_string(::testing::UnitTest::GetInstance()
-                                                                      ->random_seed()));
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() /
+      ("uav-load-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
   std::filesystem::create_directories(dir);
   std::filesystem::remove(dir / "a");
   std::filesystem::remove(dir / "b");

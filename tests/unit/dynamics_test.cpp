@@ -559,8 +559,8 @@ TEST(PlantTest, TheRotorSpeedsFollowTheirCommandWithTheMotorTimeConstant) {
   // - g: the exact lag, integrated by RK4 at h / tau = 0.2, and closer with substeps
   const double w_c = std::sqrt(t / c.thrust_coefficient);
   for (double w : body.rotor_speeds()) EXPECT_NEAR(w, w_c * (1.0 - std::exp(-1.0 / tau)), 1e-9);
-  const double impulse = 1.0 - 2.0 * tau * (1.0 - std::exp(-1.0 / tau)) +
-                         0.5 * tau * (1.0 - std::exp(-2.0 / tau));
+  const double impulse =
+      1.0 - 2.0 * tau * (1.0 - std::exp(-1.0 / tau)) + 0.5 * tau * (1.0 - std::exp(-2.0 / tau));
   const double expected = 4.0 * t / c.mass_kg * impulse - kGravity * 1.0;
   EXPECT_NEAR(body.state().velocity_mps.z(), expected, 1e-5);
   VehicleConfig fine = c;
@@ -962,7 +962,6 @@ TEST(ParallelJobsTest, EveryJobRunsOnceAndTheFirstFailureIsRethrown) {
   EXPECT_EQ(ParallelJobs::count_for(3, 8), 3u);
   EXPECT_GE(ParallelJobs::count_for(10, 0), 1u);
 }
-
 
 // ---- The contacts the dynamics tells (Step::contacts), with their fields -----------------------
 

@@ -17,8 +17,9 @@ using Json = nlohmann::ordered_json;
 Json parse(const Metrics& m) { return Json::parse(to_json(m)); }
 
 // A crash event as the recorder takes it from sim/events' fields.
-Crash crash_event(std::int64_t tick, double time_s, std::uint32_t vehicle_id, const std::string& hit,
-                  std::int64_t hit_index, double speed_mps, const std::string& text = "") {
+Crash crash_event(std::int64_t tick, double time_s, std::uint32_t vehicle_id,
+                  const std::string& hit, std::int64_t hit_index, double speed_mps,
+                  const std::string& text = "") {
   Crash c;
   c.tick = tick;
   c.time_s = time_s;
@@ -265,8 +266,7 @@ TEST(Crashes, TheEventsFieldsAreTheCrashAndMakeTheVerdict) {
   // AND metrics.json has each crash event's fields, whatever its text
   Metrics two;
   two.crashes = {ground, obstacle};
-  EXPECT_EQ(parse(two).at("crash_events"),
-            Json::parse(R"json([
+  EXPECT_EQ(parse(two).at("crash_events"), Json::parse(R"json([
               {"tick": 927, "time_s": 9.27, "vehicle_id": 1, "kind": "crash", "hit": "ground",
                "hit_index": -1, "speed_mps": 5.3017, "clearance_m": -0.01,
                "position_m": [1, 2, 1.5], "text": "for people"},

@@ -104,9 +104,10 @@
 //       sigma is flat; classical: 2 k_rep (3 / r^4 - 2 / (R r^3)) at r = c + drone_radius_m) and
 //       g = the controller's avoidance_accel_gain, given to the field. K is how fast the walls'
 //       net push grows per metre off centre, so the centring e'' = -g K e - g c_door e' is
-//       critically damped. Without it the walls are a stiff, barely damped spring (sqrt(g K) = 6.4 rad/s for the
-//       door above) whose smoothing lag pumps energy in: a point mass 10 cm off centre swings into
-//       the walls. For that door and g = 3 m/s^2: K = 13.5 per m, c_door = 4.24 per m/s.
+//       critically damped. Without it the walls are a stiff, barely damped spring (sqrt(g K) = 6.4
+//       rad/s for the door above) whose smoothing lag pumps energy in: a point mass 10 cm off
+//       centre swings into the walls. For that door and g = 3 m/s^2: K = 13.5 per m, c_door = 4.24
+//       per m/s.
 //   The avoid mode thresholds d_on, d_off, d_soft and the blending weight stay as they are, on
 //   the clearances d' (d for every static hit), not scaled with d0'; without hysteresis the mode
 //   is on when d'_c < D0 = d0'.
