@@ -103,19 +103,22 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
     SimTK::Vec3 torque_b = SimTK::Vec3(0);
   };
 
-  // Without air terms the thrust of rotor i is thrust[i], along body z at its hub; with them the
-  // lift and the rotor drag join it. Shared by calcForce() and the test's wrench.
-  Loads loads(const SimTK::State& s, const SimTK::Vec4& thrust) const {
+  // Rotor i's thrust is k_f w_i^2 (without a lag exactly the command), along body z at its hub;
+  // with the air terms the lift and the rotor drag join it. Shared by calcForce() and the test's
+  // wrench.
+  Loads loads(const SimTK::State& s) const {
     Loads out;
     const SimTK::Rotation& r_gb = body_.getBodyRotation(s);
     const SimTK::Vec3& origin_g = body_.getBodyOriginLocation(s);
+    // The rotor speeds once per evaluation: the lag's thrust and the air terms both use them.
+    const bool lag = tau_s_ > 0.0;
+    const SimTK::Vec4 speed = air_ || lag ? rotor_speeds(s) : SimTK::Vec4(0);
+    const SimTK::Vec4 thrust = lag ? thrust_of(speed) : thrust_n(s);
     SimTK::Vec3 v_b(0), omega_b(0);
-    SimTK::Vec4 speed(0);
     if (air_) {
       // The air acts on the velocity through it: the body's less the wind's.
       v_b = ~r_gb * (body_.getBodyOriginVelocity(s) - wind_world(s));
       omega_b = ~r_gb * body_.getBodyAngularVelocity(s);
-      speed = rotor_speeds(s);
     }
     double torque_z_b = 0.0;
     for (int i = 0; i < 4; ++i) {
@@ -141,8 +144,7 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
     if (air_) {
       const double airspeed = v_b.norm();
       for (int a = 0; a < 3; ++a) {
-        out.centre_force_b[a] =
-            -drag_linear_[a] * v_b[a] - airspeed * drag_quadratic_[a] * v_b[a];
+        out.centre_force_b[a] = -drag_linear_[a] * v_b[a] - airspeed * drag_quadratic_[a] * v_b[a];
       }
     }
     return out;
@@ -151,10 +153,9 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
   void calcForce(const SimTK::State& s, SimTK::Vector_<SimTK::SpatialVec>& body_forces,
                  SimTK::Vector_<SimTK::Vec3>& /*particle_forces*/,
                  SimTK::Vector& /*mobility_forces*/) const override {
-    const SimTK::Vec4 thrust = thrust_now(s);
     const SimTK::Rotation& r_gb = body_.getBodyRotation(s);
     const SimTK::Vec3 axis_g = r_gb.z();  // body +z in the world frame: every rotor pushes along it
-    const Loads l = loads(s, thrust);
+    const Loads l = loads(s);
     for (int i = 0; i < 4; ++i) {
       // Applied at the rotor, so the moment arm produces the roll and pitch torques physically
       // instead of through a hand-written allocation matrix.
@@ -170,7 +171,7 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
 
   // The rotors' and the air's force and moment about the centre of mass, body frame.
   void wrench_b(const SimTK::State& s, SimTK::Vec3& force_b, SimTK::Vec3& moment_b) const {
-    const Loads l = loads(s, thrust_now(s));
+    const Loads l = loads(s);
     force_b = l.centre_force_b;
     moment_b = l.torque_b;
     for (int i = 0; i < 4; ++i) {
@@ -208,10 +209,8 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
     const double decay = std::exp(-(s.getTime() - t0) / tau_s_);
     return command + (start - command) * decay;
   }
-  // The rotors' thrust k_f w^2 at the state's time: without a lag exactly the command.
-  SimTK::Vec4 thrust_now(const SimTK::State& s) const {
-    if (!(tau_s_ > 0.0)) return thrust_n(s);
-    const SimTK::Vec4 w = rotor_speeds(s);
+  // k_f w^2 per rotor.
+  SimTK::Vec4 thrust_of(const SimTK::Vec4& w) const {
     SimTK::Vec4 t;
     for (int i = 0; i < 4; ++i) t[i] = thrust_coefficient_ * w[i] * w[i];
     return t;
@@ -222,7 +221,9 @@ class RotorForces : public SimTK::Force::Custom::Implementation {
     forces_.updDiscreteVariable(s, thrust_index_).updValue<SimTK::Vec4>() = thrust;
   }
   // With a motor lag: the rotors spin at `speed` now, on their way to the held command.
-  void set_rotor_speeds(SimTK::State& s, const SimTK::Vec4& speed) const { set_lag_start(s, speed); }
+  void set_rotor_speeds(SimTK::State& s, const SimTK::Vec4& speed) const {
+    set_lag_start(s, speed);
+  }
   void set_wrench(SimTK::State& s, const SimTK::Vec3& force_g, const SimTK::Vec3& torque_b) const {
     forces_.updDiscreteVariable(s, force_world_index_).updValue<SimTK::Vec3>() = force_g;
     forces_.updDiscreteVariable(s, torque_body_index_).updValue<SimTK::Vec3>() = torque_b;
