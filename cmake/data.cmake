@@ -1,6 +1,7 @@
 # The data of the project in the build tree, laid out as in an install:
 #   <build>/share/uav-follow/{qos/profiles.xml, web/index.html, scenarios/*.yaml,
-#                             tools/{plot,report,compare,sweep,worlds,runplot.py,hosts.sh},
+#                             tools/{launch,launch_policy.py,plot,report,compare,sweep,worlds,
+#                                    runplot.py,hosts.sh},
 #                             security/make-keys.sh}
 # next to <build>/bin, so an executable finds its data at <its directory>/../share/uav-follow/
 # in both. The files are copied at build time (target uav_data, part of every build): an edited
@@ -22,6 +23,8 @@ set(UAV_DATA_FILES
   tools/worlds tools PROGRAMS
   tools/compare tools PROGRAMS
   tools/runplot.py tools FILES
+  tools/launch tools PROGRAMS
+  tools/launch_policy.py tools FILES
   tools/bench tools PROGRAMS
   tools/check-bench tools PROGRAMS
   deploy/hosts.sh tools PROGRAMS

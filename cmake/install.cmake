@@ -1,7 +1,8 @@
 # Install rules: a relocatable tree, as a Debian package lays it out.
 #   PREFIX/bin/                the executables a user runs, and deploy/run.sh as uav_run
 #   PREFIX/share/uav-follow/   the data of cmake/data.cmake (QoS profiles, the viewer's page,
-#                              scenarios, plotting tools, the DDS Security key script)
+#                              scenarios, the launcher and the plotting tools, the DDS
+#                              Security key script)
 # An executable finds its data at <its directory>/../share/uav-follow/, so bin/ and
 # share/uav-follow/ stay fixed relative to each other (not GNUInstallDirs' variables) and the
 # tree works wherever it is moved: nothing installed names the prefix or the source tree.
@@ -35,7 +36,8 @@ function(uav_install_executables)
 endfunction()
 cmake_language(DEFER CALL uav_install_executables)
 
-# The launcher: the same script, which finds the binaries and data next to itself.
+# deploy/run.sh, as uav_run: it finds the launcher (share/uav-follow/tools/launch), which finds
+# the binaries and the data, next to itself.
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/deploy/run.sh DESTINATION ${UAV_INSTALL_BINDIR}
         RENAME uav_run)
 

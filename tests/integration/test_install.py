@@ -23,7 +23,8 @@ EXECUTABLES = ("uav_dynamics", "uav_sensors", "uav_target_scripted", "uav_target
                "uav_avoidance", "uav_controller", "uav_recorder", "uav_viewer", "uav_scenario",
                "uav_mcap_info", "uav_run")
 DATA = ("qos/profiles.xml", "web/index.html", "scenarios/scenario1_line.yaml",
-        "scenarios/scenario3_heuristics.yaml", "tools/plot", "tools/compare", "tools/runplot.py",
+        "scenarios/scenario3_heuristics.yaml", "tools/launch", "tools/launch_policy.py", "tools/plot",
+        "tools/compare", "tools/runplot.py",
         "security/make-keys.sh")
 FIGURES = ("trajectory.png", "distance.png", "forces.png", "controls.png")
 
@@ -81,7 +82,7 @@ class Install(unittest.TestCase):
         for f in DATA:
             self.assertTrue(os.path.isfile(os.path.join(prefix, "share", "uav-follow", f)),
                             "share/uav-follow/%s is not installed" % f)
-        for tool in ("tools/plot", "tools/compare", "security/make-keys.sh"):
+        for tool in ("tools/launch", "tools/plot", "tools/compare", "security/make-keys.sh"):
             self.assertTrue(os.access(os.path.join(prefix, "share", "uav-follow", tool), os.X_OK),
                             "share/uav-follow/%s is not executable" % tool)
 
