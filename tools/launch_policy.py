@@ -53,9 +53,9 @@ class Decision:
 def parse_restart_delay(text):
     """UAV_RESTART_DELAY (seconds, a plain non-negative decimal; None or "" is unset: 0).
     Raises ValueError naming the variable and the value."""
-    if text is None:
+    if not text:
         return 0.0
-    ok = text != "" and all(c in "0123456789." for c in text) and text.count(".") <= 1 \
+    ok = all(c in "0123456789." for c in text) and text.count(".") <= 1 \
         and text != "."
     if not ok:
         raise ValueError("UAV_RESTART_DELAY=%s is not a number of seconds" % text)

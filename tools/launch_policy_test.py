@@ -87,7 +87,8 @@ class Settings(unittest.TestCase):
         self.assertEqual(policy.parse_restart_delay("2"), 2.0)
         self.assertEqual(policy.parse_restart_delay("0.25"), 0.25)
         self.assertEqual(policy.parse_restart_delay(".5"), 0.5)
-        for bad in ("", ".", "-1", "1.2.3", "2s", "1e3", " 1"):
+        self.assertEqual(policy.parse_restart_delay(""), 0.0)  # set but empty: unset
+        for bad in (".", "-1", "1.2.3", "2s", "1e3", " 1"):
             with self.assertRaises(ValueError) as e:
                 policy.parse_restart_delay(bad)
             self.assertIn("UAV_RESTART_DELAY=%s" % bad, str(e.exception))
