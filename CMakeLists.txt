@@ -54,6 +54,8 @@ function(uav_service_executable exe ns factory lib)
   add_executable(${exe} ${CMAKE_CURRENT_BINARY_DIR}/${exe}_main.cpp)
   target_link_libraries(${exe} PRIVATE ${lib})
   set_property(GLOBAL APPEND PROPERTY UAV_SERVICE_LIBRARIES ${lib})
+  set_property(GLOBAL APPEND PROPERTY UAV_SERVICE_FACTORIES "${ns}::${factory}")
+  set_property(GLOBAL APPEND PROPERTY UAV_SERVICE_EXECUTABLES ${exe})
 endfunction()
 
 # uav_add_service(NAME SOURCES... LINK DEPS...): a service's DDS-free library NAME_lib from
@@ -74,6 +76,7 @@ function(uav_add_service name)
 endfunction()
 
 enable_testing()
+include(cmake/roles.cmake)
 add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(services)

@@ -10,16 +10,16 @@
 set(UAV_INSTALL_BINDIR bin)
 set(UAV_INSTALL_DATADIR ${UAV_DATA_SUBDIR})
 
-# The executables a user runs. Optional ones (the Cyclone DDS interoperability pair) are
-# installed when the build has them; the list is evaluated at the end of the top-level
-# directory, once every subdirectory has declared its targets.
-set(UAV_USER_EXECUTABLES
-  uav_dynamics uav_sensors uav_target_scripted uav_target_planner uav_estimator
-  uav_estimator_truth uav_detector uav_tracker uav_avoidance uav_controller
-  uav_recorder uav_viewer uav_scenario uav_mcap_info uav_composed uav_floor)
+# The executables a user runs: every service executable (uav_service_executable) and these.
+# Optional ones (the Cyclone DDS interoperability pair) are installed when the build has them;
+# the list is evaluated at the end of the top-level directory, once every subdirectory has
+# declared its targets.
+set(UAV_USER_EXECUTABLES uav_viewer uav_scenario uav_mcap_info uav_composed uav_floor)
 set(UAV_OPTIONAL_EXECUTABLES uav_cyclone_target uav_cyclone_observer)
 
 function(uav_install_executables)
+  get_property(services GLOBAL PROPERTY UAV_SERVICE_EXECUTABLES)
+  list(PREPEND UAV_USER_EXECUTABLES ${services})
   foreach(exe IN LISTS UAV_USER_EXECUTABLES)
     if(NOT TARGET ${exe})
       message(FATAL_ERROR "install.cmake: no executable target ${exe}")

@@ -8,6 +8,7 @@ add_library(uav_core STATIC
   src/math.cpp
   src/params.cpp
   src/scenario.cpp
+  src/roles.cpp
   src/topic_table.cpp
   src/paths.cpp
   src/fatal.cpp
@@ -15,7 +16,9 @@ add_library(uav_core STATIC
   src/csv.cpp)
 target_include_directories(uav_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(uav_core PRIVATE ${UAV_WARNINGS})
-target_link_libraries(uav_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp)
+# uav_roles (cmake/roles.cmake): the generated registration of every role, made once every folder
+# has declared its roles.
+target_link_libraries(uav_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp uav_roles)
 
 add_library(uav_dds STATIC
   dds/src/dds.cpp

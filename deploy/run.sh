@@ -22,6 +22,12 @@ else
 fi
 default_scenario=scenario3_heuristics
 
+role_names() {  # the registry's roles (uav_scenario roles), for the help
+  local scenario_tool="${bin:-$default_bin}/uav_scenario" names="" role
+  [ -x "$scenario_tool" ] || { echo "those of uav_scenario roles (not built yet)"; return; }
+  while IFS=$'\t' read -r role _; do names="${names:+$names, }$role"; done < <("$scenario_tool" roles)
+  fold -s -w 76 <<<"$names" | sed '2,$s/^/             /'
+}
 usage() {
   cat <<USAGE
 usage: $prog [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--view]
@@ -34,9 +40,8 @@ usage: $prog [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--
   --out DIR  run directory (default: runs/<scenario>-<date>-<time>, under the source tree, or
              under the current directory when installed)
   --swap ROLE=EXECUTABLE
-             play ROLE (dynamics, sensors, target, estimator, detector, tracker, avoidance,
-             controller, recorder) with another executable: a name in the binary directory or
-             a path
+             play ROLE with another executable: a name in the binary directory or a path;
+             the roles: $(role_names)
   --domain N DDS domain id (default: \$UAV_DOMAIN, else 0)
   --view     also start the live view (uav_viewer) and print its address (loopback only)
   --composed run every service of ours in one process (uav_composed), one thread each; a
@@ -230,6 +235,11 @@ declare -a roles=()
 while read -r role executable; do
   roles+=("$role"); exe[$role]="$executable"
 done < <("$bin/uav_scenario" services "$scenario")
+# The roles on the control path (uav_scenario roles): SCHED_FIFO in realtime runs, as composed.
+declare -A control_path=([composed]=1)
+while IFS=$'\t' read -r role _ _ _ _ _ path; do
+  [ "$path" != control ] || control_path[$role]=1
+done < <("$bin/uav_scenario" roles)
 for swap in "${swaps[@]}"; do
   role="${swap%%=*}" executable="${swap#*=}"
   if [ -z "${exe[$role]+x}" ]; then
@@ -351,9 +361,11 @@ fi
 # it could not write and why.
 case "$out" in /*) ;; *) out="$PWD/$out" ;; esac
 logs="$out/logs"
-# Beside the file, the scenario as resolved (every key, defaults included) for the tools.
+# Beside the file, the scenario as resolved (every key, defaults included) and the topic table
+# (which topics are per vehicle) for the tools.
 if out_error=$( { mkdir -p "$logs" && cp "$scenario" "$out/scenario.yaml" &&
                   "$bin/uav_scenario" resolve "$scenario" >"$out/scenario.json" &&
+                  "$bin/uav_scenario" topics --json >"$out/topics.json" &&
                   : >"$logs/.written" && rm -f "$logs/.written"; } 2>&1 ); then
   out=$(cd "$out" && pwd) logs="$out/logs"
   rm -f "$out/progress" "$out/metrics.json"
@@ -504,9 +516,7 @@ start_service() {  # role; the log is appended to, so a restart keeps what came 
   exec {log_fd}> >(log_lines "$1" "$logs/$1.log")
   loggers+=("$!")
   [ "$1" = composed ] && extra=(--roles "$composed_roles")
-  case "$1" in
-    dynamics|sensors|estimator|detector|tracker|avoidance|controller|composed) prefix=("${fifo[@]}") ;;
-  esac
+  [ -z "${control_path[$1]+x}" ] || prefix=("${fifo[@]}")
   # --hosts: in the namespace of its host (ip netns exec execs the service: the pid is its own).
   [ -z "${host_of[$1]+x}" ] || netns=(ip netns exec "${host_ns[${host_of[$1]}]}")
   "${netns[@]}" "${prefix[@]}" "${exe[$1]}" --scenario "$scenario" --domain "$domain" --out "$out" \

@@ -11,3 +11,8 @@ add_test(NAME docs_topic_table
                  --bin ${CMAKE_BINARY_DIR}/bin --check ${PROJECT_SOURCE_DIR}/README.md
                  ${PROJECT_SOURCE_DIR}/docs/ARCHITECTURE.md)
 set_tests_properties(docs_topic_table PROPERTIES LABELS unit)
+
+# A role of the tests' tree alone, in a build configured with -DUAV_EXAMPLE_ROLE=ON.
+if(UAV_EXAMPLE_ROLE)
+  add_subdirectory(example_role)
+endif()

@@ -20,8 +20,12 @@ import subprocess
 import numpy as np
 
 # The tables of per-vehicle topics (attributes of Run): a vehicle_id column in a run of several.
-PER_VEHICLE = ("vehicle", "target", "debug", "motors", "avoidance", "path", "clearance",
-               "estimate", "fixes", "status")
+# Which tables are per vehicle (a run of several has a vehicle_id column in them) is the topic
+# table's (uav_scenario topics --json: per_vehicle), which run.sh writes beside the scenario as
+# topics.json; besides the topics, the recorder's own vehicle_clearance.csv. The events stay
+# whole: the end of the run is an event of the run, whichever vehicle it names.
+RECORDER_PER_VEHICLE = ("vehicle_clearance.csv",)
+RUN_WIDE = ("sim_events.csv",)
 
 # Files without which there is nothing to draw.
 PLOT_REQUIRED = ("vehicle_state.csv", "target_state.csv", "control_debug.csv")
@@ -109,16 +113,41 @@ def read_csv(path):
 def _resolve_with_binary(yaml_path):
     """`uav_scenario resolve` on a scenario file, for a run directory older than scenario.json;
     None without the binary or for a file it refuses."""
+    exe = _scenario_tool()
+    if not exe:
+        return None
+    p = subprocess.run([exe, "resolve", yaml_path], stdout=subprocess.PIPE,
+                       stderr=subprocess.DEVNULL, text=True)
+    return json.loads(p.stdout) if p.returncode == 0 else None
+
+
+def _scenario_tool():
     here = os.path.dirname(os.path.abspath(__file__))
     candidates = [os.environ.get("UAV_BIN", ""), os.path.join(here, "..", "build", "bin"),
                   os.path.join(here, "..", "..", "..", "bin")]
     for d in candidates:
         exe = os.path.join(d, "uav_scenario") if d else ""
         if exe and os.access(exe, os.X_OK):
-            p = subprocess.run([exe, "resolve", yaml_path], stdout=subprocess.PIPE,
-                               stderr=subprocess.DEVNULL, text=True)
-            return json.loads(p.stdout) if p.returncode == 0 else None
+            return exe
     return None
+
+
+def per_vehicle_files(run_dir):
+    """The CSV files of the run's per-vehicle topics (topics.json, else `uav_scenario topics
+    --json`) and the recorder's per-vehicle files; None when neither is there."""
+    topics = None
+    try:
+        with open(os.path.join(run_dir, "topics.json")) as f:
+            topics = json.load(f)
+    except (OSError, ValueError):
+        exe = _scenario_tool()
+        if exe:
+            p = subprocess.run([exe, "topics", "--json"], stdout=subprocess.PIPE,
+                               stderr=subprocess.DEVNULL, text=True)
+            topics = json.loads(p.stdout) if p.returncode == 0 else None
+    if not isinstance(topics, list):
+        return None
+    return {t["csv"] for t in topics if t.get("per_vehicle")} | set(RECORDER_PER_VEHICLE)
 
 
 def read_scenario(run_dir):
@@ -283,9 +312,13 @@ class Run:
         self._by_vehicle = {}
         self.vehicle_ids = self._vehicle_ids()
         if self.several_vehicles():
-            for attr in PER_VEHICLE:
-                t = getattr(self, attr)
-                if t is None:
+            files = per_vehicle_files(run_dir)
+            for attr, t in list(vars(self).items()):
+                if not isinstance(t, Table) or os.path.basename(t.path) in RUN_WIDE:
+                    continue
+                # Without the topic table: the tables the recorder gave a vehicle_id column.
+                if os.path.basename(t.path) not in (files or ()) and (
+                        files is not None or "vehicle_id" not in t):
                     continue
                 if "vehicle_id" not in t:
                     self.warnings.append("%s has no vehicle_id column in a run of %d vehicles"

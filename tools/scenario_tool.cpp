@@ -16,10 +16,14 @@
 //                                with every key (defaults included), world.obstacles and
 //                                walkers, services, vehicles and people (for the tools)
 //   uav_scenario params          every declared parameter with default, range, unit, meaning
-//   uav_scenario topics          the topic table, tab-separated: name, type, lockstep QoS,
-//                                realtime QoS, recorder QoS, latched, meaning
-//   uav_scenario roles           the role table, tab-separated: name, default executable,
-//                                required, answers ticks, meaning
+//   uav_scenario topics [--json] the topic table, tab-separated: name, type, lockstep QoS,
+//                                realtime QoS, recorder QoS, latched, meaning; as JSON also
+//                                per_vehicle (a run of several vehicles: a vehicle_id column)
+//                                and the recorder's CSV file
+//   uav_scenario roles [--json]  the registry of roles (uav/roles.hpp) in start order,
+//                                tab-separated: name, default executable, required, answers
+//                                ticks, meaning, every executable (space-separated), control
+//                                (on the control path: SCHED_FIFO in realtime runs) or -
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -33,6 +37,7 @@
 
 #include "target/planner.hpp"
 #include "uav/fatal.hpp"
+#include "uav/roles.hpp"
 #include "uav/scenario.hpp"
 #include "uav/topic_table.hpp"
 #include "uav/world.hpp"
@@ -42,7 +47,7 @@ namespace {
 const char* kUsage =
     "usage: uav_scenario check|services|info|resolve FILE\n"
     "       uav_scenario derive FILE OUT [--duration S] [--set SECTION.KEY=VALUE]...\n"
-    "       uav_scenario params|topics|roles\n"
+    "       uav_scenario params|topics [--json]|roles [--json]\n"
     "Validates a uav-follow scenario file and prints what deploy/run.sh needs from it.\n";
 
 // The geometry of a scenario with obstacles; throws uav::ParamError naming the key.
@@ -175,9 +180,8 @@ int derive(int argc, char** argv) {
     // The file's own warnings were told by `check`: only what the overrides bring.
     const std::vector<std::string> before = original.warnings();
     for (const std::string& w : derived.warnings()) {
-      const std::string as_file = w.substr(0, label.size()) == label
-                                      ? file + w.substr(label.size())
-                                      : w;
+      const std::string as_file =
+          w.substr(0, label.size()) == label ? file + w.substr(label.size()) : w;
       if (std::find(before.begin(), before.end(), as_file) == before.end()) {
         std::cerr << "warning: " << w << "\n";
       }
@@ -218,19 +222,60 @@ int run(int argc, char** argv) {
     std::cout << uav::describe_parameters();
     return 0;
   }
-  if (argc == 2 && std::string(argv[1]) == "topics") {
+  const bool json = argc == 3 && std::string(argv[2]) == "--json";
+  if ((argc == 2 || json) && std::string(argv[1]) == "topics") {
+    nlohmann::ordered_json out = nlohmann::ordered_json::array();
     for (const auto& t : uav::table::topics()) {
-      std::cout << t.name << "\t" << t.type << "\t" << t.lockstep << "\t" << t.realtime << "\t"
-                << t.record << "\t" << (t.latched ? "latched" : "per-tick") << "\t" << t.meaning
-                << "\n";
+      if (!json) {
+        std::cout << t.name << "\t" << t.type << "\t" << t.lockstep << "\t" << t.realtime << "\t"
+                  << t.record << "\t" << (t.latched ? "latched" : "per-tick") << "\t" << t.meaning
+                  << "\n";
+        continue;
+      }
+      std::string csv(t.name);
+      std::replace(csv.begin(), csv.end(), '/', '_');
+      out.push_back({{"name", std::string(t.name)},
+                     {"type", std::string(t.type)},
+                     {"lockstep", std::string(t.lockstep)},
+                     {"realtime", std::string(t.realtime)},
+                     {"record", std::string(t.record)},
+                     {"latched", t.latched},
+                     {"per_vehicle", uav::table::per_vehicle(t.name)},
+                     {"csv", csv + ".csv"},
+                     {"meaning", std::string(t.meaning)}});
     }
+    if (json) std::cout << out.dump(1) << "\n";
     return 0;
   }
-  if (argc == 2 && std::string(argv[1]) == "roles") {
-    for (const auto& r : uav::table::roles()) {
-      std::cout << r.name << "\t" << r.executable << "\t" << (r.required ? "required" : "optional")
-                << "\t" << (r.answers_ticks ? "ticks" : "-") << "\t" << r.meaning << "\n";
+  if ((argc == 2 || json) && std::string(argv[1]) == "roles") {
+    nlohmann::ordered_json out = nlohmann::ordered_json::array();
+    for (const auto& r : uav::roles::all()) {
+      std::string executables, sections;
+      for (const auto e : r.executables)
+        executables += (executables.empty() ? "" : " ") + std::string(e);
+      for (const auto& s : r.sections)
+        sections += (sections.empty() ? "" : " ") + std::string(s.name);
+      if (!json) {
+        std::cout << r.name << "\t" << r.executables.front() << "\t"
+                  << (r.required ? "required" : "optional") << "\t"
+                  << (r.answers_ticks ? "ticks" : "-") << "\t" << r.meaning << "\t" << executables
+                  << "\t" << (r.control_path ? "control" : "-") << "\n";
+        continue;
+      }
+      nlohmann::ordered_json exes = nlohmann::ordered_json::array();
+      for (const auto e : r.executables) exes.push_back(std::string(e));
+      nlohmann::ordered_json topics = nlohmann::ordered_json::array();
+      for (const auto& t : r.topics) topics.push_back(std::string(t.name));
+      out.push_back({{"name", std::string(r.name)},
+                     {"executables", exes},
+                     {"required", r.required},
+                     {"answers_ticks", r.answers_ticks},
+                     {"control_path", r.control_path},
+                     {"meaning", std::string(r.meaning)},
+                     {"sections", sections},
+                     {"writes", topics}});
     }
+    if (json) std::cout << out.dump(1) << "\n";
     return 0;
   }
   if (argc >= 2 && std::string(argv[1]) == "derive") return derive(argc, argv);

@@ -5,19 +5,49 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <set>
 #include <sstream>
 
 #include "uav/math.hpp"
+#include "uav/roles.hpp"
 #include "uav/topic_table.hpp"
 
 namespace uav {
+
+Schema person_schema(TargetConfig& c, const std::string& section) {
+  Schema s(section);
+  s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
+           "its tick rate: 0 is run.rate_hz; else run.rate_hz must be a multiple of it");
+  s.choice("type", &c.kind,
+           {{"line", TargetKind::kLine},
+            {"sine", TargetKind::kSine},
+            {"planner", TargetKind::kPlanner}},
+           "scripted line or sine, or the OMPL RRT-Connect planner")
+      .vector("start", &c.start_m, -1e4, 1e4, "m", "start point, world frame")
+      .number("heading", &c.heading_rad, -math::kPi, math::kPi, "rad",
+              "line/sine: direction of travel")
+      .number("speed", &c.speed_mps, 0.0, 5.0, "m/s", "walking speed along the path")
+      .number("amplitude", &c.amplitude_m, 0.0, 20.0, "m", "sine: lateral amplitude")
+      .number("wavelength", &c.wavelength_m, 0.5, 1000.0, "m", "sine: length of one period")
+      .number("start_delay", &c.start_delay_s, 0.0, 600.0, "s", "stands still this long first")
+      .vector("goal", &c.goal_m, -1e4, 1e4, "m", "planner: goal point, world frame")
+      .integer("seed", &c.seed, 0, 4294967295.0, "planner: OMPL seed (report: 5678)")
+      .number("radius", &c.radius_m, 0.01, 5.0, "m", "planner: target's radius vs voxels")
+      .number("plan_time", &c.plan_time_s, 0.01, 600.0, "s", "planner: RRT-Connect time limit")
+      .number("bezier_strength", &c.bezier_strength, 0.0, 0.5, "",
+              "planner: quadratic Bezier corner strength (section 3.7)")
+      .vector("bounds", &c.bounds_m, -1e4, 1e4, "m", "planner: xmin, xmax, ymin, ymax")
+      .number("map_timeout", &c.map_timeout_s, 0.1, 600.0, "s",
+              "planner: waiting for world/octomap");
+  return s;
+}
+
 namespace {
 
 Schema run_schema(RunConfig& c) {
@@ -100,121 +130,6 @@ Schema vehicle_schema(VehicleConfig& c) {
   return s;
 }
 
-Schema target_schema(TargetConfig& c, const std::string& section = "target") {
-  Schema s(section);
-  s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
-           "its tick rate: 0 is run.rate_hz; else run.rate_hz must be a multiple of it");
-  s.choice("type", &c.kind,
-           {{"line", TargetKind::kLine},
-            {"sine", TargetKind::kSine},
-            {"planner", TargetKind::kPlanner}},
-           "scripted line or sine, or the OMPL RRT-Connect planner")
-      .vector("start", &c.start_m, -1e4, 1e4, "m", "start point, world frame")
-      .number("heading", &c.heading_rad, -math::kPi, math::kPi, "rad",
-              "line/sine: direction of travel")
-      .number("speed", &c.speed_mps, 0.0, 5.0, "m/s", "walking speed along the path")
-      .number("amplitude", &c.amplitude_m, 0.0, 20.0, "m", "sine: lateral amplitude")
-      .number("wavelength", &c.wavelength_m, 0.5, 1000.0, "m", "sine: length of one period")
-      .number("start_delay", &c.start_delay_s, 0.0, 600.0, "s", "stands still this long first")
-      .vector("goal", &c.goal_m, -1e4, 1e4, "m", "planner: goal point, world frame")
-      .integer("seed", &c.seed, 0, 4294967295.0, "planner: OMPL seed (report: 5678)")
-      .number("radius", &c.radius_m, 0.01, 5.0, "m", "planner: target's radius vs voxels")
-      .number("plan_time", &c.plan_time_s, 0.01, 600.0, "s", "planner: RRT-Connect time limit")
-      .number("bezier_strength", &c.bezier_strength, 0.0, 0.5, "",
-              "planner: quadratic Bezier corner strength (section 3.7)")
-      .vector("bounds", &c.bounds_m, -1e4, 1e4, "m", "planner: xmin, xmax, ymin, ymax")
-      .number("map_timeout", &c.map_timeout_s, 0.1, 600.0, "s",
-              "planner: waiting for world/octomap");
-  return s;
-}
-
-Schema controller_schema(ControllerConfig& c) {
-  Schema s("controller");
-  s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
-           "its tick rate: 0 is run.rate_hz; else run.rate_hz must be a multiple of it");
-  s.number("follow_distance", &c.follow_distance_m, 0.0, 20.0, "m",
-           "d_f: desired distance behind the target (section 2.6)")
-      .number("height", &c.height_m, 0.2, 50.0, "m", "h: height above the target's ground point")
-      .number("lateral_offset", &c.lateral_offset_m, -20.0, 20.0, "m",
-              "offset to the left (trail: of the walked path there)")
-      .choice("setpoint", &c.setpoint,
-              {{"heading", ControllerConfig::Setpoint::kHeading},
-               {"trail", ControllerConfig::Setpoint::kTrail}},
-              "heading: d_f behind along the target's heading (report 2.6); trail: on the "
-              "target's walked path, d_f behind it")
-      .number("altitude_kp", &c.altitude_kp, 0.0, 1000.0, "1/s^2", "altitude proportional gain")
-      .number("altitude_ki", &c.altitude_ki, 0.0, 1000.0, "1/s^3", "altitude integral gain")
-      .number("altitude_kv", &c.altitude_kv, 0.0, 1000.0, "1/s", "vertical velocity feedback")
-      .number("altitude_integral_limit", &c.altitude_integral_limit, 0.0, 100.0, "m s",
-              "clamp of the altitude integral")
-      .number("position_kp", &c.position_kp, 0.0, 1000.0, "1/s^2", "horizontal position gain")
-      .number("position_kd", &c.position_kd, 0.0, 1000.0, "1/s", "horizontal velocity gain")
-      .flag("velocity_feedforward", &c.velocity_feedforward,
-            "feed the setpoint's velocity forward (the report's law has none)")
-      .number("max_tilt", &c.max_tilt_rad, 0.01, 1.2, "rad", "roll/pitch command saturation")
-      .number("attitude_kp", &c.attitude_kp, 0.0, 1e5, "1/s^2", "roll/pitch proportional gain")
-      .number("attitude_kd", &c.attitude_kd, 0.0, 1e4, "1/s", "roll/pitch rate damping")
-      .number("yaw_kp", &c.yaw_kp, 0.0, 1e4, "1/s^2", "heading proportional gain")
-      .number("yaw_kd", &c.yaw_kd, 0.0, 1e4, "1/s", "yaw rate damping")
-      .number("max_yaw_accel", &c.max_yaw_accel, 0.1, 1e4, "rad/s^2", "yaw command clamp")
-      .number("tracking_attenuation", &c.tracking_attenuation, 0.0, 1.0, "",
-              "k_w: tracking scaled by (1 - k_w w) (section 4.5)")
-      .number("avoidance_accel_gain", &c.avoidance_accel_gain, 0.0, 100.0, "m/s^2",
-              "acceleration per unit of avoidance force")
-      .number("target_timeout", &c.target_timeout_s, 0.001, 60.0, "s",
-              "failsafe: no target sample for this long = target lost")
-      .number("predict", &c.predict_s, 0.0, 60.0, "s",
-              "failsafe T1: follow the lost target's predicted motion this long")
-      .number("hold", &c.hold_s, 0.0, 600.0, "s", "failsafe T2: then hold position this long")
-      .number("land_speed", &c.land_speed_mps, 0.05, 5.0, "m/s", "failsafe: then land at this")
-      .number("sensing_timeout", &c.sensing_timeout_s, 0.001, 60.0, "s",
-              "failsafe: avoidance or beams older than this = blind, hold position")
-      .number("resume", &c.resume_s, 0.0, 10.0, "s",
-              "failsafe: setpoint blend time on every change of stage");
-  return s;
-}
-
-Schema sensors_schema(SensorsConfig& c) {
-  Schema s("sensors");
-  s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
-           "its tick rate: 0 is run.rate_hz; else run.rate_hz must be a multiple of it");
-  s.number("range", &c.range_m, 0.05, 50.0, "m", "d0: beam range")
-      .number("self_radius", &c.self_radius_m, 0.0, 5.0, "m",
-              "voxels closer than this to the centre are the vehicle itself (self-filter)")
-      .number("noise_range_sigma", &c.noise_range_sigma_m, 0.0, 5.0, "m", "range noise sigma")
-      .number("noise_dropout", &c.noise_dropout, 0.0, 1.0, "",
-              "probability a beam drops out (tof: at the full range, less nearer)")
-      .flag("tof", &c.tof,
-            "time-of-flight model: signal fail grows with range^2, sigma fail beyond 3 sigma")
-      .number("beam_fov_rad", &c.beam_fov_rad, 0.0, 0.78, "rad",
-              "a beam's horizontal field of view (0: a single ray; VL53L1X: 0.47)")
-      .integer("beam_rays", &c.beam_rays, 2, 33, "rays across a beam's field of view")
-      .integer("noise_seed", &c.noise_seed, 0, 4294967295.0, "seed of the sensor noise")
-      .flag("imu", &c.imu, "an IMU on sensors/imu, every sensors tick")
-      .number("imu_gyro_noise_density", &c.imu_gyro_noise_density, 0.0, 1.0, "rad/s/sqrt(Hz)",
-              "gyro white noise")
-      .number("imu_gyro_random_walk", &c.imu_gyro_random_walk, 0.0, 1.0, "rad/s^2/sqrt(Hz)",
-              "gyro bias random walk")
-      .number("imu_gyro_bias_sigma", &c.imu_gyro_bias_sigma, 0.0, 1.0, "rad/s",
-              "gyro turn-on bias, per axis")
-      .number("imu_accel_noise_density", &c.imu_accel_noise_density, 0.0, 10.0, "m/s^2/sqrt(Hz)",
-              "accelerometer white noise")
-      .number("imu_accel_random_walk", &c.imu_accel_random_walk, 0.0, 10.0, "m/s^3/sqrt(Hz)",
-              "accelerometer bias random walk")
-      .number("imu_accel_bias_sigma", &c.imu_accel_bias_sigma, 0.0, 10.0, "m/s^2",
-              "accelerometer turn-on bias, per axis")
-      .number("position_rate_hz", &c.position_rate_hz, 0.0, 1000.0, "Hz",
-              "position fix on sensors/position (0: none); the sensors' rate must be a multiple")
-      .vector("position_sigma_m", &c.position_sigma_m, 0.0, 100.0, "m",
-              "position fix noise per world axis")
-      .number("position_latency_s", &c.position_latency_s, 0.0, 2.0, "s",
-              "a fix is measured this long before the tick that delivers it")
-      .number("altimeter_rate_hz", &c.altimeter_rate_hz, 0.0, 1000.0, "Hz",
-              "altimeter on sensors/altimeter (0: none); the sensors' rate must be a multiple")
-      .number("altimeter_sigma_m", &c.altimeter_sigma_m, 0.0, 100.0, "m", "altimeter noise");
-  return s;
-}
-
 Schema wind_schema(WindConfig& c) {
   Schema s("wind");
   s.vector("mean_mps", &c.mean_mps, -50.0, 50.0, "m/s", "constant wind, world frame")
@@ -225,111 +140,6 @@ Schema wind_schema(WindConfig& c) {
       .number("length_vertical_m", &c.length_vertical_m, 0.1, 2000.0, "m",
               "Dryden length scale L_w")
       .integer("seed", &c.seed, 0, 4294967295.0, "seed of the gusts");
-  return s;
-}
-
-Schema detector_schema(DetectorConfig& c) {
-  Schema s("detector");
-  s.number("rate_hz", &c.rate_hz, 0.1, 1000.0, "Hz",
-           "frames per second; run.rate_hz must be a multiple")
-      .number("fov_horizontal_rad", &c.fov_horizontal_rad, 0.01, 3.1, "rad",
-              "field of view, full horizontal angle")
-      .number("fov_vertical_rad", &c.fov_vertical_rad, 0.01, 3.1, "rad",
-              "field of view, full vertical angle")
-      .number("camera_pitch_rad", &c.camera_pitch_rad, -1.5, 1.5, "rad",
-              "optical axis below the body x axis")
-      .number("range_m", &c.range_m, 0.1, 1000.0, "m", "nothing farther is seen")
-      .number("latency_s", &c.latency_s, 0.0, 2.0, "s",
-              "a frame shows the world this long before it arrives")
-      .number("bearing_sigma_rad", &c.bearing_sigma_rad, 0.0, 1.0, "rad", "bearing noise")
-      .number("range_sigma_per_m", &c.range_sigma_per_m, 0.0, 1.0, "",
-              "range noise sigma per metre of range")
-      .number("detection_probability", &c.detection_probability, 0.0, 1.0, "",
-              "probability of seeing a visible person at zero range")
-      .number("detection_probability_far", &c.detection_probability_far, 0.0, 1.0, "",
-              "the same at range_m (linear between)")
-      .number("false_detections", &c.false_detections, 0.0, 10.0, "",
-              "expected false detections per frame")
-      .number("target_height_m", &c.target_height_m, 0.0, 3.0, "m",
-              "the point of the person the camera sees")
-      .integer("seed", &c.seed, 0, 4294967295.0, "seed of the detector's draws");
-  return s;
-}
-
-Schema tracker_schema(TrackerConfig& c) {
-  Schema s("tracker");
-  s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
-           "its tick rate: 0 is run.rate_hz; else run.rate_hz must be a multiple of it")
-      .number("acceleration_psd", &c.acceleration_psd, 1e-6, 1e3, "m^2/s^3",
-              "white acceleration of the person (constant-velocity model)")
-      .number("gate", &c.gate, 0.1, 1e6, "", "chi-square gate on a detection (2 dof)")
-      .number("lost_timeout_s", &c.lost_timeout_s, 0.01, 60.0, "s",
-              "no accepted detection for this long: the track is lost")
-      .number("reacquire_radius_m", &c.reacquire_radius_m, 0.01, 100.0, "m",
-              "lost: a detection this near the prediction restarts the track")
-      .number("initial_velocity_sigma_mps", &c.initial_velocity_sigma_mps, 1e-3, 100.0, "m/s",
-              "velocity uncertainty of a new track");
-  return s;
-}
-
-Schema estimator_schema(EstimatorConfig& c) {
-  Schema s("estimator");
-  s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
-           "its tick rate: 0 is run.rate_hz; must equal the sensors' rate (one IMU sample a step)")
-      .number("initial_position_sigma_m", &c.initial_position_sigma_m, 1e-4, 100.0, "m",
-              "initial position uncertainty, 1 sigma")
-      .number("initial_velocity_sigma_mps", &c.initial_velocity_sigma_mps, 1e-4, 100.0, "m/s",
-              "initial velocity uncertainty, 1 sigma")
-      .number("initial_attitude_sigma_rad", &c.initial_attitude_sigma_rad, 1e-5, 3.0, "rad",
-              "initial attitude uncertainty, 1 sigma")
-      .vector("initial_position_error_m", &c.initial_position_error_m, -100.0, 100.0, "m",
-              "the initial guess is the declared start plus this (convergence tests)")
-      .number("position_gate", &c.position_gate, 0.1, 1e6, "",
-              "chi-square gate on a fix's normalised innovation (3 dof)")
-      .number("altimeter_gate", &c.altimeter_gate, 0.1, 1e6, "",
-              "chi-square gate on an altimeter sample's normalised innovation (1 dof)")
-      .number("history_s", &c.history_s, 0.0, 5.0, "s",
-              "how far back a delayed measurement can be fused (rewound and replayed)");
-  return s;
-}
-
-Schema avoidance_schema(AvoidanceConfig& c) {
-  Schema s("avoidance");
-  s.number("rate_hz", &c.rate_hz, 0.0, 1000.0, "Hz",
-           "its tick rate: 0 is run.rate_hz; else run.rate_hz must be a multiple of it");
-  s.flag("enabled", &c.enabled, "false: the field outputs zero")
-      .choice("combine", &c.combine,
-              {{"closest", AvoidanceConfig::Combine::kClosest},
-               {"sum", AvoidanceConfig::Combine::kSum}},
-              "raw force from the closest hit (report section 4.6) or summed over all hits")
-      .number("repulsive_gain", &c.repulsive_gain, 0.0, 100.0, "", "k_rep (section 4.3)")
-      .number("vortex_gain", &c.vortex_gain, 0.0, 100.0, "", "k_vor (section 4.4)")
-      .number("influence", &c.influence_m, 0.05, 50.0, "m", "d0: field influence radius")
-      .number("drone_radius", &c.drone_radius_m, 0.0, 5.0, "m", "clearance adjustment")
-      .flag("shaping", &c.shaping,
-            "true: sigma(d)^3 with drone radius and d_min (4.3); false: the unbounded law of 4.1")
-      .number("min_distance", &c.min_distance_m, 0.0, 5.0, "m", "d_min: shaping lower bound")
-      .flag("smoothing", &c.smoothing, "exponential smoothing on (section 4.6)")
-      .number("smoothing_factor", &c.smoothing_factor, 0.0, 1.0, "", "alpha of the smoothing")
-      .flag("saturation", &c.saturation, "force saturation on")
-      .number("max_force", &c.max_force, 0.0, 100.0, "", "clamp on each force component")
-      .flag("damping", &c.damping, "velocity-projection damping on")
-      .number("damping_gain", &c.damping_gain, 0.0, 100.0, "", "damping along the obstacle")
-      .flag("blending", &c.blending, "continuous blending weight w on (section 4.5)")
-      .number("d_on", &c.d_on, 0.0, 50.0, "m", "activation distance")
-      .number("d_off", &c.d_off, 0.0, 50.0, "m", "deactivation distance (> d_on)")
-      .number("d_soft", &c.d_soft, 0.0, 50.0, "m", "soft entry band")
-      .flag("hysteresis", &c.hysteresis, "avoid-mode hysteresis on (section 4.6)")
-      .flag("moving_obstacles", &c.moving_obstacles,
-            "a moving obstacle's velocity turns the vortex behind it (report 6.2)")
-      .number("moving_lookahead_s", &c.moving_lookahead_s, 0.0, 10.0, "s",
-              "an approaching obstacle is felt as if this long nearer")
-      .number("moving_min_speed_mps", &c.moving_min_speed_mps, 0.0, 10.0, "m/s",
-              "slower obstacles count as static")
-      .flag("adaptive_influence", &c.adaptive_influence,
-            "doorways: d0 shrinks between opposite walls, no vortex there (report 6.2)")
-      .number("adaptive_margin_m", &c.adaptive_margin_m, 0.0, 5.0, "m",
-              "the shrunk d0 is the centred clearance plus this");
   return s;
 }
 
@@ -489,7 +299,7 @@ void load_vehicles(const YAML::Node& node, const std::string& file, Scenario& s)
                          "section's person (give it target: keys to change it)");
       }
       TargetConfig person = base;
-      if (own) target_schema(person, where + ".target").apply(v["target"], file);
+      if (own) person_schema(person, where + ".target").apply(v["target"], file);
       if (i == 0) {
         s.target = person;
       } else {
@@ -674,15 +484,6 @@ void check_consistency(const Scenario& s) {
                        std::to_string(kMaxMapFileBytes / (1024 * 1024)) + " MiB)");
     }
   }
-  if (s.avoidance.d_off <= s.avoidance.d_on) {
-    throw ParamError(f + ": avoidance.d_off = " + format_number(s.avoidance.d_off) +
-                     " must be greater than avoidance.d_on = " + format_number(s.avoidance.d_on));
-  }
-  if (s.avoidance.min_distance_m >= s.avoidance.influence_m) {
-    throw ParamError(
-        f + ": avoidance.min_distance = " + format_number(s.avoidance.min_distance_m) +
-        " must be less than avoidance.influence = " + format_number(s.avoidance.influence_m));
-  }
   for (std::size_t i = 0; i < s.people_count(); ++i) {
     const auto& b = s.person(i).bounds_m;
     if (b[0] >= b[1] || b[2] >= b[3]) {
@@ -728,8 +529,8 @@ void check_consistency(const Scenario& s) {
                      " (the metrics skip the first settle_s: nothing would be measured)");
   }
   // Multi-rate: each service steps every period_ticks ticks, a whole number.
-  for (const char* role :
-       {"sensors", "target", "avoidance", "controller", "estimator", "detector", "tracker"}) {
+  for (const roles::Role& r : roles::all()) {
+    const std::string role(r.name);
     const double rate = s.rate_hz(role);
     const double ratio = s.run.rate_hz / rate;
     if (std::abs(ratio - std::round(ratio)) > 1e-9 || ratio < 1.0) {
@@ -791,6 +592,12 @@ void check_consistency(const Scenario& s) {
       throw ParamError(f + ": target.type = planner needs the map: add services.sensors");
     }
   }
+  // Each role's own checks across its section's keys.
+  for (const roles::Role& r : roles::all()) {
+    for (const roles::Section& section : r.sections) {
+      if (section.check) section.check(s);
+    }
+  }
 }
 
 }  // namespace
@@ -799,13 +606,11 @@ std::int64_t RunConfig::ticks() const { return std::llround(duration_s * rate_hz
 
 double Scenario::rate_hz(const std::string& role) const {
   double rate = 0.0;
-  if (role == "sensors") rate = sensors.rate_hz;
-  if (role == "target") rate = target.rate_hz;
-  if (role == "avoidance") rate = avoidance.rate_hz;
-  if (role == "controller") rate = controller.rate_hz;
-  if (role == "estimator") rate = estimator.rate_hz;
-  if (role == "detector") rate = detector.rate_hz;
-  if (role == "tracker") rate = tracker.rate_hz;
+  if (const roles::Role* r = roles::find(role)) {
+    for (const roles::Section& section : r->sections) {
+      if (section.rate_hz) rate = section.rate_hz(*this);
+    }
+  }
   return rate > 0.0 ? rate : run.rate_hz;
 }
 
@@ -822,14 +627,10 @@ void Scenario::emit(ValueSink& sink) const {
   };
   section(run_schema(c.run));
   section(vehicle_schema(c.vehicle));
-  section(target_schema(c.target));
-  section(controller_schema(c.controller));
-  section(sensors_schema(c.sensors));
-  section(avoidance_schema(c.avoidance));
+  for (const roles::Role& r : roles::all()) {
+    for (const roles::Section& role_section : r.sections) section(role_section.schema(c));
+  }
   section(wind_schema(c.wind));
-  section(estimator_schema(c.estimator));
-  section(detector_schema(c.detector));
-  section(tracker_schema(c.tracker));
   sink.open_map("world");
   world_schema(c.world).emit(sink);
   sink.open_list("obstacles");
@@ -870,7 +671,7 @@ void Scenario::emit(ValueSink& sink) const {
   for (std::size_t p = 0; p < c.people_count(); ++p) {
     TargetConfig person = c.person(p);
     sink.open_map("");
-    target_schema(person, "people").emit(sink);
+    person_schema(person, "people").emit(sink);
     sink.close();
   }
   sink.close();
@@ -881,8 +682,8 @@ std::vector<std::string> Scenario::warnings() const {
   if (wind.enabled() && !vehicle.feels_air()) {
     out.push_back(file + ": the wind section sets wind.mean_mps = [" +
                   format_number(wind.mean_mps[0]) + ", " + format_number(wind.mean_mps[1]) + ", " +
-                  format_number(wind.mean_mps[2]) + "] and wind.gust_sigma_mps = " +
-                  format_number(wind.gust_sigma_mps) +
+                  format_number(wind.mean_mps[2]) +
+                  "] and wind.gust_sigma_mps = " + format_number(wind.gust_sigma_mps) +
                   ", but the vehicle has no term the air acts through (vehicle.drag_quadratic, "
                   "drag_linear, rotor_drag_kd, rotor_drag_kz, translational_lift_kh and "
                   "flapping_moment_kflap are all 0): the wind changes nothing (set them, or "
@@ -995,9 +796,12 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
   Scenario s;
   s.file = file;
   s.run.name = stem_of(file);
-  const std::set<std::string> sections = {
-      "run",       "vehicle",  "target",  "controller", "sensors",  "avoidance", "wind",
-      "estimator", "detector", "tracker", "world",      "services", "vehicles"};
+  // The sections of no role, and each role's (uav/roles.hpp).
+  std::vector<std::string> sections = {"run", "vehicle"};
+  for (const roles::Role& r : roles::all()) {
+    for (const roles::Section& section : r.sections) sections.emplace_back(section.name);
+  }
+  for (const char* other : {"wind", "world", "services", "vehicles"}) sections.emplace_back(other);
   std::map<std::string, int> seen;  // section -> line, to refuse a section given twice
   for (const auto& kv : root) {
     if (!kv.first.IsScalar()) throw ParamError(file + ": a section name must be a name");
@@ -1007,10 +811,11 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
       throw ParamError(file + ":" + std::to_string(line) + ": " + key +
                        ": duplicate section (first at line " + std::to_string(first->second) + ")");
     }
-    if (!sections.count(key)) {
+    if (std::find(sections.begin(), sections.end(), key) == sections.end()) {
+      std::string known;
+      for (const std::string& k : sections) known += (known.empty() ? "" : ", ") + k;
       throw ParamError(file + ":" + std::to_string(kv.first.Mark().line + 1) + ": " + key +
-                       ": unknown section (sections: run, vehicle, target, controller, sensors, "
-                       "avoidance, wind, estimator, detector, tracker, world, services, vehicles)");
+                       ": unknown section (sections: " + known + ")");
     }
   }
   run_schema(s.run).apply(root["run"], file);
@@ -1021,14 +826,12 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
     s.vehicle.apply_preset(probe.preset);
     vehicle_schema(s.vehicle).apply(root["vehicle"], file);
   }
-  target_schema(s.target).apply(root["target"], file);
-  controller_schema(s.controller).apply(root["controller"], file);
-  sensors_schema(s.sensors).apply(root["sensors"], file);
-  avoidance_schema(s.avoidance).apply(root["avoidance"], file);
+  for (const roles::Role& r : roles::all()) {
+    for (const roles::Section& section : r.sections) {
+      section.schema(s).apply(root[std::string(section.name)], file);
+    }
+  }
   wind_schema(s.wind).apply(root["wind"], file);
-  estimator_schema(s.estimator).apply(root["estimator"], file);
-  detector_schema(s.detector).apply(root["detector"], file);
-  tracker_schema(s.tracker).apply(root["tracker"], file);
   load_world(root["world"], file, s.world);
   load_services(root["services"], file, s.services);
   load_vehicles(root["vehicles"], file, s);
@@ -1069,14 +872,10 @@ std::string describe_parameters() {
   std::string out;
   out += run_schema(s.run).describe();
   out += vehicle_schema(s.vehicle).describe();
-  out += target_schema(s.target).describe();
-  out += controller_schema(s.controller).describe();
-  out += sensors_schema(s.sensors).describe();
-  out += avoidance_schema(s.avoidance).describe();
+  for (const roles::Role& r : roles::all()) {
+    for (const roles::Section& section : r.sections) out += section.schema(s).describe();
+  }
   out += wind_schema(s.wind).describe();
-  out += estimator_schema(s.estimator).describe();
-  out += detector_schema(s.detector).describe();
-  out += tracker_schema(s.tracker).describe();
   out += world_schema(s.world).describe();
   return out;
 }

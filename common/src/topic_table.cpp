@@ -1,77 +1,36 @@
 #include "uav/topic_table.hpp"
 
+#include <algorithm>
 #include <stdexcept>
+
+#include "uav/roles.hpp"
 
 namespace uav::table {
 
 const std::vector<TopicRow>& topics() {
-  // clang-format off
-  static const std::vector<TopicRow> rows = {
-    {"sim/clock", "uav::msg::SimClock", "control", "control", "record", false,
-     "the tick: index, simulation time, mode; end_of_run closes the run"},
-    {"sim/end", "uav::msg::SimEnd", "latched", "latched", "record_latched", true,
-     "the end of the run, once (the services that need no per-tick clock read this)"},
-    {"vehicle/state", "uav::msg::VehicleState", "control", "control", "record", false,
-     "ground truth 12-state of the rigid body at the tick"},
-    {"sim/events", "uav::msg::SimEvent", "control", "control", "record", false,
-     "start, end, motors cut, faults; contacts (crash, touchdown) with what was hit, which, speed, "
-     "clearance and position as fields"},
-    // One ack topic per role that answers (ack_topic()): the permissions of DDS Security let a
-    // role write only its own, so no role can answer in another's name.
-    {"sim/ack/sensors", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
-     false, "the sensors' lockstep answers: tick -1 is ready, tick k is done"},
-    {"sim/ack/target", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
-     false, "the target's lockstep answers"},
-    {"sim/ack/avoidance", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
-     false, "the avoidance's lockstep answers"},
-    {"sim/ack/controller", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
-     false, "the controller's lockstep answers"},
-    {"sim/ack/estimator", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
-     false, "the estimator's readiness answer (its ticks are answered by vehicle/estimate)"},
-    {"sim/ack/detector", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
-     false, "the detector's readiness answer (its ticks are answered by sensors/detections)"},
-    {"sim/ack/tracker", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
-     false, "the tracker's readiness answer (its ticks are answered by target/estimate)"},
-    {"sim/ack/recorder", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
-     false, "the recorder's readiness answer (tick -1)"},
-    {"sim/ack/observer", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
-     false, "the observers' readiness answers (tick -1), each naming its observer"},
-    {"sim/hello", "uav::msg::ServiceHello", "lifecycle", "lifecycle", "lifecycle", true,
-     "a service's ports and type hashes; at the end, its sample counts"},
-    {"world/octomap", "uav::msg::OctomapMsg", "latched", "latched", "record_latched", true,
-     "the obstacle map (OctoMap binary)"},
-    {"sensors/proximity", "uav::msg::Proximity", "control", "watched", "record", false,
-     "the eight beams cast from the state of the tick"},
-    {"sensors/imu", "uav::msg::ImuSample", "control", "control", "record", false,
-     "IMU: mean specific force and body rate over the sensors step, with noise and bias"},
-    {"sensors/position", "uav::msg::PositionFix", "control", "control", "record", false,
-     "position fix at its own rate, with noise, carrying the time it was measured"},
-    {"sensors/altimeter", "uav::msg::AltimeterSample", "control", "control", "record", false,
-     "height above the ground at its own rate, with noise"},
-    {"world/wind", "uav::msg::WindState", "control", "control", "record", false,
-     "the wind the dynamics applies: mean plus Dryden gusts, world frame"},
-    {"vehicle/estimate", "uav::msg::VehicleEstimate", "control", "control", "record", false,
-     "the estimator's pose, velocity and covariance: what the controller flies on"},
-    {"sensors/detections", "uav::msg::TargetDetections", "control", "control", "record", false,
-     "the detector's frames: bearings and ranges of what it saw, never the truth"},
-    {"target/estimate", "uav::msg::TargetTrack", "control", "watched", "record", false,
-     "the tracker's person: what the controller follows when the run has a tracker"},
-    {"world/walkers", "uav::msg::WalkerStates", "control", "control", "record", false,
-     "the moving obstacles at the tick"},
-    {"target/path", "uav::msg::TargetPath", "latched", "latched", "record_latched", true,
-     "the path the person walks"},
-    {"target/state", "uav::msg::TargetState", "control", "watched", "record", false,
-     "the person at the tick"},
-    {"avoidance/command", "uav::msg::AvoidanceCommand", "control", "watched", "record", false,
-     "the vortex field's force and its parts"},
-    {"control/motors", "uav::msg::MotorCommand", "control", "watched", "record", false,
-     "the four rotor thrusts"},
-    {"control/debug", "uav::msg::ControlDebug", "telemetry", "telemetry", "record", false,
-     "setpoint, errors, attitude commands, torques"},
-    {"control/status", "uav::msg::ControlStatus", "telemetry", "telemetry", "record", false,
-     "the failsafe stage and why"},
-  };
-  // clang-format on
+  // The rows of no role (every service's hello, the observers' acks), then each role's, in
+  // start order (uav/roles.hpp). Each ack topic is one role's: the permissions of DDS Security let
+  // a role write only its own, so no role can answer in another's name.
+  static const std::vector<TopicRow> rows = [] {
+    std::vector<TopicRow> out = {
+        {"sim/hello", "uav::msg::ServiceHello", "lifecycle", "lifecycle", "lifecycle", true,
+         "a service's ports and type hashes; at the end, its sample counts"},
+        roles::ack_row("sim/ack/observer",
+                       "the observers' readiness answers (tick -1), each naming its observer"),
+    };
+    for (const roles::Role& r : roles::all()) {
+      for (const TopicRow& t : r.topics) {
+        for (const TopicRow& seen : out) {
+          if (seen.name == t.name) {
+            throw std::logic_error("role " + std::string(r.name) + ": topic " +
+                                   std::string(t.name) + " is in the table already");
+          }
+        }
+        out.push_back(t);
+      }
+    }
+    return out;
+  }();
   return rows;
 }
 
@@ -114,23 +73,13 @@ std::string_view view_profile(const TopicRow& row) {
 }
 
 const std::vector<RoleRow>& roles() {
-  // clang-format off
-  static const std::vector<RoleRow> rows = {
-    {"recorder", "uav_recorder", "", false, false, "records every topic, computes metrics.json"},
-    {"sensors", "uav_sensors", "", false, true, "the OctoMap world and the eight proximity beams"},
-    {"target", "uav_target_scripted", "uav_target_planner", false, true,
-     "the walking person: scripted line or sine, or OMPL's RRT-Connect (uav_target_planner)"},
-    {"estimator", "uav_estimator", "uav_estimator_truth", false, true,
-     "error-state EKF over IMU, position fix and altimeter (uav_estimator_truth: the truth)"},
-    {"detector", "uav_detector", "", false, true,
-     "camera-like detector of the person: field of view, range, noise, occlusion"},
-    {"tracker", "uav_tracker", "", false, true,
-     "constant-velocity Kalman filter from detections to the person's track"},
-    {"avoidance", "uav_avoidance", "", false, true, "the vortex potential field and its heuristics"},
-    {"controller", "uav_controller", "", true, true, "cascaded follow controller and mixer"},
-    {"dynamics", "uav_dynamics", "", true, false, "Simbody rigid body; the lockstep master"},
-  };
-  // clang-format on
+  static const std::vector<RoleRow> rows = [] {
+    std::vector<RoleRow> out;
+    for (const roles::Role& r : roles::all()) {
+      out.push_back({r.name, r.executables.front(), r.required, r.answers_ticks, r.meaning});
+    }
+    return out;
+  }();
   return rows;
 }
 
@@ -142,15 +91,16 @@ const RoleRow* role(std::string_view name) {
 }
 
 bool is_our_executable(std::string_view role, std::string_view exe) {
-  const RoleRow* r = table::role(role);
-  return r != nullptr && !exe.empty() && (exe == r->executable || exe == r->others);
+  const roles::Role* r = roles::find(role);
+  if (r == nullptr || exe.empty()) return false;
+  return std::find(r->executables.begin(), r->executables.end(), exe) != r->executables.end();
 }
 
 std::string executables_of(std::string_view role) {
-  const RoleRow* r = table::role(role);
-  if (r == nullptr) return {};
-  std::string s(r->executable);
-  if (!r->others.empty()) s += ", " + std::string(r->others);
+  const roles::Role* r = roles::find(role);
+  std::string s;
+  if (r == nullptr) return s;
+  for (std::string_view e : r->executables) s += (s.empty() ? "" : ", ") + std::string(e);
   return s;
 }
 

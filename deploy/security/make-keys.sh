@@ -5,8 +5,6 @@
 # Only the run's identities are made here: the tests make their own (an intruder, a foreign CA).
 set -euo pipefail
 
-services=(dynamics sensors target estimator detector tracker avoidance controller recorder viewer)
-
 # Who may publish and subscribe what: each role's declared ports (EXE --ports), so the
 # permissions cannot drift from the services; every announcing service also has sim/hello. Only
 # the controller publishes control/motors, and each role only its own ack topic sim/ack/ROLE, so
@@ -17,20 +15,21 @@ bin="${UAV_BIN:-}"
 if [ -z "$bin" ]; then
   here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
   for candidate in "$here/../../build/bin" "$here/../../../bin"; do
-    if [ -x "$candidate/uav_dynamics" ]; then bin=$(cd "$candidate" && pwd); break; fi
+    if [ -x "$candidate/uav_scenario" ]; then bin=$(cd "$candidate" && pwd); break; fi
   done
 fi
-if [ ! -x "${bin:-.}/uav_dynamics" ]; then
+if [ ! -x "${bin:-.}/uav_scenario" ]; then
   echo "make-keys.sh: no uav-follow executables found (build first, or set UAV_BIN)" >&2
   exit 1
 fi
-declare -A executables=(
-  [dynamics]=uav_dynamics [sensors]=uav_sensors [target]="uav_target_scripted uav_target_planner"
-  [estimator]="uav_estimator uav_estimator_truth" [detector]=uav_detector [tracker]=uav_tracker
-  [avoidance]=uav_avoidance
-  [controller]=uav_controller [recorder]=uav_recorder
-  [viewer]=uav_viewer
-)
+# One identity per role of the registry (uav_scenario roles: name, ..., its executables), and
+# the live view's.
+declare -a services=()
+declare -A executables=()
+while IFS=$'\t' read -r role _ _ _ _ exes _; do
+  services+=("$role") executables[$role]="$exes"
+done < <("$bin/uav_scenario" roles)
+services+=(viewer) executables[viewer]=uav_viewer
 declare -A publish=() subscribe=()
 for role in "${services[@]}"; do
   pub="" sub=""

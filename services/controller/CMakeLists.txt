@@ -5,3 +5,6 @@ uav_add_service(controller SOURCES src/follow_controller.cpp src/step.cpp LINK u
 # The controller flying the rigid body, without DDS: recovery from a tumble, landing to idle.
 uav_add_unit_test(closed_loop_test ${PROJECT_SOURCE_DIR}/tests/unit/closed_loop_test.cpp
                   controller_lib dynamics_lib)
+
+# The role, declared once for the registry of roles (uav/roles.hpp).
+uav_add_role(controller src/role.cpp)

@@ -31,3 +31,6 @@ find_package(nlohmann_json 3 REQUIRED)
 uav_add_unit_test(rotorpy_test ${PROJECT_SOURCE_DIR}/tests/unit/rotorpy_test.cpp dynamics_lib)
 target_link_libraries(rotorpy_test PRIVATE nlohmann_json::nlohmann_json)
 target_compile_definitions(rotorpy_test PRIVATE UAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The role, declared once for the registry of roles (uav/roles.hpp).
+uav_add_role(dynamics src/role.cpp)

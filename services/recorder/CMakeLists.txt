@@ -5,3 +5,6 @@ target_link_libraries(recorder_lib PRIVATE nlohmann_json::nlohmann_json)
 target_link_libraries(recorder_service PRIVATE uav_world uav_mcap)
 # The tests read metrics.json as JSON.
 target_link_libraries(recorder_test PRIVATE nlohmann_json::nlohmann_json)
+
+# The role, declared once for the registry of roles (uav/roles.hpp).
+uav_add_role(recorder src/role.cpp)

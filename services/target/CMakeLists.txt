@@ -31,3 +31,6 @@ add_library(target_planner_service STATIC src/planner_service.cpp)
 target_compile_options(target_planner_service PRIVATE ${UAV_WARNINGS})
 target_link_libraries(target_planner_service PUBLIC planner_lib target_service uav_world)
 uav_service_executable(uav_target_planner uav::target planner_factory target_planner_service)
+
+# The role, declared once for the registry of roles (uav/roles.hpp).
+uav_add_role(target src/role.cpp)

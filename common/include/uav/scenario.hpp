@@ -3,6 +3,7 @@
 // the service libraries take these, never YAML or DDS types.
 #pragma once
 
+#include <any>
 #include <array>
 #include <cstdint>
 #include <map>
@@ -376,6 +377,9 @@ struct ServicesConfig {
 
 struct Scenario {
   std::string file;
+  // The built-in roles' sections stay typed members: other roles' steps, the cross-checks and the
+  // per-vehicle views below read them. Their declarations (Schema) are their roles'
+  // (services/ROLE/src/role.cpp, uav/roles.hpp).
   RunConfig run;
   VehicleConfig vehicle;
   TargetConfig target;
@@ -415,6 +419,22 @@ struct Scenario {
   }
   const TargetConfig& target_of(std::size_t i) const { return person(vehicle_spec(i).person); }
 
+  // The settings of a role section uav_core does not know (its role declares T and the Schema,
+  // uav/roles.hpp), kept type-erased: the stored T, made with its defaults on first use.
+  template <typename T>
+  T& config(const std::string& section) {
+    std::any& a = sections_[section];
+    if (!a.has_value()) a = T{};
+    return std::any_cast<T&>(a);
+  }
+  // ... read only: the defaults when the section was never loaded.
+  template <typename T>
+  const T& config(const std::string& section) const {
+    static const T defaults{};
+    const auto it = sections_.find(section);
+    return it == sections_.end() ? defaults : std::any_cast<const T&>(it->second);
+  }
+
   // The tick rate of a role [Hz] (run.rate_hz unless its section sets rate_hz), and its period
   // in ticks: it steps at the ticks that are multiples of it.
   double rate_hz(const std::string& role) const;
@@ -435,7 +455,12 @@ struct Scenario {
 
  private:
   static Scenario parse_checked(const std::string& yaml_text, const std::string& file_label);
+  std::map<std::string, std::any> sections_;  // config<T>(): the sections of other roles
 };
+
+// The declaration of a person (the target section, a vehicle's own target: and the resolved
+// people), bound to `c`; errors name `section`.
+Schema person_schema(TargetConfig& c, const std::string& section);
 
 // Prints every declared parameter (key, default, range, unit, meaning) for --help output.
 std::string describe_parameters();

@@ -1,6 +1,7 @@
-// The one table of the system's topics and roles (docs/ARCHITECTURE.md is generated from it and
-// from the services' port declarations). DDS-free: the scenario loader, the tools and the docs
-// read it too.
+// The one table of the system's topics and roles, derived from the registry of roles
+// (uav/roles.hpp: each role declares its topics' rows in its own folder); docs/ARCHITECTURE.md is
+// generated from it and from the services' port declarations. DDS-free: the scenario loader, the
+// tools and the docs read it too.
 //  - A topic: its name, IDL type, the QoS profile (deploy/qos/profiles.xml) its writers and
 //    readers use in each time mode, the recorder's profile, and whether it is latched.
 //  - A role: a part of a run a scenario names in `services:`, with its default executable and
@@ -27,14 +28,13 @@ struct TopicRow {
 
 struct RoleRow {
   std::string_view name;        // the key under `services:`
-  std::string_view executable;  // the default executable
-  std::string_view others;      // other executables of this project for the role ("" if none)
+  std::string_view executable;  // the default executable (others: roles::find(name))
   bool required;                // every run names it
   bool answers_ticks;           // answers every lockstep tick (by an output, or on its ack topic)
   std::string_view meaning;
 };
 
-// Every topic, in the order of the docs.
+// Every topic, in the order of the docs: sim/hello, sim/ack/observer, then each role's.
 const std::vector<TopicRow>& topics();
 // The row of `name`; throws std::out_of_range naming it.
 const TopicRow& topic(std::string_view name);

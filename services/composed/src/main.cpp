@@ -13,37 +13,10 @@
 #include "uav/service.hpp"
 #include "uav/topic_table.hpp"
 
-namespace uav {
-namespace dynamics {
-service::Factory factory();
-}
-namespace sensors {
-service::Factory factory();
-}
-namespace target {
-service::Factory scripted_factory();
-service::Factory planner_factory();
-}  // namespace target
-namespace avoidance {
-service::Factory factory();
-}
-namespace controller {
-service::Factory factory();
-}
-namespace recorder {
-service::Factory factory();
-}
-namespace estimator {
-service::Factory factory();
-service::Factory truth_factory();
-}  // namespace estimator
-namespace detector {
-service::Factory factory();
-}
-namespace tracker {
-service::Factory factory();
-}
-}  // namespace uav
+namespace uav::composed {
+// Every service executable of the build, generated from uav_service_executable (CMakeLists.txt).
+std::vector<service::Factory> hosted();
+}  // namespace uav::composed
 
 namespace {
 
@@ -54,13 +27,7 @@ const char* kAbout =
     "(UAV_IN_PROCESS=dds: every topic over DDS); otherwise every topic goes over DDS.\n"
     "It plays every role of the scenario whose executable it can host, or those of --roles.\n";
 
-std::vector<uav::service::Factory> hosted() {
-  return {
-      uav::dynamics::factory(),       uav::sensors::factory(),   uav::target::scripted_factory(),
-      uav::target::planner_factory(), uav::avoidance::factory(), uav::controller::factory(),
-      uav::recorder::factory(),       uav::estimator::factory(), uav::estimator::truth_factory(),
-      uav::detector::factory(),       uav::tracker::factory()};
-}
+using uav::composed::hosted;
 
 std::string basename(const std::string& path) { return path.substr(path.find_last_of('/') + 1); }
 
