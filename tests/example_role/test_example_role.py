@@ -73,15 +73,17 @@ class ExampleRole(unittest.TestCase):
         scenario = with_example(os.path.join(work, "s.yaml"))
         out = os.path.join(work, "run")
         harness.run(scenario, out, *extra)
-        ticks = len(harness.rows(out, "sim_clock.csv"))
-        acks = [r for r in harness.rows(out, "sim_ack.csv") if r["service"] == "example"]
-        # tick -1 (ready) and every tick of the run
-        self.assertEqual(len(acks), ticks + 1 - 1 if ticks else 1, acks[-3:])
-        self.assertEqual(sorted(int(r["tick"]) for r in acks)[0], -1)
+        ticks = {int(r["tick"]) for r in harness.rows(out, "sim_clock.csv")
+                 if r["end_of_run"] == "0"}
+        self.assertEqual(len(ticks), 200)  # 2 s at 100 Hz
+        acks = [int(r["tick"]) for r in harness.rows(out, "sim_ack.csv")
+                if r["service"] == "example"]
+        # Its answers: ready (tick -1), then every tick of the run, once each, recorded.
+        self.assertEqual(sorted(acks), sorted(ticks | {-1}))
         info = subprocess.run([os.path.join(harness.BIN, "uav_mcap_info"),
                                os.path.join(out, "run.mcap")], check=True,
                               stdout=subprocess.PIPE, text=True).stdout
-        self.assertIn("sim/ack/example", info)
+        self.assertRegex(info, r"sim/ack/example \[cdr, schema uav::msg::LockstepAck\] 201 messages")
         return out
 
     def test_composed_run(self):

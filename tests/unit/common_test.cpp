@@ -13,6 +13,7 @@
 
 #include "uav/fatal.hpp"
 #include "uav/math.hpp"
+#include "uav/roles.hpp"
 #include "uav/scenario.hpp"
 #include "uav/topic_table.hpp"
 #include "uav/walkers.hpp"
@@ -607,6 +608,48 @@ TEST(TopicTable, EveryTopicHasKnownProfilesAndEveryRoleADefault) {
   for (const auto& r : table::roles()) EXPECT_FALSE(r.executable.empty()) << r.name;
   EXPECT_TRUE(table::is_observer("observer/cyclone"));
   EXPECT_FALSE(table::is_observer("target"));
+}
+
+// The registry of roles (uav/roles.hpp) is where the topic table and the sections come from.
+TEST(Roles, EachRoleAnswersOnlyOnItsOwnAckTopicAndOwnsItsSection) {
+  // GIVEN every registered role
+  ASSERT_FALSE(roles::all().empty());
+  int previous = std::numeric_limits<int>::min();
+  for (const roles::Role& r : roles::all()) {
+    // THEN they are in start order, the master (dynamics) last: the others must be listening
+    EXPECT_LE(previous, r.start_order) << r.name;
+    previous = r.start_order;
+    // AND each writes, of the ack topics, only its own sim/ack/ROLE (the master has none)
+    for (const table::TopicRow& t : r.topics) {
+      if (t.type == table::kAckType) EXPECT_EQ(t.name, table::ack_topic(r.name)) << r.name;
+      EXPECT_EQ(&table::topic(t.name), &table::topic(t.name));  // in the table
+    }
+    // AND its section is found by name, and a scenario's rate for the role is its rate key's
+    for (const roles::Section& section : r.sections) {
+      EXPECT_EQ(roles::section(section.name), &section);
+    }
+    EXPECT_EQ(roles::find(r.name), &r);
+  }
+  EXPECT_EQ(roles::all().back().name, "dynamics");
+  EXPECT_EQ(roles::find("no_such_role"), nullptr);
+  Scenario s = Scenario::parse(
+      "run: {rate_hz: 100}\ncontroller: {rate_hz: 50}\n"
+      "services: {controller: uav_controller, dynamics: uav_dynamics}\n",
+      "rates.yaml");
+  EXPECT_EQ(s.rate_hz("controller"), 50.0);
+  EXPECT_EQ(s.rate_hz("avoidance"), 100.0);
+  // AND an unknown section's error lists every registered section
+  try {
+    Scenario::parse("controler: {}\n", "typo.yaml");
+    ADD_FAILURE() << "an unknown section was accepted";
+  } catch (const ParamError& e) {
+    for (const roles::Role& r : roles::all()) {
+      for (const roles::Section& section : r.sections) {
+        EXPECT_NE(std::string(e.what()).find(std::string(section.name)), std::string::npos)
+            << e.what();
+      }
+    }
+  }
 }
 
 // A program that fails says why, whichever thread failed (uav/fatal.hpp).

@@ -39,6 +39,15 @@ struct Section {
   std::function<void(const Scenario&)> check;
 };
 
+// The section `name` of a built-in role, kept in the typed member `member` of Scenario and
+// declared by `schema`; its rate key is the config's rate_hz.
+template <typename Config, typename Member>
+Section typed_section(std::string_view name, Member member, Schema (*schema)(Config&),
+                      std::function<void(const Scenario&)> check = nullptr) {
+  return {name, [member, schema](Scenario& s) { return schema(s.*member); },
+          [member](const Scenario& s) { return (s.*member).rate_hz; }, std::move(check)};
+}
+
 struct Role {
   std::string_view name;                      // the key under `services:`, e.g. "sensors"
   std::vector<std::string_view> executables;  // this project's executables for it; first: default

@@ -69,14 +69,12 @@ roles::Role role() {
   r.control_path = true;
   r.start_order = 70;
   r.meaning = "the vortex potential field and its heuristics";
-  // clang-format off
   r.topics = {
-    roles::ack_row("sim/ack/avoidance", "the avoidance's lockstep answers"),
-    {"avoidance/command", "uav::msg::AvoidanceCommand", "control", "watched", "record", false, "the vortex field's force and its parts"},
+      roles::ack_row("sim/ack/avoidance", "the avoidance's lockstep answers"),
+      {"avoidance/command", "uav::msg::AvoidanceCommand", "control", "watched", "record", false,
+       "the vortex field's force and its parts"},
   };
-  // clang-format on
-  r.sections = {{"avoidance", [](Scenario& s) { return schema(s.avoidance); },
-                 [](const Scenario& s) { return s.avoidance.rate_hz; }, check}};
+  r.sections = {roles::typed_section("avoidance", &Scenario::avoidance, schema, check)};
   return r;
 }
 

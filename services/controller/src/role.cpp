@@ -63,16 +63,16 @@ roles::Role role() {
   r.control_path = true;
   r.start_order = 80;
   r.meaning = "cascaded follow controller and mixer";
-  // clang-format off
   r.topics = {
-    roles::ack_row("sim/ack/controller", "the controller's lockstep answers"),
-    {"control/motors", "uav::msg::MotorCommand", "control", "watched", "record", false, "the four rotor thrusts"},
-    {"control/debug", "uav::msg::ControlDebug", "telemetry", "telemetry", "record", false, "setpoint, errors, attitude commands, torques"},
-    {"control/status", "uav::msg::ControlStatus", "telemetry", "telemetry", "record", false, "the failsafe stage and why"},
+      roles::ack_row("sim/ack/controller", "the controller's lockstep answers"),
+      {"control/motors", "uav::msg::MotorCommand", "control", "watched", "record", false,
+       "the four rotor thrusts"},
+      {"control/debug", "uav::msg::ControlDebug", "telemetry", "telemetry", "record", false,
+       "setpoint, errors, attitude commands, torques"},
+      {"control/status", "uav::msg::ControlStatus", "telemetry", "telemetry", "record", false,
+       "the failsafe stage and why"},
   };
-  // clang-format on
-  r.sections = {{"controller", [](Scenario& s) { return schema(s.controller); },
-                 [](const Scenario& s) { return s.controller.rate_hz; }, nullptr}};
+  r.sections = {roles::typed_section("controller", &Scenario::controller, schema)};
   return r;
 }
 

@@ -44,14 +44,14 @@ roles::Role role() {
   r.control_path = true;
   r.start_order = 50;
   r.meaning = "camera-like detector of the person: field of view, range, noise, occlusion";
-  // clang-format off
   r.topics = {
-    roles::ack_row("sim/ack/detector", "the detector's readiness answer (its ticks are answered by sensors/detections)"),
-    {"sensors/detections", "uav::msg::TargetDetections", "control", "control", "record", false, "the detector's frames: bearings and ranges of what it saw, never the truth"},
+      roles::ack_row(
+          "sim/ack/detector",
+          "the detector's readiness answer (its ticks are answered by sensors/detections)"),
+      {"sensors/detections", "uav::msg::TargetDetections", "control", "control", "record", false,
+       "the detector's frames: bearings and ranges of what it saw, never the truth"},
   };
-  // clang-format on
-  r.sections = {{"detector", [](Scenario& s) { return schema(s.detector); },
-                 [](const Scenario& s) { return s.detector.rate_hz; }, nullptr}};
+  r.sections = {roles::typed_section("detector", &Scenario::detector, schema)};
   return r;
 }
 

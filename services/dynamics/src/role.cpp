@@ -14,21 +14,20 @@ roles::Role role() {
   r.control_path = true;
   r.start_order = 90;
   r.meaning = "Simbody rigid body; the lockstep master";
-  // clang-format off
   r.topics = {
-    {"sim/clock", "uav::msg::SimClock", "control", "control", "record", false,
-     "the tick: index, simulation time, mode; end_of_run closes the run"},
-    {"sim/end", "uav::msg::SimEnd", "latched", "latched", "record_latched", true,
-     "the end of the run, once (the services that need no per-tick clock read this)"},
-    {"vehicle/state", "uav::msg::VehicleState", "control", "control", "record", false,
-     "ground truth 12-state of the rigid body at the tick"},
-    {"sim/events", "uav::msg::SimEvent", "control", "control", "record", false,
-     "start, end, motors cut, faults; contacts (crash, touchdown) with what was hit, which, speed, "
-     "clearance and position as fields"},
-    {"world/wind", "uav::msg::WindState", "control", "control", "record", false,
-     "the wind the dynamics applies: mean plus Dryden gusts, world frame"},
+      {"sim/clock", "uav::msg::SimClock", "control", "control", "record", false,
+       "the tick: index, simulation time, mode; end_of_run closes the run"},
+      {"sim/end", "uav::msg::SimEnd", "latched", "latched", "record_latched", true,
+       "the end of the run, once (the services that need no per-tick clock read this)"},
+      {"vehicle/state", "uav::msg::VehicleState", "control", "control", "record", false,
+       "ground truth 12-state of the rigid body at the tick"},
+      {"sim/events", "uav::msg::SimEvent", "control", "control", "record", false,
+       "start, end, motors cut, faults; contacts (crash, touchdown) with what was hit, which, "
+       "speed, "
+       "clearance and position as fields"},
+      {"world/wind", "uav::msg::WindState", "control", "control", "record", false,
+       "the wind the dynamics applies: mean plus Dryden gusts, world frame"},
   };
-  // clang-format on
   return r;
 }
 

@@ -38,14 +38,14 @@ roles::Role role() {
   r.start_order = 40;
   r.meaning =
       "error-state EKF over IMU, position fix and altimeter (uav_estimator_truth: the truth)";
-  // clang-format off
   r.topics = {
-    roles::ack_row("sim/ack/estimator", "the estimator's readiness answer (its ticks are answered by vehicle/estimate)"),
-    {"vehicle/estimate", "uav::msg::VehicleEstimate", "control", "control", "record", false, "the estimator's pose, velocity and covariance: what the controller flies on"},
+      roles::ack_row(
+          "sim/ack/estimator",
+          "the estimator's readiness answer (its ticks are answered by vehicle/estimate)"),
+      {"vehicle/estimate", "uav::msg::VehicleEstimate", "control", "control", "record", false,
+       "the estimator's pose, velocity and covariance: what the controller flies on"},
   };
-  // clang-format on
-  r.sections = {{"estimator", [](Scenario& s) { return schema(s.estimator); },
-                 [](const Scenario& s) { return s.estimator.rate_hz; }, nullptr}};
+  r.sections = {roles::typed_section("estimator", &Scenario::estimator, schema)};
   return r;
 }
 

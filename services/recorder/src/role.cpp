@@ -10,11 +10,9 @@ roles::Role role() {
   r.executables = {"uav_recorder"};
   r.start_order = 10;
   r.meaning = "records every topic, computes metrics.json";
-  // clang-format off
   r.topics = {
-    roles::ack_row("sim/ack/recorder", "the recorder's readiness answer (tick -1)"),
+      roles::ack_row("sim/ack/recorder", "the recorder's readiness answer (tick -1)"),
   };
-  // clang-format on
   return r;
 }
 

@@ -57,18 +57,21 @@ roles::Role role() {
   r.control_path = true;
   r.start_order = 20;
   r.meaning = "the OctoMap world and the eight proximity beams";
-  // clang-format off
   r.topics = {
-    roles::ack_row("sim/ack/sensors", "the sensors' lockstep answers: tick -1 is ready, tick k is done"),
-    {"world/octomap", "uav::msg::OctomapMsg", "latched", "latched", "record_latched", true, "the obstacle map (OctoMap binary)"},
-    {"sensors/proximity", "uav::msg::Proximity", "control", "watched", "record", false, "the eight beams cast from the state of the tick"},
-    {"sensors/imu", "uav::msg::ImuSample", "control", "control", "record", false, "IMU: mean specific force and body rate over the sensors step, with noise and bias"},
-    {"sensors/position", "uav::msg::PositionFix", "control", "control", "record", false, "position fix at its own rate, with noise, carrying the time it was measured"},
-    {"sensors/altimeter", "uav::msg::AltimeterSample", "control", "control", "record", false, "height above the ground at its own rate, with noise"},
+      roles::ack_row("sim/ack/sensors",
+                     "the sensors' lockstep answers: tick -1 is ready, tick k is done"),
+      {"world/octomap", "uav::msg::OctomapMsg", "latched", "latched", "record_latched", true,
+       "the obstacle map (OctoMap binary)"},
+      {"sensors/proximity", "uav::msg::Proximity", "control", "watched", "record", false,
+       "the eight beams cast from the state of the tick"},
+      {"sensors/imu", "uav::msg::ImuSample", "control", "control", "record", false,
+       "IMU: mean specific force and body rate over the sensors step, with noise and bias"},
+      {"sensors/position", "uav::msg::PositionFix", "control", "control", "record", false,
+       "position fix at its own rate, with noise, carrying the time it was measured"},
+      {"sensors/altimeter", "uav::msg::AltimeterSample", "control", "control", "record", false,
+       "height above the ground at its own rate, with noise"},
   };
-  // clang-format on
-  r.sections = {{"sensors", [](Scenario& s) { return schema(s.sensors); },
-                 [](const Scenario& s) { return s.sensors.rate_hz; }, nullptr}};
+  r.sections = {roles::typed_section("sensors", &Scenario::sensors, schema)};
   return r;
 }
 

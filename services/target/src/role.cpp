@@ -12,14 +12,15 @@ roles::Role role() {
   r.start_order = 30;
   r.meaning =
       "the walking person: scripted line or sine, or OMPL's RRT-Connect (uav_target_planner)";
-  // clang-format off
   r.topics = {
-    roles::ack_row("sim/ack/target", "the target's lockstep answers"),
-    {"world/walkers", "uav::msg::WalkerStates", "control", "control", "record", false, "the moving obstacles at the tick"},
-    {"target/path", "uav::msg::TargetPath", "latched", "latched", "record_latched", true, "the path the person walks"},
-    {"target/state", "uav::msg::TargetState", "control", "watched", "record", false, "the person at the tick"},
+      roles::ack_row("sim/ack/target", "the target's lockstep answers"),
+      {"world/walkers", "uav::msg::WalkerStates", "control", "control", "record", false,
+       "the moving obstacles at the tick"},
+      {"target/path", "uav::msg::TargetPath", "latched", "latched", "record_latched", true,
+       "the path the person walks"},
+      {"target/state", "uav::msg::TargetState", "control", "watched", "record", false,
+       "the person at the tick"},
   };
-  // clang-format on
   // A person's keys: the target section's, and a vehicle's own target: (scenario.cpp).
   r.sections = {{"target", [](Scenario& s) { return person_schema(s.target, "target"); },
                  [](const Scenario& s) { return s.target.rate_hz; }, nullptr}};

@@ -32,14 +32,13 @@ roles::Role role() {
   r.control_path = true;
   r.start_order = 60;
   r.meaning = "constant-velocity Kalman filter from detections to the person's track";
-  // clang-format off
   r.topics = {
-    roles::ack_row("sim/ack/tracker", "the tracker's readiness answer (its ticks are answered by target/estimate)"),
-    {"target/estimate", "uav::msg::TargetTrack", "control", "watched", "record", false, "the tracker's person: what the controller follows when the run has a tracker"},
+      roles::ack_row("sim/ack/tracker",
+                     "the tracker's readiness answer (its ticks are answered by target/estimate)"),
+      {"target/estimate", "uav::msg::TargetTrack", "control", "watched", "record", false,
+       "the tracker's person: what the controller follows when the run has a tracker"},
   };
-  // clang-format on
-  r.sections = {{"tracker", [](Scenario& s) { return schema(s.tracker); },
-                 [](const Scenario& s) { return s.tracker.rate_hz; }, nullptr}};
+  r.sections = {roles::typed_section("tracker", &Scenario::tracker, schema)};
   return r;
 }
 
