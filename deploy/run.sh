@@ -26,7 +26,7 @@ role_names() {  # the registry's roles (uav_scenario roles), for the help
   local scenario_tool="${bin:-$default_bin}/uav_scenario" names="" role
   [ -x "$scenario_tool" ] || { echo "those of uav_scenario roles (not built yet)"; return; }
   while IFS=$'\t' read -r role _; do names="${names:+$names, }$role"; done < <("$scenario_tool" roles)
-  fold -s -w 76 <<<"$names" | sed '2,$s/^/             /'
+  fold -s -w 76 <<<"$names" | sed -e 's/ $//' -e '2,$s/^/             /'
 }
 usage() {
   cat <<USAGE

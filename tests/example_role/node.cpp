@@ -17,16 +17,19 @@ class ExampleService final : public service::Service {
  public:
   explicit ExampleService(const ServiceOptions& o)
       : Service("example", o, service::Kind::kTicking) {}
-  ~ExampleService() override { std::cerr << "uav_example: airborne ticks " << airborne_ << "\n"; }
+  ~ExampleService() override {
+    if (steps_ > 0) std::cerr << "uav_example: airborne ticks " << airborne_ << "\n";
+  }
 
  private:
   void step(const service::TickInfo&) override {
     const ExampleConfig& c = scenario().config<ExampleConfig>("example");
+    ++steps_;
     if (state_ && state_->position_m()[2] > c.min_height_m) ++airborne_;
   }
   service::Input<msg::VehicleState>& state_ = input<msg::VehicleState>(
       service::Tick::kCurrent, service::Need::kRequired, "the vehicle's height");
-  long airborne_ = 0;
+  long steps_ = 0, airborne_ = 0;  // ticks stepped, and of them airborne
 };
 
 }  // namespace

@@ -39,7 +39,7 @@ class ExampleRole(unittest.TestCase):
         self.assertIn("example.min_height_m", tool("params"))
         helped = subprocess.run([harness.RUN_SH, "--help", "--bin", harness.BIN], check=True,
                                 stdout=subprocess.PIPE, text=True).stdout
-        self.assertRegex(helped, r"the roles: [^\n]*example")
+        self.assertRegex(helped, r"the roles: [a-z, \n]*\bexample\b")
         table = subprocess.run([os.path.join(harness.ROOT, "tools", "topic-table"), "--bin",
                                 harness.BIN, "--print"], check=True, stdout=subprocess.PIPE,
                                text=True).stdout
