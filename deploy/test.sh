@@ -16,6 +16,16 @@ cmake -S "$root" -B "$root/build" -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build "$root/build" -- -j"$jobs"
 (cd "$root/build" && ctest --output-on-failure -j"$jobs" --timeout 600 "$@")
 
+# The example role of tests/example_role (a role is its folder and one line) in a tree of its own:
+# the programs its test runs, every role's executable among them (uav_scenario roles).
+example="$root/build-example"
+cmake -S "$root" -B "$example" -G Ninja -DCMAKE_BUILD_TYPE=Release -DUAV_EXAMPLE_ROLE=ON >/dev/null
+cmake --build "$example" --target uav_scenario -- -j"$jobs"
+mapfile -t example_targets < <("$example/bin/uav_scenario" roles | cut -f6 | tr ' ' '\n')
+cmake --build "$example" --target "${example_targets[@]}" uav_composed uav_viewer uav_mcap_info \
+  -- -j"$jobs"
+(cd "$example" && ctest --output-on-failure --timeout 600 -R integration_example_role)
+
 cmake -S "$root" -B "$root/build-fuzz" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_CXX_COMPILER=clang++ -DUAV_FUZZ=ON >/dev/null
 cmake --build "$root/build-fuzz" --target fuzz_scenario fuzz_idl fuzz_viewer -- -j"$jobs"

@@ -215,7 +215,7 @@ int derive(int argc, char** argv) {
 
 int run(int argc, char** argv) {
   if (argc >= 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) {
-    std::cout << kUsage;
+    std::cout << kUsage << "Roles (uav_scenario roles): " << uav::table::role_list() << "\n";
     return 0;
   }
   if (argc == 2 && std::string(argv[1]) == "params") {

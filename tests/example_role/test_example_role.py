@@ -37,6 +37,7 @@ class ExampleRole(unittest.TestCase):
         topics = {t["name"]: t for t in json.loads(tool("topics", "--json"))}
         self.assertEqual(topics["sim/ack/example"]["type"], "uav::msg::LockstepAck")
         self.assertIn("example.min_height_m", tool("params"))
+        self.assertRegex(tool("--help"), r"Roles \(uav_scenario roles\): [a-z, ]*\bexample\b")
         helped = subprocess.run([harness.RUN_SH, "--help", "--bin", harness.BIN], check=True,
                                 stdout=subprocess.PIPE, text=True).stdout
         self.assertRegex(helped, r"the roles: [a-z, \n]*\bexample\b")
