@@ -24,11 +24,10 @@ MAX_RESTARTS = 3
 NEVER_RESTARTED = frozenset(("dynamics", "recorder", "composed"))
 
 # Realtime with UAV_SCHED=fifo: dynamics and the control path run under SCHED_FIFO, so other
-# work on the machine cannot hold a tick or a command back. The target (a person walking) and
-# the recorder (which may block on the disk) stay under the normal scheduler, as does a role not
-# named here.
-FIFO_ROLES = frozenset(("dynamics", "sensors", "estimator", "detector", "tracker", "avoidance",
-                        "controller", "composed"))
+# work on the machine cannot hold a tick or a command back. Which roles are on the control path
+# each role declares (the registry: uav_scenario roles, its last column); the composed process
+# carries them. The target (a person walking) and the recorder (which may block on the disk)
+# declare they are not, and stay under the normal scheduler.
 FIFO_PRIORITY = 10
 # The discovery server of --hosts, above the services (in both modes): see tools/launch.
 DISCOVERY_FIFO_PRIORITY = 11
@@ -70,9 +69,17 @@ def parse_sched(text):
     return sched
 
 
-def fifo(role, mode, sched):
-    """Whether ROLE runs under SCHED_FIFO (where the OS allows it) in a run of MODE."""
-    return mode == "realtime" and sched == "fifo" and role in FIFO_ROLES
+def fifo(role, mode, sched, control_path):
+    """Whether ROLE runs under SCHED_FIFO (where the OS allows it) in a run of MODE, the roles
+    on the control path being CONTROL_PATH (the composed process is, whatever it carries)."""
+    return mode == "realtime" and sched == "fifo" and (role in control_path or
+                                                       role == "composed")
+
+
+def control_path(role_rows):
+    """The roles on the control path, from the rows of uav_scenario roles (tab-separated: name,
+    executable, required, ticks, meaning, executables, "control" or "-")."""
+    return frozenset(r[0] for r in role_rows if len(r) > 6 and r[6] == "control")
 
 
 class RestartPolicy:

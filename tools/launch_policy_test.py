@@ -101,14 +101,21 @@ class Settings(unittest.TestCase):
         self.assertIn("UAV_SCHED=rr", str(e.exception))
 
     def test_fifo_for_dynamics_and_the_control_path_in_realtime_only(self):
-        for role in ("dynamics", "sensors", "estimator", "detector", "tracker", "avoidance",
-                     "controller", "composed"):
-            self.assertTrue(policy.fifo(role, "realtime", "fifo"), role)
-            self.assertFalse(policy.fifo(role, "lockstep", "fifo"), role)
-            self.assertFalse(policy.fifo(role, "realtime", "normal"), role)
+        # GIVEN the registry's rows: the roles declare whether they are on the control path
+        rows = [["dynamics", "uav_dynamics", "required", "-", "m", "uav_dynamics", "control"],
+                ["target", "uav_target_scripted", "optional", "ticks", "m", "x", "-"],
+                ["controller", "uav_controller", "required", "ticks", "m", "x", "control"],
+                ["recorder", "uav_recorder", "optional", "-", "m", "x", "-"],
+                ["short", "uav_short"]]  # a row without the column: not on the path
+        path = policy.control_path(rows)
+        self.assertEqual(path, frozenset(("dynamics", "controller")))
+        for role in ("dynamics", "controller", "composed"):
+            self.assertTrue(policy.fifo(role, "realtime", "fifo", path), role)
+            self.assertFalse(policy.fifo(role, "lockstep", "fifo", path), role)
+            self.assertFalse(policy.fifo(role, "realtime", "normal", path), role)
         # The person walking, the recorder (it may block on the disk), the viewer, a new role.
-        for role in ("target", "recorder", "viewer", "world"):
-            self.assertFalse(policy.fifo(role, "realtime", "fifo"), role)
+        for role in ("target", "recorder", "viewer", "short", "world"):
+            self.assertFalse(policy.fifo(role, "realtime", "fifo", path), role)
 
     def test_bad_mode_or_delay_is_refused(self):
         with self.assertRaises(ValueError):
