@@ -174,6 +174,24 @@ TEST(Streaming, ASampleLaterThanTheWindowIsCountedNotKept) {
   EXPECT_EQ(ticks.held(), 0u);
 }
 
+TEST(Streaming, InLockstepATickWaitsForEveryWrittenTopicHoweverLate) {
+  // GIVEN a run that writes topics 0 (the state) and 1 (a slow writer's), not topic 2
+  TickFrontier frontier(3);
+  frontier.written(1);
+  // WHEN the state is 500 ticks ahead and the slow topic has not come at all
+  for (std::int64_t k = 0; k <= 500; ++k) frontier.heard(0, k);
+  // THEN no tick is complete: a window would have dropped 300 of the slow topic's samples
+  EXPECT_FALSE(frontier.complete_through().has_value());
+  // WHEN the slow topic's tick 41 came: it came in its writer's order, so ticks 0..40 are in
+  frontier.heard(1, 41);
+  EXPECT_EQ(frontier.complete_through(), std::optional<std::int64_t>(40));
+  // and the topic nobody writes is never waited for; the frontier only moves forward
+  frontier.heard(1, 7);
+  EXPECT_EQ(frontier.complete_through(), std::optional<std::int64_t>(40));
+  frontier.heard(1, 600);
+  EXPECT_EQ(frontier.complete_through(), std::optional<std::int64_t>(499));
+}
+
 WriterCounts writer(const std::string& service, int number, bool reported,
                     std::map<std::string, std::uint64_t> written,
                     std::map<std::string, std::uint64_t> received,

@@ -176,8 +176,7 @@ TickRecord* TickAssembler::at(std::int64_t tick, double time_s) {
   return &r;
 }
 
-void TickAssembler::release(std::int64_t newest_vehicle_tick, const Sink& sink) {
-  const std::int64_t through = newest_vehicle_tick - window_;
+void TickAssembler::release_through(std::int64_t through, const Sink& sink) {
   while (!pending_.empty() && pending_.begin()->first <= through) {
     auto node = pending_.extract(pending_.begin());
     released_through_ = node.key();
@@ -193,6 +192,22 @@ void TickAssembler::release_all(const Sink& sink) {
     released_through_ = node.key();
     sink(node.mapped());
   }
+}
+
+void TickFrontier::heard(std::size_t topic, std::int64_t tick) {
+  std::optional<std::int64_t>& n = newest_.at(topic);
+  n = std::max(n.value_or(tick), tick);
+  written_[topic] = true;
+}
+
+std::optional<std::int64_t> TickFrontier::complete_through() const {
+  std::optional<std::int64_t> through;
+  for (std::size_t i = 0; i < newest_.size(); ++i) {
+    if (!written_[i]) continue;
+    if (!newest_[i]) return std::nullopt;
+    through = std::min(through.value_or(*newest_[i] - 1), *newest_[i] - 1);
+  }
+  return through;
 }
 
 bool known_hit(const std::string& hit) {
@@ -259,7 +274,7 @@ void RunMetrics::hand_on(std::optional<std::int64_t> through, const Sink& sink) 
       Slot& v = vehicles_[i];
       kept[i].reset();
       // Through `next` only: the record of tick `next`, if this vehicle has one.
-      v.ticks.release(*next + window_, [&](TickRecord& r) {
+      v.ticks.release_through(*next, [&](TickRecord& r) {
         if (sink) sink(i, r);
         v.metrics.add(r);
         kept[i] = r.vehicle;
@@ -270,10 +285,10 @@ void RunMetrics::hand_on(std::optional<std::int64_t> through, const Sink& sink) 
   }
 }
 
-void RunMetrics::release(std::int64_t newest_vehicle_tick, const Sink& sink) {
-  hand_on(newest_vehicle_tick - window_, sink);
+void RunMetrics::release_through(std::int64_t through, const Sink& sink) {
+  hand_on(through, sink);
   // A tick none of whose samples came is handed on as nothing: later samples of it are late.
-  for (Slot& v : vehicles_) v.ticks.release(newest_vehicle_tick, [](TickRecord&) {});
+  for (Slot& v : vehicles_) v.ticks.release_through(through, [](TickRecord&) {});
 }
 
 void RunMetrics::release_all(const Sink& sink) { hand_on(std::nullopt, sink); }

@@ -672,7 +672,7 @@ class Recorder final : public service::Service {
   }
   void take(const msg::VehicleState& m) {
     if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) r->vehicle = from_msg(m);
-    newest_state_tick_ = std::max(newest_state_tick_.value_or(m.tick()), m.tick());
+    heard(kStateTopic, m.tick());
     release_ticks();
   }
   // A crash is taken from the event's fields (the text is for people); one that hit something
@@ -730,13 +730,16 @@ class Recorder final : public service::Service {
   }
   void take(const msg::TargetState& m) {
     if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) r->target = from_msg(m);
+    heard(1, m.tick());
   }
   void take(const msg::ControlDebug& m) {
     if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) {
       r->tilt_saturated = m.tilt_saturated();
     }
+    heard(2, m.tick());
   }
   void take(const msg::VehicleEstimate& m) {
+    heard(3, m.tick());
     if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) {
       EstimateRecord e;
       e.vehicle = from_msg(m);
@@ -747,6 +750,7 @@ class Recorder final : public service::Service {
     }
   }
   void take(const msg::TargetTrack& m) {
+    heard(4, m.tick());
     if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) {
       TrackRecord t;
       t.initialised = m.initialised();
@@ -770,11 +774,12 @@ class Recorder final : public service::Service {
               table::ack_topic(service));
     }
     channel<msg::LockstepAck>().csv->flush();
-    // The ticks still held (the last kTickWindow, or all when the map never came).
+    // The ticks still held (the last few, or all when the map never came).
     metrics_.release_all([this](std::size_t vehicle, TickRecord& r) { complete(vehicle, r); });
     if (metrics_.late() > 0) {
-      std::cerr << "uav_recorder: warning: " << metrics_.late() << " sample(s) came more than "
-                << kTickWindow << " ticks after their tick and are not in metrics.json\n";
+      std::cerr << "uav_recorder: warning: " << metrics_.late()
+                << " sample(s) came after their tick was complete (realtime: more than "
+                << kTickWindow << " ticks after it) and are not in metrics.json\n";
     }
     if (metrics_.unknown() > 0) {
       std::cerr << "uav_recorder: warning: " << metrics_.unknown()
@@ -867,12 +872,39 @@ class Recorder final : public service::Service {
     }
     return *map_expected_;
   }
-  // Hands on the complete ticks (kTickWindow behind the newest vehicle/state of any vehicle),
-  // unless the map their clearance is measured against is still to come.
+  // A sample of kMetricTopics[i] came.
+  void heard(std::size_t i, std::int64_t tick) {
+    frontier_.heard(i, tick);
+    if (i == kStateTopic) newest_state_tick_ = std::max(newest_state_tick_.value_or(tick), tick);
+  }
+  // The metrics topics some service of the run writes, as the hellos say (asked again every
+  // kWrittenRefresh vehicle states: a hello is rare, peers() a copy).
+  void note_writers() {
+    if (refresh_written_-- > 0) return;
+    refresh_written_ = kWrittenRefresh;
+    for (const auto& [name, peer] : peers()) {
+      for (const service::Port& p : peer.ports) {
+        for (std::size_t t = 0; t < kMetricTopics.size(); ++t) {
+          if (p.writes && p.topic == kMetricTopics[t]) frontier_.written(t);
+        }
+      }
+    }
+  }
+  // Hands on the complete ticks, unless the map their clearance is measured against is still to
+  // come. In lockstep a tick is complete once every metrics topic the run writes has come past
+  // it: a topic's samples come in its writer's order, so none of that tick is still on its way,
+  // however slow any reader or writer was (late means wait, never drop). In realtime a writer
+  // may die and never come past a tick: a tick is complete kTickWindow behind the newest
+  // vehicle/state, and a sample later than that is late (counted, left out).
   void release_ticks() {
     if (!newest_state_tick_ || (!clearance_ && map_expected())) return;
-    metrics_.release(*newest_state_tick_,
-                     [this](std::size_t vehicle, TickRecord& r) { complete(vehicle, r); });
+    const auto sink = [this](std::size_t vehicle, TickRecord& r) { complete(vehicle, r); };
+    if (s_.run.mode == TimeMode::kRealtime) {
+      metrics_.release(*newest_state_tick_, sink);
+      return;
+    }
+    note_writers();
+    if (const auto through = frontier_.complete_through()) metrics_.release_through(*through, sink);
   }
   // One complete tick of vehicle `vehicle` (its index in the run): its ground-truth clearance
   // (vehicle.radius_m from the vehicle's surface to the nearest occupied voxel of the map, not
@@ -913,7 +945,14 @@ class Recorder final : public service::Service {
   // Per vehicle and tick, only the ticks not yet complete (about kTickWindow per vehicle); the
   // ground truth of those handed on goes to the accumulators and vehicle_clearance.csv.
   RunMetrics metrics_{metrics_vehicles(s_), s_.vehicle.radius_m, kTickWindow};
+  // The topics a tick's record is made of (TickRecord), and the newest tick of each that came.
+  static constexpr std::array<std::string_view, 5> kMetricTopics = {
+      "vehicle/state", "target/state", "control/debug", "vehicle/estimate", "target/estimate"};
+  static constexpr std::size_t kStateTopic = 0;
+  static constexpr int kWrittenRefresh = 1000;
+  TickFrontier frontier_{kMetricTopics.size()};
   std::optional<std::int64_t> newest_state_tick_;
+  int refresh_written_ = 0;
   std::unique_ptr<world::Clearance> clearance_;  // of the newest map
   std::optional<bool> map_expected_;
   Csv clearance_csv_{dir_ + "/vehicle_clearance.csv", "tick,time_s,clearance_m", keyed()};

@@ -231,7 +231,11 @@ class TickAssembler {
   // The record of `tick` to fill in; nullptr when that tick was handed on already.
   TickRecord* at(std::int64_t tick, double time_s);
   // Hands on every tick up to newest_vehicle_tick - window, in order.
-  void release(std::int64_t newest_vehicle_tick, const Sink& sink);
+  void release(std::int64_t newest_vehicle_tick, const Sink& sink) {
+    release_through(newest_vehicle_tick - window_, sink);
+  }
+  // Hands on every tick up to `through`, in order; a sample of one of them after this is late.
+  void release_through(std::int64_t through, const Sink& sink);
   // Hands on every tick still held (the end of the run).
   void release_all(const Sink& sink);
   std::uint64_t late() const { return late_; }
@@ -249,6 +253,25 @@ class TickAssembler {
   std::optional<std::int64_t> released_through_;  // every tick up to this was handed on
   std::optional<std::int64_t> last_tick_;
   std::uint64_t late_ = 0;
+};
+
+// Lockstep: how far every sample of a tick has come. Each topic a tick's record is made of comes
+// in its writer's order (reliable, keep-all), so once a sample of tick k+1 of a topic came, none
+// of tick k or before is still on its way. A tick is complete once every topic the run writes has
+// come past it; a topic the run does not write is not waited for.
+class TickFrontier {
+ public:
+  explicit TickFrontier(std::size_t topics) : newest_(topics), written_(topics, false) {}
+  // A sample of tick `tick` on topic `topic` came (so the run writes it).
+  void heard(std::size_t topic, std::int64_t tick);
+  // The run writes `topic` (a service's hello says so), whether or not a sample of it came yet.
+  void written(std::size_t topic) { written_.at(topic) = true; }
+  // Every tick up to this one is complete; unset while a topic the run writes has not come yet.
+  std::optional<std::int64_t> complete_through() const;
+
+ private:
+  std::vector<std::optional<std::int64_t>> newest_;
+  std::vector<bool> written_;
 };
 
 // The vehicles against each other, a tick at a time: add() the vehicles' states of each tick once,
@@ -291,8 +314,14 @@ class RunMetrics {
   // The record of vehicle `vehicle_id` at `tick` to fill in; nullptr when that tick was handed on
   // already (late()) or the run has no vehicle of that id (unknown()).
   TickRecord* at(std::uint32_t vehicle_id, std::int64_t tick, double time_s);
-  // Hands on every tick up to newest_vehicle_tick - window, in order.
-  void release(std::int64_t newest_vehicle_tick, const Sink& sink);
+  // Hands on every tick up to newest_vehicle_tick - window, in order (realtime: a sample later
+  // than that is late, and left out).
+  void release(std::int64_t newest_vehicle_tick, const Sink& sink) {
+    release_through(newest_vehicle_tick - window_, sink);
+  }
+  // Hands on every tick up to `through`, in order (lockstep: the caller knows that every sample
+  // of those ticks came).
+  void release_through(std::int64_t through, const Sink& sink);
   // Hands on every tick still held (the end of the run).
   void release_all(const Sink& sink);
   std::optional<std::size_t> index_of(std::uint32_t vehicle_id) const;
