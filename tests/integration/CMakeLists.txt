@@ -39,6 +39,7 @@ uav_add_integration_test(integration_team test_team.py)
 uav_add_integration_test(integration_hosts test_hosts.py)
 uav_add_integration_test(integration_floor test_floor.py)
 uav_add_integration_test(integration_viewer_limits test_viewer_limits.py)
+uav_add_integration_test(integration_stress test_stress.py)
 # A realtime flight with timing-sensitive delivery, like the viewer's: alone on the machine.
 set_tests_properties(integration_foxglove PROPERTIES RUN_SERIAL TRUE)
 
@@ -46,4 +47,5 @@ set_tests_properties(integration_foxglove PROPERTIES RUN_SERIAL TRUE)
 # test cannot starve them of the machine's two cores.
 set_tests_properties(integration_faults integration_viewer integration_security
                      integration_loaded integration_hosts integration_viewer_limits
+                     integration_stress
                      PROPERTIES RUN_SERIAL TRUE)

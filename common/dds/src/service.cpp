@@ -552,8 +552,18 @@ int Service::loop() {
 void Service::finish() {
   if (kind_ == Kind::kPassive) return;
   // Every matched reader acknowledges what each writer wrote before the counts are final, so the
-  // recorder has every sample once it reads "done".
-  for (auto& out : outputs_) out->flush(kind_ == Kind::kMaster ? 3.0 : 2.0);
+  // recorder has every sample once it reads "done". In realtime a reader that has not within 2 s
+  // (3 s for the master) is let go. In lockstep a reader may be far behind and alive (a recorder
+  // the machine starved for seconds: every sample it has not acknowledged dies with this
+  // writer), so a writer waits for it up to kLockstepFlushS, in slices, unless told to stop.
+  const double limit_s = lockstep() ? kLockstepFlushS : kind_ == Kind::kMaster ? 3.0 : 2.0;
+  const auto start = std::chrono::steady_clock::now();
+  for (auto& out : outputs_) {
+    while (!out->flush(kFlushSliceS) && !stopping() &&
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() <
+               limit_s) {
+    }
+  }
   announce(true);
   hello_writer_->flush(2.0);
 }

@@ -531,7 +531,11 @@ class Recorder final : public service::Service {
       return matched<msg::SimClock, msg::VehicleState, msg::TargetState, msg::MotorCommand,
                      msg::ControlDebug, msg::Proximity, msg::AvoidanceCommand>() == 0;
     };
-    if (!stopping()) wait([&] { return all_done() || others_gone(); }, 10.0);
+    // In lockstep the others wait for this recorder to have every sample before they say done
+    // (Service::finish): as long as they do, so does it.
+    const double limit_s =
+        s_.run.mode == TimeMode::kLockstep ? Service::kLockstepFlushS + 10.0 : 10.0;
+    if (!stopping()) wait([&] { return all_done() || others_gone(); }, limit_s);
     if (write_failure().empty()) {
       try {
         write_metrics();

@@ -438,6 +438,10 @@ class Service {
   // For loops.
   bool wait(const std::function<bool()>& pred, double timeout_s);
   bool stopping() const;
+  // How long a lockstep service waits at its end for its readers to acknowledge what it wrote,
+  // and the slice it waits in (a stop request ends the wait between slices).
+  static constexpr double kLockstepFlushS = 60.0;
+  static constexpr double kFlushSliceS = 0.25;
   bool ended() const { return end_tick_.load() >= 0; }  // the end-of-run marker arrived
   const Scenario& scenario() const { return options_.scenario; }
   // This service steps at the ticks that are multiples of this (its section's rate_hz).

@@ -1,0 +1,106 @@
+"""Lockstep under load: scenarios 3, 7 and 9 flown in separate processes with both cores
+saturated (stress-ng) and the recorder stopped (SIGSTOP) twice for 2 s each, as a starved
+process is, record every CSV and every metric (timing aside) byte for byte as the idle composed
+run does; and scenario 9 over two hosts under the same load, where the machine allows it. A slow
+or starved participant delays a lockstep run; it never changes or drops what it records."""
+import filecmp
+import json
+import os
+import signal
+import subprocess
+import threading
+import time
+import unittest
+
+import harness
+
+DURATION = "15"
+TIMING = ("wall_time_s", "real_time_factor", "service_time_us_per_tick")
+
+
+def csvs(d):
+    return sorted(f for f in os.listdir(d) if f.endswith(".csv"))
+
+
+def untimed(out):
+    m = harness.metrics(out)
+    for k in TIMING:
+        m.pop(k, None)
+    return json.dumps(m, sort_keys=True)
+
+
+def pause_recorder(out, pauses, seconds):
+    """Stops the run's recorder `pauses` times for `seconds` once the run flies; returns how
+    many pauses it made."""
+    done = []
+
+    def work():
+        pid = None
+        for _ in range(600):
+            p = subprocess.run(["pgrep", "-f", "uav_recorder.*" + out], stdout=subprocess.PIPE,
+                               text=True)
+            if p.stdout.split() and os.path.exists(os.path.join(out, "progress")):
+                pid = int(p.stdout.split()[0])
+                break
+            time.sleep(0.05)
+        if pid is None:
+            return
+        for _ in range(pauses):
+            time.sleep(0.3)
+            try:
+                os.kill(pid, signal.SIGSTOP)
+                time.sleep(seconds)
+                os.kill(pid, signal.SIGCONT)
+                done.append(1)
+            except ProcessLookupError:
+                return
+
+    t = threading.Thread(target=work, daemon=True)
+    t.start()
+    return t, done
+
+
+class Stress(unittest.TestCase):
+    def hog(self):
+        cores = os.cpu_count() or 2
+        h = subprocess.Popen(["stress-ng", "--cpu", str(cores), "--timeout", "300s", "--quiet"],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self.addCleanup(lambda: (h.kill(), h.wait()))
+
+    def same(self, a, b):
+        self.assertEqual(csvs(a), csvs(b))
+        _, mismatch, errors = filecmp.cmpfiles(a, b, csvs(a), shallow=False)
+        self.assertEqual((mismatch, errors), ([], []), "%s against %s" % (b, a))
+        self.assertEqual(untimed(a), untimed(b))
+        m = harness.metrics(b)
+        self.assertEqual(m["samples_lost_total"], 0, m["samples_lost"])
+
+    def test_loaded_and_starved_lockstep_records_what_an_idle_one_does(self):
+        work = harness.scratch("stress")
+        idle = {}
+        for name in ("scenario3_heuristics", "scenario7_crowd", "scenario9_team"):
+            idle[name] = os.path.join(work, name + "-idle")
+            harness.run(os.path.join(harness.SCENARIOS, name + ".yaml"), idle[name], "--composed",
+                        "--no-figures", "--duration", DURATION)
+        self.hog()
+        for name in idle:
+            out = os.path.join(work, name + "-loaded")
+            t, paused = pause_recorder(out, 2, 2.0)
+            harness.run(os.path.join(harness.SCENARIOS, name + ".yaml"), out, "--no-figures",
+                        "--duration", DURATION)
+            t.join(30)
+            print(name, "recorder paused", len(paused), "times; wall",
+                  harness.metrics(out)["wall_time_s"], "s")
+            self.assertGreaterEqual(len(paused), 1, "the run ended before the recorder was paused")
+            self.same(idle[name], out)
+        if os.geteuid() != 0:
+            self.skipTest("two hosts need network namespaces (root)")
+        out = os.path.join(work, "scenario9-hosts-loaded")
+        harness.run(os.path.join(harness.SCENARIOS, "scenario9_team.yaml"), out, "--no-figures",
+                    "--duration", DURATION, "--hosts",
+                    "sim=dynamics,sensors,target,recorder companion=controller,avoidance")
+        self.same(idle["scenario9_team"], out)
+
+
+if __name__ == "__main__":
+    unittest.main()
