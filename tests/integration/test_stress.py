@@ -101,6 +101,50 @@ class Stress(unittest.TestCase):
                     "sim=dynamics,sensors,target,recorder companion=controller,avoidance")
         self.same(idle["scenario9_team"], out)
 
+    def test_a_recorder_killed_mid_flight_leaves_all_but_the_last_second(self):
+        # GIVEN a realtime flight of scenario 1 (a chunk of run.mcap takes more than 8 s of it to
+        # fill) WHEN its recorder is killed (SIGKILL) 6 s in
+        work = harness.scratch("killrec")
+        out = os.path.join(work, "run")
+        scenario = harness.derived_scenario("scenario1_line", os.path.join(work, "s.yaml"),
+                                            [("mode: lockstep", "mode: realtime")])
+        killed = []
+
+        def kill():
+            for _ in range(600):
+                p = subprocess.run(["pgrep", "-f", "uav_recorder.*" + out],
+                                   stdout=subprocess.PIPE, text=True)
+                if p.stdout.split() and os.path.exists(os.path.join(out, "progress")):
+                    time.sleep(6.0)
+                    os.kill(int(p.stdout.split()[0]), signal.SIGKILL)
+                    killed.append(time.monotonic())
+                    return
+                time.sleep(0.05)
+
+        t = threading.Thread(target=kill, daemon=True)
+        t.start()
+        p = harness.run(scenario, out, "--no-figures", "--duration", "12", check=False)
+        t.join(30)
+        self.assertTrue(killed)
+        self.assertNotEqual(p.returncode, 0, "a run whose recorder died is no success")
+        # THEN every CSV holds whole rows only, up to at most a second before the kill
+        states = harness.rows(out, "vehicle_state.csv")
+        last_s = float(states[-1]["time_s"])
+        print("vehicle_state.csv ends at", last_s, "s")
+        self.assertGreater(last_s, 4.5)
+        for name in csvs(out):
+            with open(os.path.join(out, name)) as f:
+                text = f.read()
+            self.assertTrue(text.endswith("\n"), name)
+        # and run.mcap is readable (unfinished: no footer) through all but the last second
+        info = subprocess.run([os.path.join(harness.BIN, "uav_mcap_info"), os.path.join(out,
+                              "run.mcap")], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                              text=True).stdout
+        print(info[:400])
+        line = [ln for ln in info.splitlines() if ln.startswith("log time:")][0]
+        mcap_last_s = float(line.split("last")[1].split()[0])
+        self.assertGreater(mcap_last_s, last_s - 1.5, info)
+
 
 if __name__ == "__main__":
     unittest.main()

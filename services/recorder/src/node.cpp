@@ -68,23 +68,25 @@ class Csv {
         header_(keyed ? "vehicle_id," + header : std::move(header)),
         keyed_(keyed) {}
   // enabled = false (run.csv off): the file is never made and every row is dropped.
+  // Rows are kept here and handed to the file whole (unbuffered: one write of whole rows), at
+  // flush() or when kPending bytes wait, so a recorder killed at any moment leaves no row cut.
   void open(bool enabled = true) {
     off_ = !enabled;
     if (off_) return;
     errno = 0;
+    out_.rdbuf()->pubsetbuf(nullptr, 0);
     out_.open(path_);
     if (!out_) throw write_error(path_, "cannot open for writing");
-    out_ << header_ << "\n";
-    check();
+    pending_ = header_ + "\n";
+    write_pending();
   }
   template <typename... T>
   void row(const T&... values) {
     if (off_) return;
-    errno = 0;  // so the cause read after a failed write is that write's
     bool first = true;
-    ((out_ << (first ? "" : ",") << format(values), first = false), ...);
-    out_ << "\n";
-    check();
+    ((pending_ += (first ? "" : ","), pending_ += format(values), first = false), ...);
+    pending_ += '\n';
+    if (pending_.size() >= kPending) write_pending();
   }
   // A row of vehicle `vehicle_id`: the id first in a keyed file.
   template <typename... T>
@@ -102,6 +104,7 @@ class Csv {
   }
   void flush() {
     if (off_) return;
+    write_pending();
     errno = 0;
     out_.flush();
     check();
@@ -109,12 +112,21 @@ class Csv {
   // Flushes and closes: a file written once, at the end.
   void close() {
     if (off_) return;
+    write_pending();
     errno = 0;
     out_.close();
     check();
   }
 
  private:
+  static constexpr std::size_t kPending = 1 << 16;
+  void write_pending() {
+    if (pending_.empty()) return;
+    errno = 0;  // so the cause read after a failed write is that write's
+    out_.write(pending_.data(), static_cast<std::streamsize>(pending_.size()));
+    pending_.clear();
+    check();
+  }
   void check() const {
     if (!out_) throw write_error(path_);
   }
@@ -154,6 +166,7 @@ class Csv {
   std::string path_, header_;
   bool keyed_ = false;
   std::ofstream out_;
+  std::string pending_;  // whole rows not yet handed to the file
   bool off_ = false;
 };
 
@@ -558,14 +571,24 @@ class Recorder final : public service::Service {
     return ids;
   }
 
-  // Every 0.5 s: the CSVs to the operating system. run.mcap goes to it a chunk at a time as
-  // each fills (a flush would end a chunk: tiny chunks in a slow run), so a recorder killed
-  // mid-run leaves it readable up to its last complete chunk.
+  // Every 0.5 s: the CSVs to the operating system, whole rows. run.mcap goes to it a chunk at a
+  // time as each fills, and in realtime at least every kChunkWallS of wall time (a flush ends a
+  // chunk; a realtime chunk of one vehicle takes more than 8 s to fill), so a recorder killed
+  // mid-run leaves it readable up to its last complete chunk: in realtime, all but the last
+  // second. A lockstep run, fast, fills its chunks first.
   void flush() {
     std::lock_guard<std::mutex> lock(mutex_);
     for (Csv* c : csvs()) c->flush();
     if (clearance_open_) clearance_csv_.flush();
+    const auto now = std::chrono::steady_clock::now();
+    if (s_.run.mode == TimeMode::kRealtime && mcap_ &&
+        now - last_chunk_ >= std::chrono::duration<double>(kChunkWallS)) {
+      mcap_->flush();
+      last_chunk_ = now;
+    }
   }
+  static constexpr double kChunkWallS = 1.0;
+  std::chrono::steady_clock::time_point last_chunk_ = std::chrono::steady_clock::now();
   // A sample recorded, per topic and per writer incarnation (the origin of the job's sample).
   void count(const std::string& topic) {
     ++received_[topic];
