@@ -1,6 +1,6 @@
 # The data of the project in the build tree, laid out as in an install:
 #   <build>/share/uav-follow/{qos/profiles.xml, web/index.html, scenarios/*.yaml,
-#                             tools/{launch,launch_policy.py,plot,report,compare,sweep,worlds,
+#                             tools/{launch,launch_policy.py,plot,report,compare,sweep,worlds,soak,
 #                                    runplot.py,hosts.sh},
 #                             security/make-keys.sh}
 # next to <build>/bin, so an executable finds its data at <its directory>/../share/uav-follow/
@@ -26,6 +26,7 @@ set(UAV_DATA_FILES
   tools/launch tools PROGRAMS
   tools/launch_policy.py tools FILES
   tools/bench tools PROGRAMS
+  tools/soak tools PROGRAMS
   tools/check-bench tools PROGRAMS
   deploy/hosts.sh tools PROGRAMS
   deploy/security/make-keys.sh security PROGRAMS)
