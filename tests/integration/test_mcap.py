@@ -141,9 +141,9 @@ class Mcap(unittest.TestCase):
             print("range %s-%s s: %d messages; uav_mcap_info read %s of %s chunks" % (
                 start_s, end_s, sum(counts.values()), read.group(1), read.group(2)))
         # The flight's middle needs only the chunks that overlap it: at most the two its 2 s span
-        # and the last chunk (which spans from 0: the readiness acks go to run.mcap at the end,
-        # sorted as in sim_ack.csv, with their ticks' times).
-        self.assertLessEqual(int(read.group(1)), 3)
+        # (the readiness acks, at log time 0, go to run.mcap at the end, sorted as in
+        # sim_ack.csv, in a chunk of their own: no chunk of the flight's samples spans the run).
+        self.assertLessEqual(int(read.group(1)), 2)
         self.assertLess(int(read.group(1)), int(read.group(2)))
 
 

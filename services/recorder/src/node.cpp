@@ -791,6 +791,10 @@ class Recorder final : public service::Service {
     drain();
     flush();
     std::lock_guard<std::mutex> lock(mutex_);
+    // The acks, sorted, in chunks of their own: the run's last chunk then spans the last samples'
+    // times, not the whole run from the readiness acks at log time 0 (a seek into it would
+    // decompress it whatever the time sought).
+    if (mcap_ && !acks_seen_.empty()) mcap_->flush();
     for (const auto& [tick, service, vehicle_id] : acks_seen_) {
       channel<msg::LockstepAck>().csv->row_of(vehicle_id, service, tick);
       msg::LockstepAck a;
