@@ -57,7 +57,7 @@ function(uav_service_executable exe ns factory lib)
 endfunction()
 
 # uav_add_service(NAME SOURCES... LINK DEPS...): a service's DDS-free library NAME_lib from
-# SOURCES (include/ public) linking DEPS (uav_core, uav_world: never DDS), its unit test
+# SOURCES (include/ public) linking DEPS (uav_core, uav_map: never DDS), its unit test
 # tests/unit/NAME_test.cpp, the service library NAME_service from src/node.cpp (the service
 # class and its factory), which alone links the DDS library, and the executable uav_NAME.
 function(uav_add_service name)

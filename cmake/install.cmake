@@ -15,7 +15,8 @@ set(UAV_INSTALL_DATADIR ${UAV_DATA_SUBDIR})
 # directory, once every subdirectory has declared its targets.
 set(UAV_USER_EXECUTABLES
   uav_dynamics uav_sensors uav_target_scripted uav_target_planner uav_estimator
-  uav_estimator_truth uav_detector uav_tracker uav_avoidance uav_controller
+  uav_estimator_truth uav_detector uav_tracker uav_avoidance uav_controller uav_world
+  uav_world_shadow
   uav_recorder uav_viewer uav_scenario uav_mcap_info uav_composed uav_floor)
 set(UAV_OPTIONAL_EXECUTABLES uav_cyclone_target uav_cyclone_observer)
 

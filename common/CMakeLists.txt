@@ -1,6 +1,6 @@
 # Two libraries, so the build enforces the split between logic and DDS:
 #  - uav_core: parameters and scenarios, math, the topic table, data paths. No DDS: the service
-#    logic libraries link only this (and uav_world), and cannot see the generated types or the
+#    logic libraries link only this (and uav_map), and cannot see the generated types or the
 #    DDS headers of common/dds/include.
 #  - uav_dds: participant, readers and writers, the service skeleton, the command line, DDS
 #    Security. The service executables link it.

@@ -34,9 +34,9 @@ usage: $prog [SCENARIO] [--out DIR] [--swap ROLE=EXECUTABLE]... [--domain N] [--
   --out DIR  run directory (default: runs/<scenario>-<date>-<time>, under the source tree, or
              under the current directory when installed)
   --swap ROLE=EXECUTABLE
-             play ROLE (dynamics, sensors, target, estimator, detector, tracker, avoidance,
-             controller, recorder) with another executable: a name in the binary directory or
-             a path
+             play ROLE (dynamics, world, sensors, target, estimator, detector, tracker,
+             avoidance, controller, recorder) with another executable: a name in the binary
+             directory or a path (world=uav_world_shadow: another walker mover, for tests)
   --domain N DDS domain id (default: \$UAV_DOMAIN, else 0)
   --view     also start the live view (uav_viewer) and print its address (loopback only)
   --composed run every service of ours in one process (uav_composed), one thread each; a

@@ -2,7 +2,7 @@
 add_executable(uav_scenario scenario_tool.cpp)
 target_compile_options(uav_scenario PRIVATE ${UAV_WARNINGS})
 find_package(nlohmann_json 3 REQUIRED)
-target_link_libraries(uav_scenario PRIVATE uav_core uav_world planner_lib nlohmann_json::nlohmann_json)
+target_link_libraries(uav_scenario PRIVATE uav_core uav_map planner_lib nlohmann_json::nlohmann_json)
 
 # uav_mcap_info: checks an MCAP recording and prints its schemas, channels and times.
 add_executable(uav_mcap_info mcap_info.cpp)
@@ -14,5 +14,5 @@ target_link_libraries(uav_mcap_info PRIVATE uav_mcap uav_core)
 add_executable(uav_floor floor.cpp)
 target_compile_options(uav_floor PRIVATE ${UAV_WARNINGS})
 target_link_libraries(uav_floor PRIVATE dynamics_lib sensors_lib estimator_lib detector_lib
-                                        tracker_lib avoidance_lib controller_lib target_lib
-                                        planner_lib uav_world uav_core)
+                                        tracker_lib avoidance_lib controller_lib target_lib world_role_lib
+                                        planner_lib uav_map uav_core)

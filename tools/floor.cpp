@@ -3,8 +3,9 @@
 // driven by the lockstep data flow of docs/ARCHITECTURE.md in one thread of one process, without
 // DDS: at tick k dynamics publishes the states of k; each role due at k (its period_ticks) steps
 // on the newest sample at or before k of each kCurrent input and the newest before k of each
-// kPrevious input, in an order where every kCurrent input is written before it is read (sensors,
-// estimator, target, detector, tracker, avoidance, controller); dynamics then applies the
+// kPrevious input, in an order where every kCurrent input is written before it is read (world,
+// then dynamics' contacts, sensors, estimator, target, detector, tracker, avoidance, controller);
+// dynamics then applies the
 // controller's thrusts of k (on the controller's ticks) and integrates to k+1. What a run costs
 // beyond this is transport and waiting.
 #include <algorithm>
@@ -35,13 +36,14 @@
 #include "uav/fatal.hpp"
 #include "uav/scenario.hpp"
 #include "uav/world.hpp"
+#include "world/step.hpp"
 
 namespace uav {
 namespace {
 
 const char* kUsage =
     "usage: uav_floor SCENARIO_FILE [--runs N] [--vehicle-state FILE]\n"
-    "Runs the step function of every role of the scenario (dynamics, sensors, target,\n"
+    "Runs the step function of every role of the scenario (dynamics, world, sensors, target,\n"
     "estimator, detector, tracker, avoidance, controller: the same the services call) in the\n"
     "lockstep data flow of one run, each role on its own period, in one process without DDS,\n"
     "and prints the microseconds per tick of each role, the total, the real-time factor\n"
@@ -77,6 +79,7 @@ struct Meter {
 // The roles, in the order the timing lists them.
 enum Role {
   kDynamics,
+  kWorld,
   kSensors,
   kTarget,
   kEstimator,
@@ -86,8 +89,9 @@ enum Role {
   kController,
   kRoles
 };
-const char* const kRoleNames[kRoles] = {"dynamics", "sensors", "target",    "estimator",
-                                        "detector", "tracker", "avoidance", "controller"};
+const char* const kRoleNames[kRoles] = {"dynamics", "world",     "sensors",
+                                        "target",   "estimator", "detector",
+                                        "tracker",  "avoidance", "controller"};
 
 struct RunResult {
   double role_us[kRoles] = {};
@@ -131,13 +135,13 @@ class Person {
 // What the runs share: the scenario, the maps and the people (set up once, not timed).
 struct Setup {
   explicit Setup(const Scenario& scenario) : s(scenario) {
-    // The sensors' map, which the detector builds alike; the planner plans in it as it arrives
-    // on world/octomap (in bytes), and in free space in a world without obstacles.
-    map = world::build_map(s.world);
+    // The world role's map as its readers get it from world/octomap (in bytes); in a run without
+    // a world role, none (the planner plans in free space, the detector sees through it).
+    if (s.services.has("world")) map = world::from_bytes(world::to_bytes(*world::map(s)));
     if (s.services.has("target")) {
       const std::unique_ptr<octomap::OcTree> planned_in =
-          s.world.empty() ? std::make_unique<octomap::OcTree>(s.world.resolution_m)
-                          : world::from_bytes(world::to_bytes(*map));
+          map ? world::from_bytes(world::to_bytes(*map))
+              : std::make_unique<octomap::OcTree>(s.world.resolution_m);
       for (std::size_t p = 0; p < s.people_count(); ++p) {
         people.emplace_back(s, s.person(p), *planned_in);
       }
@@ -152,7 +156,7 @@ struct Setup {
 struct VehicleLoop {
   VehicleLoop(const Setup& setup, std::size_t i) {
     const Scenario& s = setup.s;
-    if (s.services.has("sensors")) sensors.emplace(s, *setup.map, i);
+    if (s.services.has("sensors")) sensors.emplace(s, *setup.map, i);  // (it needs the world)
     if (s.services.has("target")) {
       target.emplace(s, i, [&setup](std::size_t p, double t) { return setup.people[p].at(t); });
     }
@@ -163,8 +167,7 @@ struct VehicleLoop {
         estimator.emplace(s, i);
       }
     }
-    if (s.services.has("detector"))
-      detector.emplace(s, s.world.empty() ? nullptr : setup.map.get(), i);
+    if (s.services.has("detector")) detector.emplace(s, setup.map.get(), i);
     if (s.services.has("tracker")) tracker.emplace(s, i);
     if (s.services.has("avoidance")) avoidance.emplace(s, i);
     controller.emplace(s, i);
@@ -233,13 +236,25 @@ RunResult run_once(const Setup& setup, std::vector<VehicleSample>* record) {
   const double dt = s.run.dt();
   const std::int64_t ticks = s.run.ticks();
   std::uint32_t period[kRoles] = {1};
-  for (int r = kSensors; r < kRoles; ++r) period[r] = s.period_ticks(kRoleNames[r]);
+  for (int r = kWorld; r < kRoles; ++r) period[r] = s.period_ticks(kRoleNames[r]);
   // The tick a role's step runs for: the stamp of its first kCurrent input.
   const auto tick_of = [&](Role r, std::int64_t tick, double time_s, std::size_t i) {
     return TickInfo{tick, time_s, dt * period[r], i};
   };
 
   dynamics::Step plant(s);
+  if (setup.map) plant.set_map(*setup.map);
+  // The world role, once for the run: the walker mover of the executable playing it.
+  std::optional<world::Step> world_role;
+  if (s.services.has("world")) {
+    std::unique_ptr<world::Mover> mover;
+    if (s.services.executables.at("world") == "uav_world_shadow") {
+      mover = std::make_unique<world::ShadowMover>(s.world, world::shadow_start_s(s));
+    } else {
+      mover = std::make_unique<world::ScenarioMover>(s.world);
+    }
+    world_role.emplace(std::move(mover));
+  }
   std::vector<std::unique_ptr<VehicleLoop>> vehicles;
   for (std::size_t i = 0; i < s.vehicle_count(); ++i) {
     vehicles.push_back(std::make_unique<VehicleLoop>(setup, i));
@@ -257,14 +272,20 @@ RunResult run_once(const Setup& setup, std::vector<VehicleSample>* record) {
     const double t = static_cast<double>(k) * dt;
     const auto due = [&](Role r) { return k % period[r] == 0; };
     for (auto& v : vehicles) v->next_tick();
-    // Dynamics publishes the state of tick k of every vehicle, and tells the contacts begun.
-    const dynamics::StepOutputs published = meter[kDynamics]([&] {
-      dynamics::StepOutputs out = plant.publish(k);
-      if (k > 0) plant.contacts(k, out.states);
-      return out;
-    });
+    // Dynamics publishes the state of tick k of every vehicle; the world answers k with its
+    // walkers; dynamics tells the contacts begun, against them.
+    const dynamics::StepOutputs published = meter[kDynamics]([&] { return plant.publish(k); });
     for (std::size_t i = 0; i < n; ++i) vehicles[i]->state.newest = published.states[i];
     if (record) record->insert(record->end(), published.states.begin(), published.states.end());
+    std::vector<WalkerSample> walkers;
+    if (world_role) {
+      meter[kWorld]([&] {
+        world::StepInputs in;
+        if (world_role->needs_vehicles()) in.vehicles = published.states;
+        walkers = world_role->step(in, tick_of(kWorld, k, t, 0)).walkers.walkers;
+      });
+    }
+    if (k > 0) meter[kDynamics]([&] { plant.contacts(k, published.states, walkers); });
 
     for (std::size_t i = 0; i < n && vehicles[i]->sensors && due(kSensors); ++i) {
       VehicleLoop& v = *vehicles[i];
@@ -274,6 +295,7 @@ RunResult run_once(const Setup& setup, std::vector<VehicleSample>* record) {
         for (std::size_t j = 0; j < n; ++j) {
           if (j != i) in.others.push_back(*vehicles[j]->state.newest);
         }
+        in.walkers = walkers;
         sensors::StepOutputs out = v.sensors->step(in, tick_of(kSensors, k, t, i));
         if (out.imu) v.imu.newest = out.imu;
         if (out.fix) v.fix.newest = out.fix;
@@ -301,7 +323,6 @@ RunResult run_once(const Setup& setup, std::vector<VehicleSample>* record) {
     }
     for (std::size_t i = 0; i < n && vehicles[i]->target && due(kTarget); ++i) {
       VehicleLoop& v = *vehicles[i];
-      // The walkers go to the record only: no role reads them.
       meter[kTarget](
           [&] { v.person.newest = v.target->step({}, tick_of(kTarget, k, t, i)).state; });
     }
@@ -311,6 +332,7 @@ RunResult run_once(const Setup& setup, std::vector<VehicleSample>* record) {
         detector::StepInputs in;
         in.vehicle = *v.state.newest;
         in.target = need(v.person.newest, "detector", "target/state", k);
+        in.walkers = walkers;
         v.detections.newest =
             v.detector->step(in, tick_of(kDetector, in.vehicle.tick, in.vehicle.time_s, i));
       });

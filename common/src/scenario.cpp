@@ -787,8 +787,9 @@ void check_consistency(const Scenario& s) {
     throw ParamError(f + ": services.sensors is named but the world has no obstacles or map_file");
   }
   for (std::size_t p = 0; p < s.people_count(); ++p) {
-    if (s.person(p).kind == TargetKind::kPlanner && !s.services.has("sensors")) {
-      throw ParamError(f + ": target.type = planner needs the map: add services.sensors");
+    if (s.person(p).kind == TargetKind::kPlanner && !s.services.has("world")) {
+      throw ParamError(f + ": target.type = planner needs the map of services.world, and the " +
+                       "world has no obstacles or map_file");
     }
   }
 }
@@ -881,8 +882,8 @@ std::vector<std::string> Scenario::warnings() const {
   if (wind.enabled() && !vehicle.feels_air()) {
     out.push_back(file + ": the wind section sets wind.mean_mps = [" +
                   format_number(wind.mean_mps[0]) + ", " + format_number(wind.mean_mps[1]) + ", " +
-                  format_number(wind.mean_mps[2]) + "] and wind.gust_sigma_mps = " +
-                  format_number(wind.gust_sigma_mps) +
+                  format_number(wind.mean_mps[2]) +
+                  "] and wind.gust_sigma_mps = " + format_number(wind.gust_sigma_mps) +
                   ", but the vehicle has no term the air acts through (vehicle.drag_quadratic, "
                   "drag_linear, rotor_drag_kd, rotor_drag_kz, translational_lift_kh and "
                   "flapping_moment_kflap are all 0): the wind changes nothing (set them, or "
@@ -1031,6 +1032,11 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
   tracker_schema(s.tracker).apply(root["tracker"], file);
   load_world(root["world"], file, s.world);
   load_services(root["services"], file, s.services);
+  // The world role plays a world with obstacles, a map file or walkers unless the scenario names
+  // another executable for it: every scenario written before the role existed still runs.
+  if (!s.services.has("world") && (!s.world.empty() || !s.world.walkers.empty())) {
+    s.services.executables["world"] = std::string(table::role("world")->executable);
+  }
   load_vehicles(root["vehicles"], file, s);
   check_consistency(s);
   return s;

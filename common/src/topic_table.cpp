@@ -18,6 +18,8 @@ const std::vector<TopicRow>& topics() {
      "clearance and position as fields"},
     // One ack topic per role that answers (ack_topic()): the permissions of DDS Security let a
     // role write only its own, so no role can answer in another's name.
+    {"sim/ack/world", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
+     false, "the world's readiness answer (its ticks are answered by world/walkers)"},
     {"sim/ack/sensors", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
      false, "the sensors' lockstep answers: tick -1 is ready, tick k is done"},
     {"sim/ack/target", "uav::msg::LockstepAck", "handshake", "handshake", "record_handshake",
@@ -39,7 +41,7 @@ const std::vector<TopicRow>& topics() {
     {"sim/hello", "uav::msg::ServiceHello", "lifecycle", "lifecycle", "lifecycle", true,
      "a service's ports and type hashes; at the end, its sample counts"},
     {"world/octomap", "uav::msg::OctomapMsg", "latched", "latched", "record_latched", true,
-     "the obstacle map (OctoMap binary)"},
+     "the static world: the obstacle map (OctoMap binary), once before readiness"},
     {"sensors/proximity", "uav::msg::Proximity", "control", "watched", "record", false,
      "the eight beams cast from the state of the tick"},
     {"sensors/imu", "uav::msg::ImuSample", "control", "control", "record", false,
@@ -57,7 +59,7 @@ const std::vector<TopicRow>& topics() {
     {"target/estimate", "uav::msg::TargetTrack", "control", "watched", "record", false,
      "the tracker's person: what the controller follows when the run has a tracker"},
     {"world/walkers", "uav::msg::WalkerStates", "control", "control", "record", false,
-     "the moving obstacles at the tick"},
+     "the moving obstacles at the tick (empty without walkers): the world's answer"},
     {"target/path", "uav::msg::TargetPath", "latched", "latched", "record_latched", true,
      "the path the person walks"},
     {"target/state", "uav::msg::TargetState", "control", "watched", "record", false,
@@ -117,7 +119,10 @@ const std::vector<RoleRow>& roles() {
   // clang-format off
   static const std::vector<RoleRow> rows = {
     {"recorder", "uav_recorder", "", false, false, "records every topic, computes metrics.json"},
-    {"sensors", "uav_sensors", "", false, true, "the OctoMap world and the eight proximity beams"},
+    // Implied by a world with obstacles, a map file or walkers (Scenario's loader).
+    {"world", "uav_world", "uav_world_shadow", false, true,
+     "the world: the obstacle map (world/octomap) and the walkers of each tick (world/walkers)"},
+    {"sensors", "uav_sensors", "", false, true, "the eight proximity beams over the world's map and walkers"},
     {"target", "uav_target_scripted", "uav_target_planner", false, true,
      "the walking person: scripted line or sine, or OMPL's RRT-Connect (uav_target_planner)"},
     {"estimator", "uav_estimator", "uav_estimator_truth", false, true,

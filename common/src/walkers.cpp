@@ -73,6 +73,16 @@ std::vector<WalkerPath> walker_paths(const WorldConfig& world) {
   return out;
 }
 
+std::vector<WalkerSample> walkers_at(const std::vector<WalkerPath>& paths, double time_s) {
+  std::vector<WalkerSample> out;
+  out.reserve(paths.size());
+  for (const WalkerPath& p : paths) {
+    const WalkerState st = p.at(time_s);
+    out.push_back({st.position_m, st.velocity_mps, p.walker().radius_m, p.walker().height_m});
+  }
+  return out;
+}
+
 MovingSphere sphere_of(const VehicleSample& vehicle, double radius_m) {
   return {vehicle.position_m, radius_m, vehicle.velocity_mps.head<2>()};
 }
@@ -96,13 +106,13 @@ std::optional<SphereHit> cast_spheres(const std::vector<MovingSphere>& spheres,
   return best;
 }
 
-std::optional<WalkerHit> cast_walkers(const std::vector<WalkerPath>& walkers, double time_s,
+std::optional<WalkerHit> cast_walkers(const std::vector<WalkerSample>& walkers,
                                       const math::Vec3& origin, const math::Vec3& direction,
                                       double min_range_m, double max_range_m) {
   std::optional<WalkerHit> best;
   for (std::size_t i = 0; i < walkers.size(); ++i) {
-    const Walker& w = walkers[i].walker();
-    const WalkerState st = walkers[i].at(time_s);
+    const WalkerSample& w = walkers[i];
+    const WalkerState st{w.position_m, w.velocity_mps};
     // The ray's horizontal part against the circle, then the height of the entry point.
     const math::Vec2 o(origin.x() - st.position_m.x(), origin.y() - st.position_m.y());
     const math::Vec2 d(direction.x(), direction.y());
@@ -140,15 +150,19 @@ std::optional<WalkerHit> cast_walkers(const std::vector<WalkerPath>& walkers, do
   return best;
 }
 
-std::optional<NearestWalker> nearest_walker(const std::vector<WalkerPath>& walkers, double time_s,
+std::optional<WalkerHit> cast_walkers(const std::vector<WalkerPath>& walkers, double time_s,
+                                      const math::Vec3& origin, const math::Vec3& direction,
+                                      double min_range_m, double max_range_m) {
+  return cast_walkers(walkers_at(walkers, time_s), origin, direction, min_range_m, max_range_m);
+}
+
+std::optional<NearestWalker> nearest_walker(const std::vector<WalkerSample>& walkers,
                                             const math::Vec3& point) {
   std::optional<NearestWalker> best;
   for (std::size_t i = 0; i < walkers.size(); ++i) {
-    const Walker& w = walkers[i].walker();
-    const WalkerState st = walkers[i].at(time_s);
+    const WalkerSample& w = walkers[i];
     const double radial =
-        math::Vec2(point.x() - st.position_m.x(), point.y() - st.position_m.y()).norm() -
-        w.radius_m;
+        math::Vec2(point.x() - w.position_m.x(), point.y() - w.position_m.y()).norm() - w.radius_m;
     const double above = point.z() - w.height_m;
     double d;
     if (above <= 0.0) {
@@ -162,11 +176,21 @@ std::optional<NearestWalker> nearest_walker(const std::vector<WalkerPath>& walke
   return best;
 }
 
-std::optional<double> walker_clearance(const std::vector<WalkerPath>& walkers, double time_s,
+std::optional<NearestWalker> nearest_walker(const std::vector<WalkerPath>& walkers, double time_s,
+                                            const math::Vec3& point) {
+  return nearest_walker(walkers_at(walkers, time_s), point);
+}
+
+std::optional<double> walker_clearance(const std::vector<WalkerSample>& walkers,
                                        const math::Vec3& point) {
-  const std::optional<NearestWalker> n = nearest_walker(walkers, time_s, point);
+  const std::optional<NearestWalker> n = nearest_walker(walkers, point);
   if (!n) return std::nullopt;
   return n->distance_m;
+}
+
+std::optional<double> walker_clearance(const std::vector<WalkerPath>& walkers, double time_s,
+                                       const math::Vec3& point) {
+  return walker_clearance(walkers_at(walkers, time_s), point);
 }
 
 }  // namespace uav

@@ -5,7 +5,7 @@
 # Only the run's identities are made here: the tests make their own (an intruder, a foreign CA).
 set -euo pipefail
 
-services=(dynamics sensors target estimator detector tracker avoidance controller recorder viewer)
+services=(dynamics world sensors target estimator detector tracker avoidance controller recorder viewer)
 
 # Who may publish and subscribe what: each role's declared ports (EXE --ports), so the
 # permissions cannot drift from the services; every announcing service also has sim/hello. Only
@@ -25,7 +25,8 @@ if [ ! -x "${bin:-.}/uav_dynamics" ]; then
   exit 1
 fi
 declare -A executables=(
-  [dynamics]=uav_dynamics [sensors]=uav_sensors [target]="uav_target_scripted uav_target_planner"
+  [dynamics]=uav_dynamics [world]="uav_world uav_world_shadow" [sensors]=uav_sensors
+  [target]="uav_target_scripted uav_target_planner"
   [estimator]="uav_estimator uav_estimator_truth" [detector]=uav_detector [tracker]=uav_tracker
   [avoidance]=uav_avoidance
   [controller]=uav_controller [recorder]=uav_recorder

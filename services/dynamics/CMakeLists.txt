@@ -2,9 +2,9 @@
 # dependency: the public header hides it behind a pimpl.
 find_package(Simbody REQUIRED)
 
-# uav_world: obstacle contacts are crashes, told from the same map as the recorder's clearance.
+# uav_map: obstacle contacts are crashes, told from the same map as the recorder's clearance.
 uav_add_service(dynamics SOURCES src/rigid_body.cpp src/wind.cpp src/parallel.cpp src/step.cpp
-                LINK uav_world)
+                LINK uav_map)
 target_link_libraries(dynamics_lib PRIVATE SimTKsimbody SimTKmath SimTKcommon)
 
 # Simbody's headers give its State classes extra bookkeeping members unless NDEBUG is defined, so

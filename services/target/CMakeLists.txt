@@ -29,5 +29,5 @@ uav_service_executable(uav_target_scripted uav::target scripted_factory target_s
 
 add_library(target_planner_service STATIC src/planner_service.cpp)
 target_compile_options(target_planner_service PRIVATE ${UAV_WARNINGS})
-target_link_libraries(target_planner_service PUBLIC planner_lib target_service uav_world)
+target_link_libraries(target_planner_service PUBLIC planner_lib target_service uav_map)
 uav_service_executable(uav_target_planner uav::target planner_factory target_planner_service)

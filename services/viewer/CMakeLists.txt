@@ -30,7 +30,7 @@ target_link_libraries(viewer_lib PRIVATE nlohmann_json::nlohmann_json PUBLIC Thr
 
 add_executable(uav_viewer src/node.cpp)
 target_compile_options(uav_viewer PRIVATE ${UAV_WARNINGS})
-target_link_libraries(uav_viewer PRIVATE viewer_lib uav_dds uav_world)
+target_link_libraries(uav_viewer PRIVATE viewer_lib uav_dds uav_map)
 
 uav_add_unit_test(viewer_test ${PROJECT_SOURCE_DIR}/tests/unit/viewer_test.cpp viewer_lib)
 target_link_libraries(viewer_test PRIVATE nlohmann_json::nlohmann_json)

@@ -39,6 +39,7 @@ uav_add_integration_test(integration_team test_team.py)
 uav_add_integration_test(integration_hosts test_hosts.py)
 uav_add_integration_test(integration_floor test_floor.py)
 uav_add_integration_test(integration_viewer_limits test_viewer_limits.py)
+uav_add_integration_test(integration_world test_world.py)
 # A realtime flight with timing-sensitive delivery, like the viewer's: alone on the machine.
 set_tests_properties(integration_foxglove PROPERTIES RUN_SERIAL TRUE)
 

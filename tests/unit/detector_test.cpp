@@ -87,8 +87,9 @@ Vec3 ground_ahead(double x) { return {x, kCamera.y(), 0.012}; }
 // ground point at `ground`.
 Frame one_frame(const DetectorConfig& config, const VehicleSample& vehicle, const Vec3& ground,
                 const octomap::OcTree* map = nullptr, std::vector<WalkerPath> walkers = {}) {
-  Camera camera(config, map, std::move(walkers), kRunRate, kStep);
-  auto frame = camera.step(vehicle, person_at(vehicle.tick, ground));
+  Camera camera(config, map, kRunRate, kStep);
+  auto frame =
+      camera.step(vehicle, person_at(vehicle.tick, ground), walkers_at(walkers, vehicle.time_s));
   EXPECT_TRUE(frame.has_value());
   return frame.value_or(Frame{});
 }
@@ -134,7 +135,7 @@ double detection_rate(const DetectorConfig& config, double range, int frames,
                       std::vector<double>* azimuth_error = nullptr,
                       std::vector<double>* elevation_error = nullptr,
                       std::vector<double>* range_error = nullptr) {
-  Camera camera(config, nullptr, {}, kRunRate, kStep);
+  Camera camera(config, nullptr, kRunRate, kStep);
   int detected = 0;
   for (int k = 0; k < frames; ++k) {
     const auto frame = camera.step(vehicle_at(k, kCamera), person_at(k, ground_ahead(range)));
@@ -301,10 +302,12 @@ TEST(DetectorTest, AWalkerOccludesAtTheMeasurementTime) {
   Walker w;
   w.speed_mps = 1.0;
   w.waypoints_m = {{3.0, -3.0 + kCamera.y()}, {3.0, 3.0 + kCamera.y()}};
-  Camera camera(config, nullptr, {WalkerPath(w)}, kRunRate, kStep);
-  // WHEN the camera runs for 4 s with the person 6 m ahead
+  Camera camera(config, nullptr, kRunRate, kStep);
+  const std::vector<WalkerPath> walkers = {WalkerPath(w)};
+  // WHEN the camera runs for 4 s with the person 6 m ahead, each step with the walker of its tick
   for (std::int64_t k = 0; k <= 400; ++k) {
-    const auto f = camera.step(vehicle_at(k, kCamera), person_at(k, ground_ahead(6.0)));
+    const VehicleSample v = vehicle_at(k, kCamera);
+    const auto f = camera.step(v, person_at(k, ground_ahead(6.0)), walkers_at(walkers, v.time_s));
     ASSERT_TRUE(f.has_value());
     const double t = f->measurement_time_s;
     // THEN the person is occluded while the walker was on the line at the measurement time
@@ -322,7 +325,7 @@ TEST(DetectorTest, FalseDetectionsArePoissonInsideTheFieldOfView) {
   DetectorConfig config = level_config();
   config.camera_pitch_rad = 0.5;
   config.false_detections = 0.5;
-  Camera camera(config, nullptr, {}, kRunRate, kStep);
+  Camera camera(config, nullptr, kRunRate, kStep);
   const Vec3 vehicle(0.0, 0.0, 1.5);
   const double yaw = 0.8;
   const Vec3 axis(std::cos(0.5), 0.0, -std::sin(0.5));  // the optical axis in the body frame
@@ -381,8 +384,8 @@ TEST(DetectorTest, FalseDetectionsDoNotDependOnWhatIsSeen) {
   config.false_detections = 1.0;
   config.bearing_sigma_rad = 0.01;
   config.range_sigma_per_m = 0.03;
-  Camera seeing(config, nullptr, {}, kRunRate, kStep);
-  Camera blind(config, nullptr, {}, kRunRate, kStep);
+  Camera seeing(config, nullptr, kRunRate, kStep);
+  Camera blind(config, nullptr, kRunRate, kStep);
   int shuffled = 0;
   for (int k = 0; k < 300; ++k) {
     const auto a = seeing.step(vehicle_at(k, kCamera), person_at(k, ground_ahead(5.0)));
@@ -410,7 +413,7 @@ TEST(DetectorTest, LatencyShowsTheWorldEarlier) {
   // 2 m/s from 4 m ahead
   DetectorConfig config = ideal_config();
   config.latency_s = 0.05;
-  Camera camera(config, nullptr, {}, kRunRate, kStep);
+  Camera camera(config, nullptr, kRunRate, kStep);
   const auto person_x = [](double t) { return 4.0 + 2.0 * t; };
   for (std::int64_t k = 0; k < 50; ++k) {
     const double t = static_cast<double>(k) * kStep;
@@ -428,7 +431,7 @@ TEST(DetectorTest, LatencyShowsTheWorldEarlier) {
   }
   // AND a latency is rounded to whole steps: 0.047 s is 5 steps as well
   config.latency_s = 0.047;
-  Camera rounded(config, nullptr, {}, kRunRate, kStep);
+  Camera rounded(config, nullptr, kRunRate, kStep);
   std::optional<Frame> last;
   for (std::int64_t k = 0; k <= 20; ++k) {
     last = rounded.step(vehicle_at(k, kCamera), person_at(k, ground_ahead(4.0)));
@@ -441,7 +444,7 @@ TEST(DetectorTest, FramesOnlyOnTheirTicks) {
   // GIVEN a 20 Hz detector in a 100 Hz run
   DetectorConfig config = ideal_config();
   config.rate_hz = 20.0;
-  Camera camera(config, nullptr, {}, kRunRate, kStep);
+  Camera camera(config, nullptr, kRunRate, kStep);
   // WHEN it steps each tick for 1 s
   int frames = 0;
   for (std::int64_t k = 0; k < 100; ++k) {
@@ -463,7 +466,7 @@ TEST(DetectorTest, SameSeedSameFrames) {
   const auto run = [&](std::uint32_t seed) {
     DetectorConfig c = config;
     c.seed = seed;
-    Camera camera(c, nullptr, {}, kRunRate, kStep);
+    Camera camera(c, nullptr, kRunRate, kStep);
     std::vector<double> out;
     for (std::int64_t k = 0; k < 200; ++k) {
       const auto f = camera.step(vehicle_at(k, kCamera), person_at(k, ground_ahead(7.0)));
@@ -551,7 +554,7 @@ TEST(DetectorTest, AnglesAreInTheBodyFrame) {
 
 TEST(DetectorTest, ValidationErrors) {
   const auto make = [](const DetectorConfig& c, double run_rate = kRunRate, double step = kStep) {
-    Camera camera(c, nullptr, {}, run_rate, step);
+    Camera camera(c, nullptr, run_rate, step);
   };
   EXPECT_NO_THROW(make(DetectorConfig{}));
   const auto bad = [&](auto edit) {

@@ -1036,6 +1036,9 @@ TEST(ContactsTest, ObstacleWalkerAndVehicleContactsNameWhatTheyHit) {
   s.vehicles = {a, b};
   s.run.vehicle_id = 4;
   Step step(s);
+  // The world as the world role publishes it: the map, and the (standing) walkers of each tick.
+  step.set_map(*world::from_bytes(world::to_bytes(*world::build_map(s.world))));
+  const std::vector<WalkerSample> walkers = walkers_at(walker_paths(s.world), 0.0);
   const double r = s.vehicle.radius_m;
   const auto states = [&](const Vec3& pa, const Vec3& pb, std::int64_t k) {
     std::vector<VehicleSample> v(2);
@@ -1051,8 +1054,9 @@ TEST(ContactsTest, ObstacleWalkerAndVehicleContactsNameWhatTheyHit) {
   };
   const Vec3 far_b(0.0, -20.0, 1.0);
   // WHEN vehicle 4 flies clear, then into the box's face
-  EXPECT_TRUE(step.contacts(1, states({0.0, -10.0, 1.0}, far_b, 1)).empty());
-  std::vector<ContactEvent> e = step.contacts(2, states({4.5 - r + 0.1, 0.0, 1.0}, far_b, 2));
+  EXPECT_TRUE(step.contacts(1, states({0.0, -10.0, 1.0}, far_b, 1), walkers).empty());
+  std::vector<ContactEvent> e =
+      step.contacts(2, states({4.5 - r + 0.1, 0.0, 1.0}, far_b, 2), walkers);
   // THEN it tells an obstacle crash: the map has no index; its speed, depth and place
   ASSERT_EQ(e.size(), 1u);
   EXPECT_EQ(e[0].kind, "crash");
@@ -1064,16 +1068,16 @@ TEST(ContactsTest, ObstacleWalkerAndVehicleContactsNameWhatTheyHit) {
   EXPECT_NEAR(e[0].clearance_m, -0.1, s.world.resolution_m);
   EXPECT_EQ(e[0].position_m, Vec3(4.5 - r + 0.1, 0.0, 1.0));
   // AND staying in it tells nothing more
-  EXPECT_TRUE(step.contacts(3, states({4.5 - r + 0.1, 0.0, 1.0}, far_b, 3)).empty());
+  EXPECT_TRUE(step.contacts(3, states({4.5 - r + 0.1, 0.0, 1.0}, far_b, 3), walkers).empty());
   // WHEN it flies into the second walker THEN the crash names walker 1
-  e = step.contacts(4, states({0.3 + r - 0.05, 20.0, 1.0}, far_b, 4));
+  e = step.contacts(4, states({0.3 + r - 0.05, 20.0, 1.0}, far_b, 4), walkers);
   ASSERT_EQ(e.size(), 1u);
   EXPECT_EQ(e[0].hit, "walker");
   EXPECT_EQ(e[0].hit_index, 1);
   EXPECT_NEAR(e[0].clearance_m, -0.05, 1e-12);
   EXPECT_EQ(e[0].text.rfind("walker 1 at ", 0), 0u) << e[0].text;
   // WHEN the two vehicles touch (centres 0.5 m apart) THEN each tells it, naming the other's id
-  e = step.contacts(5, states({0.0, -10.0, 1.0}, {0.5, -10.0, 1.0}, 5));
+  e = step.contacts(5, states({0.0, -10.0, 1.0}, {0.5, -10.0, 1.0}, 5), walkers);
   ASSERT_EQ(e.size(), 2u);
   EXPECT_EQ(e[0].vehicle_id, 4u);
   EXPECT_EQ(e[0].hit, "vehicle");

@@ -171,11 +171,13 @@ TEST(ProximityTest, AWalkerIsSeenWhereItIsWithItsVelocity) {
   w.radius_m = 0.3;
   w.speed_mps = 1.0;
   w.waypoints_m = {{1.0, -2.0}, {1.0, 2.0}};
-  ProximitySensors sensors(*map, kIdeal, {WalkerPath(w)});
-  // WHEN the vehicle looks at t = 2 s (the walker on the N beam's line) and at t = 0.5 s
+  ProximitySensors sensors(*map, kIdeal);
+  const std::vector<WalkerPath> walkers = {WalkerPath(w)};
+  // WHEN the vehicle looks at t = 2 s (the walker on the N beam's line) and at t = 0.5 s, each
+  // time with the walkers of that time
   VehicleSample v = at(kVehicle);
   v.time_s = 2.0;
-  const auto r = sensors.cast(v);
+  const auto r = sensors.cast(v, {}, walkers_at(walkers, v.time_s));
   // THEN the N beam meets its cylinder at 1.0 - 0.3 (from the centre, 1 cm off its axis) with the
   // walker's velocity; the beams it does not cross see nothing
   EXPECT_TRUE(r[kNorth].hit);
@@ -184,12 +186,12 @@ TEST(ProximityTest, AWalkerIsSeenWhereItIsWithItsVelocity) {
   EXPECT_FALSE(r[kSouth].hit);
   EXPECT_EQ(r[kSouth].hit_velocity_mps, math::Vec2::Zero());
   v.time_s = 0.5;  // the walker at y = -1.5: out of the N beam, beyond the range of the others
-  EXPECT_FALSE(sensors.cast(v)[kNorth].hit);
+  EXPECT_FALSE(sensors.cast(v, {}, walkers_at(walkers, v.time_s))[kNorth].hit);
   // AND a nearer voxel hides a walker behind it (the first thing met is what the beam sees)
   const auto wall = map_of({box({0.7, 0.0, 1.0}, {0.1, 1.0, 2.0})});
-  ProximitySensors behind(*wall, kIdeal, {WalkerPath(w)});
+  ProximitySensors behind(*wall, kIdeal);
   v.time_s = 2.0;
-  const auto rb = behind.cast(v);
+  const auto rb = behind.cast(v, {}, walkers_at(walkers, v.time_s));
   EXPECT_TRUE(rb[kNorth].hit);
   EXPECT_LT(rb[kNorth].range_m, 0.7);
   EXPECT_EQ(rb[kNorth].hit_velocity_mps, math::Vec2::Zero());

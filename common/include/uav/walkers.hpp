@@ -1,8 +1,8 @@
 // The walkers of a world (report 6.2's moving obstacles): person-sized cylinders that walk their
-// paths at constant speed. A walker's place is a function of the scenario and the time alone, so
-// the sensors (beams), the detector (occlusion), the dynamics (contacts), the recorder
-// (clearance) and the target service (which publishes them on world/walkers) all see the same
-// walkers without waiting for one another.
+// paths at constant speed. The world role (services/world) moves them (WalkerPath, the scenario's
+// default) and publishes each tick's on world/walkers; the sensors (beams), the detector
+// (occlusion), the dynamics (contacts) and the recorder (clearance) take them from there, as
+// WalkerSample lists (uav/types.hpp), so a world role that moves them otherwise is seen by all.
 //
 // A path is the walker's waypoints as a polyline, walked at speed_mps from start_s on (standing at
 // the first waypoint before): loop closes it back to the first point, back_and_forth turns at each
@@ -43,6 +43,8 @@ class WalkerPath {
 
 // One path per walker of the world, in order.
 std::vector<WalkerPath> walker_paths(const WorldConfig& world);
+// Every walker of `paths` at time_s, in order, as world/walkers carries them.
+std::vector<WalkerSample> walkers_at(const std::vector<WalkerPath>& paths, double time_s);
 
 struct WalkerHit {
   std::size_t walker = 0;  // its index in the world
@@ -50,8 +52,12 @@ struct WalkerHit {
   WalkerState state;
 };
 
-// The first walker cylinder a ray meets within [min_range_m, max_range_m] at time_s, if any;
-// `direction` is a unit vector. An origin inside a cylinder meets it at min_range_m.
+// The first walker cylinder a ray meets within [min_range_m, max_range_m], if any; `direction` is
+// a unit vector. An origin inside a cylinder meets it at min_range_m.
+std::optional<WalkerHit> cast_walkers(const std::vector<WalkerSample>& walkers,
+                                      const math::Vec3& origin, const math::Vec3& direction,
+                                      double min_range_m, double max_range_m);
+// The same with the walkers of `walkers` at time_s.
 std::optional<WalkerHit> cast_walkers(const std::vector<WalkerPath>& walkers, double time_s,
                                       const math::Vec3& origin, const math::Vec3& direction,
                                       double min_range_m, double max_range_m);
@@ -81,9 +87,13 @@ struct NearestWalker {
   std::size_t walker = 0;  // its index in the world
   double distance_m = 0.0;
 };
+std::optional<NearestWalker> nearest_walker(const std::vector<WalkerSample>& walkers,
+                                            const math::Vec3& point);
 std::optional<NearestWalker> nearest_walker(const std::vector<WalkerPath>& walkers, double time_s,
                                             const math::Vec3& point);
 // nearest_walker's distance alone.
+std::optional<double> walker_clearance(const std::vector<WalkerSample>& walkers,
+                                       const math::Vec3& point);
 std::optional<double> walker_clearance(const std::vector<WalkerPath>& walkers, double time_s,
                                        const math::Vec3& point);
 

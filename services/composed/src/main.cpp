@@ -43,6 +43,10 @@ service::Factory factory();
 namespace tracker {
 service::Factory factory();
 }
+namespace world {
+service::Factory factory();
+service::Factory shadow_factory();
+}  // namespace world
 }  // namespace uav
 
 namespace {
@@ -59,7 +63,8 @@ std::vector<uav::service::Factory> hosted() {
       uav::dynamics::factory(),       uav::sensors::factory(),   uav::target::scripted_factory(),
       uav::target::planner_factory(), uav::avoidance::factory(), uav::controller::factory(),
       uav::recorder::factory(),       uav::estimator::factory(), uav::estimator::truth_factory(),
-      uav::detector::factory(),       uav::tracker::factory()};
+      uav::detector::factory(),       uav::tracker::factory(),   uav::world::factory(),
+      uav::world::shadow_factory()};
 }
 
 std::string basename(const std::string& path) { return path.substr(path.find_last_of('/') + 1); }

@@ -78,9 +78,9 @@ unsigned poisson(std::mt19937& g, double mean) {
 
 }  // namespace
 
-Camera::Camera(const DetectorConfig& config, const octomap::OcTree* map,
-               std::vector<WalkerPath> walkers, double run_rate_hz, double step_s)
-    : config_(config), map_(map), walkers_(std::move(walkers)), generator_(config.seed) {
+Camera::Camera(const DetectorConfig& config, const octomap::OcTree* map, double run_rate_hz,
+               double step_s)
+    : config_(config), map_(map), generator_(config.seed) {
   require(std::isfinite(run_rate_hz) && run_rate_hz > 0.0, "run.rate_hz must be positive");
   require(std::isfinite(step_s) && step_s > 0.0, "the step must be positive");
   require(std::isfinite(config.rate_hz) && config.rate_hz > 0.0 && config.rate_hz <= run_rate_hz,
@@ -113,13 +113,15 @@ Camera::Camera(const DetectorConfig& config, const octomap::OcTree* map,
   latency_steps_ = static_cast<std::size_t>(std::llround(config.latency_s / step_s));
 }
 
-std::optional<Frame> Camera::step(const VehicleSample& vehicle, const TargetSample& target) {
-  history_.emplace_back(vehicle, target);
+std::optional<Frame> Camera::step(const VehicleSample& vehicle, const TargetSample& target,
+                                  const std::vector<WalkerSample>& walkers) {
+  history_.push_back(Seen{vehicle, target, walkers});
   while (history_.size() > latency_steps_ + 1) history_.pop_front();
   if (vehicle.tick % period_ticks_ != 0) return std::nullopt;
 
-  const VehicleSample& seen_vehicle = history_.front().first;
-  const TargetSample& seen_target = history_.front().second;
+  const VehicleSample& seen_vehicle = history_.front().vehicle;
+  const TargetSample& seen_target = history_.front().target;
+  const std::vector<WalkerSample>& seen_walkers = history_.front().walkers;
   Frame frame;
   frame.tick = vehicle.tick;
   frame.time_s = vehicle.time_s;
@@ -144,9 +146,8 @@ std::optional<Frame> Camera::step(const VehicleSample& vehicle, const TargetSamp
       const auto wall = world::first_occupied(*map_, camera, direction, 0.0, range);
       blocked = wall.has_value() && *wall < range;
     }
-    if (!blocked && !walkers_.empty()) {
-      const auto walker =
-          cast_walkers(walkers_, seen_vehicle.time_s, camera, direction, 0.0, range);
+    if (!blocked && !seen_walkers.empty()) {
+      const auto walker = cast_walkers(seen_walkers, camera, direction, 0.0, range);
       blocked = walker.has_value() && walker->range_m < range;
     }
     frame.visible = !blocked;

@@ -7,7 +7,7 @@
 #include "detector/step.hpp"
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
-#include "uav/world.hpp"
+#include "uav/world_inbox.hpp"
 
 namespace uav::detector {
 namespace {
@@ -26,7 +26,14 @@ class DetectorService final : public service::Service {
  private:
   void on_open() override {
     const Scenario& s = scenario();
-    if (!s.world.empty()) map_ = world::build_map(s.world);
+    // The world role's map (before readiness); a run without one sees through empty space.
+    if (s.services.has("world")) {
+      if (!wait([this] { return world_.has(); }, s.run.ready_timeout_s)) {
+        if (stopping()) return;
+        throw std::runtime_error(WorldInbox::missing(s.run.ready_timeout_s, who("world")));
+      }
+      map_ = world_.take();
+    }
     // A camera per vehicle, each with its own draws (Scenario::detector_of).
     for (std::size_t i = 0; i < vehicle_count(); ++i) steps_.emplace_back(s, map_.get(), i);
   }
@@ -35,6 +42,7 @@ class DetectorService final : public service::Service {
     StepInputs in;
     in.vehicle = from_msg(*state_);
     in.target = from_msg(*target_);
+    if (walkers_ != nullptr && *walkers_) in.walkers = from_msg(**walkers_).walkers;
     msg::TargetDetections m = to_msg(steps_[t.vehicle].step(in, t), vehicle_id());
     frames_.write(m);
   }
@@ -43,6 +51,13 @@ class DetectorService final : public service::Service {
       service::Tick::kCurrent, service::Need::kRequired, "the camera's pose (the truth)");
   service::Input<msg::TargetState>& target_ = input<msg::TargetState>(
       service::Tick::kCurrent, service::Need::kRequired, "the person it may see (the truth)");
+  // A run without a world role has neither (an empty world: nothing occludes).
+  service::Input<msg::WalkerStates>* walkers_ =
+      input_if<msg::WalkerStates>(scenario().services.has("world"), service::Tick::kCurrent,
+                                  service::Need::kRequired, "the walkers that may hide the person");
+  WorldInbox world_;
+  service::Input<msg::OctomapMsg>& map_in_ = input<msg::OctomapMsg>(
+      [this](const msg::OctomapMsg& m) { world_.put(m); }, "latched: the map, before tick 0");
   service::Output<msg::TargetDetections>& frames_ =
       answer<msg::TargetDetections>("each frame: its answer");
   std::unique_ptr<octomap::OcTree> map_;

@@ -2,16 +2,14 @@
 
 #include <optional>
 
-#include "uav/walkers.hpp"
-
 namespace uav::detector {
 
 Step::Step(const Scenario& s, const octomap::OcTree* map, std::size_t vehicle)
-    : camera_(s.detector_of(vehicle), map, walker_paths(s.world), s.run.rate_hz,
-              s.run.dt() * s.period_ticks("detector")) {}
+    : camera_(s.detector_of(vehicle), map, s.run.rate_hz, s.run.dt() * s.period_ticks("detector")) {
+}
 
 StepOutputs Step::step(const StepInputs& in, const TickInfo&) {
-  const std::optional<Frame> f = camera_.step(in.vehicle, in.target);
+  const std::optional<Frame> f = camera_.step(in.vehicle, in.target, in.walkers);
   DetectionsSample out;
   out.tick = in.vehicle.tick;
   out.time_s = in.vehicle.time_s;

@@ -12,6 +12,7 @@
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
 #include "uav/topic_table.hpp"
+#include "uav/world_inbox.hpp"
 
 namespace uav::dynamics {
 namespace {
@@ -27,7 +28,8 @@ const char* kAbout =
     "It integrates every vehicle of the run (the scenario's vehicles:), each its own body,\n"
     "on one thread per core (UAV_DYNAMICS_THREADS=N: N threads); the same bits on any count.\n"
     "Wind (the wind: section): a mean plus Dryden gusts, seeded, applied through the drag and\n"
-    "published on world/wind each tick.\n";
+    "published on world/wind each tick. The obstacles and walkers it tells contacts with are\n"
+    "the world role's (world/octomap before tick 0, world/walkers of each tick).\n";
 
 using Clock = std::chrono::steady_clock;
 
@@ -56,6 +58,15 @@ class DynamicsService final : public service::Service {
   }
 
  private:
+  // The world role's map, before readiness: the contacts are told against it.
+  void on_open() override {
+    if (!s_.services.has("world")) return;
+    if (!wait([this] { return world_.has(); }, s_.run.ready_timeout_s)) {
+      if (stopping()) return;
+      throw std::runtime_error(WorldInbox::missing(s_.run.ready_timeout_s, who("world")));
+    }
+    step_.set_map(*world_.take());
+  }
   // UAV_DYNAMICS_THREADS: the threads that integrate the vehicles (0 or unset: one per core).
   static std::size_t threads_wanted() {
     const char* v = std::getenv("UAV_DYNAMICS_THREADS");
@@ -103,13 +114,6 @@ class DynamicsService final : public service::Service {
       auto wait_start = tick_start;
       double waited_s = 0.0;
       const std::vector<VehicleSample> states = publish(k);
-      // Off the critical path: while the services work on tick k.
-      if (k > 0) {
-        for (const ContactEvent& e : step_.contacts(k, states)) {
-          msg::SimEvent m = to_msg(e);
-          events_.write(m);
-        }
-      }
       if (lockstep) {
         std::vector<std::optional<msg::MotorCommand>> commands(ids_.size());
         const bool motors_due = k % motor_period == 0;
@@ -141,7 +145,9 @@ class DynamicsService final : public service::Service {
         for (std::size_t i = 0; i < ids_.size(); ++i) {
           if (commands[i]) apply(i, *commands[i]);
         }
+        contacts(k, states);  // the world has answered k: its walkers of k are in
       } else {
+        contacts(k, states);  // the newest walkers at or before k
         for (std::size_t i = 0; i < ids_.size(); ++i) {
           Command& c = commands_[i];
           RigidBody& body = step_.body(i);
@@ -187,6 +193,33 @@ class DynamicsService final : public service::Service {
   }
 
  private:
+  // The contacts begun by the step to tick k (k > 0), against the world's walkers of tick k (in
+  // realtime the newest before it, if k's has not come), written on sim/events.
+  void contacts(std::int64_t k, const std::vector<VehicleSample>& states) {
+    std::vector<WalkerSample> walkers;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto it = walkers_.upper_bound(k);
+      if (it != walkers_.begin()) {
+        --it;
+        walkers = it->second;
+        walkers_.erase(walkers_.begin(), it);  // the older ticks are done with
+      }
+    }
+    if (k == 0) return;
+    for (const ContactEvent& e : step_.contacts(k, states, walkers)) {
+      msg::SimEvent m = to_msg(e);
+      events_.write(m);
+    }
+  }
+  // world/walkers: the world role's answer of a tick, for every vehicle at once (a world topic
+  // has one sample a tick), and the walkers the contacts of that tick are told against.
+  void on_walkers(const msg::WalkerStates& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto& by_vehicle = answered_by_topic_[Topic<msg::WalkerStates>::kName];
+    for (const std::uint32_t id : ids_) note_answer(by_vehicle, id, m.tick());
+    walkers_[m.tick()] = from_msg(m).walkers;
+  }
   // From each role's ack topic; the skeleton's readers pass only acks that name their topic's
   // role, so a role answers only as itself.
   void on_ack(const msg::LockstepAck& a) {
@@ -368,6 +401,13 @@ class DynamicsService final : public service::Service {
   service::Input<msg::VehicleEstimate>& estimate_answers_ = answers<msg::VehicleEstimate>();
   service::Input<msg::TargetDetections>& detector_answers_ = answers<msg::TargetDetections>();
   service::Input<msg::TargetTrack>& tracker_answers_ = answers<msg::TargetTrack>();
+  service::Input<msg::WalkerStates>& walkers_in_ =
+      input<msg::WalkerStates>([this](const msg::WalkerStates& m) { on_walkers(m); },
+                               "the world's answers: the walkers of each tick, for the contacts");
+  std::map<std::int64_t, std::vector<WalkerSample>> walkers_;  // by tick, not yet told against
+  WorldInbox world_;
+  service::Input<msg::OctomapMsg>& map_in_ = input<msg::OctomapMsg>(
+      [this](const msg::OctomapMsg& m) { world_.put(m); }, "latched: the map, before tick 0");
   Clock::time_point wall_start_ = Clock::now();
 };
 

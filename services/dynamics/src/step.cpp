@@ -35,16 +35,16 @@ ContactEvent contact(std::int64_t k, std::uint32_t id, const VehicleSample& v, s
 }  // namespace
 
 Step::Step(const Scenario& s) : s_(s) {
-  // Obstacle contacts from the same map and radius as the recorder's clearance.
-  if (!s_.world.empty()) clearance_.emplace(*world::build_map(s_.world));
   if (s_.wind.enabled()) wind_.emplace(s_.wind, s_.run.dt());
-  walkers_ = walker_paths(s_.world);
   vehicles_.reserve(s_.vehicle_count());
   for (std::size_t i = 0; i < s_.vehicle_count(); ++i) {
     Vehicle& v = vehicles_.emplace_back(s_.vehicle_of(i), s_.vehicle_spec(i).id);
     v.on_ground = v.body.lowest_point_m() <= 0.0;  // started on its feet: no touchdown
   }
 }
+
+// Obstacle contacts from the same map and radius as the recorder's clearance.
+void Step::set_map(const octomap::OcTree& map) { clearance_.emplace(map); }
 
 StepOutputs Step::publish(std::int64_t k) {
   StepOutputs out;
@@ -81,7 +81,8 @@ void Step::integrate(
 // A contact ends once the vehicle is clear by kReleaseM: resting does not make a new touchdown of
 // each millimetre of settling. The speed told is the vehicle's at the tick before the contact (the
 // contact force then brakes it).
-std::vector<ContactEvent> Step::contacts(std::int64_t k, const std::vector<VehicleSample>& states) {
+std::vector<ContactEvent> Step::contacts(std::int64_t k, const std::vector<VehicleSample>& states,
+                                         const std::vector<WalkerSample>& walkers) {
   constexpr double kReleaseM = 0.005;
   std::vector<ContactEvent> events;
   for (std::size_t i = 0; i < vehicles_.size(); ++i) {
@@ -108,10 +109,10 @@ std::vector<ContactEvent> Step::contacts(std::int64_t k, const std::vector<Vehic
       }
       vehicle.on_obstacle = c < 0.0;
     }
-    if (!walkers_.empty()) {
+    if (!walkers.empty()) {
       // A walker is an obstacle that moves: the vehicle's sphere against its cylinder; the
       // nearest one is the one it touches.
-      const NearestWalker n = *nearest_walker(walkers_, v.time_s, v.position_m);
+      const NearestWalker n = *nearest_walker(walkers, v.position_m);
       const double c = n.distance_m - s_.vehicle.radius_m;
       if (c < 0.0 && !vehicle.on_walker) {
         ContactEvent e = contact(k, vehicle.id, v, "crash", "walker",

@@ -317,7 +317,11 @@ const auto kRecorded = std::make_tuple(  // in the order of the ports (--help)
         }},
     Recorded<msg::WalkerStates>{
         "tick,time_s,walker,x_m,y_m,vx_mps,vy_mps,radius_m,height_m",
-        [](const Scenario& s) { return !s.world.walkers.empty(); },
+        // A world role other than uav_world may bring walkers the scenario does not have.
+        [](const Scenario& s) {
+          return !s.world.walkers.empty() ||
+                 (s.services.has("world") && s.services.executables.at("world") != "uav_world");
+        },
         [](Csv& c, const msg::WalkerStates& m) {
           for (std::size_t i = 0; i < m.walkers().size(); ++i) {
             const msg::WalkerInfo& w = m.walkers()[i];
@@ -392,8 +396,7 @@ class Recorder final : public service::Service {
         dir_(o.out_dir),
         channels_(std::apply(
             [this](const auto&... how) { return Channels(Channel(how, dir_, keyed())...); },
-            kRecorded)),
-        walkers_(walker_paths(s_.world)) {
+            kRecorded)) {
     each_channel([this](auto& c) { listen(c); });
   }
   ~Recorder() override { drain(); }  // a run that failed before its metrics: end the writer
@@ -728,6 +731,8 @@ class Recorder final : public service::Service {
     }
     path.close();
   }
+  // The world's walkers of a tick, kept until the tick is complete (complete()).
+  void take(const msg::WalkerStates& m) { walkers_[m.tick()] = from_msg(m).walkers; }
   void take(const msg::TargetState& m) {
     if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) r->target = from_msg(m);
   }
@@ -883,10 +888,15 @@ class Recorder final : public service::Service {
       r.clearance_m = clearance_->clearance(r.vehicle->position_m, s_.vehicle.radius_m);
       clearance_csv_.row_of(s_.vehicle_spec(vehicle).id, r.tick, r.time_s, *r.clearance_m);
     }
-    if (r.vehicle && !walkers_.empty()) {
-      // The walkers are a function of the time: their clearance needs no sample of them.
+    // Against the world's walkers of the tick (world/walkers; in realtime, where one was missed,
+    // the newest before it). The ticks come in order, so the older ones are done with.
+    auto it = walkers_.upper_bound(r.tick);
+    if (it == walkers_.begin()) return;
+    --it;
+    walkers_.erase(walkers_.begin(), it);
+    if (r.vehicle && !it->second.empty()) {
       r.walker_clearance_m =
-          *walker_clearance(walkers_, r.time_s, r.vehicle->position_m) - s_.vehicle.radius_m;
+          *walker_clearance(it->second, r.vehicle->position_m) - s_.vehicle.radius_m;
     }
   }
 
@@ -933,7 +943,7 @@ class Recorder final : public service::Service {
   std::optional<std::chrono::steady_clock::time_point> last_progress_;  // of RUN_DIR/progress
   using Channels = decltype(channels_of(kRecorded));
   Channels channels_;
-  std::vector<WalkerPath> walkers_;
+  std::map<std::int64_t, std::vector<WalkerSample>> walkers_;  // by tick, until it is complete
   std::optional<mcap::Writer> mcap_;
   std::map<std::string, std::pair<std::uint16_t, std::uint32_t>> mcap_channels_;  // id, sequence
   struct Job {

@@ -1,23 +1,22 @@
-// uav_sensors: the scenario's world rasterised into an OctoMap, and the eight proximity beams
-// (report section 2.5) cast over it from the vehicle's state of each tick.
+// uav_sensors: the eight proximity beams (report section 2.5) cast from the vehicle's state of each
+// tick over the world the world role publishes: its map (world/octomap) and its walkers of the
+// tick (world/walkers).
 #include <iostream>
 #include <memory>
 
 #include "sensors/step.hpp"
 #include "uav/convert.hpp"
 #include "uav/service.hpp"
-#include "uav/world.hpp"
+#include "uav/world_inbox.hpp"
 
 namespace uav::sensors {
 namespace {
 
 const char* kAbout =
-    "uav_sensors: rasterises the scenario's world into an OctoMap and casts the eight\n"
-    "proximity beams N, S, E, W, NE, NW, SE, SW (fixed to the body) over it. With the\n"
+    "uav_sensors: casts the eight proximity beams N, S, E, W, NE, NW, SE, SW (fixed to the\n"
+    "body) over the world role's map (world/octomap) and walkers (world/walkers). With the\n"
     "navigation sensors on (sensors.imu, position_rate_hz, altimeter_rate_hz): an IMU each\n"
     "step, a delayed position fix and an altimeter, seeded, each with its measurement time.\n";
-
-constexpr std::size_t kMaxMapBytes = 4194304;  // the IDL bound of OctomapMsg::data
 
 class SensorsService final : public service::Service {
  public:
@@ -25,27 +24,16 @@ class SensorsService final : public service::Service {
       : Service("sensors", o, service::Kind::kTicking) {}
 
  private:
-  // The map goes out before readiness: the planner plans in it while the others get ready.
+  // The map comes before readiness (the world writes it in its on_open).
   void on_open() override {
     const Scenario& s = scenario();
-    map_ = world::build_map(s.world);
+    if (!wait([this] { return world_.has(); }, s.run.ready_timeout_s)) {
+      if (stopping()) return;
+      throw std::runtime_error(WorldInbox::missing(s.run.ready_timeout_s, who("world")));
+    }
+    map_ = world_.take();
     // Per vehicle, each with its own noise (Scenario::sensors_of).
     for (std::size_t i = 0; i < vehicle_count(); ++i) steps_.emplace_back(s, *map_, i);
-    msg::OctomapMsg m;
-    m.vehicle_id(vehicle_id());
-    m.tick(-1);
-    m.resolution_m(map_->getResolution());
-    m.format("bt");
-    std::vector<std::uint8_t> bytes = world::to_bytes(*map_);
-    if (bytes.size() > kMaxMapBytes) {
-      throw std::runtime_error("the map of " + s.file + " takes " + std::to_string(bytes.size()) +
-                               " bytes, more than world/octomap carries (" +
-                               std::to_string(kMaxMapBytes) + "): use a coarser world.resolution");
-    }
-    m.data(std::move(bytes));
-    map_out_.write(m);
-    std::cerr << "uav_sensors: map of " << map_->getNumLeafNodes() << " leaves at "
-              << map_->getResolution() << " m, " << m.data().size() << " bytes\n";
   }
 
   void step(const service::TickInfo& t) override {
@@ -55,6 +43,7 @@ class SensorsService final : public service::Service {
       const msg::VehicleState* o = state_.of(i);
       if (i != t.vehicle && o != nullptr) in.others.push_back(from_msg(*o));
     }
+    if (walkers_) in.walkers = from_msg(*walkers_).walkers;  // realtime: none yet at the start
     const StepOutputs out = steps_[t.vehicle].step(in, t);
     const std::uint32_t id = vehicle_id();
     if (out.imu) {
@@ -75,7 +64,11 @@ class SensorsService final : public service::Service {
 
   service::Input<msg::VehicleState>& state_ =
       input<msg::VehicleState>(service::Tick::kCurrent, service::Need::kRequired, "beam origins");
-  service::Output<msg::OctomapMsg>& map_out_ = output<msg::OctomapMsg>("latched, once");
+  service::Input<msg::WalkerStates>& walkers_ = input<msg::WalkerStates>(
+      service::Tick::kCurrent, service::Need::kRequired, "the walkers the beams meet");
+  WorldInbox world_;
+  service::Input<msg::OctomapMsg>& map_in_ = input<msg::OctomapMsg>(
+      [this](const msg::OctomapMsg& m) { world_.put(m); }, "latched: the map, before tick 0");
   service::Output<msg::ImuSample>& imu_ = output<msg::ImuSample>("each step (sensors.imu)");
   service::Output<msg::PositionFix>& fix_ = output<msg::PositionFix>("at sensors.position_rate_hz");
   service::Output<msg::AltimeterSample>& altimeter_ =

@@ -17,9 +17,8 @@ using math::Vec3;
 
 }  // namespace
 
-ProximitySensors::ProximitySensors(const octomap::OcTree& map, const SensorsConfig& config,
-                                   std::vector<WalkerPath> walkers)
-    : map_(map), config_(config), walkers_(std::move(walkers)), generator_(config.noise_seed) {
+ProximitySensors::ProximitySensors(const octomap::OcTree& map, const SensorsConfig& config)
+    : map_(map), config_(config), generator_(config.noise_seed) {
   if (!(config.range_m > 0.0)) throw std::invalid_argument("sensors: range_m must be positive");
   if (!(config.self_radius_m >= 0.0)) {
     throw std::invalid_argument("sensors: self_radius_m must not be negative");
@@ -62,7 +61,8 @@ double ProximitySensors::standard_normal() {
 }
 
 std::array<BeamReading, kBeamCount> ProximitySensors::cast(
-    const VehicleSample& vehicle, const std::vector<MovingSphere>& others) {
+    const VehicleSample& vehicle, const std::vector<MovingSphere>& others,
+    const std::vector<WalkerSample>& walkers) {
   if (!vehicle.position_m.allFinite() || !vehicle.euler_rad.allFinite()) {
     // A diverged state upstream: refuse loudly rather than publish beams from nowhere.
     throw std::invalid_argument("sensors: the vehicle pose of tick " +
@@ -92,9 +92,9 @@ std::array<BeamReading, kBeamCount> ProximitySensors::cast(
           r.hit_velocity_mps.setZero();  // a wall nearer than a walker another ray met
         }
       }
-      if (!walkers_.empty()) {
-        const auto w = cast_walkers(walkers_, vehicle.time_s, r.origin_m, dir,
-                                    config_.self_radius_m, config_.range_m);
+      if (!walkers.empty()) {
+        const auto w =
+            cast_walkers(walkers, r.origin_m, dir, config_.self_radius_m, config_.range_m);
         if (w && (!r.hit || w->range_m < r.range_m)) {
           r.hit = true;
           r.status = BeamStatus::kValid;

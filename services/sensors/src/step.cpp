@@ -1,11 +1,9 @@
 #include "sensors/step.hpp"
 
-#include "uav/walkers.hpp"
-
 namespace uav::sensors {
 
 Step::Step(const Scenario& s, const octomap::OcTree& map, std::size_t vehicle)
-    : beams_(map, s.sensors_of(vehicle), walker_paths(s.world)),
+    : beams_(map, s.sensors_of(vehicle)),
       range_m_(s.sensors.range_m),
       vehicle_radius_m_(s.vehicle.radius_m) {
   if (s.sensors.navigation()) {
@@ -29,7 +27,7 @@ StepOutputs Step::step(const StepInputs& in, const TickInfo&) {
   out.proximity.tick = in.vehicle.tick;
   out.proximity.time_s = in.vehicle.time_s;
   out.proximity.range_max_m = range_m_;
-  out.proximity.beams = beams_.cast(in.vehicle, others);
+  out.proximity.beams = beams_.cast(in.vehicle, others, in.walkers);
   return out;
 }
 

@@ -24,7 +24,7 @@ class PlannerService final : public TargetService {
   void on_open() override {
     const Scenario& s = scenario();
     std::unique_ptr<octomap::OcTree> map;
-    if (s.world.empty()) {
+    if (!s.services.has("world")) {
       // No world in this run (e.g. scenario 1 with the planner swapped in): plan in free space.
       map = std::make_unique<octomap::OcTree>(s.world.resolution_m);
     } else {
@@ -35,8 +35,8 @@ class PlannerService final : public TargetService {
       if (!wait(have_map, s.target.map_timeout_s)) {
         if (stopping()) return;
         throw std::runtime_error("no world/octomap within target.map_timeout = " +
-                                 std::to_string(s.target.map_timeout_s) + " s (is " +
-                                 who("sensors") + " running?)");
+                                 std::to_string(s.target.map_timeout_s) + " s (is " + who("world") +
+                                 " running?)");
       }
       std::lock_guard<std::mutex> lock(map_mutex_);
       map = world::from_bytes(*map_bytes_);

@@ -30,10 +30,6 @@ void TargetService::publish_path(std::size_t person, const std::vector<math::Vec
 
 void TargetService::step(const service::TickInfo& t) {
   const StepOutputs out = steps_[t.vehicle].step(StepInputs{}, t);
-  if (out.walkers) {
-    msg::WalkerStates w = to_msg(*out.walkers, vehicle_id());
-    walkers_out_.write(w);
-  }
   msg::TargetState m = to_msg(out.state, vehicle_id());
   state_.write(m);  // its answer, last
 }

@@ -1,7 +1,7 @@
 // The target role's DDS side, shared by both target executables: once the paths are known (on_open
 // of the subclass, a path per person of the run), publish each vehicle's person's path latched,
-// then answer every sim/clock tick with each vehicle's person's state at that time, and the
-// world's walkers (the other people, moving obstacles) on world/walkers.
+// then answer every sim/clock tick with each vehicle's person's state at that time (the other
+// people, the walkers, are the world role's: services/world).
 // The target is a function of simulation time only: it never waits for anything but the clock.
 #pragma once
 
@@ -37,8 +37,6 @@ class TargetService : public service::Service {
       input<msg::SimClock>(service::Tick::kCurrent, service::Need::kRequired, "each tick");
   service::Output<msg::TargetState>& state_ = answer<msg::TargetState>("each tick: its answer");
   service::Output<msg::TargetPath>& path_ = output<msg::TargetPath>("latched, once");
-  service::Output<msg::WalkerStates>& walkers_out_ =
-      output<msg::WalkerStates>("each tick of a world with walkers");
   std::vector<Step> steps_;  // per vehicle
 };
 

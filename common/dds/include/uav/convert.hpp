@@ -324,6 +324,22 @@ inline msg::WalkerStates to_msg(const WalkersSample& w, std::uint32_t vehicle_id
   return m;
 }
 
+inline WalkersSample from_msg(const msg::WalkerStates& m) {
+  WalkersSample w;
+  w.tick = m.tick();
+  w.time_s = m.time_s();
+  w.walkers.reserve(m.walkers().size());
+  for (const msg::WalkerInfo& info : m.walkers()) {
+    WalkerSample p;
+    p.position_m = to_vec(info.position_m());
+    p.velocity_mps = to_vec(info.velocity_mps());
+    p.radius_m = info.radius_m();
+    p.height_m = info.height_m();
+    w.walkers.push_back(p);
+  }
+  return w;
+}
+
 // sim/events of a contact; from_msg reads any event's fields (a non-contact leaves hit empty).
 inline msg::SimEvent to_msg(const ContactSample& c) {
   msg::SimEvent m;

@@ -15,13 +15,13 @@
 // the camera is at most range_m; its direction lies inside the field of view (|azimuth| <=
 // fov_horizontal / 2, |elevation| <= fov_vertical / 2, both in the camera frame); and the line of
 // sight is clear: no occupied voxel of the map (an OctoMap ray cast) and no walker cylinder
-// (uav/walkers.hpp) lies between camera and person. A detection is reported in the BODY frame
-// (FLU) of the vehicle: azimuth about body z from body x (left positive), elevation up from the
-// body x-y plane, range, each with Gaussian noise (bearing_sigma_rad on both angles,
-// range_sigma_per_m * r on the range) and its sigmas. False detections: a Poisson number of mean
-// false_detections per frame, each at a direction uniform in the field of view and a range
-// uniform in (0, range_m], flagged false only in the frame's truth fields (which a node never
-// publishes; they are for tests and metrics).
+// (uav/walkers.hpp; the world's walkers of the measurement time) lies between camera and person. A
+// detection is reported in the BODY frame (FLU) of the vehicle: azimuth about body z from body x
+// (left positive), elevation up from the body x-y plane, range, each with Gaussian noise
+// (bearing_sigma_rad on both angles, range_sigma_per_m * r on the range) and its sigmas. False
+// detections: a Poisson number of mean false_detections per frame, each at a direction uniform in
+// the field of view and a range uniform in (0, range_m], flagged false only in the frame's truth
+// fields (which a node never publishes; they are for tests and metrics).
 //
 // Draws per frame, in this order whatever is seen: the detection draw, three noise draws, the
 // false-detection count, then four draws per false detection.
@@ -52,7 +52,7 @@ struct Detection {
 };
 
 struct Frame {
-  std::int64_t tick = 0;            // the call that delivers it
+  std::int64_t tick = 0;  // the call that delivers it
   double time_s = 0.0;
   double measurement_time_s = 0.0;  // of the world it shows
   std::vector<Detection> detections;
@@ -68,20 +68,26 @@ class Camera {
   // step (its period); run_rate_hz: run.rate_hz. Throws std::invalid_argument for a rate that
   // does not divide the run's, a field of view outside (0, pi), a probability outside [0, 1], a
   // negative noise or latency.
-  Camera(const DetectorConfig& config, const octomap::OcTree* map,
-         std::vector<WalkerPath> walkers, double run_rate_hz, double step_s);
+  Camera(const DetectorConfig& config, const octomap::OcTree* map, double run_rate_hz,
+         double step_s);
 
-  // One call per step with the truth of its tick (vehicle.tick and time_s set; the target of
-  // the same time). A frame when one is due.
-  std::optional<Frame> step(const VehicleSample& vehicle, const TargetSample& target);
+  // One call per step with the truth of its tick (vehicle.tick and time_s set; the target and
+  // the walkers of the same tick). A frame when one is due; it sees the walkers kept with the
+  // vehicle of its measurement time.
+  std::optional<Frame> step(const VehicleSample& vehicle, const TargetSample& target,
+                            const std::vector<WalkerSample>& walkers = {});
 
  private:
   DetectorConfig config_;
+  struct Seen {
+    VehicleSample vehicle;
+    TargetSample target;
+    std::vector<WalkerSample> walkers;
+  };
   const octomap::OcTree* map_;
-  std::vector<WalkerPath> walkers_;
   std::int64_t period_ticks_ = 1;
   std::size_t latency_steps_ = 0;
-  std::deque<std::pair<VehicleSample, TargetSample>> history_;  // the newest last
+  std::deque<Seen> history_;  // the newest last
   std::mt19937 generator_;
 };
 

@@ -2,14 +2,16 @@
 // frame it writes. The DDS node, the composed process and uav_floor all call this, so the three
 // cannot drift.
 //
-// Reads (lockstep): vehicle/state and target/state of tick k (the truth: a camera on the vehicle
-// sees the world). Steps at detector.rate_hz; every step is a frame (a frame may see nothing),
-// written on sensors/detections tagged with the state's tick, at most kMaxDetections detections.
+// Reads (lockstep): vehicle/state, target/state and world/walkers of tick k (the truth: a camera
+// on the vehicle sees the world; the map, the world's world/octomap, before the first tick). Steps
+// at detector.rate_hz; every step is a frame (a frame may see nothing), written on
+// sensors/detections tagged with the state's tick, at most kMaxDetections detections.
 #pragma once
 
 #include <octomap/OcTree.h>
 
 #include <cstddef>
+#include <vector>
 
 #include "detector/camera.hpp"
 #include "uav/scenario.hpp"
@@ -20,8 +22,9 @@ namespace uav::detector {
 constexpr std::size_t kMaxDetections = 16;  // the IDL bound of TargetDetections
 
 struct StepInputs {
-  VehicleSample vehicle;  // tick k, the truth
-  TargetSample target;    // tick k, the truth
+  VehicleSample vehicle;              // tick k, the truth
+  TargetSample target;                // tick k, the truth
+  std::vector<WalkerSample> walkers;  // tick k, the world's walkers (world/walkers)
 };
 
 using StepOutputs = DetectionsSample;

@@ -5,8 +5,9 @@
 //
 // At tick k: publish(k) gives every vehicle's state (stamped with the tick, its time and the
 // command its rotors hold, -1 with the motors cut) and the wind held over the step to k+1;
-// contacts(k, states) tells the contacts that began; command(i, thrusts, tick) sets the thrusts of
-// the controller's tick (lockstep: on the controller's ticks only, held between them);
+// contacts(k, states, walkers) tells the contacts that began, against the world's map (set_map,
+// world/octomap) and walkers of tick k (world/walkers); command(i, thrusts, tick) sets the thrusts
+// of the controller's tick (lockstep: on the controller's ticks only, held between them);
 // integrate(for_each) steps every body to k+1 (independent systems: any order, same bits) and
 // draws the next wind.
 #pragma once
@@ -48,6 +49,9 @@ using ContactEvent = ContactSample;
 class Step {
  public:
   explicit Step(const Scenario& s);
+  // The static world the contacts are told against: the world role's map (world/octomap), the
+  // recorder's clearance map too. Without one (a run without a world role), no obstacle contacts.
+  void set_map(const octomap::OcTree& map);
 
   std::size_t vehicle_count() const { return vehicles_.size(); }
   // Tick k: every vehicle's state and the wind, which it sets on every body for the step to k+1.
@@ -60,9 +64,10 @@ class Step {
       const std::function<void(std::size_t, const std::function<void(std::size_t)>&)>& for_each);
   // The contacts begun by the step to tick k (k > 0), from that tick's states: "crash" for a
   // ground contact faster than vehicle.crash_speed_mps or any obstacle, walker or vehicle contact,
-  // else "touchdown". A walker contact names the nearest walker (its index in world.walkers), a
-  // vehicle contact the other vehicle (its vehicle_id).
-  std::vector<ContactEvent> contacts(std::int64_t k, const std::vector<VehicleSample>& states);
+  // else "touchdown". `walkers` are the world's of tick k (world/walkers); a walker contact names
+  // the nearest walker (its index there), a vehicle contact the other vehicle (its vehicle_id).
+  std::vector<ContactEvent> contacts(std::int64_t k, const std::vector<VehicleSample>& states,
+                                     const std::vector<WalkerSample>& walkers = {});
   // Vehicle i's body, for what only realtime does (cutting and arming the motors).
   RigidBody& body(std::size_t vehicle) { return vehicles_[vehicle].body; }
 
@@ -78,9 +83,8 @@ class Step {
   };
   const Scenario& s_;
   std::vector<Vehicle> vehicles_;
-  std::optional<world::Clearance> clearance_;  // obstacle worlds only
+  std::optional<world::Clearance> clearance_;  // runs with a world role only
   std::optional<Wind> wind_;                   // runs with wind only
-  std::vector<WalkerPath> walkers_;
 };
 
 }  // namespace uav::dynamics

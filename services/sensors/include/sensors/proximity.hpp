@@ -66,17 +66,18 @@ using BeamReading = uav::BeamSample;
 
 class ProximitySensors {
  public:
-  // Keeps a reference to the map: it must outlive the sensors. The walkers (moving cylinders,
-  // not in the map) are met where a beam enters them (uav/walkers.hpp), at the vehicle sample's
-  // time; a walker nearer than the map's hit is the beam's hit, with the walker's velocity.
-  ProximitySensors(const octomap::OcTree& map, const SensorsConfig& config,
-                   std::vector<WalkerPath> walkers = {});
+  // Keeps a reference to the map: it must outlive the sensors.
+  ProximitySensors(const octomap::OcTree& map, const SensorsConfig& config);
 
   // Casts all eight beams from the vehicle's pose. Not const: the noise generator advances.
-  // `others` are the run's other vehicles, met as spheres (with their velocity) as the walkers
-  // are. Throws std::invalid_argument when the position or attitude is not finite.
+  // `walkers` are the world's walkers of the vehicle sample's tick (moving cylinders, not in the
+  // map), met where a beam enters them (uav/walkers.hpp); a walker nearer than the map's hit is
+  // the beam's hit, with the walker's velocity. `others` are the run's other vehicles, met as
+  // spheres (with their velocity) as the walkers are. Throws std::invalid_argument when the
+  // position or attitude is not finite.
   std::array<BeamReading, kBeamCount> cast(const VehicleSample& vehicle,
-                                           const std::vector<MovingSphere>& others = {});
+                                           const std::vector<MovingSphere>& others = {},
+                                           const std::vector<WalkerSample>& walkers = {});
 
   double range_max() const { return config_.range_m; }
 
@@ -89,7 +90,6 @@ class ProximitySensors {
 
   const octomap::OcTree& map_;
   SensorsConfig config_;
-  std::vector<WalkerPath> walkers_;
   std::mt19937 generator_;
 };
 

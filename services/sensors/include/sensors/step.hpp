@@ -3,7 +3,8 @@
 // node, the composed process and uav_floor all call this, so the three cannot drift.
 //
 // Reads (lockstep): vehicle/state of tick k, this vehicle's and the others' (spheres of
-// vehicle.radius_m the beams meet). Writes sensors/imu (each step with sensors.imu),
+// vehicle.radius_m the beams meet), and world/walkers of tick k (the world role's; the map, its
+// world/octomap, before the first tick). Writes sensors/imu (each step with sensors.imu),
 // sensors/position and sensors/altimeter (on the ticks of their rates) and, last,
 // sensors/proximity tagged with the state's tick.
 #pragma once
@@ -24,6 +25,7 @@ namespace uav::sensors {
 struct StepInputs {
   VehicleSample vehicle;              // tick k, the truth
   std::vector<VehicleSample> others;  // tick k, every other vehicle of the run, in the run's order
+  std::vector<WalkerSample> walkers;  // tick k, the world's walkers (world/walkers)
 };
 
 struct StepOutputs {

@@ -1,9 +1,8 @@
 // The target role's tick (uav_target_scripted, uav_target_planner): from the tick to the person's
-// state and the world's walkers it writes. The DDS node (either executable), the composed process
-// and uav_floor all call this, so the three cannot drift.
+// state it writes. The DDS node (either executable), the composed process and uav_floor all call
+// this, so the three cannot drift. (The other people, the walkers, are the world role's.)
 //
 // Reads (lockstep): sim/clock of tick k only: the target is a function of simulation time. Writes
-// world/walkers (once a tick, with the first vehicle, in a world with walkers) and, last,
 // target/state of the vehicle's person at the tick's time.
 #pragma once
 
@@ -14,7 +13,6 @@
 
 #include "uav/scenario.hpp"
 #include "uav/types.hpp"
-#include "uav/walkers.hpp"
 
 namespace uav::target {
 
@@ -25,7 +23,6 @@ using PersonAt = std::function<TargetSample(std::size_t person, double time_s)>;
 struct StepInputs {};  // the tick alone
 
 struct StepOutputs {
-  std::optional<WalkersSample> walkers;  // the first vehicle's step, in a world with walkers
   TargetSample state;
 };
 
@@ -38,7 +35,6 @@ class Step {
  private:
   PersonAt at_;
   std::size_t person_;
-  std::vector<WalkerPath> walkers_;  // the world's, with the first vehicle only
 };
 
 }  // namespace uav::target
