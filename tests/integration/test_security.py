@@ -31,10 +31,10 @@ CEILING_M = 3.0
 # The probe's commands carry ticks from here on: no run has that many.
 PROBE_TICKS = 1000000
 # The identities of a run (make-keys.sh); the tests make their own beside them.
-ROLES = ["dynamics", "sensors", "target", "estimator", "detector", "tracker", "avoidance",
-         "controller", "recorder", "viewer"]
-ACKING = ["sensors", "target", "estimator", "detector", "tracker", "avoidance", "controller",
-          "recorder"]
+ROLES = ["dynamics", "world", "sensors", "target", "estimator", "detector", "tracker",
+         "avoidance", "controller", "recorder", "viewer"]
+ACKING = ["world", "sensors", "target", "estimator", "detector", "tracker", "avoidance",
+          "controller", "recorder"]
 
 
 @contextlib.contextmanager
