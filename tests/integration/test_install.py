@@ -18,7 +18,8 @@ import unittest
 
 import harness
 
-EXECUTABLES = ("uav_dynamics", "uav_sensors", "uav_target_scripted", "uav_target_planner",
+EXECUTABLES = ("uav_dynamics", "uav_world", "uav_world_shadow", "uav_sensors",
+               "uav_target_scripted", "uav_target_planner",
                "uav_estimator", "uav_estimator_truth", "uav_detector", "uav_tracker",
                "uav_avoidance", "uav_controller", "uav_recorder", "uav_viewer", "uav_scenario",
                "uav_mcap_info", "uav_run")
