@@ -40,7 +40,7 @@ class ExampleRole(unittest.TestCase):
         self.assertRegex(tool("--help"), r"Roles \(uav_scenario roles\): [a-z, ]*\bexample\b")
         helped = subprocess.run([harness.RUN_SH, "--help", "--bin", harness.BIN], check=True,
                                 stdout=subprocess.PIPE, text=True).stdout
-        self.assertRegex(helped, r"the roles: [a-z, \n]*\bexample\b")
+        self.assertRegex(helped, r"play ROLE \([a-z, \n]*\bexample\b")
         table = subprocess.run([os.path.join(harness.ROOT, "tools", "topic-table"), "--bin",
                                 harness.BIN, "--print"], check=True, stdout=subprocess.PIPE,
                                text=True).stdout
