@@ -588,8 +588,9 @@ void check_consistency(const Scenario& s) {
     throw ParamError(f + ": services.sensors is named but the world has no obstacles or map_file");
   }
   for (std::size_t p = 0; p < s.people_count(); ++p) {
-    if (s.person(p).kind == TargetKind::kPlanner && !s.services.has("sensors")) {
-      throw ParamError(f + ": target.type = planner needs the map: add services.sensors");
+    if (s.person(p).kind == TargetKind::kPlanner && !s.services.has("world")) {
+      throw ParamError(f + ": target.type = planner needs the map of services.world, and the " +
+                       "world has no obstacles or map_file");
     }
   }
   // Each role's own checks across its section's keys.
@@ -834,6 +835,11 @@ Scenario Scenario::parse_checked(const std::string& text, const std::string& fil
   wind_schema(s.wind).apply(root["wind"], file);
   load_world(root["world"], file, s.world);
   load_services(root["services"], file, s.services);
+  // The world role plays a world with obstacles, a map file or walkers unless the scenario names
+  // another executable for it: every scenario written before the role existed still runs.
+  if (!s.services.has("world") && (!s.world.empty() || !s.world.walkers.empty())) {
+    s.services.executables["world"] = std::string(table::role("world")->executable);
+  }
   load_vehicles(root["vehicles"], file, s);
   check_consistency(s);
   return s;

@@ -56,12 +56,10 @@ roles::Role role() {
   r.answers_ticks = true;
   r.control_path = true;
   r.start_order = 20;
-  r.meaning = "the OctoMap world and the eight proximity beams";
+  r.meaning = "the eight proximity beams over the world's map and walkers";
   r.topics = {
       roles::ack_row("sim/ack/sensors",
                      "the sensors' lockstep answers: tick -1 is ready, tick k is done"),
-      {"world/octomap", "uav::msg::OctomapMsg", "latched", "latched", "record_latched", true,
-       "the obstacle map (OctoMap binary)"},
       {"sensors/proximity", "uav::msg::Proximity", "control", "watched", "record", false,
        "the eight beams cast from the state of the tick"},
       {"sensors/imu", "uav::msg::ImuSample", "control", "control", "record", false,

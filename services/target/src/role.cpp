@@ -14,8 +14,6 @@ roles::Role role() {
       "the walking person: scripted line or sine, or OMPL's RRT-Connect (uav_target_planner)";
   r.topics = {
       roles::ack_row("sim/ack/target", "the target's lockstep answers"),
-      {"world/walkers", "uav::msg::WalkerStates", "control", "control", "record", false,
-       "the moving obstacles at the tick"},
       {"target/path", "uav::msg::TargetPath", "latched", "latched", "record_latched", true,
        "the path the person walks"},
       {"target/state", "uav::msg::TargetState", "control", "watched", "record", false,
