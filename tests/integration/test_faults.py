@@ -41,7 +41,8 @@ class RealtimeRun:
              "--no-build"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
             start_new_session=True)
         self.pids = {}
-        while len(self.pids) < 4:
+        # Every service's line, up to the master's: dynamics starts last.
+        while "dynamics" not in self.pids:
             line = self.proc.stdout.readline()
             if not line:
                 break
