@@ -58,6 +58,9 @@ def csv_counts(out, start_ns, end_ns):
                             if start_ns <= log_time_ns(float(r["time_s"])) <= end_ns)
     for topic in AT_ZERO:
         counts[topic] = 1 if start_ns == 0 else 0
+    # The world's walkers: one sample a tick, as the state (scenario 3 has none, so each is empty
+    # and no world_walkers.csv is written: the file is for worlds with walkers).
+    counts["world/walkers"] = counts["vehicle/state"]
     # The acks, sorted in sim_ack.csv, are recorded at their tick's time (tick -1 at 0).
     for r in harness.rows(out, "sim_ack.csv"):
         topic = "sim/ack/" + r["service"]
