@@ -73,6 +73,15 @@ bool Service::stopping() const {
   return stop_.load() || (participant_ && participant_->waker().stop_requested());
 }
 
+bool Service::wait_latched(const std::function<bool()>& came, const std::string& what,
+                           const std::string& writer) {
+  const double timeout_s = scenario().run.ready_timeout_s;
+  if (wait(came, timeout_s)) return true;
+  if (stopping()) return false;
+  throw std::runtime_error("no " + what + " within run.ready_timeout_s = " +
+                           format_number(timeout_s) + " s (is " + who(writer) + " running?)");
+}
+
 bool Service::wait(const std::function<bool()>& pred, double timeout_s) {
   return participant_->waker().wait_until(pred, std::chrono::duration<double>(timeout_s));
 }

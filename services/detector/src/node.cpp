@@ -28,10 +28,7 @@ class DetectorService final : public service::Service {
     const Scenario& s = scenario();
     // The world role's map (before readiness); a run without one sees through empty space.
     if (s.services.has("world")) {
-      if (!wait([this] { return world_.has(); }, s.run.ready_timeout_s)) {
-        if (stopping()) return;
-        throw std::runtime_error(WorldInbox::missing(s.run.ready_timeout_s, who("world")));
-      }
+      if (!wait_latched([this] { return world_.has(); }, "world/octomap", "world")) return;
       map_ = world_.take();
     }
     // A camera per vehicle, each with its own draws (Scenario::detector_of).

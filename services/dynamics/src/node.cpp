@@ -61,10 +61,7 @@ class DynamicsService final : public service::Service {
   // The world role's map, before readiness: the contacts are told against it.
   void on_open() override {
     if (!s_.services.has("world")) return;
-    if (!wait([this] { return world_.has(); }, s_.run.ready_timeout_s)) {
-      if (stopping()) return;
-      throw std::runtime_error(WorldInbox::missing(s_.run.ready_timeout_s, who("world")));
-    }
+    if (!wait_latched([this] { return world_.has(); }, "world/octomap", "world")) return;
     step_.set_map(*world_.take());
   }
   // UAV_DYNAMICS_THREADS: the threads that integrate the vehicles (0 or unset: one per core).

@@ -27,10 +27,7 @@ class SensorsService final : public service::Service {
   // The map comes before readiness (the world writes it in its on_open).
   void on_open() override {
     const Scenario& s = scenario();
-    if (!wait([this] { return world_.has(); }, s.run.ready_timeout_s)) {
-      if (stopping()) return;
-      throw std::runtime_error(WorldInbox::missing(s.run.ready_timeout_s, who("world")));
-    }
+    if (!wait_latched([this] { return world_.has(); }, "world/octomap", "world")) return;
     map_ = world_.take();
     // Per vehicle, each with its own noise (Scenario::sensors_of).
     for (std::size_t i = 0; i < vehicle_count(); ++i) steps_.emplace_back(s, *map_, i);

@@ -438,6 +438,12 @@ class Service {
   // For loops.
   bool wait(const std::function<bool()>& pred, double timeout_s);
   bool stopping() const;
+  // In on_open(), before readiness: waits up to run.ready_timeout_s for `came` (a latched input
+  // of `what`, written by the role `writer`, has come). False when this service is asked to stop
+  // meanwhile; throws "no WHAT within run.ready_timeout_s = T s (is WRITER (EXE) running?)" when
+  // it did not come.
+  bool wait_latched(const std::function<bool()>& came, const std::string& what,
+                    const std::string& writer);
   // How long a lockstep service waits at its end for its readers to acknowledge what it wrote,
   // and the slice it waits in (a stop request ends the wait between slices).
   static constexpr double kLockstepFlushS = 60.0;

@@ -4,8 +4,9 @@
 //
 //   service::Input<msg::OctomapMsg>& map_in_ = input<msg::OctomapMsg>(
 //       [this](const msg::OctomapMsg& m) { world_.put(m); }, "latched: the static world");
-//   void on_open() override { ... wait([this] { return world_.has(); }, timeout) ...
-//                             map_ = world_.take(); }
+//   void on_open() override {
+//     if (!wait_latched([this] { return world_.has(); }, "world/octomap", "world")) return;
+//     map_ = world_.take(); }
 //
 // Header-only: the services that read the map link uav_map (uav/world.hpp), uav_dds does not.
 #pragma once
@@ -18,10 +19,8 @@
 #include <mutex>
 #include <optional>
 #include <stdexcept>
-#include <string>
 #include <vector>
 
-#include "uav/params.hpp"
 #include "uav/world.hpp"
 
 namespace uav {
@@ -45,11 +44,6 @@ class WorldInbox {
     bytes_.reset();
     taken_ = true;
     return map;
-  }
-  // The error of a map that did not come within timeout_s, naming who should have sent it.
-  static std::string missing(double timeout_s, const std::string& who) {
-    return "no world/octomap within run.ready_timeout_s = " + format_number(timeout_s) + " s (is " +
-           who + " running?)";
   }
 
  private:
