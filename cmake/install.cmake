@@ -15,7 +15,7 @@ set(UAV_INSTALL_DATADIR ${UAV_DATA_SUBDIR})
 # Optional ones (the Cyclone DDS interoperability pair) are installed when the build has them;
 # the list is evaluated at the end of the top-level directory, once every subdirectory has
 # declared its targets.
-set(UAV_USER_EXECUTABLES uav_viewer uav_scenario uav_mcap_info uav_composed uav_floor)
+set(UAV_USER_EXECUTABLES uav_viewer uav_scenario uav_mcap_info uav_metrics uav_composed uav_floor)
 set(UAV_OPTIONAL_EXECUTABLES uav_cyclone_target uav_cyclone_observer)
 
 function(uav_install_executables)

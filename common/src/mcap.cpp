@@ -426,6 +426,16 @@ class Source {
   void start_summary_crc() { summary_crc_on_ = true; }
   void stop_summary_crc() { summary_crc_on_ = false; }
 
+  // The next n bytes (at most left()) without moving on: read() reads them again.
+  const std::uint8_t* peek(std::size_t n) {
+    peeked_.resize(n);
+    if (n > 0 && !in_.read(reinterpret_cast<char*>(peeked_.data()), static_cast<std::streamsize>(n))) {
+      throw Malformed(at_offset("read error", pos_));
+    }
+    in_.seekg(static_cast<std::streamoff>(pos_));
+    return peeked_.data();
+  }
+
   const std::uint8_t* read(std::size_t n) {
     buf_.resize(n);
     if (n > 0 && !in_.read(reinterpret_cast<char*>(buf_.data()), static_cast<std::streamsize>(n))) {
@@ -439,6 +449,7 @@ class Source {
 
  private:
   std::ifstream in_;
+  std::vector<std::uint8_t> peeked_;
   Bytes buf_;
   std::uint64_t size_ = 0;
   std::uint64_t pos_ = 0;
@@ -493,8 +504,9 @@ IndexEntries get_index_entries(Cursor& c) {
 // and the footer.
 class FileReader {
  public:
-  FileReader(const std::string& path, const MessageCallback& on_message)
-      : src_(path), on_message_(on_message) {}
+  FileReader(const std::string& path, const MessageCallback& on_message,
+             const ReadOptions& options = {})
+      : src_(path), on_message_(on_message), options_(options) {}
 
   Summary run() {
     if (src_.size() < sizeof kMagic || std::memcmp(src_.read(sizeof kMagic), kMagic, 8) != 0) {
@@ -508,6 +520,16 @@ class FileReader {
         // The message indexes of its last chunk may be cut short: that chunk counts as
         // unindexed.
         if (!seen_header_) throw Malformed("ends after the magic, without a Header");
+        end_index(true);
+        finish_chunks();
+        return s_;
+      }
+      if (options_.tolerate_cut && section_ == Section::kData && seen_header_ &&
+          (src_.left() < kRecordHeader || get_uint(src_.peek(kRecordHeader) + 1, 8) >
+                                              src_.left() - kRecordHeader)) {
+        // A file cut in the middle of a record (a writer killed while it wrote): what comes
+        // before the record is read, the record and what follows it left.
+        s_.cut_bytes = src_.left();
         end_index(true);
         finish_chunks();
         return s_;
@@ -869,6 +891,7 @@ class FileReader {
 
   Source src_;
   const MessageCallback& on_message_;
+  ReadOptions options_;
   Summary s_;
   Section section_ = Section::kData;
   bool seen_header_ = false;
@@ -1426,9 +1449,10 @@ void Writer::finish() {
 
 // --- reading --------------------------------------------------------------------------------
 
-Summary read_messages(const std::string& path, const MessageCallback& on_message) {
+Summary read_messages(const std::string& path, const MessageCallback& on_message,
+                      const ReadOptions& options) {
   try {
-    return FileReader(path, on_message).run();
+    return FileReader(path, on_message, options).run();
   } catch (const Malformed& e) {
     throw std::runtime_error("mcap: " + path + ": " + e.what());
   }

@@ -22,7 +22,7 @@ EXECUTABLES = ("uav_dynamics", "uav_world", "uav_world_shadow", "uav_sensors",
                "uav_target_scripted", "uav_target_planner",
                "uav_estimator", "uav_estimator_truth", "uav_detector", "uav_tracker",
                "uav_avoidance", "uav_controller", "uav_recorder", "uav_viewer", "uav_scenario",
-               "uav_mcap_info", "uav_run")
+               "uav_mcap_info", "uav_metrics", "uav_run")
 DATA = ("qos/profiles.xml", "web/index.html", "scenarios/scenario1_line.yaml",
         "scenarios/scenario3_heuristics.yaml", "tools/launch", "tools/launch_policy.py", "tools/plot",
         "tools/compare", "tools/runplot.py",

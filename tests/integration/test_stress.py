@@ -75,6 +75,29 @@ class Stress(unittest.TestCase):
         m = harness.metrics(b)
         self.assertEqual(m["samples_lost_total"], 0, m["samples_lost"])
 
+    def recovered_same(self, run, out):
+        """uav_metrics made from RUN's run.mcap, to OUT: the figures and the ground truth's
+        files are the recorder's (the samples of run.mcap in file order are those it took)."""
+        p = subprocess.run([os.path.join(harness.BIN, "uav_metrics"), run, "--out", out],
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.assertEqual(p.returncode, 0, p.stdout)
+        rec, made = harness.metrics(run), harness.metrics(out)
+        self.assertIsNone(rec["recovered_from"])
+        self.assertEqual(made["recovered_from"]["file"], "run.mcap")
+        self.assertTrue(made["recovered_from"]["finished"])
+        self.assertIsNone(made["wall_time_s"])
+        self.assertIsNone(made["real_time_factor"])
+        # What only the recorder knows: the writers' own counts and the time the run took.
+        for k in TIMING + ("recovered_from", "samples_written", "samples_lost",
+                           "samples_lost_total", "samples_unreported", "samples_superseded",
+                           "samples_superseded_total", "samples_by_writer"):
+            rec.pop(k)
+            made.pop(k)
+        self.assertEqual(json.dumps(rec, sort_keys=True), json.dumps(made, sort_keys=True))
+        for name in ("vehicle_clearance.csv", "world_footprint.csv"):
+            self.assertTrue(filecmp.cmp(os.path.join(run, name), os.path.join(out, name),
+                                        shallow=False), name)
+
     def test_loaded_and_starved_lockstep_records_what_an_idle_one_does(self):
         work = harness.scratch("stress")
         idle = {}
@@ -82,6 +105,7 @@ class Stress(unittest.TestCase):
             idle[name] = os.path.join(work, name + "-idle")
             harness.run(os.path.join(harness.SCENARIOS, name + ".yaml"), idle[name], "--composed",
                         "--no-figures", "--duration", DURATION)
+            self.recovered_same(idle[name], os.path.join(work, name + "-recovered"))
         self.hog()
         for name in idle:
             out = os.path.join(work, name + "-loaded")
@@ -103,7 +127,7 @@ class Stress(unittest.TestCase):
 
     def test_a_recorder_killed_mid_flight_leaves_all_but_the_last_second(self):
         # GIVEN a realtime flight of scenario 1 (a chunk of run.mcap takes more than 8 s of it to
-        # fill) WHEN its recorder is killed (SIGKILL) 6 s in
+        # fill) WHEN its recorder is killed (SIGKILL) 8 s in
         work = harness.scratch("killrec")
         out = os.path.join(work, "run")
         scenario = harness.derived_scenario("scenario1_line", os.path.join(work, "s.yaml"),
@@ -115,7 +139,7 @@ class Stress(unittest.TestCase):
                 p = subprocess.run(["pgrep", "-f", "uav_recorder.*" + out],
                                    stdout=subprocess.PIPE, text=True)
                 if p.stdout.split() and os.path.exists(os.path.join(out, "progress")):
-                    time.sleep(6.0)
+                    time.sleep(8.0)
                     os.kill(int(p.stdout.split()[0]), signal.SIGKILL)
                     killed.append(time.monotonic())
                     return
@@ -123,7 +147,7 @@ class Stress(unittest.TestCase):
 
         t = threading.Thread(target=kill, daemon=True)
         t.start()
-        p = harness.run(scenario, out, "--no-figures", "--duration", "12", check=False)
+        p = harness.run(scenario, out, "--no-figures", "--duration", "14", check=False)
         t.join(30)
         self.assertTrue(killed)
         self.assertNotEqual(p.returncode, 0, "a run whose recorder died is no success")
@@ -144,6 +168,24 @@ class Stress(unittest.TestCase):
         line = [ln for ln in info.splitlines() if ln.startswith("log time:")][0]
         mcap_last_s = float(line.split("last")[1].split()[0])
         self.assertGreater(mcap_last_s, last_s - 1.5, info)
+        # and metrics.json was made from it (uav_metrics, started by the launcher): the figures
+        # of the part flown, the run incomplete, where they come from said
+        self.assertIn("metrics.json made from run.mcap", p.stdout + p.stderr)
+        m = harness.metrics(out)
+        print("recovered:", m["recovered_from"], "evaluated ticks", m["evaluated_ticks"])
+        self.assertEqual(m["verdict"], "incomplete")
+        self.assertFalse(m["recovered_from"]["finished"])
+        self.assertAlmostEqual(m["recovered_from"]["through_s"], mcap_last_s, places=6)
+        self.assertGreater(m["evaluated_ticks"], 0)
+        self.assertLess(abs(m["distance_mean_m"] - 1.2), 0.1)
+        # and tools/report makes the page of the part flown, saying so
+        r = subprocess.run([os.path.join(harness.ROOT, "tools", "report"), out], stdout=subprocess.PIPE,
+                           stderr=subprocess.STDOUT, text=True)
+        self.assertEqual(r.returncode, 0, r.stdout)
+        with open(os.path.join(out, "report.html")) as f:
+            page = f.read()
+        self.assertIn("made after the run by uav_metrics", page)
+        self.assertIn("incomplete", page)
 
 
 if __name__ == "__main__":

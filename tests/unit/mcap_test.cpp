@@ -774,6 +774,50 @@ TEST_F(McapFile, AKilledWriterLeavesEveryFullChunk) {
   EXPECT_EQ(read_summary(path("run.mcap")).messages, 500u);
 }
 
+TEST_F(McapFile, AFileCutInsideAChunkReadsUpToItWhenToldTo) {
+  // GIVEN a file of several whole chunks, cut in the middle of the next (a writer killed while
+  // the operating system took the chunk)
+  Bytes big(1000);  // bytes that do not compress, new for each message
+  std::uint32_t x = 12345;
+  const auto next = [&]() -> const Bytes& {
+    for (auto& b : big) b = static_cast<std::uint8_t>((x = x * 1103515245u + 12345u) >> 24);
+    return big;
+  };
+  std::uint64_t whole = 0, chunks = 0;
+  {
+    Writer w(path("run.mcap"), chunks_of(64 * 1024));
+    const auto ch = w.add_channel(0, "blob", "cdr");
+    for (std::uint32_t i = 0; i < 300; ++i) w.write(ch, i, i, i, next().data(), big.size());
+    w.flush();
+    whole = fs::file_size(path("run.mcap"));
+    chunks = w.chunk_count();
+    for (std::uint32_t i = 300; i < 400; ++i) w.write(ch, i, i, i, next().data(), big.size());
+  }
+  fs::copy_file(path("run.mcap"), path("cut.mcap"));
+  ASSERT_GT(fs::file_size(path("cut.mcap")), whole + 64 * 1024);
+  fs::resize_file(path("cut.mcap"), whole + 5000);
+  // WHEN it is read as it is THEN the cut is an error naming it
+  EXPECT_THROW(read_summary(path("cut.mcap")), std::runtime_error);
+  // WHEN it is read tolerating a cut THEN every message of the whole chunks comes back, the
+  // chunk cut short is left, and the bytes left unread are told
+  ReadOptions o;
+  o.tolerate_cut = true;
+  std::uint32_t n = 0;
+  const Summary s = read_messages(path("cut.mcap"), [&](const Message& m) {
+    EXPECT_EQ(m.sequence, n);
+    ++n;
+  }, o);
+  EXPECT_EQ(n, 300u);
+  EXPECT_EQ(s.messages, 300u);
+  EXPECT_EQ(s.chunks, chunks);
+  EXPECT_FALSE(s.has_footer);
+  EXPECT_EQ(s.cut_bytes, 5000u);
+  // AND a file that ends at a record boundary has nothing cut
+  fs::resize_file(path("cut.mcap"), whole);
+  EXPECT_EQ(read_messages(path("cut.mcap"), nullptr, o).cut_bytes, 0u);
+  EXPECT_EQ(read_summary(path("cut.mcap")).messages, 300u);
+}
+
 TEST_F(McapFile, TheWritersMemoryIsOneChunk) {
   // GIVEN 20 MB of messages through 256 KiB chunks
   Writer w(path("run.mcap"), chunks_of(256 * 1024));

@@ -188,6 +188,9 @@ struct Summary {
   // false = the file stops at a record boundary before its Footer: what an interrupted run
   // leaves. Everything above is then counted from the data section that is there.
   bool has_footer = false;
+  // ReadOptions::tolerate_cut: the bytes of the record the file ends inside, not read (0: the
+  // file ends at a record boundary).
+  std::uint64_t cut_bytes = 0;
   bool has_data_end = false;
   bool statistics_match = false;      // a Statistics record was there and agreed (else it throws)
   bool data_crc_verified = false;     // DataEnd carried a non-zero CRC and it matched
@@ -219,7 +222,13 @@ using MessageCallback = std::function<void(const Message&)>;
 // messages, Footer offsets that do not point at the summary and its offsets, a CRC mismatch.
 // Non-monotonic log times are reported in the Summary, not thrown: they are legal MCAP, just not
 // what we record.
-Summary read_messages(const std::string& path, const MessageCallback& on_message);
+struct ReadOptions {
+  // A file that ends inside a record of its data section (a writer killed in the middle of a
+  // write) is read up to that record instead of thrown: Summary::cut_bytes says what was left.
+  bool tolerate_cut = false;
+};
+Summary read_messages(const std::string& path, const MessageCallback& on_message,
+                      const ReadOptions& options = {});
 Summary read_summary(const std::string& path);
 
 // What read_range did.

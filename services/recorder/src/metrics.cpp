@@ -528,9 +528,13 @@ std::string to_json(const Metrics& m) {
   for (const Crash& c : m.crashes) j["crash_events"].push_back(crash_json(c));
   add_flight(m, j);
   j["sim_time_s"] = number(m.sim_time_s);
-  j["wall_time_s"] = number(m.wall_time_s);
+  j["wall_time_s"] = m.recovered ? Json(nullptr) : number(m.wall_time_s);
   j["steps"] = m.steps;
-  j["real_time_factor"] = number(m.real_time_factor);
+  j["real_time_factor"] = m.recovered ? Json(nullptr) : number(m.real_time_factor);
+  j["recovered_from"] = m.recovered ? Json{{"file", m.recovered->file},
+                                           {"finished", m.recovered->finished},
+                                           {"through_s", number(m.recovered->through_s)}}
+                                    : Json(nullptr);
   j["samples_received"] = m.samples_received;
   // Per writer incarnation, so a service restarted mid-run neither hides a loss nor shows a
   // negative one: each incarnation's loss is its own written - received, and one that never

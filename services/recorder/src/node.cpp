@@ -30,6 +30,8 @@
 #include <type_traits>
 #include <uav_msgs/idl_text.hpp>
 
+#include "recorder/csv_file.hpp"
+#include "recorder/ground_truth.hpp"
 #include "recorder/metrics.hpp"
 #include "uav/convert.hpp"
 #include "uav/fatal.hpp"
@@ -49,126 +51,6 @@ const char* kAbout =
     "the end-of-run marker once every other service of the run has flushed and said done.\n"
     "RUN_DIR/progress: the run's progress from sim/clock, for deploy/run.sh.\n";
 
-// A file the recorder cannot write: "PATH: CAUSE" (errno's text, e.g. "No space left on device").
-std::runtime_error write_error(const std::string& path, const char* doing = nullptr) {
-  const int e = errno;
-  return std::runtime_error(path + ": " + (doing ? std::string(doing) + ": " : std::string()) +
-                            (e != 0 ? std::strerror(e) : "write failed"));
-}
-
-// One CSV file per topic; rows at full double precision so two runs compare byte for byte.
-// Every write is checked: a row the disk did not take throws, naming the file and the cause,
-// instead of leaving a recording that silently stops. The file of a per-vehicle topic in a run of
-// several vehicles (keyed) has a first column vehicle_id, so that it splits by vehicle; in a run of
-// one it has not, and its bytes are those of a run before there were several.
-class Csv {
- public:
-  Csv(std::string path, std::string header, bool keyed = false)
-      : path_(std::move(path)),
-        header_(keyed ? "vehicle_id," + header : std::move(header)),
-        keyed_(keyed) {}
-  // enabled = false (run.csv off): the file is never made and every row is dropped.
-  // Rows are kept here and handed to the file whole (unbuffered: one write of whole rows), at
-  // flush() or when kPending bytes wait, so a recorder killed at any moment leaves no row cut.
-  void open(bool enabled = true) {
-    off_ = !enabled;
-    if (off_) return;
-    errno = 0;
-    out_.rdbuf()->pubsetbuf(nullptr, 0);
-    out_.open(path_);
-    if (!out_) throw write_error(path_, "cannot open for writing");
-    pending_ = header_ + "\n";
-    write_pending();
-  }
-  template <typename... T>
-  void row(const T&... values) {
-    if (off_) return;
-    bool first = true;
-    ((pending_ += (first ? "" : ","), pending_ += format(values), first = false), ...);
-    pending_ += '\n';
-    if (pending_.size() >= kPending) write_pending();
-  }
-  // A row of vehicle `vehicle_id`: the id first in a keyed file.
-  template <typename... T>
-  void row_of(std::uint32_t vehicle_id, const T&... values) {
-    if (keyed_) {
-      row(vehicle_id, values...);
-    } else {
-      row(values...);
-    }
-  }
-  // A row of sample `m`: its vehicle (in a keyed file), tick and time, then `values`.
-  template <typename Msg, typename... T>
-  void sample(const Msg& m, const T&... values) {
-    row_of(m.vehicle_id(), m.tick(), m.time_s(), values...);
-  }
-  void flush() {
-    if (off_) return;
-    write_pending();
-    errno = 0;
-    out_.flush();
-    check();
-  }
-  // Flushes and closes: a file written once, at the end.
-  void close() {
-    if (off_) return;
-    write_pending();
-    errno = 0;
-    out_.close();
-    check();
-  }
-
- private:
-  static constexpr std::size_t kPending = 1 << 16;
-  void write_pending() {
-    if (pending_.empty()) return;
-    errno = 0;  // so the cause read after a failed write is that write's
-    out_.write(pending_.data(), static_cast<std::streamsize>(pending_.size()));
-    pending_.clear();
-    check();
-  }
-  void check() const {
-    if (!out_) throw write_error(path_);
-  }
-  static std::string format(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    return buf;
-  }
-  static std::string format(bool v) { return v ? "1" : "0"; }
-  template <typename I, typename = std::enable_if_t<std::is_integral_v<I>>>
-  static std::string format(I v) {
-    return std::to_string(v);
-  }
-  static std::string format(const std::string& v) {
-    std::string s = "\"";
-    for (char c : v) s += (c == '"') ? std::string("\"\"") : std::string(1, c);
-    return s + "\"";
-  }
-  // An array or a tuple: its elements, one column each.
-  template <typename T, std::size_t N>
-  static std::string format(const std::array<T, N>& a) {
-    std::string s;
-    for (std::size_t i = 0; i < N; ++i) s += (i ? "," : "") + format(a[i]);
-    return s;
-  }
-  template <typename... T>
-  static std::string format(const std::tuple<T...>& t) {
-    return std::apply(
-        [](const T&... v) {
-          std::string s;
-          bool first = true;
-          ((s += (first ? "" : ",") + format(v), first = false), ...);
-          return s;
-        },
-        t);
-  }
-  std::string path_, header_;
-  bool keyed_ = false;
-  std::ofstream out_;
-  std::string pending_;  // whole rows not yet handed to the file
-  bool off_ = false;
-};
 
 // ---- The recorded topics ------------------------------------------------------------------------
 
@@ -369,37 +251,6 @@ struct HasTime : std::false_type {};
 template <typename Msg>
 struct HasTime<Msg, std::void_t<decltype(std::declval<const Msg&>().time_s())>> : std::true_type {};
 
-// The metrics' settings of vehicle i, from the scenario: its follow point (the controller section
-// with its formation offset; its distance from the person counts the lateral offset) and its
-// person.
-MetricsConfig metrics_config(const Scenario& s, std::size_t i) {
-  MetricsConfig c;
-  const TargetConfig& person = s.target_of(i);
-  const ControllerConfig controller = s.controller_of(i);
-  c.scenario = s.run.name;
-  c.seed = person.kind == TargetKind::kPlanner ? person.seed : s.run.seed;
-  // The horizontal distance of its follow point from the person: behind and to the side.
-  c.follow_distance_m = std::hypot(controller.follow_distance_m, controller.lateral_offset_m);
-  c.height_m = controller.height_m;
-  c.settle_s = s.run.settle_s;
-  c.world_has_obstacles = !s.world.empty();
-  c.dt_s = s.run.dt();
-  c.command_period_ticks = s.period_ticks("controller");
-  return c;
-}
-
-// Every vehicle of the run, in its order, for the metrics.
-std::vector<RunMetrics::Vehicle> metrics_vehicles(const Scenario& s) {
-  std::vector<RunMetrics::Vehicle> out;
-  for (std::size_t i = 0; i < s.vehicle_count(); ++i) {
-    const VehicleSpec v = s.vehicle_spec(i);
-    out.push_back({v.id, v.person, metrics_config(s, i)});
-  }
-  return out;
-}
-
-// A tick is complete (TickAssembler) once the vehicle/state of the tick this many later came.
-constexpr std::int64_t kTickWindow = 200;
 
 class Recorder final : public service::Service {
  public:
@@ -497,11 +348,7 @@ class Recorder final : public service::Service {
           // The disk is full or failing: this file keeps what it took.
         }
       }
-      try {
-        if (clearance_open_) clearance_csv_.flush();
-      } catch (const std::exception&) {
-        // As above.
-      }
+      truth_.flush_quietly();
       try {
         if (mcap_) mcap_->close();
       } catch (const std::exception&) {
@@ -565,14 +412,6 @@ class Recorder final : public service::Service {
 
   // Whether the files of per-vehicle topics have a vehicle_id column: in a run of several.
   bool keyed() const { return s_.vehicle_count() > 1; }
-  // "vehicle_id 1, 2, 3": the run's vehicles, for messages.
-  std::string vehicle_ids() const {
-    std::string ids;
-    for (std::size_t i = 0; i < s_.vehicle_count(); ++i) {
-      ids += (i ? ", " : "vehicle_id ") + std::to_string(s_.vehicle_spec(i).id);
-    }
-    return ids;
-  }
 
   // Every 0.5 s: the CSVs to the operating system, whole rows. run.mcap goes to it a chunk at a
   // time as each fills, and in realtime at least every kChunkWallS of wall time (a flush ends a
@@ -582,7 +421,7 @@ class Recorder final : public service::Service {
   void flush() {
     std::lock_guard<std::mutex> lock(mutex_);
     for (Csv* c : csvs()) c->flush();
-    if (clearance_open_) clearance_csv_.flush();
+    truth_.flush();
     const auto now = std::chrono::steady_clock::now();
     if (s_.run.mode == TimeMode::kRealtime && mcap_ &&
         now - last_chunk_ >= std::chrono::duration<double>(kChunkWallS)) {
@@ -674,11 +513,8 @@ class Recorder final : public service::Service {
   void take(const Msg&) {}
   void take(const msg::SimClock& m) {
     if (m.tick() == 0 && !wall_start_) wall_start_ = std::chrono::steady_clock::now();
-    last_time_s_ = m.time_s();
-    if (m.end_of_run()) {
-      end_tick_ = m.tick();
-      wall_end_ = std::chrono::steady_clock::now();
-    }
+    truth_.take(m);
+    if (m.end_of_run()) wall_end_ = std::chrono::steady_clock::now();
     write_progress(m);
   }
   // RUN_DIR/progress, the line deploy/run.sh shows: "sim T s of D s, tick K/N, real-time factor
@@ -700,31 +536,21 @@ class Recorder final : public service::Service {
     f.close();
     if (f) std::rename((path + ".tmp").c_str(), path.c_str());
   }
-  void take(const msg::VehicleState& m) {
-    if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) r->vehicle = from_msg(m);
-    heard(kStateTopic, m.tick());
-    release_ticks();
-  }
-  // A crash is taken from the event's fields (the text is for people); one that hit something
-  // the dynamics does not tell of is still a crash, with a warning.
-  void take(const msg::SimEvent& m) {
-    if (m.kind().to_string() != "crash") return;
-    Crash c = from_msg(m);
-    if (!known_hit(c.hit)) {
-      std::cerr << "uav_recorder: warning: a crash of vehicle " << c.vehicle_id << " at tick "
-                << c.tick << " hit \"" << c.hit
-                << "\", none of ground, obstacle, walker or vehicle (text: " << c.text << ")\n";
-    }
-    crashes_.push_back(std::move(c));
-  }
-  void take(const msg::SimEnd& m) { completed_ = m.reason().to_string() == "completed"; }
+  // The metrics topics and the run's end: the ground truth's.
+  void take(const msg::VehicleState& m) { truth_.take(m); }
+  void take(const msg::SimEvent& m) { truth_.take(m); }
+  void take(const msg::SimEnd& m) { truth_.take(m); }
+  void take(const msg::WalkerStates& m) { truth_.take(m); }
+  void take(const msg::TargetState& m) { truth_.take(m); }
+  void take(const msg::ControlDebug& m) { truth_.take(m); }
+  void take(const msg::VehicleEstimate& m) { truth_.take(m); }
+  void take(const msg::TargetTrack& m) { truth_.take(m); }
   void take(const msg::LockstepAck& m) {
     // Answers of different services (and vehicles) arrive in any order: kept and written sorted
     // at the end, so two lockstep runs record the same bytes.
     acks_seen_.emplace(m.tick(), m.service().to_string(), m.vehicle_id());
   }
   void take(const msg::OctomapMsg& m) {
-    map_bytes_ = m.data();
     const std::string path =
         dir_ + "/world_octomap." + (m.format().to_string() == "ot" ? "ot" : "bt");
     errno = 0;
@@ -733,20 +559,13 @@ class Recorder final : public service::Service {
             static_cast<std::streamsize>(m.data().size()));
     f.close();
     if (!f) throw write_error(path);
-    // The ground truth of every tick from here on is measured against this map (it comes
-    // latched before tick 0; the ticks wait for it, see release_ticks).
-    clearance_ = std::make_unique<world::Clearance>(*world::from_bytes(map_bytes_));
-    if (!clearance_open_) {
-      clearance_csv_.open(s_.run.csv);
-      clearance_open_ = true;
-    }
-    release_ticks();
+    truth_.take(m);
   }
   void take(const msg::TargetPath& m) {
     // The newest path of each vehicle (a replanned one replaces its first), every vehicle's in
     // the run's order (a vehicle_id the run has not: after them, by id).
     const std::uint32_t id = m.vehicle_id();
-    auto& p = paths_[{metrics_.index_of(id).value_or(metrics_.size()), id}];
+    auto& p = paths_[{truth_.index_of(id).value_or(truth_.vehicles()), id}];
     p.clear();
     for (std::size_t i = 0; i < m.x_m().size() && i < m.y_m().size(); ++i) {
       p.emplace_back(m.x_m()[i], m.y_m()[i]);
@@ -757,43 +576,6 @@ class Recorder final : public service::Service {
       for (const auto& [x, y] : points) path.row_of(key.second, x, y);
     }
     path.close();
-  }
-  // The world's walkers of a tick, kept until the tick is complete (complete()).
-  // world/walkers is one of the metrics topics: in lockstep a tick waits for its walkers.
-  void take(const msg::WalkerStates& m) {
-    walkers_[m.tick()] = from_msg(m).walkers;
-    heard(kWalkersTopic, m.tick());
-  }
-  void take(const msg::TargetState& m) {
-    if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) r->target = from_msg(m);
-    heard(1, m.tick());
-  }
-  void take(const msg::ControlDebug& m) {
-    if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) {
-      r->tilt_saturated = m.tilt_saturated();
-    }
-    heard(2, m.tick());
-  }
-  void take(const msg::VehicleEstimate& m) {
-    heard(3, m.tick());
-    if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) {
-      EstimateRecord e;
-      e.vehicle = from_msg(m);
-      for (int i = 0; i < 9; ++i) {
-        for (int j = 0; j < 9; ++j) e.covariance(i, j) = m.covariance()[9 * i + j];
-      }
-      r->estimate = e;
-    }
-  }
-  void take(const msg::TargetTrack& m) {
-    heard(4, m.tick());
-    if (TickRecord* r = metrics_.at(m.vehicle_id(), m.tick(), m.time_s())) {
-      TrackRecord t;
-      t.initialised = m.initialised();
-      t.lost = m.lost();
-      t.position_m = math::Vec2(m.position_m()[0], m.position_m()[1]);
-      r->track = t;
-    }
   }
 
   void write_metrics() {
@@ -814,27 +596,11 @@ class Recorder final : public service::Service {
               table::ack_topic(service));
     }
     channel<msg::LockstepAck>().csv->flush();
-    // The ticks still held (the last few, or all when the map never came).
-    metrics_.release_all([this](std::size_t vehicle, TickRecord& r) { complete(vehicle, r); });
-    if (metrics_.late() > 0) {
-      std::cerr << "uav_recorder: warning: " << metrics_.late()
-                << " sample(s) came after their tick was complete (realtime: more than "
-                << kTickWindow << " ticks after it) and are not in metrics.json\n";
-    }
-    if (metrics_.unknown() > 0) {
-      std::cerr << "uav_recorder: warning: " << metrics_.unknown()
-                << " sample(s) named a vehicle_id that is none of the run's vehicles ("
-                << vehicle_ids() << " in " << s_.file
-                << "); they are in the CSV files and run.mcap, not in metrics.json\n";
-    }
-    if (!map_bytes_.empty()) write_ground_truth();
     const auto now = std::chrono::steady_clock::now();
     const double wall =
         wall_start_ ? std::chrono::duration<double>(wall_end_.value_or(now) - *wall_start_).count()
                     : 0.0;
-    const std::int64_t steps = end_tick_.value_or(metrics_.last_tick().value_or(0));
-    Metrics m = metrics_.result(steps, last_time_s_, wall, crashes_);
-    m.completed = completed_;
+    Metrics m = truth_.finish(wall);
     m.samples_received = received_;
     m.writers = writer_counts();
     for (const auto& [name, peer] : peers()) {
@@ -854,7 +620,7 @@ class Recorder final : public service::Service {
     mcap_->close();
     closed_ = true;
     write_services();
-    if (!end_tick_) std::cerr << "uav_recorder: the run did not reach its end marker\n";
+    if (!truth_.end_tick()) std::cerr << "uav_recorder: the run did not reach its end marker\n";
   }
 
   // Who played each part of the run, as their hellos said (a swapped executable shows here).
@@ -899,127 +665,33 @@ class Recorder final : public service::Service {
     return out;
   }
 
-  // Whether a service of the run writes the map (the world): then the ticks wait for it. Asked
-  // once the first tick is in, when every service's hello is (readiness comes before tick 0).
-  bool map_expected() {
-    if (!map_expected_) {
-      map_expected_ = false;
-      for (const auto& [name, peer] : peers()) {
-        for (const service::Port& p : peer.ports) {
-          if (p.writes && p.topic == "world/octomap") map_expected_ = true;
-        }
-      }
-    }
-    return *map_expected_;
-  }
-  // A sample of kMetricTopics[i] came.
-  void heard(std::size_t i, std::int64_t tick) {
-    frontier_.heard(i, tick);
-    if (i == kStateTopic) newest_state_tick_ = std::max(newest_state_tick_.value_or(tick), tick);
-  }
-  // The metrics topics some service of the run writes, as the hellos say (asked again every
-  // kWrittenRefresh vehicle states: a hello is rare, peers() a copy).
-  void note_writers() {
-    if (refresh_written_-- > 0) return;
-    refresh_written_ = kWrittenRefresh;
+  // The topics the run's services write, as their hellos say (the ground truth's lockstep waits
+  // for the metrics topics written, and for the map when a service writes it).
+  std::vector<std::string> written_topics() {
+    std::vector<std::string> out;
     for (const auto& [name, peer] : peers()) {
       for (const service::Port& p : peer.ports) {
-        for (std::size_t t = 0; t < kMetricTopics.size(); ++t) {
-          if (p.writes && p.topic == kMetricTopics[t]) frontier_.written(t);
-        }
+        if (p.writes) out.push_back(p.topic);
       }
     }
-  }
-  // Hands on the complete ticks, unless the map their clearance is measured against is still to
-  // come. In lockstep a tick is complete once every metrics topic the run writes has come past
-  // it: a topic's samples come in its writer's order, so none of that tick is still on its way,
-  // however slow any reader or writer was (late means wait, never drop). In realtime a writer
-  // may die and never come past a tick: a tick is complete kTickWindow behind the newest
-  // vehicle/state, and a sample later than that is late (counted, left out).
-  void release_ticks() {
-    if (!newest_state_tick_ || (!clearance_ && map_expected())) return;
-    const auto sink = [this](std::size_t vehicle, TickRecord& r) { complete(vehicle, r); };
-    if (s_.run.mode == TimeMode::kRealtime) {
-      metrics_.release(*newest_state_tick_, sink);
-      return;
-    }
-    note_writers();
-    if (const auto through = frontier_.complete_through()) metrics_.release_through(*through, sink);
-  }
-  // One complete tick of vehicle `vehicle` (its index in the run): its ground-truth clearance
-  // (vehicle.radius_m from the vehicle's surface to the nearest occupied voxel of the map, not
-  // from the beams) to vehicle_clearance.csv, in tick order (each tick's vehicles in the run's
-  // order); the metrics take it next. Nothing of it is kept.
-  void complete(std::size_t vehicle, TickRecord& r) {
-    if (r.vehicle && clearance_) {
-      r.clearance_m = clearance_->clearance(r.vehicle->position_m, s_.vehicle.radius_m);
-      clearance_csv_.row_of(s_.vehicle_spec(vehicle).id, r.tick, r.time_s, *r.clearance_m);
-    }
-    // Against the world's walkers of the tick (world/walkers; in realtime, where one was missed,
-    // the newest before it). The ticks come in order, so the older ones are done with.
-    auto it = walkers_.upper_bound(r.tick);
-    if (it == walkers_.begin()) return;
-    --it;
-    walkers_.erase(walkers_.begin(), it);
-    if (r.vehicle && !it->second.empty()) {
-      r.walker_clearance_m =
-          *walker_clearance(it->second, r.vehicle->position_m) - s_.vehicle.radius_m;
-    }
-  }
-
-  // At the end: vehicle_clearance.csv closed, and the map's footprint.
-  void write_ground_truth() {
-    const std::unique_ptr<octomap::OcTree> map = world::from_bytes(map_bytes_);
-    // Occupied leaves projected to the plane, one row per cell, for the 2D figures.
-    std::set<std::tuple<double, double, double>> cells;
-    for (auto it = map->begin_leafs(), end = map->end_leafs(); it != end; ++it) {
-      if (map->isNodeOccupied(*it)) cells.emplace(it.getX(), it.getY(), it.getSize());
-    }
-    Csv footprint(dir_ + "/world_footprint.csv", "x_m,y_m,size_m");
-    footprint.open(s_.run.csv);
-    for (const auto& [x, y, size] : cells) footprint.row(x, y, size);
-    clearance_csv_.close();
-    clearance_open_ = false;
-    footprint.close();
+    return out;
   }
 
   const Scenario& s_;
   std::string dir_;
-  std::vector<std::uint8_t> map_bytes_;
   std::mutex mutex_;
-  // Per vehicle and tick, only the ticks not yet complete (about kTickWindow per vehicle); the
-  // ground truth of those handed on goes to the accumulators and vehicle_clearance.csv.
-  RunMetrics metrics_{metrics_vehicles(s_), s_.vehicle.radius_m, kTickWindow};
-  // The topics a tick's record is made of (TickRecord), and the newest tick of each that came.
-  static constexpr std::array<std::string_view, 6> kMetricTopics = {
-      "vehicle/state",    "target/state",    "control/debug",
-      "vehicle/estimate", "target/estimate", "world/walkers"};
-  static constexpr std::size_t kStateTopic = 0;
-  static constexpr std::size_t kWalkersTopic = 5;
-  static constexpr int kWrittenRefresh = 1000;
-  TickFrontier frontier_{kMetricTopics.size()};
-  std::optional<std::int64_t> newest_state_tick_;
-  int refresh_written_ = 0;
-  std::unique_ptr<world::Clearance> clearance_;  // of the newest map
-  std::optional<bool> map_expected_;
-  Csv clearance_csv_{dir_ + "/vehicle_clearance.csv", "tick,time_s,clearance_m", keyed()};
+  GroundTruth truth_{s_, dir_, [this] { return written_topics(); }, "uav_recorder"};
   // The newest target/path of each vehicle, by (index in the run, vehicle_id).
   std::map<std::pair<std::size_t, std::uint32_t>, std::vector<std::pair<double, double>>> paths_;
-  bool clearance_open_ = false;
   std::map<std::string, std::uint64_t> received_;
   std::map<dds::Origin, std::map<std::string, std::uint64_t>> received_from_;  // per writer
   dds::Origin from_{};  // the origin of the sample being recorded (the writing thread's)
   std::set<std::tuple<std::int64_t, std::string, std::uint32_t>> acks_seen_;  // tick, role, vehicle
-  std::optional<std::int64_t> end_tick_;
-  std::vector<Crash> crashes_;  // from sim/events, in order
-  bool completed_ = false;      // sim/end said "completed"
   bool closed_ = false;         // metrics.json written: the files take no more rows
-  double last_time_s_ = 0.0;
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
   std::optional<std::chrono::steady_clock::time_point> last_progress_;  // of RUN_DIR/progress
   using Channels = decltype(channels_of(kRecorded));
   Channels channels_;
-  std::map<std::int64_t, std::vector<WalkerSample>> walkers_;  // by tick, until it is complete
   std::optional<mcap::Writer> mcap_;
   std::map<std::string, std::pair<std::uint16_t, std::uint32_t>> mcap_channels_;  // id, sequence
   struct Job {

@@ -133,6 +133,14 @@ struct TeamMetrics {
   std::optional<double> min_clearance_m;
 };
 
+// Where the figures of a metrics.json made after the run come from (uav_metrics): the recording
+// read, whether it was finished (its summary there) and the latest log time in it.
+struct Recovery {
+  std::string file;
+  bool finished = false;
+  double through_s = 0.0;
+};
+
 struct Metrics {
   std::uint32_t vehicle_id = 0;    // whose follow metrics these are
   std::size_t person = 0;          // the person it follows (0: the target section's)
@@ -171,6 +179,8 @@ struct Metrics {
     double wait_us_per_tick = 0.0;
   };
   std::map<std::string, ServiceTime> service_time;
+  // Set by uav_metrics: then the wall time and the real-time factor are unknown (null).
+  std::optional<Recovery> recovered;
   std::optional<EstimationMetrics> estimation;   // runs with an estimator
   std::optional<TrackingMetrics> tracking;       // runs with a tracker
   std::optional<double> min_walker_clearance_m;  // worlds with walkers: the whole run
