@@ -101,6 +101,9 @@ Schema vehicle_schema(VehicleConfig& c) {
               "centre of mass to the bottom of the landing feet: at rest on the ground z is this")
       .number("crash_speed_mps", &c.crash_speed_mps, 0.1, 50.0, "m/s",
               "a ground contact faster than this is a crash (any obstacle contact is one)")
+      .flag("crash_ends_flight", &c.crash_ends_flight,
+            "a crash cuts the motors for good and the vehicle falls from where it touched "
+            "(false: it flies on through what it hit)")
       .number("motor_time_constant_s", &c.motor_time_constant_s, 0.0, 1.0, "s",
               "tau_m: the rotor speeds lag their command, dw/dt = (w_cmd - w) / tau_m, thrust "
               "k_f w^2 (RotorPy; 0: none)")

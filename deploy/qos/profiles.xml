@@ -40,17 +40,14 @@
      two cores. Lockstep results depend on none of it. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
-    <!-- UDPv4 only. The shared-memory transport is as fast here, but a process killed with
-         SIGKILL leaves its shared-memory port behind, and a service restarted in its place could
-         stay unmatched for good: a restartable service matters more than the last microsecond. -->
+    <!-- UDPv4 only. The shared-memory transport is a little faster here, but a process killed
+         with SIGKILL leaves its shared-memory port behind, and a service restarted in its place
+         could stay unmatched for good; and a starved reader can lose its writers for good (the
+         lockstep profile, below): robust runs matter more than the last microsecond. -->
     <transport_descriptors>
       <transport_descriptor>
         <transport_id>uav_udp</transport_id>
         <type>UDPv4</type>
-      </transport_descriptor>
-      <transport_descriptor>
-        <transport_id>uav_shm</transport_id>
-        <type>SHM</type>
       </transport_descriptor>
     </transport_descriptors>
 
@@ -68,7 +65,12 @@
     </participant>
     <participant profile_name="uav_participant_lockstep">
       <rtps>
-        <userTransports><transport_id>uav_shm</transport_id><transport_id>uav_udp</transport_id></userTransports>
+        <!-- UDPv4 too, not shared memory: with the recorder stopped twice for 2 s on loaded
+             cores (integration_stress), Fast DDS 2.9.1's shared-memory transport lost the
+             recorder for the rest of the run in 2 of 5 runs (four writers' samples stopped
+             coming, the others' kept coming); over UDPv4 none of 4 did, and scenario 3 in
+             separate processes ran about 6 % slower (8.0x against 8.5x real time). -->
+        <userTransports><transport_id>uav_udp</transport_id></userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
         <builtin>
           <discovery_config>

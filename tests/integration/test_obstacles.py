@@ -108,6 +108,21 @@ class Obstacles(unittest.TestCase):
         self.assertGreater(m2["tilt_saturation_fraction"], 0.01)
         self.assertEqual(m3["tilt_saturation_fraction"], 0)
         self.assertGreater(m2["max_tilt_rad"], 2.0 * m3["max_tilt_rad"])
+        # The crash ends its flight: from it on, the recording never shows the vehicle deeper in
+        # what it hit than the contact began (min_clearance_m is that contact's depth), its
+        # motors stay cut whatever the controller commands, and it lies on its feet.
+        if m2["crashes"]:
+            crash = m2["crash_events"][0]
+            self.assertIn("the flight ends", crash["text"])
+            after = [r for r in harness.rows(a2, "vehicle_clearance.csv")
+                     if int(r["tick"]) >= crash["tick"]]
+            self.assertGreaterEqual(min(float(r["clearance_m"]) for r in after),
+                                    crash["clearance_m"] - 0.003)
+            self.assertAlmostEqual(m2["min_clearance_m"], crash["clearance_m"], delta=0.003)
+            states = [r for r in harness.rows(a2, "vehicle_state.csv")
+                      if int(r["tick"]) > crash["tick"]]
+            self.assertTrue(all(r["motors_cut"] == "1" for r in states))
+            self.assertLess(abs(float(states[-1]["z_m"]) - 0.05), 0.01)
 
     def test_bad_geometry_is_refused_before_any_service_starts(self):
         # A goal inside an obstacle, or a vehicle starting inside one: uav_scenario check (run by

@@ -1035,6 +1035,7 @@ TEST(ContactsTest, ObstacleWalkerAndVehicleContactsNameWhatTheyHit) {
   b.initial_position_m = {0.0, -20.0, 1.0};
   s.vehicles = {a, b};
   s.run.vehicle_id = 4;
+  s.vehicle.crash_ends_flight = false;  // each crash of vehicle 4 told, to see each named
   Step step(s);
   // The world as the world role publishes it: the map, and the (standing) walkers of each tick.
   step.set_map(*world::from_bytes(world::to_bytes(*world::build_map(s.world))));
@@ -1089,6 +1090,73 @@ TEST(ContactsTest, ObstacleWalkerAndVehicleContactsNameWhatTheyHit) {
   EXPECT_EQ(e[1].hit_index, 4);
   EXPECT_DOUBLE_EQ(e[1].speed_mps, 0.6);
   EXPECT_EQ(e[1].position_m, Vec3(0.5, -10.0, 1.0));
+}
+
+// A vehicle hovering at 1 m moving at 1 m/s toward the face of a box (x = 4.5), its rotors
+// commanded to hover every tick, for 3 s: the contacts it told and the largest x it reached.
+struct IntoTheWall {
+  std::vector<ContactEvent> events;
+  double max_x = -1e9;
+  VehicleSample last;
+};
+IntoTheWall fly_into_the_wall(bool crash_ends_flight) {
+  Scenario s;
+  Obstacle box;
+  box.kind = Obstacle::Kind::kBox;
+  box.center_m = {5.0, 0.0, 1.5};
+  box.size_m = {1.0, 2.0, 3.0};
+  s.world.obstacles = {box};
+  s.vehicle.initial_position_m = {4.5 - s.vehicle.radius_m - 0.05, 0.0, 1.0};
+  s.vehicle.crash_ends_flight = crash_ends_flight;
+  Step step(s);
+  step.set_map(*world::from_bytes(world::to_bytes(*world::build_map(s.world))));
+  VehicleSample start = step.body(0).state();
+  start.velocity_mps = Vec3(1.0, 0.0, 0.0);
+  step.body(0).set_state(start);
+  const double hover = hover_thrust(s.vehicle);
+  IntoTheWall out;
+  for (std::int64_t k = 0; k < 300; ++k) {
+    const StepOutputs o = step.publish(k);
+    out.max_x = std::max(out.max_x, o.states[0].position_m.x());
+    out.last = o.states[0];
+    if (k > 0) {
+      for (ContactEvent& e : step.contacts(k, o.states)) out.events.push_back(e);
+    }
+    step.command(0, {hover, hover, hover, hover}, k);
+    step.integrate([](std::size_t n, const std::function<void(std::size_t)>& job) {
+      for (std::size_t i = 0; i < n; ++i) job(i);
+    });
+  }
+  return out;
+}
+
+TEST(ContactsTest, ACrashEndsTheFlightTheVehicleFallsFromWhereItTouched) {
+  // GIVEN a vehicle flying into a wall with its rotors commanded to hover throughout
+  // WHEN it touches the wall
+  const IntoTheWall r = fly_into_the_wall(true);
+  // THEN it tells one crash, saying the flight ends, and nothing of its fall after it
+  ASSERT_EQ(r.events.size(), 1u);
+  EXPECT_EQ(r.events[0].hit, "obstacle");
+  EXPECT_NE(r.events[0].text.find("the flight ends"), std::string::npos) << r.events[0].text;
+  // AND it goes no deeper than the one step that brought it in: its centre stays outside
+  const double radius = Scenario().vehicle.radius_m;
+  EXPECT_LT(r.max_x, r.events[0].position_m.x() + 1e-9);
+  EXPECT_GT(4.5 - r.max_x, radius - 0.02);
+  // AND the commands no longer drive it: the motors are cut and it lies on the ground
+  EXPECT_TRUE(r.last.motors_cut);
+  EXPECT_NEAR(r.last.position_m.z(), Scenario().vehicle.gear_height_m, 0.02);
+  EXPECT_NEAR(r.last.position_m.x(), r.events[0].position_m.x(), 0.05);
+}
+
+TEST(ContactsTest, WithoutCrashEndsFlightTheVehicleFliesOnThroughTheWall) {
+  // GIVEN the same flight with vehicle.crash_ends_flight false
+  const IntoTheWall r = fly_into_the_wall(false);
+  // THEN it tells the crash and flies on into the box, its motors on
+  ASSERT_GE(r.events.size(), 1u);
+  EXPECT_EQ(r.events[0].hit, "obstacle");
+  EXPECT_EQ(r.events[0].text.find("the flight ends"), std::string::npos);
+  EXPECT_GT(r.max_x, 5.0);
+  EXPECT_FALSE(r.last.motors_cut);
 }
 
 }  // namespace

@@ -48,6 +48,10 @@ struct VehicleConfig {
   // rotor hubs. The vehicle rests on its feet at z = gear_height_m.
   double gear_height_m = 0.05;   // [m] centre of mass to the bottom of the feet
   double crash_speed_mps = 2.0;  // [m/s] a ground contact faster than this is a crash
+  // A crash ends the flight: the motors cut for good and the body falls from where it touched,
+  // its horizontal motion and rotation stopped (no recording shows it flying on inside what it
+  // hit). false: it flies on through, as before (contacts told, nothing acts).
+  bool crash_ends_flight = true;
   // Beyond the ideal plant: RotorPy's aerodynamics and motor model (spencerfolk/rotorpy,
   // rotorpy/vehicles/multirotor.py), term for term, each off at its default of 0, which leaves
   // the ideal plant bit for bit. v_b is the body-frame velocity through the air (the body's less

@@ -153,8 +153,9 @@ class DynamicsService final : public service::Service {
               const double silent_s = std::chrono::duration<double>(Clock::now() - c.last).count();
               c.last = Clock::now();
               c.have = true;
-              // A new command after the cut: the ESCs re-arm.
-              if (body.state().motors_cut) {
+              // A new command after the cut: the ESCs re-arm (not after a crash: that flight
+              // is over).
+              if (body.state().motors_cut && !step_.wrecked(i)) {
                 body.arm_motors();
                 event(k, "motors_armed",
                       "control/motors back after " + format_number(silent_s) + " s", ids_[i]);

@@ -1,5 +1,7 @@
 #include "dynamics/step.hpp"
 
+#include <algorithm>
+#include <cstddef>
 #include <utility>
 
 #include "uav/params.hpp"
@@ -88,6 +90,7 @@ std::vector<ContactEvent> Step::contacts(std::int64_t k, const std::vector<Vehic
   for (std::size_t i = 0; i < vehicles_.size(); ++i) {
     Vehicle& vehicle = vehicles_[i];
     const VehicleSample& v = states[i];
+    const std::size_t told = events.size();  // the events before this vehicle's
     const double lowest = vehicle.body.lowest_point_m();
     if (lowest < 0.0 && !vehicle.on_ground) {
       const bool crash = vehicle.speed_before > s_.vehicle.crash_speed_mps;
@@ -101,6 +104,7 @@ std::vector<ContactEvent> Step::contacts(std::int64_t k, const std::vector<Vehic
     }
     if (clearance_) {
       const double c = clearance_->clearance(v.position_m, s_.vehicle.radius_m);
+      if (vehicle.wrecked) hold_on_obstacle(vehicle, c);
       if (c < 0.0 && !vehicle.on_obstacle) {
         ContactEvent e =
             contact(k, vehicle.id, v, "crash", "obstacle", -1, v.velocity_mps.norm(), c);
@@ -141,8 +145,58 @@ std::vector<ContactEvent> Step::contacts(std::int64_t k, const std::vector<Vehic
       }
     }
     vehicle.speed_before = v.velocity_mps.norm();
+    if (vehicle.wrecked) {
+      // Its fall from the crash, and what it touches on the way, are that crash's.
+      events.erase(std::remove_if(events.begin() + static_cast<std::ptrdiff_t>(told), events.end(),
+                                  [&](const ContactEvent& e) { return e.vehicle_id == vehicle.id; }),
+                   events.end());
+    } else if (s_.vehicle.crash_ends_flight) {
+      const auto crash =
+          std::find_if(events.begin() + static_cast<std::ptrdiff_t>(told), events.end(),
+                       [](const ContactEvent& e) { return e.kind == "crash"; });
+      if (crash != events.end()) {
+        crash->text += "; the flight ends (motors cut)";
+        end_flight(vehicle);
+      }
+    }
   }
   return events;
+}
+
+// The crash's end of a flight: the motors cut for good, and the body falls from the place of the
+// contact, its horizontal motion and its rotation stopped there and its attitude levelled (what
+// it hit holds it; the ground then takes the fall, as it takes any).
+void Step::end_flight(Vehicle& vehicle) {
+  vehicle.wrecked = true;
+  vehicle.body.cut_motors();
+  VehicleSample s = vehicle.body.state();
+  s.velocity_mps = math::Vec3(0.0, 0.0, std::min(0.0, s.velocity_mps.z()));
+  s.body_rates_radps = math::Vec3::Zero();
+  // Level, keeping its heading: it drops onto its feet, not tumbling on the ground into what it
+  // hit (the ground's contact knows nothing of the map).
+  s.euler_rad = math::Vec3(0.0, 0.0, s.euler_rad.z());
+  vehicle.body.set_state(s);
+  vehicle.rest = s;
+  vehicle.crash_clearance_m = 0.0;
+  if (clearance_) {
+    vehicle.crash_clearance_m =
+        std::min(0.0, clearance_->clearance(s.position_m, s_.vehicle.radius_m));
+  }
+}
+
+// A wreck falling onto an obstacle below (a box's top, the wider part of what it hit) rests on
+// it: a fall that would take it deeper into the map than the crash did is undone, and it stays,
+// still, where it last was no deeper. The ground takes the other falls (Simbody's contact).
+void Step::hold_on_obstacle(Vehicle& vehicle, double clearance_m) {
+  constexpr double kSlackM = 0.002;
+  if (clearance_m < vehicle.crash_clearance_m - kSlackM) {
+    VehicleSample still = vehicle.rest;
+    still.velocity_mps = math::Vec3::Zero();
+    still.body_rates_radps = math::Vec3::Zero();
+    vehicle.body.set_state(still);
+  } else {
+    vehicle.rest = vehicle.body.state();
+  }
 }
 
 }  // namespace uav::dynamics

@@ -66,10 +66,15 @@ class Step {
   // ground contact faster than vehicle.crash_speed_mps or any obstacle, walker or vehicle contact,
   // else "touchdown". `walkers` are the world's of tick k (world/walkers); a walker contact names
   // the nearest walker (its index there), a vehicle contact the other vehicle (its vehicle_id).
+  // With vehicle.crash_ends_flight, a vehicle's first crash ends its flight (wrecked()).
   std::vector<ContactEvent> contacts(std::int64_t k, const std::vector<VehicleSample>& states,
                                      const std::vector<WalkerSample>& walkers = {});
   // Vehicle i's body, for what only realtime does (cutting and arming the motors).
   RigidBody& body(std::size_t vehicle) { return vehicles_[vehicle].body; }
+  // Whether vehicle i's flight ended in a crash (vehicle.crash_ends_flight): its motors stay cut
+  // whatever comes on control/motors, and it tells no contact more (its fall to the ground is
+  // the same crash).
+  bool wrecked(std::size_t vehicle) const { return vehicles_[vehicle].wrecked; }
 
  private:
   struct Vehicle {
@@ -78,9 +83,15 @@ class Step {
     std::uint32_t id;
     std::int64_t command_tick = -1;  // of the command the rotors hold
     bool on_ground = false, on_obstacle = false, on_walker = false;
+    bool wrecked = false;
+    // A wreck: the clearance to the map its crash began at, and its newest state no deeper.
+    double crash_clearance_m = 0.0;
+    VehicleSample rest;
     std::set<std::size_t> touching;  // the other vehicles it is in contact with
     double speed_before = 0.0;
   };
+  void end_flight(Vehicle& vehicle);
+  void hold_on_obstacle(Vehicle& vehicle, double clearance_m);
   const Scenario& s_;
   std::vector<Vehicle> vehicles_;
   std::optional<world::Clearance> clearance_;  // runs with a world role only
