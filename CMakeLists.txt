@@ -14,6 +14,10 @@ if(CCACHE_PROGRAM)
   set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
 endif()
 
+# -DUAV_TESTS=OFF: a build of the programs alone (deploy/run.sh's), configured without the tests'
+# packages (GoogleTest, Cyclone DDS): no unit, integration, interoperability or fuzz test.
+option(UAV_TESTS "Build and register the tests (needs GoogleTest and Cyclone DDS)" ON)
+
 option(UAV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 if(UAV_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
@@ -27,15 +31,23 @@ find_package(fastrtps REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(Simbody REQUIRED)
-find_package(GTest REQUIRED)
+if(UAV_TESTS)
+  find_package(GTest REQUIRED)
+endif()
 find_program(FASTDDSGEN fastddsgen REQUIRED)
 
 # Warnings for our own code only (generated code is built without them).
 set(UAV_WARNINGS -Wall -Wextra -Wpedantic)
 
-# uav_add_unit_test(NAME SOURCE LIBS...): one GoogleTest executable, its tests registered in ctest.
-include(GoogleTest)
+# uav_add_unit_test(NAME SOURCE LIBS...): one GoogleTest executable, its tests registered in ctest
+# (nothing without UAV_TESTS: what sets more on a test target is inside if(UAV_TESTS) too).
+if(UAV_TESTS)
+  include(GoogleTest)
+endif()
 function(uav_add_unit_test name source)
+  if(NOT UAV_TESTS)
+    return()
+  endif()
   add_executable(${name} ${source})
   target_compile_options(${name} PRIVATE ${UAV_WARNINGS})
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
@@ -82,8 +94,12 @@ add_subdirectory(common)
 add_subdirectory(services)
 add_subdirectory(tools)
 
-add_subdirectory(interop/cyclone)
-add_subdirectory(tests)
+if(UAV_TESTS)
+  add_subdirectory(interop/cyclone)
+  add_subdirectory(tests)
+elseif(UAV_FUZZ OR UAV_EXAMPLE_ROLE)
+  message(FATAL_ERROR "UAV_FUZZ and UAV_EXAMPLE_ROLE are tests: they need UAV_TESTS=ON")
+endif()
 
 # The build tree mirrors the install layout (bin/, share/uav-follow/); then the install rules.
 include(cmake/data.cmake)

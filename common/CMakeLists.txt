@@ -31,7 +31,9 @@ find_package(Threads REQUIRED)
 target_link_libraries(uav_dds PUBLIC uav_core uav_msgs Threads::Threads)
 
 uav_add_unit_test(common_test ${PROJECT_SOURCE_DIR}/tests/unit/common_test.cpp uav_core)
-target_compile_definitions(common_test PRIVATE UAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(UAV_TESTS)
+  target_compile_definitions(common_test PRIVATE UAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
 uav_add_unit_test(dds_test ${PROJECT_SOURCE_DIR}/tests/unit/dds_test.cpp uav_dds)
 
 # The obstacle world (OctoMap) and the MCAP writer are separate libraries: only the services that

@@ -7,6 +7,6 @@ target_include_directories(uav_mcap PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_options(uav_mcap PRIVATE ${UAV_WARNINGS})
 target_link_libraries(uav_mcap PRIVATE PkgConfig::UAV_ZSTD)
 
-uav_add_unit_test(mcap_test ${PROJECT_SOURCE_DIR}/tests/unit/mcap_test.cpp uav_mcap)
 # The test decodes chunks with libzstd itself, to check the layout without our reader.
-target_link_libraries(mcap_test PRIVATE PkgConfig::UAV_ZSTD)
+uav_add_unit_test(mcap_test ${PROJECT_SOURCE_DIR}/tests/unit/mcap_test.cpp uav_mcap
+                  PkgConfig::UAV_ZSTD)

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds, and runs every test with ctest: unit and integration tests
+# Installs what is missing (deploy/install-deps.sh --tests: the run set and the test set), builds
+# every target, and runs every test with ctest: unit and integration tests
 # (labels unit, integration) in build/, then a short run of each libFuzzer target (label fuzz,
 # about 10 s each) in build-fuzz/, a clang build with the fuzzer and sanitizers.
 set -euo pipefail
@@ -10,9 +11,10 @@ if [ "${1:-}" = --help ] || [ "${1:-}" = -h ]; then
 fi
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 jobs=$(nproc)
-"$root/deploy/install-deps.sh"
+"$root/deploy/install-deps.sh" --tests
 
-cmake -S "$root" -B "$root/build" -G Ninja -DCMAKE_BUILD_TYPE=Release
+# -DUAV_TESTS=ON: a build/ that deploy/run.sh configured has the programs only.
+cmake -S "$root" -B "$root/build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DUAV_TESTS=ON
 cmake --build "$root/build" -- -j"$jobs"
 (cd "$root/build" && ctest --output-on-failure -j"$jobs" --timeout 600 "$@")
 

@@ -18,7 +18,9 @@ target_link_libraries(uav_floor PRIVATE dynamics_lib sensors_lib estimator_lib d
                                         planner_lib uav_map uav_core)
 
 # The launcher's policy (tools/launch_policy.py): restarts, scheduling, exit statuses.
-find_package(Python3 REQUIRED COMPONENTS Interpreter)
-add_test(NAME launch_policy
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/launch_policy_test.py)
-set_tests_properties(launch_policy PROPERTIES LABELS unit)
+if(UAV_TESTS)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME launch_policy
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/launch_policy_test.py)
+  set_tests_properties(launch_policy PROPERTIES LABELS unit)
+endif()

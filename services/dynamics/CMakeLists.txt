@@ -22,15 +22,17 @@ endif()
 # Dryden wind (a world input the dynamics draws): its own statistical test.
 uav_add_unit_test(wind_test ${PROJECT_SOURCE_DIR}/tests/unit/wind_test.cpp dynamics_lib)
 
-# The replay test reads its recorded flight from tests/unit/fixtures.
-target_compile_definitions(dynamics_test PRIVATE UAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-
 # The plant against RotorPy's own equations: a fixture of reference wrenches and one-step state
 # changes computed once from RotorPy's Multirotor (tests/unit/data/rotorpy_reference.json).
 find_package(nlohmann_json 3 REQUIRED)
-uav_add_unit_test(rotorpy_test ${PROJECT_SOURCE_DIR}/tests/unit/rotorpy_test.cpp dynamics_lib)
-target_link_libraries(rotorpy_test PRIVATE nlohmann_json::nlohmann_json)
-target_compile_definitions(rotorpy_test PRIVATE UAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+uav_add_unit_test(rotorpy_test ${PROJECT_SOURCE_DIR}/tests/unit/rotorpy_test.cpp dynamics_lib
+                  nlohmann_json::nlohmann_json)
+
+# The replay test reads its recorded flight from tests/unit/fixtures, the RotorPy test its fixture.
+if(UAV_TESTS)
+  target_compile_definitions(dynamics_test PRIVATE UAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(rotorpy_test PRIVATE UAV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()
 
 # The role, declared once for the registry of roles (uav/roles.hpp).
 uav_add_role(dynamics src/role.cpp)

@@ -14,7 +14,9 @@ add_executable(uav_metrics src/metrics_main.cpp)
 target_compile_options(uav_metrics PRIVATE ${UAV_WARNINGS})
 target_link_libraries(uav_metrics PRIVATE recorder_truth uav_dds uav_mcap nlohmann_json::nlohmann_json)
 # The tests read metrics.json as JSON.
-target_link_libraries(recorder_test PRIVATE nlohmann_json::nlohmann_json)
+if(UAV_TESTS)
+  target_link_libraries(recorder_test PRIVATE nlohmann_json::nlohmann_json)
+endif()
 
 # The role, declared once for the registry of roles (uav/roles.hpp).
 uav_add_role(recorder src/role.cpp)

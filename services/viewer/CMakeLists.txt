@@ -32,10 +32,9 @@ add_executable(uav_viewer src/node.cpp)
 target_compile_options(uav_viewer PRIVATE ${UAV_WARNINGS})
 target_link_libraries(uav_viewer PRIVATE viewer_lib uav_dds uav_map)
 
-uav_add_unit_test(viewer_test ${PROJECT_SOURCE_DIR}/tests/unit/viewer_test.cpp viewer_lib)
-target_link_libraries(viewer_test PRIVATE nlohmann_json::nlohmann_json)
-uav_add_unit_test(foxglove_test ${PROJECT_SOURCE_DIR}/tests/unit/foxglove_test.cpp viewer_lib)
-target_link_libraries(foxglove_test PRIVATE nlohmann_json::nlohmann_json)
+uav_add_unit_test(viewer_test ${PROJECT_SOURCE_DIR}/tests/unit/viewer_test.cpp viewer_lib
+                  nlohmann_json::nlohmann_json)
+uav_add_unit_test(foxglove_test ${PROJECT_SOURCE_DIR}/tests/unit/foxglove_test.cpp viewer_lib
+                  nlohmann_json::nlohmann_json)
 uav_add_unit_test(viewer_limits_test ${PROJECT_SOURCE_DIR}/tests/unit/viewer_limits_test.cpp
-                  viewer_lib)
-target_link_libraries(viewer_limits_test PRIVATE nlohmann_json::nlohmann_json)
+                  viewer_lib nlohmann_json::nlohmann_json)

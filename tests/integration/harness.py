@@ -108,7 +108,7 @@ def ensure_npm_packages(test, directory, packages):
         return
     npm = shutil.which("npm")
     if npm is None:
-        test.fail("npm is not installed: deploy/install-deps.sh installs nodejs and npm")
+        test.fail("npm is not installed: deploy/install-deps.sh --tests installs nodejs and npm")
     os.makedirs(directory, exist_ok=True)
     p = subprocess.run([npm, "install", "--prefix", directory, "--no-audit", "--no-fund",
                         *packages], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,

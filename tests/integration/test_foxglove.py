@@ -134,7 +134,8 @@ class Foxglove(unittest.TestCase):
 
     def test_a_live_run_in_foxglove(self):
         if shutil.which("node") is None:
-            self.fail("node is not installed: deploy/install-deps.sh installs nodejs and npm")
+            self.fail("node is not installed: deploy/install-deps.sh --tests installs nodejs and "
+                      "npm")
         harness.ensure_npm_packages(self, NODE_DIR, PACKAGES)
         out = harness.scratch("foxglove")
         run_dir = os.path.join(out, "run")

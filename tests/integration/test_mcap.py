@@ -79,7 +79,8 @@ class Mcap(unittest.TestCase):
 
     def test_the_typescript_indexed_reader_reads_a_time_range_through_the_chunk_index(self):
         if shutil.which("node") is None:
-            self.fail("node is not installed: deploy/install-deps.sh installs nodejs and npm")
+            self.fail("node is not installed: deploy/install-deps.sh --tests installs nodejs and "
+                      "npm")
         harness.ensure_npm_packages(self, NODE_DIR, PACKAGES)
         work = harness.scratch("mcap")
         scenario = harness.derived_scenario("scenario3_heuristics", os.path.join(work, "s.yaml"),

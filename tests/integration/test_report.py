@@ -71,7 +71,7 @@ def near(p, rgb, tol=15):
 class Report(unittest.TestCase):
     def test_a_run_has_a_report_page_that_renders(self):
         if not os.access(CHROMIUM, os.X_OK):
-            self.fail("%s is not an executable: deploy/install-deps.sh installs chromium"
+            self.fail("%s is not an executable: deploy/install-deps.sh --tests installs chromium"
                       % CHROMIUM)
         work = harness.scratch("report")
         out = os.path.join(work, "run")

@@ -217,8 +217,8 @@ class Sweep(unittest.TestCase):
     def test_the_same_sweep_as_a_slurm_array_job(self):
         for exe in ("munged", "slurmctld", "slurmd", "sbatch", "runuser"):
             if shutil.which(exe) is None:
-                self.fail("%s is not installed (deploy/install-deps.sh installs slurm-wlm and "
-                          "munge)" % exe)
+                self.fail("%s is not installed (deploy/install-deps.sh --tests installs "
+                          "slurm-wlm and munge)" % exe)
         if os.geteuid() != 0:
             self.skipTest("the test cluster runs slurmd as root")
         work = harness.scratch("slurm")

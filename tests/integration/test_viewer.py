@@ -215,7 +215,7 @@ def wait_for(what, predicate, timeout_s, period_s=0.2):
 class Viewer(unittest.TestCase):
     def setUp(self):
         for exe, hint in ((VIEWER, "build the tree first (uav_viewer)"),
-                          (CHROMIUM, "deploy/install-deps.sh installs chromium")):
+                          (CHROMIUM, "deploy/install-deps.sh --tests installs chromium")):
             if not os.access(exe, os.X_OK):
                 self.fail("%s is not an executable: %s" % (exe, hint))
 
