@@ -61,24 +61,27 @@ jobs="${CMAKE_BUILD_PARALLEL_LEVEL:-$(nproc)}"
 log="$build_dir/last-build.log"
 
 # progress LABEL: copies ninja's output (stdin) to the log; shows its [N/M] as one line updated in
-# place on a terminal ("run.sh: building LABEL: N/M steps"), else as a plain line every 10 s;
-# ends with the last count and the time taken (nothing when there was nothing to build).
+# place on a terminal ("run.sh: building LABEL: N/M steps", N/M ninja's), else as a plain line
+# every 10 s; ends with the last count and the time taken (nothing when there was nothing to do).
 progress() {
   local label=$1 line n="" m="" tty=0 start=$SECONDS next=$SECONDS
-  [ -t 1 ] && tty=1
+  # On a terminal the line is there from the start (erased if nothing was to be done).
+  [ -t 1 ] && tty=1 && printf 'run.sh: building %s' "$label"
   while IFS= read -r line; do
     printf '%s\n' "$line" >>"$log"
-    [[ $line =~ ^\[([0-9]+)/([0-9]+)\] ]] || continue
+    # (CMake's check of its globs runs at every build: not a step of ours.)
+    [[ $line =~ ^\[([0-9]+)/([0-9]+)\]\  ]] && [[ $line != *"Re-checking globbed directories"* ]] ||
+      continue
     n=${BASH_REMATCH[1]} m=${BASH_REMATCH[2]}
     if [ "$tty" -eq 1 ]; then
       printf '\r\033[Krun.sh: building %s: %s/%s steps' "$label" "$n" "$m"
-    elif [ "$SECONDS" -ge "$next" ]; then
+    elif [ "$SECONDS" -ge "$next" ] && [ "$n" != "$m" ]; then
       echo "run.sh: building $label: $n/$m steps"
       next=$((SECONDS + 10))
     fi
   done
+  [ "$tty" -eq 1 ] && printf '\r\033[K'
   if [ -n "$n" ]; then
-    [ "$tty" -eq 1 ] && printf '\r\033[K'
     echo "run.sh: building $label: $n/$m steps ($((SECONDS - start)) s)"
   fi
 }
