@@ -42,6 +42,9 @@ uav_add_integration_test(integration_viewer_limits test_viewer_limits.py)
 uav_add_integration_test(integration_launcher test_launcher.py)
 uav_add_integration_test(integration_stress test_stress.py)
 uav_add_integration_test(integration_world test_world.py)
+# deploy/run.sh from a tree of its own: the run set, the programs only, the summary (a build, mostly
+# ccache hits when ccache has the build tree's objects).
+uav_add_integration_test(integration_first_run test_first_run.py)
 # A realtime flight with timing-sensitive delivery, like the viewer's: alone on the machine.
 set_tests_properties(integration_foxglove PROPERTIES RUN_SERIAL TRUE)
 
