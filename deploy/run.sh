@@ -70,8 +70,8 @@ progress() {
   while IFS= read -r line; do
     printf '%s\n' "$line" >>"$log"
     # (CMake's check of its globs runs at every build: not a step of ours.)
-    [[ $line =~ ^\[([0-9]+)/([0-9]+)\]\  ]] && [[ $line != *"Re-checking globbed directories"* ]] ||
-      continue
+    [[ $line != *"Re-checking globbed directories"* ]] || continue
+    [[ $line =~ ^\[([0-9]+)/([0-9]+)\]\  ]] || continue
     n=${BASH_REMATCH[1]} m=${BASH_REMATCH[2]}
     if [ "$tty" -eq 1 ]; then
       printf '\r\033[Krun.sh: building %s: %s/%s steps' "$label" "$n" "$m"
