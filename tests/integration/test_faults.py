@@ -307,7 +307,10 @@ class Faults(unittest.TestCase):
         self.assertGreater(m["crash_events"][0]["speed_mps"], 2.0)
         kinds = [k for _, k, _ in events]
         self.assertLess(kinds.index("motors_cut"), kinds.index("crash"))
-        self.assertIn("motors_armed", kinds)  # the restarted controller drives the rotors again
+        # The crash ended the flight: the restarted controller's commands do not re-arm a wreck.
+        self.assertNotIn("motors_armed", kinds)
+        crash_s = m["crash_events"][0]["time_s"]
+        self.assertTrue(all(r["motors_cut"] == "1" for r in after if float(r["time_s"]) > crash_s))
         # The ground held it: never below its feet by more than the contact's give.
         self.assertGreater(min(float(r["z_m"]) for r in after), -0.05)
 

@@ -114,8 +114,9 @@ class Seeing(unittest.TestCase):
         s = harness.derived_scenario("scenario1_line", os.path.join(work, "s.yaml"), [
             ("duration_s: 30.0", "duration_s: 20.0"),
             ("services:\n", "world:\n  walkers:\n" + walkers + "\nservices:\n")])
-        # WHEN it flies (a crash: run.sh exits 3)
-        p = harness.run(s, out, "--composed", "--no-figures", check=False)
+        # WHEN it flies on through what it hits (a crash: run.sh exits 3)
+        p = harness.run(s, out, "--composed", "--no-figures", "--set",
+                        "vehicle.crash_ends_flight=false", check=False)
         self.assertEqual(p.returncode, 3, p.stdout + p.stderr)
         m = harness.metrics(out)
         crashes = m["crash_events"]
