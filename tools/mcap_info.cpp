@@ -108,6 +108,16 @@ int run(int argc, char** argv) {
                                        : 0.0,
         static_cast<unsigned long long>(s.messages_in_chunks));
   }
+  std::printf("metadata: %zu\n", s.metadata.size());
+  for (const auto& m : s.metadata) {
+    std::printf("  %s:", m.name.c_str());
+    for (const auto& [k, v] : m.entries) std::printf(" %s=%s", k.c_str(), v.c_str());
+    std::printf("\n");
+  }
+  std::printf("attachments: %zu\n", s.attachments.size());
+  for (const auto& a : s.attachments) {
+    std::printf("  %s (%s, %zu bytes)\n", a.name.c_str(), a.media_type.c_str(), a.data.size());
+  }
   std::printf("checks: footer %s, statistics %s, data CRC %s, summary CRC %s",
               s.has_footer ? "present" : "MISSING", s.statistics_match ? "agree" : "absent",
               s.data_crc_verified ? "ok" : "not stored",

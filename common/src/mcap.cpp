@@ -260,6 +260,8 @@ struct Statistics {
   std::uint64_t message_count = 0;
   std::uint16_t schema_count = 0;
   std::uint32_t channel_count = 0;
+  std::uint32_t attachment_count = 0;
+  std::uint32_t metadata_count = 0;
   std::uint32_t chunk_count = 0;
   std::uint64_t message_start_time = 0;
   std::uint64_t message_end_time = 0;
@@ -271,8 +273,8 @@ Statistics get_statistics(Cursor& c) {
   st.message_count = c.u64();
   st.schema_count = c.u16();
   st.channel_count = c.u32();
-  c.u32();  // attachment_count
-  c.u32();  // metadata_count
+  st.attachment_count = c.u32();
+  st.metadata_count = c.u32();
   st.chunk_count = c.u32();
   st.message_start_time = c.u64();
   st.message_end_time = c.u64();
@@ -469,6 +471,12 @@ void check_statistics(const Statistics& st, const Summary& s) {
     fail("channel_count", st.channel_count, s.channels.size());
   }
   if (st.chunk_count != s.chunks) fail("chunk_count", st.chunk_count, s.chunks);
+  if (st.attachment_count != s.attachments.size()) {
+    fail("attachment_count", st.attachment_count, s.attachments.size());
+  }
+  if (st.metadata_count != s.metadata.size()) {
+    fail("metadata_count", st.metadata_count, s.metadata.size());
+  }
   if (st.message_start_time != s.first_log_time) {
     fail("message_start_time", st.message_start_time, s.first_log_time);
   }
@@ -665,17 +673,65 @@ class FileReader {
         chunk_indexes_.push_back(get_chunk_index(c));
         break;
       case kAttachment:
-      case kMetadata:
         if (!in_data) throw Malformed(where + " in the summary section");
-        break;  // nothing here depends on them
+        attachment(c, at, len, where);
+        break;
+      case kMetadata: {
+        if (!in_data) throw Malformed(where + " in the summary section");
+        MetadataRecord m;
+        m.name = c.str();
+        m.entries = get_string_map(c);
+        s_.metadata.push_back(std::move(m));
+        record_places_[at] = {kMetadata, len, s_.metadata.back().name};
+        break;
+      }
       case kAttachmentIndex:
-      case kMetadataIndex:
+      case kMetadataIndex: {
+        if (in_data) throw Malformed(where + " in the data section");
+        // Where the record is and what it is named: it must be one the data section has.
+        const std::uint64_t offset = c.u64();
+        const std::uint64_t length = c.u64();
+        std::string name;
+        if (op == kAttachmentIndex) {
+          c.u64();  // log_time
+          c.u64();  // create_time
+          c.u64();  // data_size
+        }
+        name = c.str();
+        const auto it = record_places_.find(offset);
+        const std::uint8_t indexed = op == kAttachmentIndex ? kAttachment : kMetadata;
+        if (it == record_places_.end() || std::get<0>(it->second) != indexed ||
+            kRecordHeader + std::get<1>(it->second) != length || std::get<2>(it->second) != name) {
+          throw Malformed(where + " (" + name + " at offset " + std::to_string(offset) +
+                          ") points at no such " + op_name(indexed) + " record");
+        }
+        break;
+      }
       case kSummaryOffset:
         if (in_data) throw Malformed(where + " in the data section");
         break;
       default:
         break;  // unknown or extension opcodes: skipped, as the spec asks of readers
     }
+  }
+
+  // An Attachment: its fields, and its CRC (of every field before it) checked when non-zero.
+  void attachment(Cursor& c, std::uint64_t at, std::uint64_t len, const std::string& where) {
+    AttachmentRecord a;
+    a.log_time_ns = c.u64();
+    a.create_time_ns = c.u64();
+    a.name = c.str();
+    a.media_type = c.str();
+    std::uint64_t n = 0;
+    const std::uint8_t* data = c.bytes64(&n);
+    a.data.assign(data, data + n);
+    const std::size_t fields = 8 + 8 + 4 + a.name.size() + 4 + a.media_type.size() + 8 + n;
+    const std::uint32_t crc = c.u32();
+    if (crc != 0 && crc != crc32(data + n - fields, fields)) {
+      throw Malformed(where + " (" + a.name + "): attachment CRC mismatch");
+    }
+    record_places_[at] = {kAttachment, len, a.name};
+    s_.attachments.push_back(std::move(a));
   }
 
   // chunk_at = 0: a Message in the data section at file offset `at`; else `at` is its offset in
@@ -903,6 +959,8 @@ class FileReader {
   std::uint64_t offsets_at_ = 0;
   std::vector<std::array<std::uint64_t, 3>> summary_offsets_;  // opcode, start, length
   std::optional<Statistics> stats_;
+  // The Attachment and Metadata records of the data section by offset: opcode, length, name.
+  std::map<std::uint64_t, std::tuple<std::uint8_t, std::uint64_t, std::string>> record_places_;
   // Chunks: as found in the data section, and as the summary's ChunkIndex records say.
   std::vector<ChunkPlace> chunks_;
   std::vector<ChunkPlace> chunk_indexes_;
@@ -1337,6 +1395,52 @@ void Writer::end_chunk() {
   chunk_has_messages_ = false;
 }
 
+void Writer::write_metadata(const std::string& name,
+                            const std::map<std::string, std::string>& entries) {
+  require_open();
+  end_chunk();
+  write_out();
+  RecordIndex index;
+  index.offset = written_;
+  index.name = name;
+  const std::size_t at = begin_record(out_, kMetadata);
+  put_str(out_, name);
+  put_string_map(out_, entries);
+  end_record(out_, at);
+  index.length = out_.size();
+  write_out();
+  metadata_indexes_.push_back(std::move(index));
+}
+
+void Writer::write_attachment(const std::string& name, const std::string& media_type,
+                              std::uint64_t log_time_ns, std::uint64_t create_time_ns,
+                              const std::uint8_t* data, std::size_t size) {
+  require_open();
+  end_chunk();
+  write_out();
+  RecordIndex index;
+  index.offset = written_;
+  index.name = name;
+  index.media_type = media_type;
+  index.log_time = log_time_ns;
+  index.create_time = create_time_ns;
+  index.data_size = size;
+  const std::size_t at = begin_record(out_, kAttachment);
+  const std::size_t fields = out_.size();
+  put_u64(out_, log_time_ns);
+  put_u64(out_, create_time_ns);
+  put_str(out_, name);
+  put_str(out_, media_type);
+  put_u64(out_, size);
+  out_.insert(out_.end(), data, data + size);
+  // "CRC-32 checksum of preceding fields in the record."
+  put_u32(out_, crc32(out_.data() + fields, out_.size() - fields));
+  end_record(out_, at);
+  index.length = out_.size();
+  write_out();
+  attachment_indexes_.push_back(std::move(index));
+}
+
 void Writer::flush() {
   require_open();
   end_chunk();
@@ -1395,8 +1499,8 @@ void Writer::finish() {
   put_u64(out_, messages_);
   put_u16(out_, static_cast<std::uint16_t>(schemas_.size()));
   put_u32(out_, static_cast<std::uint32_t>(channels_.size()));
-  put_u32(out_, 0);  // attachment_count
-  put_u32(out_, 0);  // metadata_count
+  put_u32(out_, checked_u32(attachment_indexes_.size(), "attachment count"));
+  put_u32(out_, checked_u32(metadata_indexes_.size(), "metadata count"));
   put_u32(out_, checked_u32(chunk_indexes_.size(), "chunk count"));
   put_u64(out_, start_time_);
   put_u64(out_, end_time_);
@@ -1426,6 +1530,28 @@ void Writer::finish() {
     end_record(out_, at);
   }
   group(kChunkIndex, start);
+  start = here();
+  for (const RecordIndex& a : attachment_indexes_) {
+    const std::size_t at = begin_record(out_, kAttachmentIndex);
+    put_u64(out_, a.offset);
+    put_u64(out_, a.length);
+    put_u64(out_, a.log_time);
+    put_u64(out_, a.create_time);
+    put_u64(out_, a.data_size);
+    put_str(out_, a.name);
+    put_str(out_, a.media_type);
+    end_record(out_, at);
+  }
+  group(kAttachmentIndex, start);
+  start = here();
+  for (const RecordIndex& m : metadata_indexes_) {
+    const std::size_t at = begin_record(out_, kMetadataIndex);
+    put_u64(out_, m.offset);
+    put_u64(out_, m.length);
+    put_str(out_, m.name);
+    end_record(out_, at);
+  }
+  group(kMetadataIndex, start);
 
   const std::uint64_t summary_offset_start = here();
   for (const Group& g : groups) {

@@ -6,7 +6,9 @@
 //
 // NODE_MODULES_DIR is where @mcap/core and fzstd (zstd in JavaScript, for the chunks) are
 // installed. Prints {"header", "statistics", "chunks", "compression", "channels", "range",
-// "counts"}: counts per topic of the messages with START_NS <= log time <= END_NS. Every chunk
+// "counts", "metadata", "attachments"}: counts per topic of the messages with START_NS <= log
+// time <= END_NS; every Metadata record by name, every attachment (its CRC checked) with its
+// media type and text. Every chunk
 // read has its CRC checked. Exit status 1 (with the reason on stderr) if the reader refuses the
 // file.
 import { createRequire } from "node:module";
@@ -70,6 +72,13 @@ try {
     if (first === null || m.logTime < first) first = m.logTime;
     if (last === null || m.logTime > last) last = m.logTime;
   }
+  // The Metadata and Attachment records, through the summary's indexes as Foxglove reads them.
+  const metadata = {};
+  for await (const m of reader.readMetadata()) metadata[m.name] = Object.fromEntries(m.metadata);
+  const attachments = {};
+  for await (const a of reader.readAttachments({ validateCrcs: true })) {
+    attachments[a.name] = { mediaType: a.mediaType, text: new TextDecoder().decode(a.data) };
+  }
   const s = reader.statistics;
   const out = {
     header: reader.header,
@@ -87,6 +96,8 @@ try {
     range: { start: startNs, end: endNs, first: first?.toString() ?? null,
              last: last?.toString() ?? null },
     counts,
+    metadata,
+    attachments,
   };
   console.log(JSON.stringify(out, null, 1));
 } catch (e) {

@@ -116,6 +116,24 @@ class Mcap(unittest.TestCase):
         for topic, n in whole["counts"].items():
             self.assertEqual(n, m["samples_received"][topic], topic)
         self.assertEqual(whole["counts"]["vehicle/state"], 3000)
+        # Its metadata and attachment, through the summary's indexes: the run (scenario, seed,
+        # run id, mode, the time base and tick 0's wall clock), the headline of metrics.json,
+        # and the scenario flown, byte for byte.
+        run, figures = whole["metadata"]["run"], whole["metadata"]["metrics"]
+        self.assertEqual(run["scenario"], m["scenario"])
+        self.assertEqual(run["seed"], str(m["seed"]))
+        self.assertEqual(run["mode"], "lockstep")
+        self.assertTrue(run["run_id"], run)
+        self.assertTrue(run["time_base"].startswith("simulation"), run)
+        self.assertRegex(run["wall_clock_at_tick0_utc"], r"^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{9}Z$")
+        self.assertEqual(figures["verdict"], m["verdict"])
+        for key in ("distance_mean_m", "distance_rms_error_m", "distance_peak_m",
+                    "min_clearance_m", "sim_time_s"):
+            self.assertAlmostEqual(float(figures[key]), m[key], places=6, msg=key)
+        self.assertEqual(int(figures["evaluated_ticks"]), m["evaluated_ticks"])
+        with open(os.path.join(out, "scenario.yaml")) as f:
+            self.assertEqual(whole["attachments"]["scenario.yaml"],
+                             {"mediaType": "application/yaml", "text": f.read()})
 
         # Two ranges through the index, against the CSV rows of the same range.
         for start_s, end_s in ((0.0, 0.5), (10.0, 12.0)):

@@ -818,6 +818,45 @@ TEST_F(McapFile, AFileCutInsideAChunkReadsUpToItWhenToldTo) {
   EXPECT_EQ(read_summary(path("cut.mcap")).messages, 300u);
 }
 
+TEST_F(McapFile, MetadataAndAttachmentsReadBackIndexedAndCounted) {
+  // GIVEN a chunked file with messages, a Metadata record and an Attachment between its chunks
+  const Bytes yaml = {'r', 'u', 'n', ':', '\n'};
+  {
+    Writer w(path("run.mcap"), chunks_of(64 * 1024));
+    write_run(w, 50);
+    w.write_metadata("run", {{"scenario", "scenario3"}, {"seed", "5678"}});
+    w.write_attachment("scenario.yaml", "application/yaml", 1, 2, yaml.data(), yaml.size());
+    const Bytes more = payload(3);
+    w.write(1, 999, 9'000'000'000, 9'000'000'000, more.data(), more.size());
+  }
+  // WHEN it is read THEN both come back as written, the statistics count them, and every
+  // index (chunks, attachment, metadata) agrees with the file
+  const Summary s = read_summary(path("run.mcap"));
+  ASSERT_EQ(s.metadata.size(), 1u);
+  EXPECT_EQ(s.metadata[0].name, "run");
+  EXPECT_EQ(s.metadata[0].entries.at("scenario"), "scenario3");
+  EXPECT_EQ(s.metadata[0].entries.at("seed"), "5678");
+  ASSERT_EQ(s.attachments.size(), 1u);
+  EXPECT_EQ(s.attachments[0].name, "scenario.yaml");
+  EXPECT_EQ(s.attachments[0].media_type, "application/yaml");
+  EXPECT_EQ(s.attachments[0].log_time_ns, 1u);
+  EXPECT_EQ(s.attachments[0].create_time_ns, 2u);
+  EXPECT_EQ(s.attachments[0].data, yaml);
+  EXPECT_TRUE(s.has_footer);
+  EXPECT_TRUE(s.statistics_match);
+  EXPECT_TRUE(s.chunk_index_match);
+  EXPECT_TRUE(s.summary_crc_verified);
+  EXPECT_EQ(s.messages, 51u);
+  EXPECT_EQ(s.chunks, 2u);  // the open chunk was written before the metadata
+  // AND an attachment whose bytes were changed fails its CRC
+  Bytes file = read_bytes(path("run.mcap"));
+  const auto at = std::search(file.begin(), file.end(), yaml.begin(), yaml.end());
+  ASSERT_NE(at, file.end());
+  *at = 'R';
+  write_bytes(path("bad.mcap"), file);
+  EXPECT_THROW(read_summary(path("bad.mcap")), std::runtime_error);
+}
+
 TEST_F(McapFile, TheWritersMemoryIsOneChunk) {
   // GIVEN 20 MB of messages through 256 KiB chunks
   Writer w(path("run.mcap"), chunks_of(256 * 1024));

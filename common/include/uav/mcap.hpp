@@ -21,8 +21,8 @@
 //          the footer's summary_offset_start field), Magic
 //
 // A reader that seeks (Foxglove, the MCAP libraries, read_range below) reads the footer, the
-// summary, and then only the chunks of the time range it wants. Attachments and Metadata are
-// not written.
+// summary, and then only the chunks of the time range it wants. Attachments and Metadata
+// (write_attachment, write_metadata) go between chunks, indexed in the summary.
 //
 // The Writer hands the file whole records only: a chunk is written once it is full (or on
 // flush() and close()), with its message indexes. A run that dies before close() leaves a file
@@ -109,6 +109,15 @@ class Writer {
   // this process dying. It does not sync to disk. Each call ends a chunk: call it at the end of
   // something, not on a timer faster than the chunks fill.
   void flush();
+  // A Metadata record (a name and its key-value pairs) in the data section, between chunks (the
+  // open chunk is written first), with its MetadataIndex in the summary. Throws as write() does.
+  void write_metadata(const std::string& name, const std::map<std::string, std::string>& entries);
+  // An Attachment record (a file: its name, media type and bytes, with a log and a create time,
+  // and the CRC-32 of the record's fields) in the data section, between chunks, with its
+  // AttachmentIndex in the summary. Throws as write() does.
+  void write_attachment(const std::string& name, const std::string& media_type,
+                        std::uint64_t log_time_ns, std::uint64_t create_time_ns,
+                        const std::uint8_t* data, std::size_t size);
   // Writes the open chunk, DataEnd, the summary section, the summary offsets, the Footer and
   // the closing magic. Idempotent. Throws std::runtime_error if the file cannot be written.
   void close();
@@ -161,6 +170,13 @@ class Writer {
   struct Zstd;
   std::unique_ptr<Zstd> zstd_;
   std::vector<ChunkIndexEntry> chunk_indexes_;
+  struct RecordIndex {  // an Attachment's or a Metadata record's place, for the summary
+    std::uint64_t offset = 0, length = 0;
+    std::string name;
+    std::uint64_t log_time = 0, create_time = 0, data_size = 0;  // attachments
+    std::string media_type;                                      // attachments
+  };
+  std::vector<RecordIndex> attachment_indexes_, metadata_indexes_;
 };
 
 // One Message record; data points into the reader's buffer and is valid during the callback only.
@@ -173,7 +189,21 @@ struct Message {
   std::size_t size = 0;
 };
 
+// A Metadata record as read.
+struct MetadataRecord {
+  std::string name;
+  std::map<std::string, std::string> entries;
+};
+// An Attachment record as read (its CRC checked when non-zero).
+struct AttachmentRecord {
+  std::string name, media_type;
+  std::uint64_t log_time_ns = 0, create_time_ns = 0;
+  std::vector<std::uint8_t> data;
+};
+
 struct Summary {
+  std::vector<MetadataRecord> metadata;        // in file order
+  std::vector<AttachmentRecord> attachments;  // in file order
   std::string profile;
   std::string library;
   std::map<std::uint16_t, SchemaInfo> schemas;

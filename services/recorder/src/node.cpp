@@ -16,10 +16,12 @@
 #include <condition_variable>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <deque>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -258,6 +260,7 @@ class Recorder final : public service::Service {
       : Service("recorder", o, service::Kind::kListener, service::ReaderQos::kRecord),
         s_(scenario()),
         dir_(o.out_dir),
+        run_id_(o.run_id),
         channels_(std::apply(
             [this](const auto&... how) { return Channels(Channel(how, dir_, keyed())...); },
             kRecorded)) {
@@ -512,7 +515,10 @@ class Recorder final : public service::Service {
   template <typename Msg>
   void take(const Msg&) {}
   void take(const msg::SimClock& m) {
-    if (m.tick() == 0 && !wall_start_) wall_start_ = std::chrono::steady_clock::now();
+    if (m.tick() == 0 && !wall_start_) {
+      wall_start_ = std::chrono::steady_clock::now();
+      wall_clock_start_ = std::chrono::system_clock::now();
+    }
     truth_.take(m);
     if (m.end_of_run()) wall_end_ = std::chrono::steady_clock::now();
     write_progress(m);
@@ -617,10 +623,68 @@ class Recorder final : public service::Service {
     if (std::rename(tmp.c_str(), (dir_ + "/metrics.json").c_str()) != 0) {
       throw write_error(dir_ + "/metrics.json", "cannot rename metrics.json.tmp to it");
     }
+    write_mcap_metadata(m);
     mcap_->close();
     closed_ = true;
     write_services();
     if (!truth_.end_tick()) std::cerr << "uav_recorder: the run did not reach its end marker\n";
+  }
+
+  // run.mcap's Metadata and Attachment records, at the end (docs/ARCHITECTURE.md, "run.mcap"):
+  // "run" (scenario, seed, run id, mode, the time base of the log times, the wall clock at tick
+  // 0), "metrics" (the verdict and the headline figures of metrics.json), and the scenario file
+  // flown as the attachment scenario.yaml.
+  void write_mcap_metadata(const Metrics& m) {
+    const auto g = [](double v) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.9g", v);
+      return std::string(buf);
+    };
+    const auto opt = [&](const std::optional<double>& v) { return v ? g(*v) : "null"; };
+    std::map<std::string, std::string> run = {
+        {"scenario", s_.run.name},
+        {"seed", std::to_string(m.seed)},
+        {"run_id", run_id_},
+        {"mode", s_.run.mode == TimeMode::kLockstep ? "lockstep" : "realtime"},
+        {"vehicles", std::to_string(s_.vehicle_count())},
+        {"duration_s", g(s_.run.duration_s)},
+        {"rate_hz", g(s_.run.rate_hz)},
+        {"time_base",
+         "simulation: log time = publish time = simulated time of the sample (tick x dt), from "
+         "0 at tick 0; wall_clock_at_tick0_utc is the wall clock then"},
+        {"wall_clock_at_tick0_utc", wall_clock_start_ ? utc(*wall_clock_start_) : "unknown"},
+    };
+    mcap_->write_metadata("run", run);
+    const bool evaluated = m.evaluated_ticks > 0;
+    mcap_->write_metadata(
+        "metrics",
+        {{"verdict", verdict(m)},
+         {"crashes", std::to_string(m.crashes.size())},
+         {"distance_mean_m", evaluated ? g(m.distance_mean_m) : "null"},
+         {"distance_rms_error_m", evaluated ? g(m.distance_rms_error_m) : "null"},
+         {"distance_peak_m", evaluated ? g(m.distance_peak_m) : "null"},
+         {"min_clearance_m", opt(m.min_clearance_m)},
+         {"min_walker_clearance_m", opt(m.min_walker_clearance_m)},
+         {"sim_time_s", g(m.sim_time_s)},
+         {"evaluated_ticks", std::to_string(m.evaluated_ticks)}});
+    std::ifstream in(s_.file, std::ios::binary);
+    const std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (in || in.eof()) {
+      mcap_->write_attachment("scenario.yaml", "application/yaml", 0, 0,
+                              reinterpret_cast<const std::uint8_t*>(yaml.data()), yaml.size());
+    }
+  }
+  // "2026-12-21T19:53:58.123456789Z".
+  static std::string utc(std::chrono::system_clock::time_point t) {
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch());
+    const std::time_t secs = static_cast<std::time_t>(ns.count() / 1000000000);
+    std::tm tm{};
+    gmtime_r(&secs, &tm);
+    char buf[64];
+    const std::size_t n = std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
+    std::snprintf(buf + n, sizeof buf - n, ".%09lldZ",
+                  static_cast<long long>(ns.count() % 1000000000));
+    return buf;
   }
 
   // Who played each part of the run, as their hellos said (a swapped executable shows here).
@@ -679,6 +743,7 @@ class Recorder final : public service::Service {
 
   const Scenario& s_;
   std::string dir_;
+  std::string run_id_;
   std::mutex mutex_;
   GroundTruth truth_{s_, dir_, [this] { return written_topics(); }, "uav_recorder"};
   // The newest target/path of each vehicle, by (index in the run, vehicle_id).
@@ -689,6 +754,7 @@ class Recorder final : public service::Service {
   std::set<std::tuple<std::int64_t, std::string, std::uint32_t>> acks_seen_;  // tick, role, vehicle
   bool closed_ = false;         // metrics.json written: the files take no more rows
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
+  std::optional<std::chrono::system_clock::time_point> wall_clock_start_;  // tick 0's, for metadata
   std::optional<std::chrono::steady_clock::time_point> last_progress_;  // of RUN_DIR/progress
   using Channels = decltype(channels_of(kRecorded));
   Channels channels_;
