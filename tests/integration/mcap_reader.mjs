@@ -91,6 +91,8 @@ try {
       messageEndTime: s.messageEndTime.toString(),
     },
     chunks: reader.chunkIndexes.length,
+    chunkSpans: reader.chunkIndexes.map((c) => [c.messageStartTime.toString(),
+                                                c.messageEndTime.toString()]),
     compression,
     channels,
     range: { start: startNs, end: endNs, first: first?.toString() ?? null,

@@ -116,6 +116,15 @@ class Mcap(unittest.TestCase):
         for topic, n in whole["counts"].items():
             self.assertEqual(n, m["samples_received"][topic], topic)
         self.assertEqual(whole["counts"]["vehicle/state"], 3000)
+        # Chunks in file order: the first holds the first samples (log time 0), and none spans
+        # the run unless its samples do: each at most a third of it (the data chunks fill in a
+        # few seconds, the sorted acks go in chunks of 5 s of log time each).
+        spans = [(int(a), int(b)) for a, b in whole["chunkSpans"]]
+        print("chunk spans [s]:", [(a / 1e9, b / 1e9) for a, b in spans])
+        self.assertEqual(spans[0][0], 0)
+        run_ns = int(whole["statistics"]["messageEndTime"])
+        for a, b in spans:
+            self.assertLessEqual(b - a, run_ns / 3, spans)
         # Its metadata and attachment, through the summary's indexes: the run (scenario, seed,
         # run id, mode, the time base and tick 0's wall clock), the headline of metrics.json,
         # and the scenario flown, byte for byte.

@@ -433,6 +433,7 @@ class Recorder final : public service::Service {
     }
   }
   static constexpr double kChunkWallS = 1.0;
+  static constexpr double kAckChunkS = 5.0;  // log time spanned by one chunk of the sorted acks
   std::chrono::steady_clock::time_point last_chunk_ = std::chrono::steady_clock::now();
   // A sample recorded, per topic and per writer incarnation (the origin of the job's sample).
   void count(const std::string& topic) {
@@ -588,18 +589,23 @@ class Recorder final : public service::Service {
     drain();
     flush();
     std::lock_guard<std::mutex> lock(mutex_);
-    // The acks, sorted, in chunks of their own: the run's last chunk then spans the last samples'
-    // times, not the whole run from the readiness acks at log time 0 (a seek into it would
+    // The acks, sorted, in chunks of their own, each of at most kAckChunkS of log time: the
+    // run's last chunk then spans the last samples' times, not the whole run from the readiness
+    // acks at log time 0, and no ack chunk spans the run either (a seek into such a chunk would
     // decompress it whatever the time sought).
-    if (mcap_ && !acks_seen_.empty()) mcap_->flush();
+    double ack_chunk_until = -1.0;
     for (const auto& [tick, service, vehicle_id] : acks_seen_) {
       channel<msg::LockstepAck>().csv->row_of(vehicle_id, service, tick);
       msg::LockstepAck a;
       a.vehicle_id(vehicle_id);
       a.service(service);
       a.tick(tick);
-      to_mcap(a, static_cast<double>(std::max<std::int64_t>(tick, 0)) * s_.run.dt(),
-              table::ack_topic(service));
+      const double t = static_cast<double>(std::max<std::int64_t>(tick, 0)) * s_.run.dt();
+      if (mcap_ && t >= ack_chunk_until) {
+        mcap_->flush();
+        ack_chunk_until = (std::floor(t / kAckChunkS) + 1.0) * kAckChunkS;
+      }
+      to_mcap(a, t, table::ack_topic(service));
     }
     channel<msg::LockstepAck>().csv->flush();
     const auto now = std::chrono::steady_clock::now();
