@@ -733,6 +733,22 @@ void VehicleConfig::apply_preset(Preset p) {
   }
 }
 
+bool Scenario::writes_topic(std::string_view topic) const {
+  if (topic == "sim/hello") return true;
+  if (topic == "sim/ack/observer") return run.observers > 0;
+  if (topic == "world/wind" && !wind.enabled()) return false;
+  if (topic == "sensors/imu" && !sensors.imu) return false;
+  if (topic == "sensors/position" && !(sensors.position_rate_hz > 0.0)) return false;
+  if (topic == "sensors/altimeter" && !(sensors.altimeter_rate_hz > 0.0)) return false;
+  for (const roles::Role& r : roles::all()) {
+    if (!services.has(std::string(r.name))) continue;
+    for (const table::TopicRow& row : r.topics) {
+      if (row.name == topic) return true;
+    }
+  }
+  return false;
+}
+
 VehicleSpec Scenario::vehicle_spec(std::size_t i) const {
   if (!vehicles.empty()) return vehicles.at(i);
   if (i != 0) throw std::out_of_range("a run of one vehicle has no vehicle " + std::to_string(i));

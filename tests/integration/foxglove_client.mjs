@@ -5,7 +5,11 @@
 //   {"kind": "serverInfo", ...}            the server's info
 //   {"kind": "advertise", "channels": [...]}
 //   {"kind": "subscribed", "topics": [...]}  once every topic asked for has been subscribed
-//   {"kind": "message", "topic", "log_time_ns", "size", "value"}   value: decoded
+//   {"kind": "message", "topic", "log_time_ns", "size", "value"}   value: decoded (the topics
+//                                            with a decoder here and the JSON channels)
+//   {"kind": "counts", "counts"}            the messages of every other topic, per topic, at
+//                                            the close
+// --topics '*' subscribes to every channel advertised.
 //   {"kind": "time", "time_ns"}             the server's clock (only the first and then one a
 //                                            second of them, to keep the output small)
 //   {"kind": "status", ...}                 a status message of the server
@@ -116,6 +120,7 @@ const client = new FoxgloveClient({ ws });
 const channels = new Map(); // channel id -> channel
 const subscriptions = new Map(); // subscription id -> channel
 let times = 0;
+const counts = {}; // topic -> messages of a topic not decoded here
 let lastPrintedTime = null;
 
 client.on("serverInfo", (info) => print({ kind: "serverInfo", ...info }));
@@ -128,13 +133,15 @@ client.on("advertise", (list) => {
   print({ kind: "advertise", channels: list });
   for (const c of list) channels.set(c.id, c);
   const subscribed = [];
-  for (const topic of wanted) {
+  // "*": every channel advertised.
+  const topics = wanted.includes("*") ? list.map((ch) => ch.topic) : wanted;
+  for (const topic of topics) {
     const c = list.find((ch) => ch.topic === topic);
     if (!c) continue;
     subscriptions.set(client.subscribe(c.id), c);
     subscribed.push(topic);
   }
-  const missing = wanted.filter((t) => !subscribed.includes(t));
+  const missing = topics.filter((t) => !subscribed.includes(t));
   if (missing.length > 0) {
     console.error(`foxglove_client.mjs: the server advertises no ${missing.join(", ")}`);
     process.exit(1);
@@ -153,7 +160,9 @@ client.on("message", ({ subscriptionId, timestamp, data }) => {
   } else if (decoders[c.topic]) {
     value = decoders[c.topic](data);
   } else {
-    value = null; // CDR this script does not decode: its size only
+    // CDR this script does not decode: counted, the counts printed at the close.
+    counts[c.topic] = (counts[c.topic] ?? 0) + 1;
+    return;
   }
   print({
     kind: "message",
@@ -172,6 +181,7 @@ client.on("time", ({ timestamp }) => {
   }
 });
 client.on("close", (event) => {
+  print({ kind: "counts", counts });
   print({ kind: "closed", code: event.code, reason: String(event.reason || ""), times });
   process.exit(0);
 });

@@ -164,7 +164,7 @@ class Foxglove(unittest.TestCase):
             url = m.group(1)
 
             client = start(["node", CLIENT, "--modules", NODE_DIR, "--url", url,
-                            "--topics", "vehicle/state,viewer/scene,viewer/tf", "--timeout", "240"],
+                            "--topics", "*", "--timeout", "240"],
                            stdout=client_out, stderr=client_err)
 
             def subscribed():
@@ -200,15 +200,28 @@ class Foxglove(unittest.TestCase):
         self.assertIn("time", info["capabilities"])
         self.assertEqual(info["name"], "uav_viewer")
 
-        # Every topic of the table, under the recorder's MCAP schemas.
+        # Every topic of the table the run writes, under the recorder's MCAP schemas, and no
+        # other: what is advertised is sent (each at least once, counted by the client).
         channels = {c["topic"]: c for l in lines if l["kind"] == "advertise"
                     for c in l["channels"]}
         topics = subprocess.run([os.path.join(harness.BIN, "uav_scenario"), "topics"],
                                 check=True, stdout=subprocess.PIPE, text=True).stdout
         table = [row.split("\t")[:2] for row in topics.splitlines()]
         self.assertGreater(len(table), 10)
+        unwritten = {"sensors/imu", "sensors/position", "sensors/altimeter", "world/wind",
+                     "vehicle/estimate", "sensors/detections", "target/estimate"}
+        counts = [l for l in lines if l["kind"] == "counts"][0]["counts"]
+        got = {l["topic"] for l in lines if l["kind"] == "message"} | set(counts)
+        print("per topic:", counts)
         for name, type_ in table:
+            if name.startswith("sim/ack/"):
+                self.assertNotIn(name, channels)  # the lockstep protocol's, not the flight's
+                continue
+            if name in unwritten:
+                self.assertNotIn(name, channels)  # scenario 3 has none of these
+                continue
             self.assertIn(name, channels)
+            self.assertIn(name, got, "advertised but never sent")
             c = channels[name]
             self.assertEqual((c["encoding"], c["schemaName"], c["schemaEncoding"]),
                              ("cdr", type_, "omgidl"), name)

@@ -404,6 +404,11 @@ struct Scenario {
   std::vector<TargetConfig> more_people;
 
   std::size_t vehicle_count() const { return vehicles.empty() ? 1 : vehicles.size(); }
+  // Whether some service of the run writes `topic` (a row of the topic table): a role of
+  // services: declares it (uav/roles.hpp), and its own switch is on (world/wind: the wind;
+  // sensors/imu, sensors/position, sensors/altimeter: the sensors' imu and rates);
+  // sim/ack/observer with observers only; sim/hello always.
+  bool writes_topic(std::string_view topic) const;
   std::size_t people_count() const { return 1 + more_people.size(); }
   // Vehicle i (a scenario without vehicles: has vehicle 0 only, from vehicle: and run).
   VehicleSpec vehicle_spec(std::size_t i) const;

@@ -188,10 +188,14 @@ class ViewerService final : public service::Service {
     server_.emplace(
         read_page(), opts_.port, [this] { return scene_.snapshot_json(); }, page);
     if (!opts_.foxglove_port) return;
-    // Every topic of the table under the recorder's MCAP schemas (so a Foxglove layout made on
-    // a run.mcap works live too), then the viewer's own.
+    // Every topic of the table the run writes (Scenario::writes_topic: what is advertised is
+    // sent), under the recorder's MCAP schemas (so a Foxglove layout made on a run.mcap works
+    // live too), then the viewer's own. Not the lockstep answers (sim/ack/ROLE): the protocol's,
+    // not the flight's, answered once before tick 0 in realtime, often before a passive viewer
+    // has matched their writer (run.mcap has them all).
     std::vector<foxglove::Channel> channels;
     for (const table::TopicRow& row : table::topics()) {
+      if (!scenario().writes_topic(row.name) || row.type == table::kAckType) continue;
       channels.push_back({std::string(row.name), "cdr", std::string(row.type), msg::kIdlText,
                           "omgidl", row.latched});
     }
@@ -465,16 +469,15 @@ class ViewerService final : public service::Service {
     if (m.vehicle_id() != id_) return;
     scene_.set_path(m.planner().to_string(), m.x_m(), m.y_m());
   }
-  // Read for Foxglove only (the page draws none of them).
-  void on(const msg::SimEnd& m) { forward(m); }
-  void on(const msg::SimEvent& m) { forward(m); }
-  void on(const msg::MotorCommand& m) { forward(m); }
+  // The topics read for Foxglove only (the page draws none of them): forwarded as they come.
+  template <typename Msg>
+  void on(const Msg& m) {
+    forward(m);
+  }
   // Latched per service, as sim/hello keeps each service's newest hello for late joiners.
   void on(const msg::ServiceHello& m) {
     forward(m, Topic<msg::ServiceHello>::kName, m.service().to_string());
   }
-  // Only an ack naming its topic's role reaches here (Service::acks), so its topic follows.
-  void on_ack(const msg::LockstepAck& m) { forward(m, table::ack_topic(m.service().to_string())); }
 
   const std::uint32_t id_;
   // Before the DDS entities: the listeners use them as soon as the readers exist.
@@ -512,9 +515,16 @@ class ViewerService final : public service::Service {
   service::Input<msg::SimEnd>& end_ = view<msg::SimEnd>("for Foxglove");
   service::Input<msg::SimEvent>& events_ = view<msg::SimEvent>("for Foxglove");
   service::Input<msg::MotorCommand>& motors_ = view<msg::MotorCommand>("for Foxglove");
+  service::Input<msg::ImuSample>& imu_ = view<msg::ImuSample>("for Foxglove");
+  service::Input<msg::PositionFix>& fixes_ = view<msg::PositionFix>("for Foxglove");
+  service::Input<msg::AltimeterSample>& altimeter_ = view<msg::AltimeterSample>("for Foxglove");
+  service::Input<msg::WindState>& wind_ = view<msg::WindState>("for Foxglove");
+  service::Input<msg::VehicleEstimate>& estimate_ = view<msg::VehicleEstimate>("for Foxglove");
+  service::Input<msg::TargetDetections>& detections_ =
+      view<msg::TargetDetections>("for Foxglove");
+  service::Input<msg::TargetTrack>& track_ = view<msg::TargetTrack>("for Foxglove");
+  service::Input<msg::WalkerStates>& walkers_ = view<msg::WalkerStates>("for Foxglove");
   service::Input<msg::ServiceHello>& hello_ = view<msg::ServiceHello>("for Foxglove");
-  service::AckInputs& acks_ =
-      acks([this](const msg::LockstepAck& m) { on_ack(m); }, "for Foxglove");
 };
 
 }  // namespace
