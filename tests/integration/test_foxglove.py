@@ -143,10 +143,12 @@ class Foxglove(unittest.TestCase):
             "scenario3_heuristics", os.path.join(out, "scenario3_realtime.yaml"),
             [("mode: lockstep", "mode: realtime"), ("duration_s: 40.0", "duration_s: 14.0")])
         domain = str(harness.domain())
-        viewer = client = run = None
+        viewer = client = late = run = None
         viewer_err = open(os.path.join(out, "viewer.log"), "w")
         client_path = os.path.join(out, "client.jsonl")
         client_out = open(client_path, "w")
+        late_path = os.path.join(out, "late.jsonl")
+        late_out = open(late_path, "w")
         client_err = open(os.path.join(out, "client.log"), "w")
         run_log = open(os.path.join(out, "run.log"), "w")
         t0 = time.monotonic()
@@ -177,6 +179,13 @@ class Foxglove(unittest.TestCase):
             run = start([harness.RUN_SH, scenario, "--out", run_dir, "--domain", domain,
                          "--bin", harness.BIN, "--no-build"],
                         stdout=run_log, stderr=subprocess.STDOUT)
+            # A client that joins 2 s into the flight, after the start.
+            wait_for("the run to fly", lambda: os.path.exists(os.path.join(run_dir, "progress")),
+                     60)
+            time.sleep(2.0)
+            late = start(["node", CLIENT, "--modules", NODE_DIR, "--url", url, "--topics",
+                          "sim/events,world/octomap,target/path,sim/hello", "--timeout", "240"],
+                         stdout=late_out, stderr=client_err)
             run.wait(timeout=240)
             self.assertEqual(run.returncode, 0, "run.sh failed, see %s" % run_log.name)
             viewer.wait(timeout=20)
@@ -184,12 +193,15 @@ class Foxglove(unittest.TestCase):
             client.wait(timeout=20)
             if client.returncode != 0:
                 self.fail("the client failed: %s" % text(client_err.name))
+            late.wait(timeout=20)
+            if late.returncode != 0:
+                self.fail("the late client failed: %s" % text(client_err.name))
         finally:
-            for p in (client, run, viewer):
+            for p in (client, late, run, viewer):
                 kill_group(p)
             if viewer is not None and viewer.stdout:
                 viewer.stdout.close()
-            for f in (viewer_err, client_out, client_err, run_log):
+            for f in (viewer_err, client_out, late_out, client_err, run_log):
                 f.close()
 
         lines = [json.loads(l) for l in text(client_path).splitlines() if l.strip()]
@@ -213,6 +225,15 @@ class Foxglove(unittest.TestCase):
         counts = [l for l in lines if l["kind"] == "counts"][0]["counts"]
         got = {l["topic"] for l in lines if l["kind"] == "message"} | set(counts)
         print("per topic:", counts)
+        # A client that joined after the start gets what is kept for it: the map, the path, each
+        # service's hello, and the newest event of each kind (the start, then the end).
+        late_lines = [json.loads(l) for l in text(late_path).splitlines() if l.strip()]
+        late_counts = [l for l in late_lines if l["kind"] == "counts"][0]["counts"]
+        print("late joiner:", late_counts)
+        self.assertEqual(late_counts.get("sim/events"), counts["sim/events"])
+        self.assertEqual(late_counts.get("world/octomap"), 1)
+        self.assertEqual(late_counts.get("target/path"), 1)
+        self.assertGreaterEqual(late_counts.get("sim/hello", 0), 7)
         for name, type_ in table:
             if name.startswith("sim/ack/"):
                 self.assertNotIn(name, channels)  # the lockstep protocol's, not the flight's

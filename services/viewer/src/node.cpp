@@ -196,8 +196,10 @@ class ViewerService final : public service::Service {
     std::vector<foxglove::Channel> channels;
     for (const table::TopicRow& row : table::topics()) {
       if (!scenario().writes_topic(row.name) || row.type == table::kAckType) continue;
+      // sim/events is kept for late joiners too, the newest event of each kind (the start, the
+      // end, the newest crash, ...), as the latched topics keep their newest sample.
       channels.push_back({std::string(row.name), "cdr", std::string(row.type), msg::kIdlText,
-                          "omgidl", row.latched});
+                          "omgidl", row.latched || row.name == Topic<msg::SimEvent>::kName});
     }
     channels.push_back({"viewer/scene", "json", "foxglove.SceneUpdate",
                         foxglove::scene_update_schema(), "jsonschema", true});
@@ -468,6 +470,11 @@ class ViewerService final : public service::Service {
     forward(m);
     if (m.vehicle_id() != id_) return;
     scene_.set_path(m.planner().to_string(), m.x_m(), m.y_m());
+  }
+  // Kept for late joiners by kind (the channel is latched).
+  void on(const msg::SimEvent& m) {
+    forward(m, Topic<msg::SimEvent>::kName,
+            m.kind().to_string() + "/" + std::to_string(m.vehicle_id()));
   }
   // The topics read for Foxglove only (the page draws none of them): forwarded as they come.
   template <typename Msg>
