@@ -395,6 +395,60 @@ class Foxglove(unittest.TestCase):
                 self.assertTrue(a.read() == b.read(), "%s differs beside the viewer" % name)
         self.assertEqual(harness.metrics(os.path.join(out, "viewed"))["verdict"], "ok")
 
+    def test_wait_for_client_shows_a_realtime_run_from_its_first_sample(self):
+        # GIVEN a short realtime flight started with --view --wait-for-client
+        harness.ensure_npm_packages(self, NODE_DIR, PACKAGES)
+        out = harness.scratch("foxglove-wait")
+        scenario = harness.derived_scenario(
+            "scenario1_line", os.path.join(out, "s.yaml"),
+            [("duration_s: 30.0", "duration_s: 6.0"), ("mode: lockstep", "mode: realtime")])
+        run_log = os.path.join(out, "run.log")
+        client_path = os.path.join(out, "client.jsonl")
+        run = client = None
+        with open(run_log, "w") as log, open(client_path, "w") as client_out, \
+                open(os.path.join(out, "client.log"), "w") as client_err:
+            try:
+                env = dict(os.environ, UAV_FOXGLOVE_PORT="0")
+                run = start([harness.RUN_SH, scenario, "--out", os.path.join(out, "run"),
+                             "--domain", str(harness.domain()), "--bin", harness.BIN,
+                             "--no-build", "--view", "--wait-for-client"],
+                            stdout=log, stderr=subprocess.STDOUT, env=env)
+                url = []
+
+                def printed():
+                    m = re.search(r"(?m)^  foxglove: (ws://127\.0\.0\.1:\d+)$", text(run_log))
+                    if m:
+                        url.append(m.group(1))
+                    return bool(m)
+
+                wait_for("the launcher to print the Foxglove address", printed, 30)
+                # WHEN nothing connects for 2 s THEN no service has started
+                time.sleep(2.0)
+                self.assertIn("waiting for a Foxglove client", text(run_log))
+                self.assertNotIn("dynamics: uav_dynamics", text(run_log))
+                self.assertFalse(os.path.exists(os.path.join(out, "run", "progress")))
+                # WHEN a client connects THEN the run starts, and the client gets it all
+                client = start(["node", CLIENT, "--modules", NODE_DIR, "--url", url[0],
+                                "--topics", "vehicle/state,sim/events", "--timeout", "120"],
+                               stdout=client_out, stderr=client_err)
+                run.wait(timeout=120)
+                client.wait(timeout=30)
+            finally:
+                for p in (client, run):
+                    kill_group(p)
+        self.assertEqual(run.returncode, 0, text(run_log))
+        self.assertIn("a Foxglove client connected: starting the run", text(run_log))
+        lines = [json.loads(l) for l in text(client_path).splitlines() if l.strip()]
+        ticks = [l["value"]["tick"] for l in lines
+                 if l["kind"] == "message" and l["topic"] == "vehicle/state"]
+        counts = [l for l in lines if l["kind"] == "counts"][0]["counts"]
+        print("waited-for client: %d states from tick %d, events %s" % (
+            len(ticks), ticks[0], counts.get("sim/events")))
+        self.assertEqual(ticks[0], 0)
+        self.assertEqual(len(ticks), len(harness.rows(os.path.join(out, "run"),
+                                                      "vehicle_state.csv")))
+        self.assertEqual(counts.get("sim/events"), 2)  # the start and the end
+
 
 if __name__ == "__main__":
     unittest.main(argv=sys.argv[:1], verbosity=2)

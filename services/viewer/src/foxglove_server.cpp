@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <future>
+#include <iostream>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -90,6 +91,7 @@ struct Server::Impl {
   std::string address;
   bool any_address = false;
   std::string server_info, advertise;
+  bool announced_client = false;  // "foxglove: a client connected" printed (the I/O thread's)
   std::size_t n_channels = 0;
   // Per channel id (0 unused): subscriptions of every client. Written on the I/O thread, read by
   // wanted() from any.
@@ -281,6 +283,11 @@ Server::Server(std::vector<Channel> channels, const std::string& address, std::u
     Impl::Client& client =
         d.clients.emplace(hdl, Impl::Client(d.n_channels, d.limits)).first->second;
     d.count = d.clients.size();
+    if (!d.announced_client) {
+      // For the launcher's --wait-for-client (and people): the first client is in.
+      d.announced_client = true;
+      std::cout << "foxglove: a client connected" << std::endl;
+    }
     d.send_text(hdl, client, d.server_info);
     d.send_text(hdl, client, d.advertise);
     if (d.time_ns) {
