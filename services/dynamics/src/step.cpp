@@ -76,7 +76,11 @@ void Step::command(std::size_t vehicle, const MotorThrusts& thrust_n, std::int64
 void Step::integrate(
     const std::function<void(std::size_t, const std::function<void(std::size_t)>&)>& for_each) {
   const double dt = s_.run.dt();
-  for_each(vehicles_.size(), [&](std::size_t i) { vehicles_[i].body.step(dt); });
+  // A wreck at rest on the ground stays as it is: no step (the ground contact's substeps would
+  // cost a crashed run most of its speed for the rest of it).
+  for_each(vehicles_.size(), [&](std::size_t i) {
+    if (!vehicles_[i].at_rest) vehicles_[i].body.step(dt);
+  });
   if (wind_) wind_->step();
 }
 
@@ -86,6 +90,7 @@ void Step::integrate(
 std::vector<ContactEvent> Step::contacts(std::int64_t k, const std::vector<VehicleSample>& states,
                                          const std::vector<WalkerSample>& walkers) {
   constexpr double kReleaseM = 0.005;
+  constexpr double kRestMps = 1e-3, kRestRadps = 1e-3;  // a wreck this still is at rest
   std::vector<ContactEvent> events;
   for (std::size_t i = 0; i < vehicles_.size(); ++i) {
     Vehicle& vehicle = vehicles_[i];
@@ -145,6 +150,10 @@ std::vector<ContactEvent> Step::contacts(std::int64_t k, const std::vector<Vehic
       }
     }
     vehicle.speed_before = v.velocity_mps.norm();
+    if (vehicle.wrecked && vehicle.on_ground && vehicle.speed_before < kRestMps &&
+        v.body_rates_radps.norm() < kRestRadps) {
+      vehicle.at_rest = true;
+    }
     if (vehicle.wrecked) {
       // Its fall from the crash, and what it touches on the way, are that crash's.
       events.erase(std::remove_if(events.begin() + static_cast<std::ptrdiff_t>(told), events.end(),

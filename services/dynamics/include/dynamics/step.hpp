@@ -84,6 +84,7 @@ class Step {
     std::int64_t command_tick = -1;  // of the command the rotors hold
     bool on_ground = false, on_obstacle = false, on_walker = false;
     bool wrecked = false;
+    bool at_rest = false;  // a wreck on the ground, still: no longer integrated
     // A wreck: the clearance to the map its crash began at, and its newest state no deeper.
     double crash_clearance_m = 0.0;
     VehicleSample rest;
