@@ -57,9 +57,25 @@ domain_min=0 domain_max=232
 cert_days=7300  # 20 years: the certificates should outlive any checkout of the project
 not_before="2020-01-01T00:00:00" not_after="2040-01-01T00:00:00"
 
+# What the governance protects: the domain's RTPS messages, its discovery and liveliness, and per
+# topic the submessages (metadata) and the payload (data), each NONE, SIGN (an AES-GMAC
+# authentication code) or ENCRYPT (AES-GCM). Authentication (no unauthenticated participants),
+# join access control and read and write access control on every topic hold at every level.
+# The presets; --rtps, --discovery, ... override one kind, --topic gives topics their own.
+declare -A preset_kinds=(
+  [full]="rtps=ENCRYPT discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT"
+  [encrypt]="rtps=NONE discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT"
+  [sign]="rtps=NONE discovery=SIGN liveliness=SIGN metadata=NONE data=SIGN"
+  [access]="rtps=NONE discovery=NONE liveliness=NONE metadata=NONE data=NONE"
+)
+presets="full encrypt sign access"
+default_protection=full
+
 usage() {
   cat <<USAGE
-usage: deploy/security/make-keys.sh [--force] [--ca-dir CADIR] DIR
+usage: deploy/security/make-keys.sh [--force] [--ca-dir CADIR] [--protection LEVEL]
+                                    [--rtps K] [--discovery K] [--liveliness K]
+                                    [--metadata K] [--data K] [--topic PATTERN=META,DATA]... DIR
 
 Creates in DIR (with openssl only):
   ca/identity_ca.pem, ca/permissions_ca.pem
@@ -67,8 +83,8 @@ Creates in DIR (with openssl only):
                      self-signed); one CA both authenticates identities and signs the documents
   governance.xml, governance.p7s
                      domains $domain_min-$domain_max: no unauthenticated participants, join access
-                     control, discovery, liveliness and RTPS messages encrypted; every topic
-                     with read and write access control, metadata and data encrypted
+                     control, every topic with read and write access control, and what
+                     --protection says is signed or encrypted (default: $default_protection)
   ROLE/key.pem, ROLE/cert.pem, ROLE/permissions.xml, ROLE/permissions.p7s
                      for ROLE in: ${services[*]}
                      (subject CN=ROLE; documents signed as S/MIME by the CA; each role may
@@ -77,6 +93,29 @@ and the CA's private key, apart from everything a service reads:
   CADIR/ca_key.pem   mode 0600 in a directory of mode 0700; CADIR is DIR/ca-private unless
                      --ca-dir names another directory (e.g. on removable media). A service
                      reads only ca/, governance.p7s and its own ROLE/: copy those, never CADIR.
+
+--protection LEVEL   what is signed or encrypted besides authentication and access control,
+                     which every level keeps:
+  full               everything encrypted: every RTPS message (rtps ENCRYPT), discovery,
+                     liveliness, each topic's submessages and payload
+  encrypt            discovery, liveliness, submessages and payload encrypted; the RTPS
+                     message as a whole not protected (its header and the protected
+                     submessages are)
+  sign               discovery, liveliness and payload signed (readable on the network, not
+                     forgeable); the submessages (sequence numbers, heartbeats, acks) and the
+                     RTPS message not protected
+  access             authentication and access control only: nothing signed or encrypted
+                     beyond the authentication handshake; a participant without a valid
+                     identity and permission is refused, a sniffer on the network reads all
+--rtps K, --discovery K, --liveliness K, --metadata K, --data K
+                     K is NONE, SIGN or ENCRYPT: overrides that one kind of the level
+                     (metadata and data: of every topic without a --topic of its own)
+--topic PATTERN=META,DATA
+                     the topics PATTERN matches (a Fast DDS fnmatch pattern, '*' also
+                     matches '/') get metadata kind META and data kind DATA; repeatable,
+                     the first matching --topic wins
+The protection is kept in DIR/governance.xml: a re-run without these options keeps it, one
+with them replaces all of it (a --topic or kind not given again is dropped).
 
 Re-running keeps the CA and every identity whose key and certificate are present and verify
 against the CA (missing or broken identities are made again) and re-signs every document from
@@ -88,7 +127,15 @@ Exit status: 0 on success, 2 for a bad option, 1 if openssl fails or the CA is i
 USAGE
 }
 
-force=0 dir="" ca_private=""
+kind_of() {  # kind_of OPTION VALUE: VALUE upper-cased if it is a protection kind
+  local k="${2^^}"
+  case "$k" in
+    NONE|SIGN|ENCRYPT) echo "$k" ;;
+    *) echo "make-keys.sh: $1 '$2': a protection kind is NONE, SIGN or ENCRYPT" >&2; return 2 ;;
+  esac
+}
+force=0 dir="" ca_private="" protection="" topic_rules=()
+declare -A kind_options=()
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -96,6 +143,26 @@ while [ $# -gt 0 ]; do
     --ca-dir)
       [ $# -ge 2 ] && [ -n "$2" ] || { echo "make-keys.sh: --ca-dir needs a directory" >&2; exit 2; }
       ca_private="$2"; shift 2 ;;
+    --protection)
+      [ $# -ge 2 ] && [ -n "${preset_kinds[${2:-?}]:-}" ] || {
+        echo "make-keys.sh: --protection '${2:-}': a level is one of: $presets" >&2; exit 2; }
+      protection="$2"; shift 2 ;;
+    --rtps|--discovery|--liveliness|--metadata|--data)
+      [ $# -ge 2 ] || { echo "make-keys.sh: $1 needs a kind (NONE, SIGN or ENCRYPT)" >&2; exit 2; }
+      kind_options[${1#--}]=$(kind_of "$1" "$2") || exit 2
+      shift 2 ;;
+    --topic)
+      # PATTERN=META,DATA; the pattern holds no '=', ',', blank nor XML markup (no topic does).
+      if [ $# -lt 2 ] || [[ ! "$2" =~ ^([^=,[:space:]<>&]+)=([^=,]+),([^=,]+)$ ]]; then
+        echo "make-keys.sh: --topic '${2:-}': expected PATTERN=METADATA,DATA, e.g." \
+          "control/motors=SIGN,ENCRYPT" >&2
+        exit 2
+      fi
+      pattern="${BASH_REMATCH[1]}"
+      meta=$(kind_of "--topic $2" "${BASH_REMATCH[2]}") || exit 2
+      data=$(kind_of "--topic $2" "${BASH_REMATCH[3]}") || exit 2
+      topic_rules+=("topic:$pattern=$meta,$data")
+      shift 2 ;;
     -*) echo "make-keys.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
     *) [ -z "$dir" ] || { echo "make-keys.sh: one directory only ($dir, $1)" >&2; exit 2; }
        dir="$1"; shift ;;
@@ -127,6 +194,42 @@ if [ "$bad_ca_dir" -eq 1 ]; then
   exit 2
 fi
 chmod 700 "$ca_private"
+
+# The protection as one line of words, level=NAME then KIND=K for the five kinds then
+# topic:PATTERN=META,DATA per --topic, which governance.xml keeps so that a re-run keeps it.
+marker="<!-- make-keys.sh protection:"
+if [ -n "$protection" ] || [ "${#kind_options[@]}" -gt 0 ] || [ "${#topic_rules[@]}" -gt 0 ]; then
+  level="${protection:-$default_protection}"
+  spec="level=$level"
+  for pair in ${preset_kinds[$level]}; do
+    k="${pair%%=*}"
+    spec="$spec $k=${kind_options[$k]:-${pair#*=}}"
+  done
+  for rule in "${topic_rules[@]}"; do spec="$spec $rule"; done
+elif [ -f "$dir/governance.xml" ] && grep -q "^$marker " "$dir/governance.xml"; then
+  spec=$(sed -n "s/^$marker \(.*\) -->\$/\1/p" "$dir/governance.xml" | head -n 1)
+else
+  spec="level=$default_protection ${preset_kinds[$default_protection]}"
+fi
+declare -A kinds=()
+rules=()
+read -ra words <<<"$spec"  # split without globbing: a topic pattern may hold '*'
+for word in "${words[@]}"; do
+  case "$word" in
+    level=*) level="${word#level=}" ;;
+    rtps=*|discovery=*|liveliness=*|metadata=*|data=*) kinds[${word%%=*}]="${word#*=}" ;;
+    topic:*=*,*) rules+=("${word#topic:}") ;;
+    *) kinds[bad]="$word" ;;
+  esac
+done
+for k in rtps discovery liveliness metadata data; do
+  case "${kinds[$k]:-}" in NONE|SIGN|ENCRYPT) ;; *) kinds[bad]="$k=${kinds[$k]:-}" ;; esac
+done
+if [ -n "${kinds[bad]:-}" ] || [ -z "${preset_kinds[${level:-?}]:-}" ]; then
+  echo "make-keys.sh: $dir/governance.xml: the protection line '$spec' is not one this script" \
+    "writes ('${kinds[bad]:-level=${level:-}}'): pass --protection LEVEL to write it anew" >&2
+  exit 1
+fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
@@ -271,8 +374,27 @@ $(topics_xml subscribe "${subscribe[$name]}")
 XML
 }
 
-cat >"$dir/governance.xml" <<XML
+enabled() { [ "$1" = NONE ] && echo false || echo true; }
+topic_rule_xml() {  # topic_rule_xml PATTERN METADATA DATA
+  cat <<XML
+        <topic_rule>
+          <topic_expression>$1</topic_expression>
+          <enable_discovery_protection>$(enabled "${kinds[discovery]}")</enable_discovery_protection>
+          <enable_liveliness_protection>$(enabled "${kinds[liveliness]}")</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>$2</metadata_protection_kind>
+          <data_protection_kind>$3</data_protection_kind>
+        </topic_rule>
+XML
+}
+# A topic's discovery and liveliness go over the protected builtin endpoints exactly when the
+# domain protects them. Fast DDS takes the first topic rule that matches: the --topic rules, then
+# every topic.
+{
+  cat <<XML
 <?xml version="1.0" encoding="UTF-8"?>
+$marker $spec -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
     xsi:noNamespaceSchemaLocation="omg_shared_ca_governance.xsd">
   <domain_access_rules>
@@ -282,24 +404,23 @@ cat >"$dir/governance.xml" <<XML
       </domains>
       <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
       <enable_join_access_control>true</enable_join_access_control>
-      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
-      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
-      <rtps_protection_kind>ENCRYPT</rtps_protection_kind>
+      <discovery_protection_kind>${kinds[discovery]}</discovery_protection_kind>
+      <liveliness_protection_kind>${kinds[liveliness]}</liveliness_protection_kind>
+      <rtps_protection_kind>${kinds[rtps]}</rtps_protection_kind>
       <topic_access_rules>
-        <topic_rule>
-          <topic_expression>*</topic_expression>
-          <enable_discovery_protection>true</enable_discovery_protection>
-          <enable_liveliness_protection>true</enable_liveliness_protection>
-          <enable_read_access_control>true</enable_read_access_control>
-          <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
-          <data_protection_kind>ENCRYPT</data_protection_kind>
-        </topic_rule>
+XML
+  for rule in "${rules[@]}"; do
+    pattern="${rule%=*}" pair="${rule##*=}"
+    topic_rule_xml "$pattern" "${pair%,*}" "${pair#*,}"
+  done
+  topic_rule_xml '*' "${kinds[metadata]}" "${kinds[data]}"
+  cat <<XML
       </topic_access_rules>
     </domain_rule>
   </domain_access_rules>
 </dds>
 XML
+} >"$dir/governance.xml"
 sign "$dir/governance.xml" "$dir/governance.p7s"
 
 made=() kept=()
@@ -329,5 +450,9 @@ chmod 600 "$ca_key"
 
 [ "${#made[@]}" -eq 0 ] || echo "make-keys.sh: new identities: ${made[*]}"
 [ "${#kept[@]}" -eq 0 ] || echo "make-keys.sh: kept identities: ${kept[*]}"
+summary="rtps ${kinds[rtps]}, discovery ${kinds[discovery]}, liveliness ${kinds[liveliness]},"
+summary="$summary metadata ${kinds[metadata]}, data ${kinds[data]}"
+for rule in "${rules[@]}"; do summary="$summary; ${rule%=*}: metadata/data ${rule##*=}"; done
+echo "make-keys.sh: protection $level ($summary)"
 echo "make-keys.sh: governance and permissions signed in $dir (use UAV_SECURITY_DIR=$dir);" \
   "the CA key is in $ca_private: no service needs it"
