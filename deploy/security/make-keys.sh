@@ -58,14 +58,15 @@ cert_days=7300  # 20 years: the certificates should outlive any checkout of the 
 not_before="2020-01-01T00:00:00" not_after="2040-01-01T00:00:00"
 
 # What the governance protects: the domain's RTPS messages, its discovery and liveliness, and per
-# topic the submessages (metadata) and the payload (data), each NONE, SIGN (an AES-GMAC
-# authentication code) or ENCRYPT (AES-GCM). Authentication (no unauthenticated participants),
-# join access control and read and write access control on every topic hold at every level.
-# The presets; --rtps, --discovery, ... override one kind, --topic gives topics their own.
+# topic the submessages (metadata: a DATA submessage holds its payload) and the payload alone
+# (data), each NONE, SIGN (AES-GMAC authentication codes) or ENCRYPT (AES-GCM). Authentication
+# (no unauthenticated participants), join access control and read and write access control on
+# every topic hold at every level. --rtps, --discovery, ... override one kind of a level,
+# --topic gives topics their own.
 declare -A preset_kinds=(
   [full]="rtps=ENCRYPT discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT"
   [encrypt]="rtps=NONE discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT"
-  [sign]="rtps=NONE discovery=SIGN liveliness=SIGN metadata=NONE data=SIGN"
+  [sign]="rtps=NONE discovery=SIGN liveliness=SIGN metadata=SIGN data=NONE"
   [access]="rtps=NONE discovery=NONE liveliness=NONE metadata=NONE data=NONE"
 )
 presets="full encrypt sign access"
@@ -101,15 +102,16 @@ and the CA's private key, apart from everything a service reads:
   encrypt            discovery, liveliness, submessages and payload encrypted; the RTPS
                      message as a whole not protected (its header and the protected
                      submessages are)
-  sign               discovery, liveliness and payload signed (readable on the network, not
-                     forgeable); the submessages (sequence numbers, heartbeats, acks) and the
-                     RTPS message not protected
+  sign               discovery, liveliness and every submessage signed (data, heartbeats,
+                     acknowledgements: readable on the network, not forgeable nor altered);
+                     nothing encrypted, the RTPS message as a whole not protected
   access             authentication and access control only: nothing signed or encrypted
                      beyond the authentication handshake; a participant without a valid
                      identity and permission is refused, a sniffer on the network reads all
 --rtps K, --discovery K, --liveliness K, --metadata K, --data K
                      K is NONE, SIGN or ENCRYPT: overrides that one kind of the level
-                     (metadata and data: of every topic without a --topic of its own)
+                     (metadata and data: of every topic without a --topic of its own); data
+                     SIGN is refused: Fast DDS 2.9.1's readers cannot verify a signed payload
 --topic PATTERN=META,DATA
                      the topics PATTERN matches (a Fast DDS fnmatch pattern, '*' also
                      matches '/') get metadata kind META and data kind DATA; repeatable,
@@ -127,12 +129,21 @@ Exit status: 0 on success, 2 for a bad option, 1 if openssl fails or the CA is i
 USAGE
 }
 
-kind_of() {  # kind_of OPTION VALUE: VALUE upper-cased if it is a protection kind
+kind_of() {  # kind_of OPTION VALUE [data]: VALUE upper-cased if it is a protection kind
   local k="${2^^}"
   case "$k" in
-    NONE|SIGN|ENCRYPT) echo "$k" ;;
+    NONE|SIGN|ENCRYPT) ;;
     *) echo "make-keys.sh: $1 '$2': a protection kind is NONE, SIGN or ENCRYPT" >&2; return 2 ;;
   esac
+  # Fast DDS 2.9.1 signs a payload without the padding it sends and its readers then drop every
+  # such sample as undecodable: a run so protected never gets past tick 0.
+  if [ "${3:-}" = data ] && [ "$k" = SIGN ]; then
+    echo "make-keys.sh: $1 '$2': Fast DDS 2.9.1 cannot verify signed payloads (its readers drop" \
+      "them: 'Error decoding encoded payload'); sign the submessages instead (metadata SIGN)," \
+      "or encrypt the data" >&2
+    return 2
+  fi
+  echo "$k"
 }
 force=0 dir="" ca_private="" protection="" topic_rules=()
 declare -A kind_options=()
@@ -149,7 +160,7 @@ while [ $# -gt 0 ]; do
       protection="$2"; shift 2 ;;
     --rtps|--discovery|--liveliness|--metadata|--data)
       [ $# -ge 2 ] || { echo "make-keys.sh: $1 needs a kind (NONE, SIGN or ENCRYPT)" >&2; exit 2; }
-      kind_options[${1#--}]=$(kind_of "$1" "$2") || exit 2
+      kind_options[${1#--}]=$(kind_of "$1" "$2" "${1#--}") || exit 2
       shift 2 ;;
     --topic)
       # PATTERN=META,DATA; the pattern holds no '=', ',', blank nor XML markup (no topic does).
@@ -160,7 +171,7 @@ while [ $# -gt 0 ]; do
       fi
       pattern="${BASH_REMATCH[1]}"
       meta=$(kind_of "--topic $2" "${BASH_REMATCH[2]}") || exit 2
-      data=$(kind_of "--topic $2" "${BASH_REMATCH[3]}") || exit 2
+      data=$(kind_of "--topic $2" "${BASH_REMATCH[3]}" data) || exit 2
       topic_rules+=("topic:$pattern=$meta,$data")
       shift 2 ;;
     -*) echo "make-keys.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
@@ -218,12 +229,16 @@ for word in "${words[@]}"; do
   case "$word" in
     level=*) level="${word#level=}" ;;
     rtps=*|discovery=*|liveliness=*|metadata=*|data=*) kinds[${word%%=*}]="${word#*=}" ;;
-    topic:*=*,*) rules+=("${word#topic:}") ;;
+    topic:*=*,*)
+      rules+=("${word#topic:}")
+      [[ "$word" =~ =(NONE|SIGN|ENCRYPT),(NONE|ENCRYPT)$ ]] || kinds[bad]="$word" ;;
     *) kinds[bad]="$word" ;;
   esac
 done
 for k in rtps discovery liveliness metadata data; do
-  case "${kinds[$k]:-}" in NONE|SIGN|ENCRYPT) ;; *) kinds[bad]="$k=${kinds[$k]:-}" ;; esac
+  case "$k=${kinds[$k]:-}" in data=SIGN) kinds[bad]="$k=SIGN" ;; *=NONE|*=SIGN|*=ENCRYPT) ;;
+    *) kinds[bad]="$k=${kinds[$k]:-}" ;;
+  esac
 done
 if [ -n "${kinds[bad]:-}" ] || [ -z "${preset_kinds[${level:-?}]:-}" ]; then
   echo "make-keys.sh: $dir/governance.xml: the protection line '$spec' is not one this script" \
