@@ -30,6 +30,12 @@ while IFS=$'\t' read -r role _ _ _ _ exes _; do
   services+=("$role") executables[$role]="$exes"
 done < <("$bin/uav_scenario" roles)
 services+=(viewer) executables[viewer]=uav_viewer
+# The per-tick topics: those of the topic table that lockstep sends each tick (profile control or
+# telemetry, not latched), the ones the in-process delivery of a composed run takes too.
+per_tick_topics=()
+while IFS=$'\t' read -r topic _ lockstep _ _ when _; do
+  case "$lockstep" in control|telemetry) [ "$when" = latched ] || per_tick_topics+=("$topic") ;; esac
+done < <("$bin/uav_scenario" topics)
 declare -A publish=() subscribe=()
 for role in "${services[@]}"; do
   pub="" sub=""
@@ -63,11 +69,12 @@ not_before="2020-01-01T00:00:00" not_after="2040-01-01T00:00:00"
 # (no unauthenticated participants), join access control and read and write access control on
 # every topic hold at every level. --rtps, --discovery, ... override one kind of a level,
 # --topic gives topics their own.
+# per_tick: the metadata and data kinds of the per-tick topics, '-' for those of every topic.
 declare -A preset_kinds=(
-  [full]="rtps=ENCRYPT discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT"
-  [encrypt]="rtps=NONE discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT"
-  [sign]="rtps=NONE discovery=SIGN liveliness=SIGN metadata=SIGN data=NONE"
-  [access]="rtps=NONE discovery=NONE liveliness=NONE metadata=NONE data=NONE"
+  [full]="rtps=ENCRYPT discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT per_tick=-"
+  [encrypt]="rtps=NONE discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT per_tick=-"
+  [sign]="rtps=NONE discovery=SIGN liveliness=SIGN metadata=SIGN data=NONE per_tick=-"
+  [access]="rtps=NONE discovery=NONE liveliness=NONE metadata=NONE data=NONE per_tick=-"
 )
 presets="full encrypt sign access"
 default_protection=full
@@ -76,7 +83,8 @@ usage() {
   cat <<USAGE
 usage: deploy/security/make-keys.sh [--force] [--ca-dir CADIR] [--protection LEVEL]
                                     [--rtps K] [--discovery K] [--liveliness K]
-                                    [--metadata K] [--data K] [--topic PATTERN=META,DATA]... DIR
+                                    [--metadata K] [--data K] [--per-tick META,DATA]
+                                    [--topic PATTERN=META,DATA]... DIR
 
 Creates in DIR (with openssl only):
   ca/identity_ca.pem, ca/permissions_ca.pem
@@ -112,10 +120,13 @@ and the CA's private key, apart from everything a service reads:
                      K is NONE, SIGN or ENCRYPT: overrides that one kind of the level
                      (metadata and data: of every topic without a --topic of its own); data
                      SIGN is refused: Fast DDS 2.9.1's readers cannot verify a signed payload
+--per-tick META,DATA the per-tick topics (uav_scenario topics: those lockstep sends each tick,
+                     profile control or telemetry) get metadata kind META and data kind DATA,
+                     the others (hellos, acks, latched topics) the level's; - : the level's
 --topic PATTERN=META,DATA
                      the topics PATTERN matches (a Fast DDS fnmatch pattern, '*' also
                      matches '/') get metadata kind META and data kind DATA; repeatable,
-                     the first matching --topic wins
+                     the first matching --topic wins, before --per-tick
 The protection is kept in DIR/governance.xml: a re-run without these options keeps it, one
 with them replaces all of it (a --topic or kind not given again is dropped).
 
@@ -161,6 +172,19 @@ while [ $# -gt 0 ]; do
     --rtps|--discovery|--liveliness|--metadata|--data)
       [ $# -ge 2 ] || { echo "make-keys.sh: $1 needs a kind (NONE, SIGN or ENCRYPT)" >&2; exit 2; }
       kind_options[${1#--}]=$(kind_of "$1" "$2" "${1#--}") || exit 2
+      shift 2 ;;
+    --per-tick)
+      if [ "${2:-}" = - ]; then
+        kind_options[per_tick]=-
+      elif [ $# -lt 2 ] || [[ ! "$2" =~ ^([^=,]+),([^=,]+)$ ]]; then
+        echo "make-keys.sh: --per-tick '${2:-}': expected METADATA,DATA (e.g. NONE,ENCRYPT)" \
+          "or - (as every topic)" >&2
+        exit 2
+      else
+        meta=$(kind_of "--per-tick $2" "${BASH_REMATCH[1]}") || exit 2
+        data=$(kind_of "--per-tick $2" "${BASH_REMATCH[2]}" data) || exit 2
+        kind_options[per_tick]="$meta,$data"
+      fi
       shift 2 ;;
     --topic)
       # PATTERN=META,DATA; the pattern holds no '=', ',', blank nor XML markup (no topic does).
@@ -228,7 +252,8 @@ read -ra words <<<"$spec"  # split without globbing: a topic pattern may hold '*
 for word in "${words[@]}"; do
   case "$word" in
     level=*) level="${word#level=}" ;;
-    rtps=*|discovery=*|liveliness=*|metadata=*|data=*) kinds[${word%%=*}]="${word#*=}" ;;
+    rtps=*|discovery=*|liveliness=*|metadata=*|data=*|per_tick=*)
+      kinds[${word%%=*}]="${word#*=}" ;;
     topic:*=*,*)
       rules+=("${word#topic:}")
       [[ "$word" =~ =(NONE|SIGN|ENCRYPT),(NONE|ENCRYPT)$ ]] || kinds[bad]="$word" ;;
@@ -240,6 +265,8 @@ for k in rtps discovery liveliness metadata data; do
     *) kinds[bad]="$k=${kinds[$k]:-}" ;;
   esac
 done
+[[ "${kinds[per_tick]:-}" =~ ^(-|(NONE|SIGN|ENCRYPT),(NONE|ENCRYPT))$ ]] ||
+  kinds[bad]="per_tick=${kinds[per_tick]:-}"
 if [ -n "${kinds[bad]:-}" ] || [ -z "${preset_kinds[${level:-?}]:-}" ]; then
   echo "make-keys.sh: $dir/governance.xml: the protection line '$spec' is not one this script" \
     "writes ('${kinds[bad]:-level=${level:-}}'): pass --protection LEVEL to write it anew" >&2
@@ -428,6 +455,11 @@ XML
     pattern="${rule%=*}" pair="${rule##*=}"
     topic_rule_xml "$pattern" "${pair%,*}" "${pair#*,}"
   done
+  if [ "${kinds[per_tick]}" != - ]; then
+    for topic in "${per_tick_topics[@]}"; do
+      topic_rule_xml "$topic" "${kinds[per_tick]%,*}" "${kinds[per_tick]#*,}"
+    done
+  fi
   topic_rule_xml '*' "${kinds[metadata]}" "${kinds[data]}"
   cat <<XML
       </topic_access_rules>
@@ -467,6 +499,8 @@ chmod 600 "$ca_key"
 [ "${#kept[@]}" -eq 0 ] || echo "make-keys.sh: kept identities: ${kept[*]}"
 summary="rtps ${kinds[rtps]}, discovery ${kinds[discovery]}, liveliness ${kinds[liveliness]},"
 summary="$summary metadata ${kinds[metadata]}, data ${kinds[data]}"
+[ "${kinds[per_tick]}" = - ] ||
+  summary="$summary; per-tick topics: metadata/data ${kinds[per_tick]}"
 for rule in "${rules[@]}"; do summary="$summary; ${rule%=*}: metadata/data ${rule##*=}"; done
 echo "make-keys.sh: protection $level ($summary)"
 echo "make-keys.sh: governance and permissions signed in $dir (use UAV_SECURITY_DIR=$dir);" \
