@@ -74,9 +74,11 @@ declare -A preset_kinds=(
   [full]="rtps=ENCRYPT discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT per_tick=-"
   [encrypt]="rtps=NONE discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT per_tick=-"
   [sign]="rtps=NONE discovery=SIGN liveliness=SIGN metadata=SIGN data=NONE per_tick=-"
+  [light]="rtps=NONE discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT
+           per_tick=NONE,NONE topic:control/motors=NONE,ENCRYPT"
   [access]="rtps=NONE discovery=NONE liveliness=NONE metadata=NONE data=NONE per_tick=-"
 )
-presets="full encrypt sign access"
+presets="full encrypt sign light access"
 default_protection=full
 
 usage() {
@@ -113,6 +115,10 @@ and the CA's private key, apart from everything a service reads:
   sign               discovery, liveliness and every submessage signed (data, heartbeats,
                      acknowledgements: readable on the network, not forgeable nor altered);
                      nothing encrypted, the RTPS message as a whole not protected
+  light              discovery, liveliness, the hellos, acks and latched topics encrypted
+                     as by encrypt, and the payload of control/motors; the other per-tick
+                     topics (--per-tick) not protected: readable on the network, and a
+                     sender on it that forges their RTPS submessages is not detected
   access             authentication and access control only: nothing signed or encrypted
                      beyond the authentication handshake; a participant without a valid
                      identity and permission is refused, a sniffer on the network reads all
@@ -230,21 +236,27 @@ if [ "$bad_ca_dir" -eq 1 ]; then
 fi
 chmod 700 "$ca_private"
 
-# The protection as one line of words, level=NAME then KIND=K for the five kinds then
-# topic:PATTERN=META,DATA per --topic, which governance.xml keeps so that a re-run keeps it.
+# The protection as one line of words, level=NAME, KIND=K for the kinds, then
+# topic:PATTERN=META,DATA per --topic and per topic rule of the level (the options' first, so
+# they win), which governance.xml keeps so that a re-run keeps it.
 marker="<!-- make-keys.sh protection:"
 if [ -n "$protection" ] || [ "${#kind_options[@]}" -gt 0 ] || [ "${#topic_rules[@]}" -gt 0 ]; then
   level="${protection:-$default_protection}"
-  spec="level=$level"
-  for pair in ${preset_kinds[$level]}; do
+  spec="level=$level" level_rules=""
+  read -d '' -ra words <<<"${preset_kinds[$level]}" || true  # every line, '*' not globbed
+  for pair in "${words[@]}"; do
     k="${pair%%=*}"
-    spec="$spec $k=${kind_options[$k]:-${pair#*=}}"
+    case "$k" in
+      topic:*) level_rules="$level_rules $pair" ;;
+      *) spec="$spec $k=${kind_options[$k]:-${pair#*=}}" ;;
+    esac
   done
   for rule in "${topic_rules[@]}"; do spec="$spec $rule"; done
+  spec="$spec$level_rules"
 elif [ -f "$dir/governance.xml" ] && grep -q "^$marker " "$dir/governance.xml"; then
   spec=$(sed -n "s/^$marker \(.*\) -->\$/\1/p" "$dir/governance.xml" | head -n 1)
 else
-  spec="level=$default_protection ${preset_kinds[$default_protection]}"
+  spec="level=$default_protection ${preset_kinds[$default_protection]//$'\n'/ }"
 fi
 declare -A kinds=()
 rules=()
