@@ -75,11 +75,11 @@ declare -A preset_kinds=(
   [encrypt]="rtps=NONE discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT per_tick=-"
   [sign]="rtps=NONE discovery=SIGN liveliness=SIGN metadata=SIGN data=NONE per_tick=-"
   [light]="rtps=NONE discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT
-           per_tick=NONE,NONE topic:control/motors=NONE,ENCRYPT"
+           per_tick=NONE,NONE topic:control/motors=ENCRYPT,NONE"
   [access]="rtps=NONE discovery=NONE liveliness=NONE metadata=NONE data=NONE per_tick=-"
 )
 presets="full encrypt sign light access"
-default_protection=full
+default_protection=light
 
 usage() {
   cat <<USAGE
@@ -116,9 +116,9 @@ and the CA's private key, apart from everything a service reads:
                      acknowledgements: readable on the network, not forgeable nor altered);
                      nothing encrypted, the RTPS message as a whole not protected
   light              discovery, liveliness, the hellos, acks and latched topics encrypted
-                     as by encrypt, and the payload of control/motors; the other per-tick
-                     topics (--per-tick) not protected: readable on the network, and a
-                     sender on it that forges their RTPS submessages is not detected
+                     as by encrypt, and the submessages of control/motors (the command); the
+                     other per-tick topics (--per-tick) not protected: readable on the
+                     network, and a sender on it that forges their submessages is not detected
   access             authentication and access control only: nothing signed or encrypted
                      beyond the authentication handshake; a participant without a valid
                      identity and permission is refused, a sniffer on the network reads all

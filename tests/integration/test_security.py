@@ -1,15 +1,20 @@
 """DDS Security (UAV_SECURITY_DIR, keys from deploy/security/make-keys.sh, which makes only the
-run's identities, with the CA key apart): a secure lockstep run records exactly what a plain run
-records; during a secure realtime flight an outsider without identity hears nothing and commands
+run's identities, with the CA key apart, and writes the governance of its protection level): a
+secure lockstep run records exactly what a plain run records, at the default level and with
+everything encrypted (--protection full); during a secure realtime flight an outsider without identity hears nothing and commands
 nothing, an impostor with a controller certificate from another CA hears nothing and the services
 log refusing its participant, a valid identity without the permission (the intruder, made here)
 cannot create a control/motors writer, the controller's identity cannot write the sensors' ack
 topic and its acks naming the sensors on its own topic are refused, and the vehicle flies as
-usual; a tampered permissions document stops its service. Also prints the real-time factor of a
-lockstep run, plain and secure."""
+usual (at the default level, which leaves the per-tick topics unprotected on the network:
+authentication and access control alone keep these participants out); a tampered permissions
+document stops its service. Also prints the real-time factor of a lockstep run, plain and secure
+(the cost per level: tools/bench --security)."""
 import contextlib
 import filecmp
+import fnmatch
 import os
+import xml.etree.ElementTree as ElementTree
 import re
 import shutil
 import signal
@@ -103,6 +108,25 @@ def logs(out):
     return texts
 
 
+def governance(keys):
+    """DIR/governance.xml: ({domain kind: value}, [(topic expression, {rule key: value})])."""
+    rule = ElementTree.parse(os.path.join(keys, "governance.xml")).find(
+        "domain_access_rules/domain_rule")
+    domain = {e.tag: e.text for e in rule if e.tag not in ("domains", "topic_access_rules")}
+    topics = [(t.findtext("topic_expression"),
+               {e.tag: e.text for e in t if e.tag != "topic_expression"})
+              for t in rule.find("topic_access_rules")]
+    return domain, topics
+
+
+def topic_kinds(topics, topic):
+    """(metadata, data) kinds of the first rule matching `topic`, as Fast DDS takes them."""
+    for expression, kinds in topics:
+        if fnmatch.fnmatchcase(topic, expression):
+            return kinds["metadata_protection_kind"], kinds["data_protection_kind"]
+    raise AssertionError("no topic rule matches %s" % topic)
+
+
 def run_make_keys(*args):
     return subprocess.run([MAKE_KEYS, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                           text=True, timeout=120)
@@ -164,6 +188,12 @@ class Security(unittest.TestCase):
                                         os.path.join(cls.work, "members"), "intruder")
         cls.foreign = identities.foreign(cls.keys, os.path.join(cls.work, "foreign"),
                                          "controller", publish=["control/motors", "sim/hello"])
+        # The same identities with everything encrypted: a re-run re-signs the governance only.
+        cls.full = os.path.join(cls.work, "keys-full")
+        shutil.copytree(cls.keys, cls.full)
+        p = run_make_keys("--protection", "full", cls.full)
+        if p.returncode != 0:
+            raise AssertionError("make-keys.sh --protection full failed:\n" + p.stdout + p.stderr)
 
     def scenario(self, name, replace):
         return harness.derived_scenario("scenario1_sine", os.path.join(self.work, name), replace)
@@ -202,6 +232,68 @@ class Security(unittest.TestCase):
         self.assertEqual(usage.returncode, 0)
         self.assertIn("usage:", usage.stdout)
         self.assertIn("--ca-dir", usage.stdout)
+
+    def test_make_keys_writes_the_protection_of_its_level(self):
+        per_tick = [line.split("\t")[0] for line in subprocess.run(
+            [os.path.join(harness.BIN, "uav_scenario"), "topics"], check=True,
+            stdout=subprocess.PIPE, text=True).stdout.splitlines()
+            if line.split("\t")[2] in ("control", "telemetry") and
+            line.split("\t")[5] != "latched"]
+        self.assertIn("vehicle/state", per_tick)
+        self.assertNotIn("sim/end", per_tick)
+        lifecycle = ["sim/hello", "sim/ack/controller", "sim/end", "world/octomap", "target/path"]
+        for keys, level in ((self.keys, "light"), (self.full, "full")):
+            domain, topics = governance(keys)
+            # Every level keeps authentication and access control.
+            self.assertEqual(domain["allow_unauthenticated_participants"], "false", level)
+            self.assertEqual(domain["enable_join_access_control"], "true", level)
+            for expression, kinds in topics:
+                self.assertEqual(kinds["enable_read_access_control"], "true", expression)
+                self.assertEqual(kinds["enable_write_access_control"], "true", expression)
+            self.assertEqual(domain["discovery_protection_kind"], "ENCRYPT", level)
+            self.assertEqual(domain["liveliness_protection_kind"], "ENCRYPT", level)
+            # The governance that is signed is the one written.
+            with open(os.path.join(keys, "governance.p7s")) as f:
+                self.assertIn("level=%s " % level, f.read())
+        # The default (light): the per-tick topics open but for the command's submessages, the
+        # lifecycle (hellos, acks, latched topics) encrypted.
+        domain, topics = governance(self.keys)
+        self.assertEqual(domain["rtps_protection_kind"], "NONE")
+        for topic in per_tick:
+            self.assertEqual(topic_kinds(topics, topic),
+                             ("ENCRYPT" if topic == "control/motors" else "NONE", "NONE"), topic)
+        for topic in lifecycle:
+            self.assertEqual(topic_kinds(topics, topic), ("ENCRYPT", "ENCRYPT"), topic)
+        # full: everything encrypted, and a re-run without options keeps it.
+        p = run_make_keys(self.full)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertIn("protection full (rtps ENCRYPT", p.stdout)
+        domain, topics = governance(self.full)
+        self.assertEqual(domain["rtps_protection_kind"], "ENCRYPT")
+        for topic in per_tick + lifecycle:
+            self.assertEqual(topic_kinds(topics, topic), ("ENCRYPT", "ENCRYPT"), topic)
+        # access: nothing protected beyond authentication and access control.
+        access = os.path.join(self.work, "keys-access")
+        shutil.copytree(self.keys, access)
+        p = run_make_keys("--protection", "access", access)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        domain, topics = governance(access)
+        self.assertEqual([domain[k] for k in ("rtps_protection_kind", "discovery_protection_kind",
+                                              "liveliness_protection_kind")], ["NONE"] * 3)
+        self.assertEqual(domain["allow_unauthenticated_participants"], "false")
+        for topic in per_tick + lifecycle:
+            self.assertEqual(topic_kinds(topics, topic), ("NONE", "NONE"), topic)
+        # Signed payloads (data SIGN) are refused: Fast DDS 2.9.1's readers drop them.
+        with open(os.path.join(access, "governance.xml")) as f:
+            before = f.read()
+        for args in (["--data", "SIGN"], ["--per-tick", "NONE,SIGN"],
+                     ["--topic", "control/motors=NONE,SIGN"], ["--protection", "none"],
+                     ["--rtps", "maybe"]):
+            p = run_make_keys(*args, access)
+            self.assertEqual(p.returncode, 2, args)
+            self.assertIn("make-keys.sh: " + args[0], p.stderr)
+        with open(os.path.join(access, "governance.xml")) as f:
+            self.assertEqual(f.read(), before, "a refused option changed the governance")
 
     def test_make_keys_sets_its_modes_whatever_the_umask(self):
         # GIVEN a umask that would leave every file writable by all
@@ -279,11 +371,18 @@ class Security(unittest.TestCase):
 
     def test_secure_lockstep_run_records_what_a_plain_run_records(self):
         scenario = self.scenario("short.yaml", SHORT)
-        plain, secure = os.path.join(self.work, "plain"), os.path.join(self.work, "secure")
+        plain = os.path.join(self.work, "plain")
         with security(None):
             harness.run(scenario, plain)
-        with security(self.keys):
-            harness.run(scenario, secure)
+        # The default level, then everything encrypted.
+        for keys, level in ((self.keys, "light"), (self.full, "full")):
+            with self.subTest(level=level):
+                secure = os.path.join(self.work, "secure-" + level)
+                with security(keys):
+                    harness.run(scenario, secure)
+                self.assert_same_records(plain, secure, level)
+
+    def assert_same_records(self, plain, secure, level):
         mp, ms = harness.metrics(plain), harness.metrics(secure)
         for key in ("distance_rms_error_m", "distance_peak_m", "steps"):
             self.assertEqual(mp[key], ms[key], key)
@@ -303,7 +402,7 @@ class Security(unittest.TestCase):
                                         shallow=False), "%s differs between plain and secure" % f)
         rp, rs = mp["real_time_factor"], ms["real_time_factor"]
         sys.stderr.write("\nreal-time factor, lockstep scenario1_sine 10 s: plain %.2f, secure "
-                         "%.2f, secure/plain %.2f\n" % (rp, rs, rs / rp))
+                         "(%s) %.2f, secure/plain %.2f\n" % (rp, level, rs, rs / rp))
 
     def test_outsiders_neither_hear_nor_command_a_secure_flight(self):
         scenario = self.scenario("realtime.yaml", REALTIME)
