@@ -30,6 +30,12 @@ while IFS=$'\t' read -r role _ _ _ _ exes _; do
   services+=("$role") executables[$role]="$exes"
 done < <("$bin/uav_scenario" roles)
 services+=(viewer) executables[viewer]=uav_viewer
+# The per-tick topics: those of the topic table that lockstep sends each tick (profile control or
+# telemetry, not latched), the ones the in-process delivery of a composed run takes too.
+per_tick_topics=()
+while IFS=$'\t' read -r topic _ lockstep _ _ when _; do
+  case "$lockstep" in control|telemetry) [ "$when" = latched ] || per_tick_topics+=("$topic") ;; esac
+done < <("$bin/uav_scenario" topics)
 declare -A publish=() subscribe=()
 for role in "${services[@]}"; do
   pub="" sub=""
@@ -57,9 +63,30 @@ domain_min=0 domain_max=232
 cert_days=7300  # 20 years: the certificates should outlive any checkout of the project
 not_before="2020-01-01T00:00:00" not_after="2040-01-01T00:00:00"
 
+# What the governance protects: the domain's RTPS messages, its discovery and liveliness, and per
+# topic the submessages (metadata: a DATA submessage holds its payload) and the payload alone
+# (data), each NONE, SIGN (AES-GMAC authentication codes) or ENCRYPT (AES-GCM). Authentication
+# (no unauthenticated participants), join access control and read and write access control on
+# every topic hold at every level. --rtps, --discovery, ... override one kind of a level,
+# --topic gives topics their own.
+# per_tick: the metadata and data kinds of the per-tick topics, '-' for those of every topic.
+declare -A preset_kinds=(
+  [full]="rtps=ENCRYPT discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT per_tick=-"
+  [encrypt]="rtps=NONE discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT per_tick=-"
+  [sign]="rtps=NONE discovery=SIGN liveliness=SIGN metadata=SIGN data=NONE per_tick=-"
+  [light]="rtps=NONE discovery=ENCRYPT liveliness=ENCRYPT metadata=ENCRYPT data=ENCRYPT
+           per_tick=NONE,NONE topic:control/motors=ENCRYPT,NONE"
+  [access]="rtps=NONE discovery=NONE liveliness=NONE metadata=NONE data=NONE per_tick=-"
+)
+presets="full encrypt sign light access"
+default_protection=light
+
 usage() {
   cat <<USAGE
-usage: deploy/security/make-keys.sh [--force] [--ca-dir CADIR] DIR
+usage: deploy/security/make-keys.sh [--force] [--ca-dir CADIR] [--protection LEVEL]
+                                    [--rtps K] [--discovery K] [--liveliness K]
+                                    [--metadata K] [--data K] [--per-tick META,DATA]
+                                    [--topic PATTERN=META,DATA]... DIR
 
 Creates in DIR (with openssl only):
   ca/identity_ca.pem, ca/permissions_ca.pem
@@ -67,8 +94,8 @@ Creates in DIR (with openssl only):
                      self-signed); one CA both authenticates identities and signs the documents
   governance.xml, governance.p7s
                      domains $domain_min-$domain_max: no unauthenticated participants, join access
-                     control, discovery, liveliness and RTPS messages encrypted; every topic
-                     with read and write access control, metadata and data encrypted
+                     control, every topic with read and write access control, and what
+                     --protection says is signed or encrypted (default: $default_protection)
   ROLE/key.pem, ROLE/cert.pem, ROLE/permissions.xml, ROLE/permissions.p7s
                      for ROLE in: ${services[*]}
                      (subject CN=ROLE; documents signed as S/MIME by the CA; each role may
@@ -77,6 +104,37 @@ and the CA's private key, apart from everything a service reads:
   CADIR/ca_key.pem   mode 0600 in a directory of mode 0700; CADIR is DIR/ca-private unless
                      --ca-dir names another directory (e.g. on removable media). A service
                      reads only ca/, governance.p7s and its own ROLE/: copy those, never CADIR.
+
+--protection LEVEL   what is signed or encrypted besides authentication and access control,
+                     which every level keeps:
+  full               everything encrypted: every RTPS message (rtps ENCRYPT), discovery,
+                     liveliness, each topic's submessages and payload
+  encrypt            discovery, liveliness, submessages and payload encrypted; the RTPS
+                     message as a whole not protected (its header and the protected
+                     submessages are)
+  sign               discovery, liveliness and every submessage signed (data, heartbeats,
+                     acknowledgements: readable on the network, not forgeable nor altered);
+                     nothing encrypted, the RTPS message as a whole not protected
+  light              discovery, liveliness, the hellos, acks and latched topics encrypted
+                     as by encrypt, and the submessages of control/motors (the command); the
+                     other per-tick topics (--per-tick) not protected: readable on the
+                     network, and a sender on it that forges their submessages is not detected
+  access             authentication and access control only: nothing signed or encrypted
+                     beyond the authentication handshake; a participant without a valid
+                     identity and permission is refused, a sniffer on the network reads all
+--rtps K, --discovery K, --liveliness K, --metadata K, --data K
+                     K is NONE, SIGN or ENCRYPT: overrides that one kind of the level
+                     (metadata and data: of every topic without a --topic of its own); data
+                     SIGN is refused: Fast DDS 2.9.1's readers cannot verify a signed payload
+--per-tick META,DATA the per-tick topics (uav_scenario topics: those lockstep sends each tick,
+                     profile control or telemetry) get metadata kind META and data kind DATA,
+                     the others (hellos, acks, latched topics) the level's; - : the level's
+--topic PATTERN=META,DATA
+                     the topics PATTERN matches (a Fast DDS fnmatch pattern, '*' also
+                     matches '/') get metadata kind META and data kind DATA; repeatable,
+                     the first matching --topic wins, before --per-tick
+The protection is kept in DIR/governance.xml: a re-run without these options keeps it, one
+with them replaces all of it (a --topic or kind not given again is dropped).
 
 Re-running keeps the CA and every identity whose key and certificate are present and verify
 against the CA (missing or broken identities are made again) and re-signs every document from
@@ -88,7 +146,24 @@ Exit status: 0 on success, 2 for a bad option, 1 if openssl fails or the CA is i
 USAGE
 }
 
-force=0 dir="" ca_private=""
+kind_of() {  # kind_of OPTION VALUE [data]: VALUE upper-cased if it is a protection kind
+  local k="${2^^}"
+  case "$k" in
+    NONE|SIGN|ENCRYPT) ;;
+    *) echo "make-keys.sh: $1 '$2': a protection kind is NONE, SIGN or ENCRYPT" >&2; return 2 ;;
+  esac
+  # Fast DDS 2.9.1 signs a payload without the padding it sends and its readers then drop every
+  # such sample as undecodable: a run so protected never gets past tick 0.
+  if [ "${3:-}" = data ] && [ "$k" = SIGN ]; then
+    echo "make-keys.sh: $1 '$2': Fast DDS 2.9.1 cannot verify signed payloads (its readers drop" \
+      "them: 'Error decoding encoded payload'); sign the submessages instead (metadata SIGN)," \
+      "or encrypt the data" >&2
+    return 2
+  fi
+  echo "$k"
+}
+force=0 dir="" ca_private="" protection="" topic_rules=()
+declare -A kind_options=()
 while [ $# -gt 0 ]; do
   case "$1" in
     -h|--help) usage; exit 0 ;;
@@ -96,6 +171,39 @@ while [ $# -gt 0 ]; do
     --ca-dir)
       [ $# -ge 2 ] && [ -n "$2" ] || { echo "make-keys.sh: --ca-dir needs a directory" >&2; exit 2; }
       ca_private="$2"; shift 2 ;;
+    --protection)
+      [ $# -ge 2 ] && [ -n "${preset_kinds[${2:-?}]:-}" ] || {
+        echo "make-keys.sh: --protection '${2:-}': a level is one of: $presets" >&2; exit 2; }
+      protection="$2"; shift 2 ;;
+    --rtps|--discovery|--liveliness|--metadata|--data)
+      [ $# -ge 2 ] || { echo "make-keys.sh: $1 needs a kind (NONE, SIGN or ENCRYPT)" >&2; exit 2; }
+      kind_options[${1#--}]=$(kind_of "$1" "$2" "${1#--}") || exit 2
+      shift 2 ;;
+    --per-tick)
+      if [ "${2:-}" = - ]; then
+        kind_options[per_tick]=-
+      elif [ $# -lt 2 ] || [[ ! "$2" =~ ^([^=,]+),([^=,]+)$ ]]; then
+        echo "make-keys.sh: --per-tick '${2:-}': expected METADATA,DATA (e.g. NONE,ENCRYPT)" \
+          "or - (as every topic)" >&2
+        exit 2
+      else
+        meta=$(kind_of "--per-tick $2" "${BASH_REMATCH[1]}") || exit 2
+        data=$(kind_of "--per-tick $2" "${BASH_REMATCH[2]}" data) || exit 2
+        kind_options[per_tick]="$meta,$data"
+      fi
+      shift 2 ;;
+    --topic)
+      # PATTERN=META,DATA; the pattern holds no '=', ',', blank nor XML markup (no topic does).
+      if [ $# -lt 2 ] || [[ ! "$2" =~ ^([^=,[:space:]<>&]+)=([^=,]+),([^=,]+)$ ]]; then
+        echo "make-keys.sh: --topic '${2:-}': expected PATTERN=METADATA,DATA, e.g." \
+          "control/motors=SIGN,ENCRYPT" >&2
+        exit 2
+      fi
+      pattern="${BASH_REMATCH[1]}"
+      meta=$(kind_of "--topic $2" "${BASH_REMATCH[2]}") || exit 2
+      data=$(kind_of "--topic $2" "${BASH_REMATCH[3]}" data) || exit 2
+      topic_rules+=("topic:$pattern=$meta,$data")
+      shift 2 ;;
     -*) echo "make-keys.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
     *) [ -z "$dir" ] || { echo "make-keys.sh: one directory only ($dir, $1)" >&2; exit 2; }
        dir="$1"; shift ;;
@@ -127,6 +235,55 @@ if [ "$bad_ca_dir" -eq 1 ]; then
   exit 2
 fi
 chmod 700 "$ca_private"
+
+# The protection as one line of words, level=NAME, KIND=K for the kinds, then
+# topic:PATTERN=META,DATA per --topic and per topic rule of the level (the options' first, so
+# they win), which governance.xml keeps so that a re-run keeps it.
+marker="<!-- make-keys.sh protection:"
+if [ -n "$protection" ] || [ "${#kind_options[@]}" -gt 0 ] || [ "${#topic_rules[@]}" -gt 0 ]; then
+  level="${protection:-$default_protection}"
+  spec="level=$level" level_rules=""
+  read -d '' -ra words <<<"${preset_kinds[$level]}" || true  # every line, '*' not globbed
+  for pair in "${words[@]}"; do
+    k="${pair%%=*}"
+    case "$k" in
+      topic:*) level_rules="$level_rules $pair" ;;
+      *) spec="$spec $k=${kind_options[$k]:-${pair#*=}}" ;;
+    esac
+  done
+  for rule in "${topic_rules[@]}"; do spec="$spec $rule"; done
+  spec="$spec$level_rules"
+elif [ -f "$dir/governance.xml" ] && grep -q "^$marker " "$dir/governance.xml"; then
+  spec=$(sed -n "s/^$marker \(.*\) -->\$/\1/p" "$dir/governance.xml" | head -n 1)
+else
+  spec="level=$default_protection ${preset_kinds[$default_protection]//$'\n'/ }"
+fi
+declare -A kinds=()
+rules=()
+read -ra words <<<"$spec"  # split without globbing: a topic pattern may hold '*'
+for word in "${words[@]}"; do
+  case "$word" in
+    level=*) level="${word#level=}" ;;
+    rtps=*|discovery=*|liveliness=*|metadata=*|data=*|per_tick=*)
+      kinds[${word%%=*}]="${word#*=}" ;;
+    topic:*=*,*)
+      rules+=("${word#topic:}")
+      [[ "$word" =~ =(NONE|SIGN|ENCRYPT),(NONE|ENCRYPT)$ ]] || kinds[bad]="$word" ;;
+    *) kinds[bad]="$word" ;;
+  esac
+done
+for k in rtps discovery liveliness metadata data; do
+  case "$k=${kinds[$k]:-}" in data=SIGN) kinds[bad]="$k=SIGN" ;; *=NONE|*=SIGN|*=ENCRYPT) ;;
+    *) kinds[bad]="$k=${kinds[$k]:-}" ;;
+  esac
+done
+[[ "${kinds[per_tick]:-}" =~ ^(-|(NONE|SIGN|ENCRYPT),(NONE|ENCRYPT))$ ]] ||
+  kinds[bad]="per_tick=${kinds[per_tick]:-}"
+if [ -n "${kinds[bad]:-}" ] || [ -z "${preset_kinds[${level:-?}]:-}" ]; then
+  echo "make-keys.sh: $dir/governance.xml: the protection line '$spec' is not one this script" \
+    "writes ('${kinds[bad]:-level=${level:-}}'): pass --protection LEVEL to write it anew" >&2
+  exit 1
+fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
@@ -271,8 +428,27 @@ $(topics_xml subscribe "${subscribe[$name]}")
 XML
 }
 
-cat >"$dir/governance.xml" <<XML
+enabled() { [ "$1" = NONE ] && echo false || echo true; }
+topic_rule_xml() {  # topic_rule_xml PATTERN METADATA DATA
+  cat <<XML
+        <topic_rule>
+          <topic_expression>$1</topic_expression>
+          <enable_discovery_protection>$(enabled "${kinds[discovery]}")</enable_discovery_protection>
+          <enable_liveliness_protection>$(enabled "${kinds[liveliness]}")</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>$2</metadata_protection_kind>
+          <data_protection_kind>$3</data_protection_kind>
+        </topic_rule>
+XML
+}
+# A topic's discovery and liveliness go over the protected builtin endpoints exactly when the
+# domain protects them. Fast DDS takes the first topic rule that matches: the --topic rules, then
+# every topic.
+{
+  cat <<XML
 <?xml version="1.0" encoding="UTF-8"?>
+$marker $spec -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
     xsi:noNamespaceSchemaLocation="omg_shared_ca_governance.xsd">
   <domain_access_rules>
@@ -282,24 +458,28 @@ cat >"$dir/governance.xml" <<XML
       </domains>
       <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
       <enable_join_access_control>true</enable_join_access_control>
-      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
-      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
-      <rtps_protection_kind>ENCRYPT</rtps_protection_kind>
+      <discovery_protection_kind>${kinds[discovery]}</discovery_protection_kind>
+      <liveliness_protection_kind>${kinds[liveliness]}</liveliness_protection_kind>
+      <rtps_protection_kind>${kinds[rtps]}</rtps_protection_kind>
       <topic_access_rules>
-        <topic_rule>
-          <topic_expression>*</topic_expression>
-          <enable_discovery_protection>true</enable_discovery_protection>
-          <enable_liveliness_protection>true</enable_liveliness_protection>
-          <enable_read_access_control>true</enable_read_access_control>
-          <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
-          <data_protection_kind>ENCRYPT</data_protection_kind>
-        </topic_rule>
+XML
+  for rule in "${rules[@]}"; do
+    pattern="${rule%=*}" pair="${rule##*=}"
+    topic_rule_xml "$pattern" "${pair%,*}" "${pair#*,}"
+  done
+  if [ "${kinds[per_tick]}" != - ]; then
+    for topic in "${per_tick_topics[@]}"; do
+      topic_rule_xml "$topic" "${kinds[per_tick]%,*}" "${kinds[per_tick]#*,}"
+    done
+  fi
+  topic_rule_xml '*' "${kinds[metadata]}" "${kinds[data]}"
+  cat <<XML
       </topic_access_rules>
     </domain_rule>
   </domain_access_rules>
 </dds>
 XML
+} >"$dir/governance.xml"
 sign "$dir/governance.xml" "$dir/governance.p7s"
 
 made=() kept=()
@@ -329,5 +509,11 @@ chmod 600 "$ca_key"
 
 [ "${#made[@]}" -eq 0 ] || echo "make-keys.sh: new identities: ${made[*]}"
 [ "${#kept[@]}" -eq 0 ] || echo "make-keys.sh: kept identities: ${kept[*]}"
+summary="rtps ${kinds[rtps]}, discovery ${kinds[discovery]}, liveliness ${kinds[liveliness]},"
+summary="$summary metadata ${kinds[metadata]}, data ${kinds[data]}"
+[ "${kinds[per_tick]}" = - ] ||
+  summary="$summary; per-tick topics: metadata/data ${kinds[per_tick]}"
+for rule in "${rules[@]}"; do summary="$summary; ${rule%=*}: metadata/data ${rule##*=}"; done
+echo "make-keys.sh: protection $level ($summary)"
 echo "make-keys.sh: governance and permissions signed in $dir (use UAV_SECURITY_DIR=$dir);" \
   "the CA key is in $ca_private: no service needs it"
