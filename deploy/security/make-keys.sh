@@ -239,8 +239,12 @@ chmod 700 "$ca_private"
 # The protection as one line of words, level=NAME, KIND=K for the kinds, then
 # topic:PATTERN=META,DATA per --topic and per topic rule of the level (the options' first, so
 # they win), which governance.xml keeps so that a re-run keeps it.
+# A governance of an earlier version (no such line) gets the default level.
 marker="<!-- make-keys.sh protection:"
-if [ -n "$protection" ] || [ "${#kind_options[@]}" -gt 0 ] || [ "${#topic_rules[@]}" -gt 0 ]; then
+if [ -z "$protection" ] && [ "${#kind_options[@]}" -eq 0 ] && [ "${#topic_rules[@]}" -eq 0 ] &&
+  [ -f "$dir/governance.xml" ] && grep -q "^$marker " "$dir/governance.xml"; then
+  spec=$(sed -n "s/^$marker \(.*\) -->\$/\1/p" "$dir/governance.xml" | head -n 1)
+else
   level="${protection:-$default_protection}"
   spec="level=$level" level_rules=""
   read -d '' -ra words <<<"${preset_kinds[$level]}" || true  # every line, '*' not globbed
@@ -253,10 +257,6 @@ if [ -n "$protection" ] || [ "${#kind_options[@]}" -gt 0 ] || [ "${#topic_rules[
   done
   for rule in "${topic_rules[@]}"; do spec="$spec $rule"; done
   spec="$spec$level_rules"
-elif [ -f "$dir/governance.xml" ] && grep -q "^$marker " "$dir/governance.xml"; then
-  spec=$(sed -n "s/^$marker \(.*\) -->\$/\1/p" "$dir/governance.xml" | head -n 1)
-else
-  spec="level=$default_protection ${preset_kinds[$default_protection]//$'\n'/ }"
 fi
 declare -A kinds=()
 rules=()
@@ -443,8 +443,8 @@ topic_rule_xml() {  # topic_rule_xml PATTERN METADATA DATA
 XML
 }
 # A topic's discovery and liveliness go over the protected builtin endpoints exactly when the
-# domain protects them. Fast DDS takes the first topic rule that matches: the --topic rules, then
-# every topic.
+# domain protects them. Fast DDS takes the first topic rule that matches: the --topic rules (the
+# options', then the level's), the per-tick topics, then every topic.
 {
   cat <<XML
 <?xml version="1.0" encoding="UTF-8"?>

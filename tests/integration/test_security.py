@@ -272,6 +272,16 @@ class Security(unittest.TestCase):
         self.assertEqual(domain["rtps_protection_kind"], "ENCRYPT")
         for topic in per_tick + lifecycle:
             self.assertEqual(topic_kinds(topics, topic), ("ENCRYPT", "ENCRYPT"), topic)
+        # A governance of an earlier version (no protection line) gets the default level.
+        old = os.path.join(self.work, "keys-earlier")
+        shutil.copytree(self.full, old)
+        with open(os.path.join(old, "governance.xml")) as f:
+            lines = [line for line in f if "make-keys.sh protection:" not in line]
+        with open(os.path.join(old, "governance.xml"), "w") as f:
+            f.writelines(lines)
+        p = run_make_keys(old)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertIn("protection light (rtps NONE", p.stdout)
         # access: nothing protected beyond authentication and access control.
         access = os.path.join(self.work, "keys-access")
         shutil.copytree(self.keys, access)
