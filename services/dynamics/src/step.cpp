@@ -156,9 +156,10 @@ std::vector<ContactEvent> Step::contacts(std::int64_t k, const std::vector<Vehic
     }
     if (vehicle.wrecked) {
       // Its fall from the crash, and what it touches on the way, are that crash's.
-      events.erase(std::remove_if(events.begin() + static_cast<std::ptrdiff_t>(told), events.end(),
-                                  [&](const ContactEvent& e) { return e.vehicle_id == vehicle.id; }),
-                   events.end());
+      events.erase(
+          std::remove_if(events.begin() + static_cast<std::ptrdiff_t>(told), events.end(),
+                         [&](const ContactEvent& e) { return e.vehicle_id == vehicle.id; }),
+          events.end());
     } else if (s_.vehicle.crash_ends_flight) {
       const auto crash =
           std::find_if(events.begin() + static_cast<std::ptrdiff_t>(told), events.end(),
