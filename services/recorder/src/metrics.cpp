@@ -517,6 +517,21 @@ SampleAccount account_samples(const std::vector<WriterCounts>& writers) {
   return a;
 }
 
+std::map<std::string, std::string> headline(const Metrics& m) {
+  Json j;
+  add_distance(m, j);
+  add_estimates(m, j);
+  std::map<std::string, std::string> out = {{"verdict", verdict(m)},
+                                            {"crashes", std::to_string(m.crashes.size())},
+                                            {"sim_time_s", dump(number(m.sim_time_s))},
+                                            {"evaluated_ticks", std::to_string(m.evaluated_ticks)}};
+  for (const char* key : {"distance_mean_m", "distance_rms_error_m", "distance_peak_m",
+                          "min_clearance_m", "min_walker_clearance_m"}) {
+    out[key] = dump(j[key]);
+  }
+  return out;
+}
+
 std::string to_json(const Metrics& m) {
   Json j = {{"scenario", m.scenario},
             {"seed", m.seed},

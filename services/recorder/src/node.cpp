@@ -38,6 +38,7 @@
 #include "uav/convert.hpp"
 #include "uav/fatal.hpp"
 #include "uav/mcap.hpp"
+#include "uav/params.hpp"
 #include "uav/service.hpp"
 #include "uav/walkers.hpp"
 #include "uav/world.hpp"
@@ -52,7 +53,6 @@ const char* kAbout =
     "run.mcap, world_octomap.bt, target_path.csv, services.csv and metrics.json. Exits after\n"
     "the end-of-run marker once every other service of the run has flushed and said done.\n"
     "RUN_DIR/progress: the run's progress from sim/clock, for deploy/run.sh.\n";
-
 
 // ---- The recorded topics ------------------------------------------------------------------------
 
@@ -252,7 +252,6 @@ template <typename Msg, typename = void>
 struct HasTime : std::false_type {};
 template <typename Msg>
 struct HasTime<Msg, std::void_t<decltype(std::declval<const Msg&>().time_s())>> : std::true_type {};
-
 
 class Recorder final : public service::Service {
  public:
@@ -641,38 +640,21 @@ class Recorder final : public service::Service {
   // 0), "metrics" (the verdict and the headline figures of metrics.json), and the scenario file
   // flown as the attachment scenario.yaml.
   void write_mcap_metadata(const Metrics& m) {
-    const auto g = [](double v) {
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "%.9g", v);
-      return std::string(buf);
-    };
-    const auto opt = [&](const std::optional<double>& v) { return v ? g(*v) : "null"; };
     std::map<std::string, std::string> run = {
         {"scenario", s_.run.name},
         {"seed", std::to_string(m.seed)},
         {"run_id", run_id_},
         {"mode", s_.run.mode == TimeMode::kLockstep ? "lockstep" : "realtime"},
         {"vehicles", std::to_string(s_.vehicle_count())},
-        {"duration_s", g(s_.run.duration_s)},
-        {"rate_hz", g(s_.run.rate_hz)},
+        {"duration_s", format_number(s_.run.duration_s)},
+        {"rate_hz", format_number(s_.run.rate_hz)},
         {"time_base",
          "simulation: log time = publish time = simulated time of the sample (tick x dt), from "
          "0 at tick 0; wall_clock_at_tick0_utc is the wall clock then"},
         {"wall_clock_at_tick0_utc", wall_clock_start_ ? utc(*wall_clock_start_) : "unknown"},
     };
     mcap_->write_metadata("run", run);
-    const bool evaluated = m.evaluated_ticks > 0;
-    mcap_->write_metadata(
-        "metrics",
-        {{"verdict", verdict(m)},
-         {"crashes", std::to_string(m.crashes.size())},
-         {"distance_mean_m", evaluated ? g(m.distance_mean_m) : "null"},
-         {"distance_rms_error_m", evaluated ? g(m.distance_rms_error_m) : "null"},
-         {"distance_peak_m", evaluated ? g(m.distance_peak_m) : "null"},
-         {"min_clearance_m", opt(m.min_clearance_m)},
-         {"min_walker_clearance_m", opt(m.min_walker_clearance_m)},
-         {"sim_time_s", g(m.sim_time_s)},
-         {"evaluated_ticks", std::to_string(m.evaluated_ticks)}});
+    mcap_->write_metadata("metrics", headline(m));
     std::ifstream in(s_.file, std::ios::binary);
     const std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     if (in || in.eof()) {
@@ -758,10 +740,10 @@ class Recorder final : public service::Service {
   std::map<dds::Origin, std::map<std::string, std::uint64_t>> received_from_;  // per writer
   dds::Origin from_{};  // the origin of the sample being recorded (the writing thread's)
   std::set<std::tuple<std::int64_t, std::string, std::uint32_t>> acks_seen_;  // tick, role, vehicle
-  bool closed_ = false;         // metrics.json written: the files take no more rows
+  bool closed_ = false;  // metrics.json written: the files take no more rows
   std::optional<std::chrono::steady_clock::time_point> wall_start_, wall_end_;
   std::optional<std::chrono::system_clock::time_point> wall_clock_start_;  // tick 0's, for metadata
-  std::optional<std::chrono::steady_clock::time_point> last_progress_;  // of RUN_DIR/progress
+  std::optional<std::chrono::steady_clock::time_point> last_progress_;     // of RUN_DIR/progress
   using Channels = decltype(channels_of(kRecorded));
   Channels channels_;
   std::optional<mcap::Writer> mcap_;

@@ -366,4 +366,8 @@ std::string verdict(const Metrics& m);
 
 std::string to_json(const Metrics& m);
 
+// The verdict and headline figures of metrics.json, each as metrics.json writes it (null where
+// it has null): run.mcap's "metrics" Metadata record.
+std::map<std::string, std::string> headline(const Metrics& m);
+
 }  // namespace uav::recorder
